@@ -1,0 +1,72 @@
+//! `peri loop`: the vector loop alone, for given link lengths.
+
+use super::output::{object, r6};
+use super::{CliError, CliResult, Format, finite};
+use crate::model::linkage::solve_loop;
+use crate::model::params::Params;
+use serde::Serialize;
+use std::io::Write;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Left tower link lengths r1,r2,r3 (back to front), mm.
+    #[arg(long, value_name = "R1,R2,R3", allow_hyphen_values = true)]
+    pub left: String,
+    /// Right tower link lengths r1,r2,r3, mm.
+    #[arg(long, value_name = "R1,R2,R3", allow_hyphen_values = true)]
+    pub right: String,
+    /// Tower spacing at the plates, mm (default: plate.spacing_mm).
+    #[arg(long, value_name = "L", allow_negative_numbers = true)]
+    pub spacing_mm: Option<f64>,
+}
+
+#[derive(Debug, Serialize)]
+struct LoopOut {
+    x_mm: f64,
+    y_mm: f64,
+    heading_deg: f64,
+    beta_deg: f64,
+    residual_mm: f64,
+}
+
+/// Parses three comma-separated positive link lengths.
+pub fn parse_links(flag: &str, s: &str) -> Result<[f64; 3], CliError> {
+    let bad = |why: String| CliError::Input(format!("{flag} = {s:?}: {why}; expected three positive lengths in mm, e.g. 24,24,24"));
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(bad(format!("{} values given", parts.len())));
+    }
+    let mut out = [0.0; 3];
+    for (o, p) in out.iter_mut().zip(&parts) {
+        let v: f64 = p.parse().map_err(|_| bad(format!("`{p}` is not a number")))?;
+        if !v.is_finite() || v <= 0.0 || v > 1e6 {
+            return Err(bad(format!("`{p}` is not a positive finite length")));
+        }
+        *o = v;
+    }
+    Ok(out)
+}
+
+pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliResult {
+    let left = parse_links("--left", &a.left)?;
+    let right = parse_links("--right", &a.right)?;
+    let l = match a.spacing_mm {
+        Some(v) => {
+            let v = finite("--spacing-mm", v)?;
+            if v <= 0.0 {
+                return Err(CliError::Input(format!("--spacing-mm = {v}: must be positive")));
+            }
+            v
+        }
+        None => p.plate.spacing_mm,
+    };
+    let s = solve_loop(l, left, right, None);
+    let o = LoopOut {
+        x_mm: r6(s.centroid_mm[0]),
+        y_mm: r6(s.centroid_mm[1]),
+        heading_deg: r6(s.psi_rad.to_degrees()),
+        beta_deg: r6(s.beta_rad.to_degrees()),
+        residual_mm: r6(s.residual_mm),
+    };
+    object(format, &o, out)
+}

@@ -1,0 +1,184 @@
+//! The `peri` command line: one file per subcommand, all on the same model.
+
+mod cell;
+mod gait;
+mod loop_cmd;
+mod output;
+mod pose;
+mod sweep;
+mod trace;
+mod validate;
+
+use crate::model::params::Params;
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// A failed command: bad input (exit 2) or a failure of the model itself (exit 1).
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error("{0}")]
+    Input(String),
+    #[error("{0}")]
+    Failure(String),
+}
+
+impl CliError {
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Input(_) => 2,
+            CliError::Failure(_) => 1,
+        }
+    }
+}
+
+impl From<crate::model::params::ParamError> for CliError {
+    fn from(e: crate::model::params::ParamError) -> Self {
+        CliError::Input(e.to_string())
+    }
+}
+
+impl From<crate::model::tower::TowerError> for CliError {
+    fn from(e: crate::model::tower::TowerError) -> Self {
+        match e {
+            crate::model::tower::TowerError::BadTarget { .. } => CliError::Input(e.to_string()),
+            other => CliError::Failure(format!("model failure: {other}")),
+        }
+    }
+}
+
+pub type CliResult = Result<(), CliError>;
+
+/// Output format of tabular and object results.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    Json,
+    Csv,
+}
+
+/// Which Table-1 gait.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Preset {
+    Forward,
+    Left,
+    Right,
+}
+
+impl Preset {
+    pub fn gait(self) -> crate::model::robot::Gait {
+        use crate::model::robot::Gait;
+        match self {
+            Preset::Forward => Gait::Forward,
+            Preset::Left => Gait::Left,
+            Preset::Right => Gait::Right,
+        }
+    }
+}
+
+/// Peri Studio: the model of the Peri origami crawling robot.
+#[derive(Debug, Parser)]
+#[command(name = "peri", version, about, propagate_version = true)]
+pub struct Cli {
+    /// Parameter file (TOML) read over the built-in defaults.
+    #[arg(long, global = true, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+    /// Override one parameter, e.g. --set feet.mu=0.4 (repeatable; applied after --params).
+    #[arg(long = "set", global = true, value_name = "SECTION.KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// Output format.
+    #[arg(long, global = true, value_enum, default_value = "json")]
+    pub format: Format,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Kresling cell: stable states, derived sizes and the free-twist force curve.
+    Cell(cell::Args),
+    /// Drive both servos from rest to fixed angles: dynamic and kinematic poses.
+    Pose(pose::Args),
+    /// A Table-1 gait step by step (stop-and-stare), or its crawl over N cycles.
+    Gait(gait::Args),
+    /// Dense time history of one move or of a whole gait.
+    Trace(trace::Args),
+    /// Solve the vector loop for given link lengths.
+    Loop(loop_cmd::Args),
+    /// Sweep one parameter: forward locomotion, turning curvature, Pareto front.
+    Sweep(sweep::Args),
+    /// Compare both models with measured front-plate positions.
+    Validate(validate::Args),
+    /// Times the dynamic+kinematic gait computation (for benchmarks).
+    #[command(hide = true)]
+    TimeGait(gait::TimeArgs),
+}
+
+impl Cli {
+    /// Loads the parameters named by --params and --set.
+    pub fn load_params(&self) -> Result<Params, CliError> {
+        let text = match &self.params {
+            Some(path) => Some(std::fs::read_to_string(path).map_err(|e| {
+                CliError::Input(format!("cannot read parameter file {}: {e}", path.display()))
+            })?),
+            None => None,
+        };
+        let name = self.params.as_ref().map(|p| p.display().to_string()).unwrap_or_default();
+        Ok(Params::load(text.as_deref().map(|t| (name.as_str(), t)), &self.sets)?)
+    }
+}
+
+/// Checks a finite number from the command line.
+pub fn finite(flag: &str, v: f64) -> Result<f64, CliError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(CliError::Input(format!("{flag} = {v}: expected a finite number")))
+    }
+}
+
+/// Checks a servo angle in degrees against the tower's range and converts it to radians.
+pub fn servo_angle(flag: &str, deg: f64, params: &Params) -> Result<f64, CliError> {
+    let robot = crate::model::robot::Robot::new(params);
+    let max = robot.tower.max_phi().to_degrees();
+    if !deg.is_finite() || deg < 0.0 || deg > max + 1e-9 {
+        return Err(CliError::Input(format!(
+            "{flag} = {deg}: allowed 0..={max:.3} degrees (six cells of {:.3}° each)",
+            max / 6.0
+        )));
+    }
+    Ok(deg.to_radians())
+}
+
+/// Runs the parsed command.
+pub fn run(cli: &Cli) -> CliResult {
+    let params = cli.load_params()?;
+    let out = &mut std::io::stdout().lock();
+    match &cli.command {
+        Command::Cell(a) => cell::run(a, &params, cli.format, out),
+        Command::Pose(a) => pose::run(a, &params, cli.format, out),
+        Command::Gait(a) => gait::run(a, &params, cli.format, out),
+        Command::Trace(a) => trace::run(a, &params, cli.format, out),
+        Command::Loop(a) => loop_cmd::run(a, &params, cli.format, out),
+        Command::Sweep(a) => sweep::run(a, &params, cli.format, out),
+        Command::Validate(a) => validate::run(a, &params, cli.format, out),
+        Command::TimeGait(a) => gait::time(a, &params, out),
+    }
+}
+
+/// Entry point of the binary: parses, runs and maps errors to exit codes.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    match run(&cli) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            e.exit_code()
+        }
+    }
+}

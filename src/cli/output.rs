@@ -1,0 +1,62 @@
+//! JSON and CSV printing shared by the subcommands.
+
+use super::{CliError, CliResult, Format};
+use serde::Serialize;
+use serde_json::{Map, Value};
+use std::io::Write;
+
+/// Rounds to 1e-6 (nanometres, micro-newtons) for stable, readable output; maps −0 to 0.
+pub fn r6(x: f64) -> f64 {
+    let r = (x * 1e6).round() / 1e6;
+    if r == 0.0 { 0.0 } else { r }
+}
+
+fn io(e: impl std::fmt::Display) -> CliError {
+    CliError::Failure(format!("cannot write output: {e}"))
+}
+
+/// Prints rows as `{"rows": [...]}` or as CSV with one column per field.
+pub fn rows<T: Serialize>(format: Format, rows: &[T], extra: Map<String, Value>, out: &mut impl Write) -> CliResult {
+    match format {
+        Format::Json => {
+            let mut obj = Map::new();
+            obj.insert("rows".into(), serde_json::to_value(rows).map_err(io)?);
+            obj.extend(extra);
+            writeln!(out, "{}", serde_json::to_string_pretty(&Value::Object(obj)).map_err(io)?).map_err(io)
+        }
+        Format::Csv => {
+            let mut w = csv::Writer::from_writer(out);
+            for r in rows {
+                w.serialize(r).map_err(io)?;
+            }
+            w.flush().map_err(io)
+        }
+    }
+}
+
+fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, String)>) {
+    let key = |k: &str| if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") };
+    match v {
+        Value::Object(m) => m.iter().for_each(|(k, v)| flatten(&key(k), v, out)),
+        Value::Array(a) => a.iter().enumerate().for_each(|(i, v)| flatten(&key(&(i + 1).to_string()), v, out)),
+        Value::Null => out.push((prefix.to_string(), String::new())),
+        Value::String(s) => out.push((prefix.to_string(), s.clone())),
+        other => out.push((prefix.to_string(), other.to_string())),
+    }
+}
+
+/// Prints one object as pretty JSON, or as a one-row CSV with dotted column names.
+pub fn object<T: Serialize>(format: Format, value: &T, out: &mut impl Write) -> CliResult {
+    let v = serde_json::to_value(value).map_err(io)?;
+    match format {
+        Format::Json => writeln!(out, "{}", serde_json::to_string_pretty(&v).map_err(io)?).map_err(io),
+        Format::Csv => {
+            let mut cells = Vec::new();
+            flatten("", &v, &mut cells);
+            let mut w = csv::Writer::from_writer(out);
+            w.write_record(cells.iter().map(|(k, _)| k)).map_err(io)?;
+            w.write_record(cells.iter().map(|(_, v)| v)).map_err(io)?;
+            w.flush().map_err(io)
+        }
+    }
+}

@@ -1,0 +1,73 @@
+//! `peri sweep`: one parameter across a range, with the Pareto front of (D, κ).
+
+use super::output::{r6, rows};
+use super::{CliError, CliResult, Format, finite};
+use crate::model::design::{SweepError, sweep, sweep_values};
+use crate::model::params::{Params, SCHEMA};
+use serde::Serialize;
+use std::io::Write;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Parameter to vary, as SECTION.KEY (e.g. bellows.stiffness_n_per_m).
+    #[arg(long, value_name = "SECTION.KEY")]
+    pub param: String,
+    /// First value.
+    #[arg(long, value_name = "A", allow_negative_numbers = true)]
+    pub from: f64,
+    /// Last value.
+    #[arg(long, value_name = "B", allow_negative_numbers = true)]
+    pub to: f64,
+    /// Number of values, both ends included.
+    #[arg(long, value_name = "N")]
+    pub steps: usize,
+}
+
+#[derive(Debug, Serialize)]
+struct Row {
+    value: f64,
+    forward_mm: f64,
+    heading_deg: f64,
+    /// Empty / null when the gait does not turn (infinite radius).
+    radius_mm: Option<f64>,
+    curvature_per_m: f64,
+    pareto: bool,
+}
+
+/// Most points one sweep computes.
+const MAX_STEPS: usize = 100_000;
+
+pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliResult {
+    let (from, to) = (finite("--from", a.from)?, finite("--to", a.to)?);
+    if !(1..=MAX_STEPS).contains(&a.steps) {
+        return Err(CliError::Input(format!("--steps = {}: allowed 1..={MAX_STEPS}", a.steps)));
+    }
+    if p.value_of(&a.param).is_none() {
+        let numeric: Vec<String> = SCHEMA
+            .iter()
+            .flat_map(|(s, ks)| ks.iter().map(move |k| format!("{s}.{k}")))
+            .filter(|k| p.value_of(k).is_some())
+            .collect();
+        return Err(CliError::Input(format!(
+            "--param = {:?}: not a numeric parameter; allowed: {}",
+            a.param,
+            numeric.join(", ")
+        )));
+    }
+    let points = sweep(p, &a.param, &sweep_values(from, to, a.steps)).map_err(|e| match e {
+        SweepError::Param(pe) => CliError::Input(format!("--param {}: {pe}", a.param)),
+        other => CliError::Failure(format!("model failure: {other}")),
+    })?;
+    let table: Vec<Row> = points
+        .iter()
+        .map(|pt| Row {
+            value: r6(pt.value),
+            forward_mm: r6(pt.metrics.forward_mm),
+            heading_deg: r6(pt.metrics.heading_rad.to_degrees()),
+            radius_mm: pt.metrics.radius_mm.is_finite().then(|| r6(pt.metrics.radius_mm)),
+            curvature_per_m: r6(pt.metrics.curvature_per_m),
+            pareto: pt.pareto,
+        })
+        .collect();
+    rows(format, &table, Default::default(), out)
+}

@@ -1,0 +1,90 @@
+//! `peri trace`: dense time history from the integrator's dense output.
+
+use super::output::{r6, rows};
+use super::{CliError, CliResult, Format, Preset, finite, servo_angle};
+use crate::model::params::Params;
+use crate::model::robot::Robot;
+use serde::Serialize;
+use std::io::Write;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Left servo target, degrees (with --phi-r; a single move from rest).
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true, requires = "phi_r", conflicts_with = "preset")]
+    pub phi_l: Option<f64>,
+    /// Right servo target, degrees.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true, requires = "phi_l")]
+    pub phi_r: Option<f64>,
+    /// Trace a whole Table-1 gait (steps 1–4, stop-and-stare) instead of one move.
+    #[arg(long, value_enum, required_unless_present = "phi_l")]
+    pub preset: Option<Preset>,
+    /// Sampling interval, ms.
+    #[arg(long, default_value_t = 1.0, value_name = "X", allow_negative_numbers = true)]
+    pub dt_ms: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct Row {
+    t_s: f64,
+    phi_l_deg: f64,
+    phi_r_deg: f64,
+    y_l_mm: f64,
+    y_r_mm: f64,
+    v_l_mm_s: f64,
+    v_r_mm_s: f64,
+    active_l: usize,
+    active_r: usize,
+    stuck_l: bool,
+    stuck_r: bool,
+    x_mm: f64,
+    y_mm: f64,
+    heading_deg: f64,
+    torque_l_nmm: f64,
+    torque_r_nmm: f64,
+}
+
+/// Most rows one trace prints.
+const MAX_ROWS: f64 = 2_000_000.0;
+
+pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliResult {
+    let dt = finite("--dt-ms", a.dt_ms)?;
+    if dt <= 0.0 {
+        return Err(CliError::Input(format!("--dt-ms = {dt}: must be positive")));
+    }
+    let robot = Robot::new(p);
+    let schedule = match (a.preset, a.phi_l, a.phi_r) {
+        (Some(g), _, _) => g.gait().schedule_rad(),
+        (None, Some(l), Some(r)) => vec![(servo_angle("--phi-l", l, p)?, servo_angle("--phi-r", r, p)?)],
+        _ => return Err(CliError::Input("give --phi-l and --phi-r, or --preset".into())),
+    };
+    // Bound the output before integrating: a whole gait lasts well under 2 s of servo time.
+    let servo_s = schedule.iter().map(|&(l, r)| l.max(r)).fold(0.0, f64::max) / robot.tower.omega_rad_s;
+    if (servo_s + 1.0) / (dt * 1e-3) > MAX_ROWS {
+        return Err(CliError::Input(format!(
+            "--dt-ms = {dt}: too fine for a {servo_s:.3} s move (more than {MAX_ROWS} rows)"
+        )));
+    }
+    let samples = robot.trace(&schedule, dt * 1e-3)?;
+    let table: Vec<Row> = samples
+        .iter()
+        .map(|s| Row {
+            t_s: r6(s.t_s),
+            phi_l_deg: r6(s.left.phi_rad.to_degrees()),
+            phi_r_deg: r6(s.right.phi_rad.to_degrees()),
+            y_l_mm: r6(s.left.y_mm),
+            y_r_mm: r6(s.right.y_mm),
+            v_l_mm_s: r6(s.left.v_mm_s),
+            v_r_mm_s: r6(s.right.v_mm_s),
+            active_l: s.left.active_cell,
+            active_r: s.right.active_cell,
+            stuck_l: s.left.stuck,
+            stuck_r: s.right.stuck,
+            x_mm: r6(s.pose.x_mm),
+            y_mm: r6(s.pose.y_mm),
+            heading_deg: r6(s.pose.heading_rad.to_degrees()),
+            torque_l_nmm: r6(s.left.torque_nmm),
+            torque_r_nmm: r6(s.right.torque_nmm),
+        })
+        .collect();
+    rows(format, &table, Default::default(), out)
+}

@@ -1,0 +1,5 @@
+//! The `peri` binary.
+
+fn main() {
+    std::process::exit(peri::cli::main());
+}

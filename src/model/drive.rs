@@ -1,0 +1,160 @@
+//! The compliant servo drive of the active cell (PHYSICS.md §3) and the free-twist force curve
+//! a universal testing machine measures (PHYSICS.md §2).
+
+use super::kresling::{Kresling, descend_to_min};
+
+/// The active cell driven through a torsional compliance k_t.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive {
+    pub cell: Kresling,
+    /// k_t, N·mm/rad.
+    pub kt_nmm_per_rad: f64,
+}
+
+/// The quasi-static state of the active cell at one (H, φc).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriveState {
+    /// Twist θ* minimising V, rad.
+    pub theta: f64,
+    /// Force on the plate F_c = −∂E/∂H at (H, θ*), N (positive pushes forward).
+    pub force_n: f64,
+    /// Servo torque demand k_t (φc − (θ1 − θ*)), N·mm.
+    pub torque_nmm: f64,
+    /// Truss energy E(H, θ*), mJ.
+    pub truss_mj: f64,
+    /// Drive-spring energy ½ k_t (φc − (θ1 − θ*))², mJ.
+    pub spring_mj: f64,
+}
+
+impl Drive {
+    /// Spring stretch φc − (θ1 − θ).
+    fn stretch(&self, theta: f64, phic: f64) -> f64 {
+        phic - (self.cell.theta1_rad - theta)
+    }
+
+    /// θ*(H, φc) followed continuously from `theta_ref` (the last θ*).
+    pub fn theta_star(&self, h: f64, phic: f64, theta_ref: f64) -> f64 {
+        let kt = self.kt_nmm_per_rad;
+        descend_to_min(theta_ref, |th| {
+            let d = self.cell.derivs(h, th);
+            (d.e_t + kt * self.stretch(th, phic), d.e_tt + kt)
+        })
+    }
+
+    /// Full quasi-static state of the cell at (H, φc), continuing from `theta_ref`.
+    pub fn state(&self, h: f64, phic: f64, theta_ref: f64) -> DriveState {
+        let theta = self.theta_star(h, phic, theta_ref);
+        self.state_at(h, phic, theta)
+    }
+
+    /// The state at a given twist θ (no minimisation).
+    pub fn state_at(&self, h: f64, phic: f64, theta: f64) -> DriveState {
+        let d = self.cell.derivs(h, theta);
+        let s = self.stretch(theta, phic);
+        DriveState {
+            theta,
+            force_n: -d.e_h,
+            torque_nmm: self.kt_nmm_per_rad * s,
+            truss_mj: d.e,
+            spring_mj: 0.5 * self.kt_nmm_per_rad * s * s,
+        }
+    }
+}
+
+/// One point of the free-twist curve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FreeTwistPoint {
+    /// H, mm.
+    pub h_mm: f64,
+    /// θ_zt(H), rad.
+    pub theta_rad: f64,
+    /// F_zt(H) = dE/dH along the curve, N (positive resists extension).
+    pub force_n: f64,
+    /// E(H, θ_zt(H)), mJ.
+    pub energy_mj: f64,
+}
+
+/// θ_zt(H): the twist minimising E at height H, followed continuously from `theta_ref`.
+pub fn free_twist_theta(cell: &Kresling, h: f64, theta_ref: f64) -> f64 {
+    descend_to_min(theta_ref, |th| {
+        let d = cell.derivs(h, th);
+        (d.e_t, d.e_tt)
+    })
+}
+
+fn free_point(cell: &Kresling, h: f64, theta_ref: f64) -> FreeTwistPoint {
+    let theta = free_twist_theta(cell, h, theta_ref);
+    let d = cell.derivs(h, theta);
+    FreeTwistPoint { h_mm: h, theta_rad: theta, force_n: d.e_h, energy_mj: d.e }
+}
+
+/// The free-twist curve from H1 to H2 at `samples` + 1 evenly spaced heights, continued from
+/// the folded state.
+pub fn free_twist_curve(cell: &Kresling, samples: usize) -> Vec<FreeTwistPoint> {
+    let mut theta = cell.theta1_rad;
+    (0..=samples)
+        .map(|i| {
+            let h = cell.h1_mm + cell.stroke_mm() * i as f64 / samples as f64;
+            let p = free_point(cell, h, theta);
+            theta = p.theta_rad;
+            p
+        })
+        .collect()
+}
+
+/// Derived numbers of the free-twist curve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FreeTwistSummary {
+    /// Height where F_zt crosses zero between the stable states (the energy maximum), mm.
+    pub snap_height_mm: f64,
+    /// Largest resisting force and where it occurs.
+    pub peak_force_n: f64,
+    pub peak_h_mm: f64,
+    /// Most negative force and where it occurs.
+    pub min_force_n: f64,
+    pub min_h_mm: f64,
+    /// Energy barrier E(snap height) − E(H1), mJ.
+    pub barrier_mj: f64,
+}
+
+/// Locates the snap height, force extrema and barrier of the free-twist curve.
+pub fn free_twist_summary(cell: &Kresling) -> FreeTwistSummary {
+    const SAMPLES: usize = 2000;
+    let curve = free_twist_curve(cell, SAMPLES);
+    // Refines an extremum of F between samples i−1 and i+1 by golden-section search.
+    let refine = |i: usize, sign: f64| -> FreeTwistPoint {
+        let i = i.clamp(1, SAMPLES - 1);
+        let (mut lo, mut hi) = (curve[i - 1].h_mm, curve[i + 1].h_mm);
+        let theta_ref = curve[i].theta_rad;
+        let f = |h: f64| sign * free_point(cell, h, theta_ref).force_n;
+        let gr = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..80 {
+            let (x1, x2) = (hi - gr * (hi - lo), lo + gr * (hi - lo));
+            if f(x1) > f(x2) { hi = x2 } else { lo = x1 }
+        }
+        free_point(cell, 0.5 * (lo + hi), theta_ref)
+    };
+    let imax = (0..=SAMPLES).max_by(|&a, &b| curve[a].force_n.total_cmp(&curve[b].force_n)).unwrap_or(0);
+    let imin = (0..=SAMPLES).min_by(|&a, &b| curve[a].force_n.total_cmp(&curve[b].force_n)).unwrap_or(0);
+    let peak = refine(imax, 1.0);
+    let min = refine(imin, -1.0);
+    // First + → − sign change after the peak, refined by bisection.
+    let iz = (imax..SAMPLES)
+        .find(|&i| curve[i].force_n > 0.0 && curve[i + 1].force_n <= 0.0)
+        .unwrap_or(SAMPLES - 1);
+    let (mut lo, mut hi) = (curve[iz].h_mm, curve[iz + 1].h_mm);
+    let theta_ref = curve[iz].theta_rad;
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if free_point(cell, mid, theta_ref).force_n > 0.0 { lo = mid } else { hi = mid }
+    }
+    let snap = free_point(cell, 0.5 * (lo + hi), theta_ref);
+    FreeTwistSummary {
+        snap_height_mm: snap.h_mm,
+        peak_force_n: peak.force_n,
+        peak_h_mm: peak.h_mm,
+        min_force_n: min.force_n,
+        min_h_mm: min.h_mm,
+        barrier_mj: snap.energy_mj,
+    }
+}

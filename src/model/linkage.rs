@@ -1,0 +1,174 @@
+//! The two-tower vector loop (the paper's eqs. 6–10 as fixed in PHYSICS.md §6): link lengths
+//! of both towers → middle-link heading β, front-plate heading ψ and the front-plate pose.
+
+use std::f64::consts::PI;
+
+/// Solved pose of the front plate, in the back-plate frame (origin at its centre, +Y forward).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopPose {
+    /// Heading of the middle links β, rad (counter-clockwise positive).
+    pub beta_rad: f64,
+    /// Heading of the front plate ψ, rad (counter-clockwise positive).
+    pub psi_rad: f64,
+    /// |closure error| of the loop, mm.
+    pub residual_mm: f64,
+    /// Front ends of the left and right towers, mm.
+    pub left_mm: [f64; 2],
+    pub right_mm: [f64; 2],
+    /// Front-plate centroid (midpoint of the two ends), mm.
+    pub centroid_mm: [f64; 2],
+}
+
+/// u(γ) = (−sin γ, cos γ).
+fn u(gamma: f64) -> [f64; 2] {
+    let (s, c) = gamma.sin_cos();
+    [-s, c]
+}
+
+/// V(ψ) = l(cos ψ, sin ψ) − (l, 0) − Δ1 u(0) − Δ3 u(ψ), which must equal Δ2 u(β).
+fn v(l: f64, d1: f64, d3: f64, psi: f64) -> [f64; 2] {
+    let (s, c) = psi.sin_cos();
+    [l * c - l + d3 * s, l * s - d1 - d3 * c]
+}
+
+/// Closure residual |(l,0) + Δ1 u(0) + Δ2 u(β) + Δ3 u(ψ) − l(cos ψ, sin ψ)|.
+pub fn residual(l: f64, d: [f64; 3], beta: f64, psi: f64) -> f64 {
+    let vv = v(l, d[0], d[2], psi);
+    let ub = u(beta);
+    ((d[1] * ub[0] - vv[0]).powi(2) + (d[1] * ub[1] - vv[1]).powi(2)).sqrt()
+}
+
+/// Builds the pose for a given (β, ψ).
+pub fn pose_from_angles(l: f64, left: [f64; 3], right: [f64; 3], beta: f64, psi: f64) -> LoopPose {
+    let walk = |x0: f64, r: [f64; 3]| {
+        let (a, b, c) = (u(0.0), u(beta), u(psi));
+        [x0 + r[0] * a[0] + r[1] * b[0] + r[2] * c[0], r[0] * a[1] + r[1] * b[1] + r[2] * c[1]]
+    };
+    let pl = walk(-l / 2.0, left);
+    let pr = walk(l / 2.0, right);
+    let d = [right[0] - left[0], right[1] - left[1], right[2] - left[2]];
+    LoopPose {
+        beta_rad: beta,
+        psi_rad: psi,
+        residual_mm: residual(l, d, beta, psi),
+        left_mm: pl,
+        right_mm: pr,
+        centroid_mm: [(pl[0] + pr[0]) / 2.0, (pl[1] + pr[1]) / 2.0],
+    }
+}
+
+/// Golden-section minimum of `f` on [a, b].
+fn golden(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64) -> f64 {
+    let gr = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut x1, mut x2) = (b - gr * (b - a), a + gr * (b - a));
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..90 {
+        if f1 < f2 {
+            b = x2;
+            (x2, f2) = (x1, f1);
+            x1 = b - gr * (b - a);
+            f1 = f(x1);
+        } else {
+            a = x1;
+            (x1, f1) = (x2, f2);
+            x2 = a + gr * (b - a);
+            f2 = f(x2);
+        }
+    }
+    0.5 * (a + b)
+}
+
+fn bisect(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64) -> f64 {
+    let fa = f(a);
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if m <= a.min(b) || m >= a.max(b) {
+            break;
+        }
+        if (f(m) > 0.0) == (fa > 0.0) { a = m } else { b = m }
+    }
+    0.5 * (a + b)
+}
+
+const SAMPLES: usize = 720;
+
+/// Solves the vector loop for link lengths `left`, `right` (mm, back to front) and plate
+/// spacing `l` (mm). `prev` = the previous (β, ψ) to continue from, if any.
+///
+/// Squaring out β leaves one equation in ψ, |V(ψ)|² = Δ2², solved by bracketing and bisection
+/// over ψ ∈ (−π, π); β then follows from the direction of V/Δ2. Of the roots, only those with
+/// the middle links pointing forward (cos β > 0) are physical; the one nearest `prev` (else the
+/// one with the smallest joint angles) is taken. When Δ2 = 0 the middle links form a
+/// parallelogram and β is free: ψ minimises |V|, and β = ψ/2 (equal stiffness at the relief
+/// joints). When no ψ closes the loop the least-squares pose is returned with its residual.
+pub fn solve_loop(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f64)>) -> LoopPose {
+    let d = [right[0] - left[0], right[1] - left[1], right[2] - left[2]];
+    let (d1, d2, d3) = (d[0], d[1], d[2]);
+    let scale = l.abs().max(1.0);
+    let norm2 = |psi: f64| {
+        let vv = v(l, d1, d3, psi);
+        vv[0] * vv[0] + vv[1] * vv[1]
+    };
+    if d2.abs() <= 1e-12 * scale {
+        let psi = {
+            let grid: Vec<f64> = (0..=SAMPLES).map(|i| -PI + 2.0 * PI * i as f64 / SAMPLES as f64).collect();
+            let best = (1..SAMPLES).min_by(|&a, &b| norm2(grid[a]).total_cmp(&norm2(grid[b]))).unwrap_or(SAMPLES / 2);
+            golden(grid[best - 1], grid[best + 1], norm2)
+        };
+        return pose_from_angles(l, left, right, psi / 2.0, psi);
+    }
+    let h = |psi: f64| norm2(psi) - d2 * d2;
+    let beta_of = |psi: f64| {
+        let vv = v(l, d1, d3, psi);
+        // Δ2 u(β) = V  ⇒  (−sin β, cos β) = V / Δ2.
+        (-vv[0] / d2).atan2(vv[1] / d2)
+    };
+    // Continuation: walk out from the previous ψ to the nearest sign change of h.
+    if let Some((_, psi_prev)) = prev {
+        let step = 2.5e-3;
+        let h0 = h(psi_prev);
+        let found = (1..=20).find_map(|i| {
+            [1.0, -1.0].into_iter().find_map(|sgn| {
+                let (a, b) = (psi_prev + sgn * step * (i - 1) as f64, psi_prev + sgn * step * i as f64);
+                (h(b) * h0 <= 0.0).then(|| bisect(a, b, h))
+            })
+        });
+        if let Some(root) = found {
+            let beta = beta_of(root);
+            if beta.cos() > 0.0 {
+                return pose_from_angles(l, left, right, beta, root);
+            }
+        }
+    }
+    let grid: Vec<f64> = (0..=SAMPLES).map(|i| -PI + 2.0 * PI * i as f64 / SAMPLES as f64).collect();
+    let hv: Vec<f64> = grid.iter().map(|&p| h(p)).collect();
+    let mut roots = Vec::new();
+    for i in 0..SAMPLES {
+        if hv[i] == 0.0 {
+            roots.push(grid[i]);
+        } else if hv[i] * hv[i + 1] < 0.0 {
+            roots.push(bisect(grid[i], grid[i + 1], h));
+        }
+        // A pair of close roots between samples hides in a local minimum of h.
+        if i > 0 && hv[i] > 0.0 && hv[i] <= hv[i - 1] && hv[i] <= hv[i + 1] {
+            let m = golden(grid[i - 1], grid[i + 1], h);
+            if h(m) < 0.0 {
+                roots.push(bisect(grid[i - 1].max(m - 2.0 * PI / SAMPLES as f64), m, h));
+                roots.push(bisect(m, grid[i + 1].min(m + 2.0 * PI / SAMPLES as f64), h));
+            }
+        }
+    }
+    let physical = roots.into_iter().map(|p| (beta_of(p), p)).filter(|(b, _)| b.cos() > 0.0);
+    let cost = |(b, p): (f64, f64)| match prev {
+        Some((_, pp)) => (p - pp).abs(),
+        None => b.abs() + (p - b).abs(),
+    };
+    if let Some((beta, psi)) = physical.min_by(|a, b| cost(*a).total_cmp(&cost(*b))) {
+        return pose_from_angles(l, left, right, beta, psi);
+    }
+    // No closure: least squares, min over ψ of ||V| − |Δ2||.
+    let g = |p: f64| (norm2(p).sqrt() - d2.abs()).abs();
+    let best = (1..SAMPLES).min_by(|&a, &b| g(grid[a]).total_cmp(&g(grid[b]))).unwrap_or(SAMPLES / 2);
+    let psi = golden(grid[best - 1], grid[best + 1], g);
+    pose_from_angles(l, left, right, beta_of(psi), psi)
+}

@@ -1,0 +1,273 @@
+//! Dormand–Prince 5(4) with Hairer's 4th-order dense output (the method behind ODE45 and
+//! SciPy's RK45).
+//!
+//! Written here rather than taken from a crate: the tower model needs, at once, a right-hand
+//! side that carries history between accepted steps (the continued twist θ*), dense output to
+//! locate events (ẏ = 0, stick → slip) by root finding, and segment ends at exactly known times
+//! (cell hand-overs, servo stop). `ode_solvers` offers dense output but no event location and
+//! owns the stepping loop; `diffsol` is built for large implicit systems. This stepper is small,
+//! allocation-free and lets the caller own the loop.
+
+/// Butcher tableau of DOPRI5.
+const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
+const A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
+    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
+    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+];
+/// 5th-order minus embedded 4th-order weights.
+const E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+/// Dense-output weights (Hairer, Nørsett & Wanner, contd5).
+const D: [f64; 7] = [
+    -12715105075.0 / 11282082432.0,
+    0.0,
+    87487479700.0 / 32700410799.0,
+    -10690763975.0 / 1880347072.0,
+    701980252875.0 / 199316789632.0,
+    -1453857185.0 / 822651844.0,
+    69997945.0 / 29380423.0,
+];
+
+/// Tolerances and step limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    pub rtol: f64,
+    pub atol: f64,
+    /// Largest step, s.
+    pub h_max: f64,
+}
+
+/// One accepted step with its dense-output polynomial.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DenseStep<const N: usize> {
+    pub t0: f64,
+    pub h: f64,
+    /// End time; exactly the requested end when the step was cut short to reach it.
+    pub t_end: f64,
+    pub y0: [f64; N],
+    pub y1: [f64; N],
+    r: [[f64; N]; 4],
+}
+
+impl<const N: usize> DenseStep<N> {
+    /// End time of the step.
+    pub fn t1(&self) -> f64 {
+        self.t_end
+    }
+
+    /// Shortens the step to end at `t` with state `y` (an event inside it).
+    pub fn truncate(&mut self, t: f64, y: [f64; N]) {
+        self.t_end = t;
+        self.y1 = y;
+    }
+
+    /// The interpolated state at `t` in [t0, t0 + h].
+    pub fn at(&self, t: f64) -> [f64; N] {
+        if self.h == 0.0 {
+            return self.y0;
+        }
+        let s = ((t - self.t0) / self.h).clamp(0.0, 1.0);
+        let s1 = 1.0 - s;
+        let mut out = [0.0; N];
+        for (i, o) in out.iter_mut().enumerate() {
+            let [r2, r3, r4, r5] = [self.r[0][i], self.r[1][i], self.r[2][i], self.r[3][i]];
+            *o = self.y0[i] + s * (r2 + s1 * (r3 + s * (r4 + s1 * r5)));
+        }
+        out
+    }
+}
+
+/// Adaptive DOPRI5 stepper. The caller owns the loop: `step` returns one accepted step.
+#[derive(Debug, Clone)]
+pub struct Dopri5<const N: usize> {
+    pub tol: Tolerances,
+    h_next: Option<f64>,
+    /// First-same-as-last: f(t, y) at the end of the last accepted step.
+    fsal: Option<(f64, [f64; N], [f64; N])>,
+    /// Right-hand-side evaluations so far.
+    pub evaluations: usize,
+}
+
+/// The stepper gave up: the step size fell below what floating point resolves.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("integration step size underflow at t = {t} s")]
+pub struct StepUnderflow {
+    pub t: f64,
+}
+
+impl<const N: usize> Dopri5<N> {
+    pub fn new(tol: Tolerances) -> Self {
+        Dopri5 { tol, h_next: None, fsal: None, evaluations: 0 }
+    }
+
+    /// Forgets the step-size history and cached derivative (after a discontinuity or a change
+    /// of the right-hand side).
+    pub fn reset(&mut self) {
+        self.h_next = None;
+        self.fsal = None;
+    }
+
+    fn norm(&self, err: &[f64; N], y0: &[f64; N], y1: &[f64; N]) -> f64 {
+        let mut sum = 0.0;
+        for i in 0..N {
+            let sc = self.tol.atol + self.tol.rtol * y0[i].abs().max(y1[i].abs());
+            sum += (err[i] / sc).powi(2);
+        }
+        (sum / N as f64).sqrt()
+    }
+
+    /// Initial step as in Hairer's and SciPy's `select_initial_step`.
+    fn initial_step(&mut self, f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N], t: f64, y: &[f64; N], f0: &[f64; N]) -> f64 {
+        let zero = [0.0; N];
+        let d0 = self.norm(y, &zero, y);
+        let d1 = self.norm(f0, &zero, y);
+        let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+        let mut y1 = *y;
+        for i in 0..N {
+            y1[i] += h0 * f0[i];
+        }
+        let f1 = f(t + h0, &y1);
+        self.evaluations += 1;
+        let mut df = [0.0; N];
+        for i in 0..N {
+            df[i] = f1[i] - f0[i];
+        }
+        let d2 = self.norm(&df, &zero, y) / h0;
+        let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
+            (h0 * 1e-3).max(1e-6)
+        } else {
+            (0.01 / d1.max(d2)).powf(1.0 / 5.0)
+        };
+        (100.0 * h0).min(h1).min(self.tol.h_max)
+    }
+
+    /// Takes one accepted step from (t, y) towards `t_end` (never past it).
+    pub fn step(
+        &mut self,
+        f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+        t: f64,
+        y: &[f64; N],
+        t_end: f64,
+    ) -> Result<DenseStep<N>, StepUnderflow> {
+        let k1 = match self.fsal {
+            Some((tf, yf, kf)) if tf == t && yf == *y => kf,
+            _ => {
+                self.evaluations += 1;
+                f(t, y)
+            }
+        };
+        let mut h = match self.h_next {
+            Some(h) => h,
+            None => self.initial_step(f, t, y, &k1),
+        }
+        .min(self.tol.h_max);
+        loop {
+            let mut last = false;
+            let proposed = h;
+            if t + h >= t_end || t_end - (t + h) < 1e-12 * t_end.abs().max(1.0) {
+                h = t_end - t;
+                last = true;
+            }
+            if h <= 1e-14 * t.abs().max(1.0) && !last {
+                return Err(StepUnderflow { t });
+            }
+            let mut k = [[0.0; N]; 7];
+            k[0] = k1;
+            for s in 1..7 {
+                let mut ys = *y;
+                for (j, kj) in k.iter().enumerate().take(s) {
+                    let a = A[s][j];
+                    if a != 0.0 {
+                        for i in 0..N {
+                            ys[i] += h * a * kj[i];
+                        }
+                    }
+                }
+                if s == 6 {
+                    // Stage 7 is evaluated at the 5th-order solution itself (FSAL).
+                    k[6] = f(t + h, &ys);
+                    self.evaluations += 1;
+                    let y1 = ys;
+                    let mut err = [0.0; N];
+                    for i in 0..N {
+                        err[i] = h * (0..7).map(|j| E[j] * k[j][i]).sum::<f64>();
+                    }
+                    let en = self.norm(&err, y, &y1);
+                    if en <= 1.0 || h <= 1e-14 * t.abs().max(1.0) {
+                        let fac = if en == 0.0 { 10.0 } else { (0.9 * en.powf(-0.2)).clamp(0.2, 10.0) };
+                        // A step cut short to land on `t_end` says nothing about the next one.
+                        let next = if last { (h * fac).max(proposed) } else { h * fac };
+                        self.h_next = Some(next.min(self.tol.h_max));
+                        let t1 = if last { t_end } else { t + h };
+                        self.fsal = Some((t1, y1, k[6]));
+                        return Ok(dense(t, h, t1, y, &y1, &k));
+                    }
+                    h *= (0.9 * en.powf(-0.2)).clamp(0.2, 1.0);
+                } else {
+                    k[s] = f(t + C[s] * h, &ys);
+                    self.evaluations += 1;
+                }
+            }
+        }
+    }
+}
+
+fn dense<const N: usize>(t: f64, h: f64, t_end: f64, y0: &[f64; N], y1: &[f64; N], k: &[[f64; N]; 7]) -> DenseStep<N> {
+    let mut r = [[0.0; N]; 4];
+    for i in 0..N {
+        let ydiff = y1[i] - y0[i];
+        let bspl = h * k[0][i] - ydiff;
+        r[0][i] = ydiff;
+        r[1][i] = bspl;
+        r[2][i] = ydiff - h * k[6][i] - bspl;
+        r[3][i] = h * (0..7).map(|j| D[j] * k[j][i]).sum::<f64>();
+    }
+    DenseStep { t0: t, h, t_end, y0: *y0, y1: *y1, r }
+}
+
+/// First root of `g` on [a, b] given g(a) and g(b) of opposite sign (or g(b) = 0): Illinois
+/// regula falsi to `tol` in t.
+pub fn find_root(mut g: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, mut ga: f64, mut gb: f64, tol: f64) -> f64 {
+    let mut side = 0;
+    for _ in 0..200 {
+        if (b - a).abs() <= tol {
+            break;
+        }
+        let mut c = (a * gb - b * ga) / (gb - ga);
+        if !c.is_finite() || c <= a.min(b) || c >= a.max(b) {
+            c = 0.5 * (a + b);
+        }
+        let gc = g(c);
+        if gc == 0.0 {
+            return c;
+        }
+        if (gc > 0.0) == (gb > 0.0) {
+            b = c;
+            gb = gc;
+            if side == -1 {
+                ga *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = c;
+            ga = gc;
+            if side == 1 {
+                gb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    b
+}

@@ -1,0 +1,311 @@
+//! The whole robot: two towers, the vector loop, Table-1 gaits, traces, crawl cycles and the
+//! design metrics of PHYSICS.md §7.
+
+use super::linkage::{LoopPose, solve_loop};
+use super::params::{CELLS_PER_TOWER, Params};
+use super::tower::{TowerError, TowerModel, TowerSample, TowerState, TraceStep};
+
+/// A Table-1 gait.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Gait {
+    Forward,
+    Left,
+    Right,
+}
+
+/// Number of non-rest steps of a Table-1 gait.
+pub const GAIT_STEPS: usize = 4;
+
+impl Gait {
+    pub const ALL: [Gait; 3] = [Gait::Forward, Gait::Left, Gait::Right];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Gait::Forward => "forward",
+            Gait::Left => "left",
+            Gait::Right => "right",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Gait> {
+        Gait::ALL.into_iter().find(|g| g.name() == name)
+    }
+
+    /// Servo angles (φL, φR) of step k = 0..=4, degrees (Table 1).
+    pub fn step_deg(self, k: usize) -> (f64, f64) {
+        let k = k as f64;
+        match self {
+            Gait::Forward => (50.0 * k, 50.0 * k),
+            Gait::Left => (25.0 * k, 50.0 * k),
+            Gait::Right => (50.0 * k, 25.0 * k),
+        }
+    }
+
+    /// Steps 1..=4 as (φL, φR) in radians.
+    pub fn schedule_rad(self) -> Vec<(f64, f64)> {
+        (1..=GAIT_STEPS)
+            .map(|k| {
+                let (l, r) = self.step_deg(k);
+                (l.to_radians(), r.to_radians())
+            })
+            .collect()
+    }
+}
+
+/// One tower's share of a pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TowerPose {
+    /// Link lengths r1, r2, r3, mm.
+    pub links_mm: [f64; 3],
+    /// Extension of cells 1..6, mm.
+    pub cells_mm: [f64; CELLS_PER_TOWER],
+}
+
+/// The robot's pose: front-plate centroid displacement from rest (back plate fixed).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotPose {
+    pub x_mm: f64,
+    pub y_mm: f64,
+    pub heading_rad: f64,
+    pub beta_rad: f64,
+    pub residual_mm: f64,
+    pub left: TowerPose,
+    pub right: TowerPose,
+    pub solved: LoopPose,
+}
+
+/// A dynamic and a kinematic pose for the same servo angles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PosePair {
+    pub dynamic: RobotPose,
+    pub kinematic: RobotPose,
+}
+
+/// One row of a trace: both towers and the plate pose at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TraceSample {
+    pub t_s: f64,
+    pub left: TowerSample,
+    pub right: TowerSample,
+    pub pose: RobotPose,
+}
+
+/// A planar rigid pose on the floor (mm, rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FloorPose {
+    pub x_mm: f64,
+    pub y_mm: f64,
+    pub heading_rad: f64,
+}
+
+impl FloorPose {
+    /// self ∘ other (other expressed in self's frame).
+    pub fn compose(&self, other: &FloorPose) -> FloorPose {
+        let (s, c) = self.heading_rad.sin_cos();
+        FloorPose {
+            x_mm: self.x_mm + c * other.x_mm - s * other.y_mm,
+            y_mm: self.y_mm + s * other.x_mm + c * other.y_mm,
+            heading_rad: self.heading_rad + other.heading_rad,
+        }
+    }
+}
+
+/// Locomotion metrics of one design (PHYSICS.md §7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DesignMetrics {
+    /// Forward locomotion D per cycle, mm.
+    pub forward_mm: f64,
+    /// Heading change ψ per cycle of the left gait, rad.
+    pub heading_rad: f64,
+    /// Turning radius ρ, mm (infinite when ψ = 0).
+    pub radius_mm: f64,
+    /// Turning curvature κ = 1/ρ, 1/m.
+    pub curvature_per_m: f64,
+}
+
+/// The assembled model of the robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robot {
+    pub tower: TowerModel,
+    pub spacing_mm: f64,
+}
+
+impl Robot {
+    pub fn new(p: &Params) -> Robot {
+        Robot { tower: TowerModel::new(p), spacing_mm: p.plate.spacing_mm }
+    }
+
+    /// Link lengths r_j = 2 H1 + extensions of cells 2j−1 and 2j.
+    pub fn links_mm(&self, cells: &[f64; CELLS_PER_TOWER]) -> [f64; 3] {
+        let h1 = self.tower.cell().h1_mm;
+        [0, 1, 2].map(|j| 2.0 * h1 + cells[2 * j] + cells[2 * j + 1])
+    }
+
+    /// Length of a tower at rest, mm.
+    pub fn rest_length_mm(&self) -> f64 {
+        CELLS_PER_TOWER as f64 * self.tower.cell().h1_mm
+    }
+
+    /// Solves the loop for two towers' cell extensions.
+    pub fn pose(&self, left: &[f64; CELLS_PER_TOWER], right: &[f64; CELLS_PER_TOWER], prev: Option<&RobotPose>) -> RobotPose {
+        let (ll, lr) = (self.links_mm(left), self.links_mm(right));
+        let solved = solve_loop(self.spacing_mm, ll, lr, prev.map(|p| (p.beta_rad, p.heading_rad)));
+        RobotPose {
+            x_mm: solved.centroid_mm[0],
+            y_mm: solved.centroid_mm[1] - self.rest_length_mm(),
+            heading_rad: solved.psi_rad,
+            beta_rad: solved.beta_rad,
+            residual_mm: solved.residual_mm,
+            left: TowerPose { links_mm: ll, cells_mm: *left },
+            right: TowerPose { links_mm: lr, cells_mm: *right },
+            solved,
+        }
+    }
+
+    /// Kinematic pose at servo angles (rad).
+    pub fn kinematic_pose(&self, phi_l: f64, phi_r: f64, prev: Option<&RobotPose>) -> RobotPose {
+        let t = &self.tower;
+        self.pose(&t.kinematic_cells_mm(phi_l), &t.kinematic_cells_mm(phi_r), prev)
+    }
+
+    /// Drives both servos from rest straight to (φL, φR) and holds until the plate rests.
+    pub fn pose_pair(&self, phi_l: f64, phi_r: f64) -> Result<PosePair, TowerError> {
+        let t = &self.tower;
+        let (mut l, mut r) = (t.rest_state(), t.rest_state());
+        t.advance(&mut l, phi_l, None)?;
+        t.advance(&mut r, phi_r, None)?;
+        Ok(PosePair {
+            dynamic: self.pose(&t.cells_mm(&l), &t.cells_mm(&r), None),
+            kinematic: self.kinematic_pose(phi_l, phi_r, None),
+        })
+    }
+
+    /// Stop-and-stare run of a schedule of (φL, φR) targets (rad): both towers start each
+    /// step together, once both are at rest. Returns the tower states after each step.
+    pub fn run_schedule(
+        &self,
+        schedule: &[(f64, f64)],
+        mut trace: Option<(&mut Vec<TraceStep>, &mut Vec<TraceStep>)>,
+    ) -> Result<Vec<(TowerState, TowerState)>, TowerError> {
+        let t = &self.tower;
+        let (mut l, mut r) = (t.rest_state(), t.rest_state());
+        let mut out = Vec::with_capacity(schedule.len());
+        for &(pl, pr) in schedule {
+            let start = l.t_s.max(r.t_s);
+            l.t_s = start;
+            r.t_s = start;
+            match trace.as_mut() {
+                Some((tl, tr)) => {
+                    t.advance(&mut l, pl, Some(tl))?;
+                    t.advance(&mut r, pr, Some(tr))?;
+                }
+                None => {
+                    t.advance(&mut l, pl, None)?;
+                    t.advance(&mut r, pr, None)?;
+                }
+            }
+            out.push((l.clone(), r.clone()));
+        }
+        Ok(out)
+    }
+
+    /// Table-1 gait, steps 0..=4: the dynamic and kinematic poses after each step.
+    pub fn gait(&self, gait: Gait) -> Result<Vec<PosePair>, TowerError> {
+        let schedule = gait.schedule_rad();
+        let states = self.run_schedule(&schedule, None)?;
+        let rest = self.pose(&[0.0; CELLS_PER_TOWER], &[0.0; CELLS_PER_TOWER], None);
+        let mut out = vec![PosePair { dynamic: rest, kinematic: rest }];
+        for (k, (l, r)) in states.iter().enumerate() {
+            let prev = out[k];
+            let (pl, pr) = schedule[k];
+            out.push(PosePair {
+                dynamic: self.pose(&self.tower.cells_mm(l), &self.tower.cells_mm(r), Some(&prev.dynamic)),
+                kinematic: self.kinematic_pose(pl, pr, Some(&prev.kinematic)),
+            });
+        }
+        Ok(out)
+    }
+
+    /// Dense trace of a schedule sampled every `dt_s` (plus the final instant).
+    pub fn trace(&self, schedule: &[(f64, f64)], dt_s: f64) -> Result<Vec<TraceSample>, TowerError> {
+        let (mut tl, mut tr) = (Vec::new(), Vec::new());
+        let states = self.run_schedule(schedule, Some((&mut tl, &mut tr)))?;
+        let t_end = states.last().map(|(l, r)| l.t_s.max(r.t_s)).unwrap_or(0.0);
+        let n = (t_end / dt_s).floor() as usize;
+        let mut times: Vec<f64> = (0..=n).map(|i| i as f64 * dt_s).collect();
+        if t_end - n as f64 * dt_s > 1e-12 {
+            times.push(t_end);
+        }
+        let (mut il, mut ir) = (0, 0);
+        let mut prev: Option<RobotPose> = None;
+        let mut rows = Vec::with_capacity(times.len());
+        for t in times {
+            let left = sample_at(&self.tower, &tl, &mut il, t);
+            let right = sample_at(&self.tower, &tr, &mut ir, t);
+            let pose = self.pose(&left.cells_mm, &right.cells_mm, prev.as_ref());
+            prev = Some(pose);
+            rows.push(TraceSample { t_s: t, left, right, pose });
+        }
+        Ok(rows)
+    }
+
+    /// Back-plate poses on the floor after each of `cycles` crawl cycles of a gait: each cycle
+    /// expands through the gait's steps (back feet grip) and contracts as a perfect reversal
+    /// (front feet grip), moving the body by the rigid transform rest → expanded front plate.
+    pub fn crawl(&self, gait: Gait, cycles: usize) -> Result<Vec<FloorPose>, TowerError> {
+        let expanded = self.gait(gait)?[GAIT_STEPS].dynamic;
+        let per_cycle = self.cycle_transform(&expanded);
+        let mut pose = FloorPose { x_mm: 0.0, y_mm: 0.0, heading_rad: 0.0 };
+        Ok((0..cycles)
+            .map(|_| {
+                pose = pose.compose(&per_cycle);
+                pose
+            })
+            .collect())
+    }
+
+    /// Rigid motion of the body over one cycle, in the back plate's frame.
+    pub fn cycle_transform(&self, expanded: &RobotPose) -> FloorPose {
+        // T = F_exp ∘ F_rest⁻¹ with F_rest a pure translation by the rest length along +Y.
+        let front = FloorPose { x_mm: expanded.solved.centroid_mm[0], y_mm: expanded.solved.centroid_mm[1], heading_rad: expanded.heading_rad };
+        let back_to_rest = FloorPose { x_mm: 0.0, y_mm: -self.rest_length_mm(), heading_rad: 0.0 };
+        front.compose(&back_to_rest)
+    }
+
+    /// D and κ of the current design.
+    pub fn metrics(&self) -> Result<DesignMetrics, TowerError> {
+        let forward = self.gait(Gait::Forward)?[GAIT_STEPS].dynamic;
+        let left = self.gait(Gait::Left)?[GAIT_STEPS].dynamic;
+        let psi = left.heading_rad;
+        let chord = left.x_mm.hypot(left.y_mm);
+        let half = (psi.abs() / 2.0).sin();
+        let radius = if half > 0.0 { chord / (2.0 * half) } else { f64::INFINITY };
+        Ok(DesignMetrics {
+            forward_mm: forward.y_mm,
+            heading_rad: psi,
+            radius_mm: radius,
+            curvature_per_m: if radius.is_finite() && radius > 0.0 { 1000.0 / radius } else { 0.0 },
+        })
+    }
+}
+
+/// Samples a tower's recorded steps at `t`, advancing the cursor `i` (times are increasing).
+fn sample_at(tower: &TowerModel, steps: &[TraceStep], i: &mut usize, t: f64) -> TowerSample {
+    if steps.is_empty() {
+        let rest = tower.rest_state();
+        return TowerSample {
+            t_s: t,
+            phi_rad: 0.0,
+            y_mm: 0.0,
+            v_mm_s: 0.0,
+            active_cell: tower.order[0] + 1,
+            stuck: true,
+            torque_nmm: 0.0,
+            cells_mm: tower.cells_mm(&rest),
+        };
+    }
+    while *i + 1 < steps.len() && steps[*i + 1].step.t0 <= t {
+        *i += 1;
+    }
+    tower.sample(&steps[*i], t)
+}
