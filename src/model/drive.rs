@@ -36,8 +36,8 @@ impl Drive {
     pub fn theta_star(&self, h: f64, phic: f64, theta_ref: f64) -> f64 {
         let kt = self.kt_nmm_per_rad;
         descend_to_min(theta_ref, |th| {
-            let d = self.cell.derivs(h, th);
-            (d.e_t + kt * self.stretch(th, phic), d.e_tt + kt)
+            let (e_t, e_tt) = self.cell.theta_derivs(h, th);
+            (e_t + kt * self.stretch(th, phic), e_tt + kt)
         })
     }
 
@@ -76,10 +76,7 @@ pub struct FreeTwistPoint {
 
 /// θ_zt(H): the twist minimising E at height H, followed continuously from `theta_ref`.
 pub fn free_twist_theta(cell: &Kresling, h: f64, theta_ref: f64) -> f64 {
-    descend_to_min(theta_ref, |th| {
-        let d = cell.derivs(h, th);
-        (d.e_t, d.e_tt)
-    })
+    descend_to_min(theta_ref, |th| cell.theta_derivs(h, th))
 }
 
 fn free_point(cell: &Kresling, h: f64, theta_ref: f64) -> FreeTwistPoint {

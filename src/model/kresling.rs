@@ -21,6 +21,8 @@ pub struct Kresling {
     /// Bar stiffness of the short and long diagonals, N/mm.
     pub ka_n_per_mm: f64,
     pub kb_n_per_mm: f64,
+    /// sin and cos of the vertex offset 2π/n between the two diagonals.
+    offset_sin_cos: (f64, f64),
 }
 
 /// Energy and its first and second partial derivatives at one (H, θ).
@@ -67,6 +69,7 @@ impl Kresling {
             b0_mm: 0.0,
             ka_n_per_mm: k_n_per_mm,
             kb_n_per_mm: k_n_per_mm,
+            offset_sin_cos: (2.0 * PI / n).sin_cos(),
         };
         cell.a0_mm = cell.a(h1_mm, theta1_rad);
         cell.b0_mm = cell.b(h1_mm, theta1_rad);
@@ -141,6 +144,25 @@ impl Kresling {
         }
     }
 
+    /// ∂E/∂θ and ∂²E/∂θ² only (the inner loop of the drive), with one sin/cos pair.
+    pub fn theta_derivs(&self, h: f64, theta: f64) -> (f64, f64) {
+        let n = self.sides as f64;
+        let r2 = self.radius_mm * self.radius_mm;
+        let (s, c) = theta.sin_cos();
+        let (sa, ca) = self.offset_sin_cos;
+        let (sb, cb) = (s * ca + c * sa, c * ca - s * sa);
+        let mut out = (0.0, 0.0);
+        for (k, l0, sn, cs) in [(self.ka_n_per_mm, self.a0_mm, s, c), (self.kb_n_per_mm, self.b0_mm, sb, cb)] {
+            let len = (h * h + 2.0 * r2 * (1.0 - cs)).sqrt();
+            let d_t = r2 * sn / len;
+            let d_tt = (r2 * cs - d_t * d_t) / len;
+            let e = len - l0;
+            out.0 += n * k * e * d_t;
+            out.1 += n * k * (d_t * d_t + e * d_tt);
+        }
+        out
+    }
+
     /// Kinematic height H_kin at twist θ: argmin_H (a − a0)² + (b − b0)² (PHYSICS.md §4).
     ///
     /// With u = H², the stationarity condition a0/a + b0/b = 2 is strictly decreasing and convex
@@ -179,51 +201,42 @@ impl Kresling {
 /// descent — the continuation rule of PHYSICS.md §3.
 pub fn descend_to_min(x0: f64, mut d: impl FnMut(f64) -> (f64, f64)) -> f64 {
     const MAX_STEP: f64 = 0.05;
-    const TOL: f64 = 1e-13;
-    let (g0, h0) = d(x0);
-    if g0 == 0.0 && h0 > 0.0 {
+    const TOL: f64 = 1e-12;
+    let (mut g, mut h) = d(x0);
+    if g == 0.0 {
         return x0;
     }
-    let dir = if g0 < 0.0 { 1.0 } else { -1.0 };
-    // Phase 1: walk downhill until converged or f′ changes sign.
-    let (mut x, mut g, mut h) = (x0, g0, h0);
-    let (mut lo, mut hi);
-    let mut iters = 0;
-    loop {
-        iters += 1;
-        let newton = -g / h;
-        let step = if h > 0.0 && newton * dir > 0.0 { newton.min(MAX_STEP).max(-MAX_STEP) } else { dir * MAX_STEP };
-        let xt = x + step;
-        let (gt, ht) = d(xt);
-        if gt * dir >= 0.0 {
-            lo = x;
-            hi = xt;
-            break;
+    let dir = if g < 0.0 { 1.0 } else { -1.0 };
+    // f′·dir < 0 at `lo`; f′·dir ≥ 0 at `hi` once a sign change has been seen.
+    let (mut x, mut lo, mut hi) = (x0, x0, None::<f64>);
+    for _ in 0..400 {
+        let newton = x - g / h;
+        let xn = match hi {
+            Some(hi) => {
+                if h > 0.0 && (newton - lo) * (newton - hi) < 0.0 { newton } else { 0.5 * (lo + hi) }
+            }
+            None => {
+                let step = newton - x;
+                if h > 0.0 && step * dir > 0.0 { x + step.clamp(-MAX_STEP, MAX_STEP) } else { x + dir * MAX_STEP }
+            }
+        };
+        if (xn - x).abs() < TOL {
+            return xn;
         }
-        if step.abs() < TOL || iters > 400 {
-            return xt;
-        }
-        (x, g, h) = (xt, gt, ht);
-    }
-    // Phase 2: f′·dir < 0 at `lo`, ≥ 0 at `hi`; the minimum lies between.
-    let (mut x, (mut g, mut h)) = (hi, d(hi));
-    for _ in 0..200 {
+        (g, h) = d(xn);
+        x = xn;
         if g == 0.0 {
             return x;
         }
-        let newton = x - g / h;
-        let inside = (newton - lo) * (newton - hi) < 0.0;
-        let xn = if h > 0.0 && inside { newton } else { 0.5 * (lo + hi) };
-        let dx = (xn - x).abs();
-        let (gn, hn) = d(xn);
-        if gn * dir < 0.0 {
-            lo = xn;
+        if g * dir < 0.0 {
+            lo = x;
         } else {
-            hi = xn;
+            hi = Some(x);
         }
-        (x, g, h) = (xn, gn, hn);
-        if dx < TOL || (hi - lo).abs() < TOL {
-            return x;
+        if let Some(hi) = hi {
+            if (hi - lo).abs() < TOL {
+                return x;
+            }
         }
     }
     x

@@ -67,6 +67,15 @@ impl<const N: usize> DenseStep<N> {
         self.t_end
     }
 
+    /// A straight-line "step" from (t0, y0) to (t1, y1), for phases with nothing to integrate.
+    pub fn linear(t0: f64, t1: f64, y0: [f64; N], y1: [f64; N]) -> Self {
+        let mut r = [[0.0; N]; 4];
+        for i in 0..N {
+            r[0][i] = y1[i] - y0[i];
+        }
+        DenseStep { t0, h: t1 - t0, t_end: t1, y0, y1, r }
+    }
+
     /// Shortens the step to end at `t` with state `y` (an event inside it).
     pub fn truncate(&mut self, t: f64, y: [f64; N]) {
         self.t_end = t;

@@ -194,14 +194,27 @@ impl Robot {
             let start = l.t_s.max(r.t_s);
             l.t_s = start;
             r.t_s = start;
+            // Identical towers with identical inputs follow identical trajectories (the model is
+            // deterministic), so a symmetric step is integrated once.
+            let symmetric = pl == pr && l == r;
             match trace.as_mut() {
                 Some((tl, tr)) => {
+                    let n = tl.len();
                     t.advance(&mut l, pl, Some(tl))?;
-                    t.advance(&mut r, pr, Some(tr))?;
+                    if symmetric {
+                        tr.extend_from_slice(&tl[n..]);
+                        r = l.clone();
+                    } else {
+                        t.advance(&mut r, pr, Some(tr))?;
+                    }
                 }
                 None => {
                     t.advance(&mut l, pl, None)?;
-                    t.advance(&mut r, pr, None)?;
+                    if symmetric {
+                        r = l.clone();
+                    } else {
+                        t.advance(&mut r, pr, None)?;
+                    }
                 }
             }
             out.push((l.clone(), r.clone()));

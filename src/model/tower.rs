@@ -42,7 +42,7 @@ pub struct TowerModel {
 }
 
 /// Default integrator tolerances (also used by the SciPy baseline).
-pub const TOLERANCES: Tolerances = Tolerances { rtol: 1e-6, atol: 1e-6, h_max: 2e-3 };
+pub const TOLERANCES: Tolerances = Tolerances { rtol: 1e-6, atol: 1e-6, h_max: 1e-2 };
 
 /// How long after the servo stops the plate may keep moving before it counts as a failure.
 const MAX_SETTLE_S: f64 = 30.0;
@@ -181,12 +181,14 @@ impl TowerModel {
         ds.force_n + self.bellows_n_per_mm * (self.preload_mm - y)
     }
 
-    /// Right-hand side for the current mode.
-    fn rhs(&self, servo: &Servo, s: &TowerState, t: f64, x: &Vec4) -> Vec4 {
+    /// Right-hand side for the current mode. `warm` carries θ* from one stage to the next within
+    /// a step (all stages lie close together, so this only saves Newton iterations).
+    fn rhs(&self, servo: &Servo, s: &TowerState, warm: &std::cell::Cell<f64>, t: f64, x: &Vec4) -> Vec4 {
         if s.pos >= CELLS_PER_TOWER {
             return [0.0; 4];
         }
-        let ds = self.active(s.pos, s.frozen_mm, s.theta_ref, x[0], servo.phi(t));
+        let ds = self.active(s.pos, s.frozen_mm, warm.get(), x[0], servo.phi(t));
+        warm.set(ds.theta);
         let power = ds.torque_nmm * servo.rate(t);
         if s.stuck {
             return [0.0, 0.0, power, 0.0];
@@ -314,12 +316,17 @@ impl TowerModel {
                     stepper.reset();
                 }
             }
-            // Stuck phases are scanned in small servo increments so that a short excursion of
-            // the drive above μN is not stepped over.
-            stepper.tol.h_max = if s.stuck { self.tol.h_max.min(1f64.to_radians() / self.omega_rad_s) } else { self.tol.h_max };
+            if s.stuck && moving && s.pos < CELLS_PER_TOWER {
+                self.march_stuck(&servo, s, t_end, trace.as_deref_mut());
+                if !s.stuck {
+                    stepper.reset();
+                }
+                continue;
+            }
             let snapshot = s.clone();
             let step = {
-                let mut f = |t: f64, x: &Vec4| self.rhs(&servo, &snapshot, t, x);
+                let warm = std::cell::Cell::new(snapshot.theta_ref);
+                let mut f = |t: f64, x: &Vec4| self.rhs(&servo, &snapshot, &warm, t, x);
                 stepper.step(&mut f, s.t_s, &s.x, t_end)?
             };
             let mut end_t = step.t1();
@@ -332,20 +339,6 @@ impl TowerModel {
                     end_t = tr;
                     end_x = step.at(tr);
                     end_x[1] = 0.0;
-                    switched = true;
-                }
-            } else if s.pos < CELLS_PER_TOWER {
-                let g = |t: f64| {
-                    let ds = self.active(s.pos, s.frozen_mm, s.theta_ref, s.x[0], servo.phi(t));
-                    self.drive_force(&ds, s.x[0]) - self.friction_n
-                };
-                let g1 = g(end_t);
-                if g1 > 0.0 {
-                    // Stick → slip: the drive now exceeds μN.
-                    let g0 = g(step.t0);
-                    let tr = find_root(g, step.t0, end_t, g0, g1, 1e-13);
-                    end_t = tr;
-                    end_x = step.at(tr);
                     switched = true;
                 }
             }
@@ -372,6 +365,47 @@ impl TowerModel {
                 s.stuck = !s.stuck;
                 stepper.reset();
             }
+        }
+    }
+
+    /// Advances a plate held by the feet while the servo turns: the cell's twist follows
+    /// quasi-statically, so there is nothing to integrate but the servo's work, which equals
+    /// the rise of truss + drive-spring energy exactly (V_θ = 0 along the way). The servo is
+    /// stepped in increments of at most 1° so that a short excursion of the drive above μN is
+    /// not stepped over; a crossing is located by root finding.
+    fn march_stuck(&self, servo: &Servo, s: &mut TowerState, t_end: f64, trace: Option<&mut Vec<TraceStep>>) {
+        const MAX_STEP_RAD: f64 = std::f64::consts::PI / 180.0;
+        let t0 = s.t_s;
+        let t1 = (t0 + MAX_STEP_RAD / self.omega_rad_s).min(t_end);
+        let at = |t: f64| self.active(s.pos, s.frozen_mm, s.theta_ref, s.x[0], servo.phi(t));
+        let excess = |ds: &DriveState| self.drive_force(ds, s.x[0]) - self.friction_n;
+        let start = at(t0);
+        let mut end = at(t1);
+        let mut t_stop = t1;
+        let slips = excess(&end) > 0.0;
+        if slips {
+            t_stop = find_root(|t| excess(&at(t)), t0, t1, excess(&start), excess(&end), 1e-13);
+            end = at(t_stop);
+        }
+        let mut x1 = s.x;
+        x1[2] += (end.truss_mj + end.spring_mj) - (start.truss_mj + start.spring_mj);
+        if let Some(tr) = trace {
+            tr.push(TraceStep {
+                step: DenseStep::linear(t0, t_stop, s.x, x1),
+                servo: *servo,
+                pos: s.pos,
+                frozen_mm: s.frozen_mm,
+                frozen_ext_mm: s.frozen_ext_mm,
+                theta_ref: s.theta_ref,
+                stuck: true,
+            });
+        }
+        s.t_s = t_stop;
+        s.x = x1;
+        s.phi_rad = servo.phi(t_stop);
+        self.advance_reference(servo, s);
+        if slips {
+            s.stuck = false;
         }
     }
 
