@@ -3,32 +3,43 @@
 
 use peri::model::params::Params;
 use peri::model::robot::Gait;
-use peri::model::tower::TowerModel;
+use peri::model::tower::{TOLERANCES, TowerModel};
 
-fn balance(p: &Params, targets_deg: &[f64]) -> (f64, f64, f64) {
-    let m = TowerModel::new(p);
+/// (balance error, servo work, friction work, lost) of one tower driven through `targets_deg`.
+fn balance(p: &Params, rtol: f64, targets_deg: &[f64]) -> (f64, f64, f64, f64) {
+    let mut m = TowerModel::new(p);
+    m.tol.rtol = rtol;
+    m.tol.atol = rtol;
     let mut s = m.rest_state();
     let e0 = m.stored_energy_mj(&s);
     for &t in targets_deg {
-        m.advance(&mut s, t.to_radians(), None).expect("simulation runs");
+        m.advance(&mut s, t.to_radians(), None)
+            .expect("simulation runs");
     }
     let stored = m.stored_energy_mj(&s) - e0;
     let err = s.x[2] - (stored + s.x[3] + s.lost_mj);
-    (err, s.x[2], s.lost_mj)
+    (err, s.x[2], s.x[3], s.lost_mj)
 }
 
 fn check(p: &Params, label: &str) {
-    for gait in Gait::ALL {
-        for side in 0..2 {
-            let targets: Vec<f64> = (1..=4)
-                .map(|k| {
-                    let (l, r) = gait.step_deg(k);
-                    if side == 0 { l } else { r }
-                })
-                .collect();
-            let (err, work, lost) = balance(p, &targets); eprintln!("{label} {gait:?} {side}: err {err:e} work {work} lost {lost}");
-            // Integrator tolerance: rtol 1e-6 on mJ-sized energies over a few hundred steps.
-            assert!(err.abs() < 1e-5 * work.abs().max(1.0), "{label} {gait:?}: energy error {err:e} mJ of {work} mJ servo work (lost {lost})");
+    for rtol in [TOLERANCES.rtol, 1e-9] {
+        for gait in Gait::ALL {
+            for left in [true, false] {
+                let targets: Vec<f64> = (1..=4)
+                    .map(|k| {
+                        let (l, r) = gait.step_deg(k);
+                        if left { l } else { r }
+                    })
+                    .collect();
+                let (err, work, friction, _) = balance(p, rtol, &targets);
+                // The error is a sum of local errors of a few hundred steps, each ≲ rtol of the
+                // mJ-sized energies: allow 100·rtol of the energy turned over.
+                let scale = work.abs() + friction.abs() + 1.0;
+                assert!(
+                    err.abs() < 100.0 * rtol * scale,
+                    "{label}, rtol {rtol:e}, {gait:?} left={left}: balance error {err:e} mJ (servo work {work} mJ)"
+                );
+            }
         }
     }
 }
@@ -54,8 +65,12 @@ fn energy_balance_stiff_drive_no_bellows() {
 }
 
 #[test]
-fn servo_does_work_and_friction_dissipates() {
+fn friction_work_is_positive_and_zero_without_friction() {
     let p = Params::defaults();
-    let (_, work, _) = balance(&p, &[50.0, 100.0]);
-    assert!(work > 0.0);
+    let (_, _, friction, _) = balance(&p, 1e-6, &[50.0, 100.0]);
+    assert!(friction > 0.0);
+    let mut p0 = p.clone();
+    p0.feet.mu = 0.0;
+    let (_, _, friction0, _) = balance(&p0, 1e-6, &[50.0, 100.0]);
+    assert_eq!(friction0, 0.0);
 }

@@ -46,7 +46,10 @@ struct CellOut {
 
 pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliResult {
     if !(1..=100_000).contains(&a.samples) {
-        return Err(CliError::Input(format!("--samples = {}: allowed 1..=100000", a.samples)));
+        return Err(CliError::Input(format!(
+            "--samples = {}: allowed 1..=100000",
+            a.samples
+        )));
     }
     let robot = Robot::new(p);
     let c = robot.tower.cell();

@@ -46,7 +46,9 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
     let gait = a.preset.gait();
     if let Some(n) = a.cycles {
         if !(1..=MAX_CYCLES).contains(&n) {
-            return Err(CliError::Input(format!("--cycles = {n}: allowed 1..={MAX_CYCLES}")));
+            return Err(CliError::Input(format!(
+                "--cycles = {n}: allowed 1..={MAX_CYCLES}"
+            )));
         }
         let path = robot.crawl(gait, n)?;
         let table: Vec<CycleRow> = path
@@ -104,6 +106,11 @@ pub fn time(a: &TimeArgs, p: &Params, out: &mut impl Write) -> CliResult {
         .collect::<Result<_, _>>()?;
     times.sort_by(f64::total_cmp);
     let median = times[times.len() / 2];
-    writeln!(out, "{{\"median_us\": {:.3}, \"runs\": {}}}", median * 1e6, times.len())
-        .map_err(|e| CliError::Failure(e.to_string()))
+    writeln!(
+        out,
+        "{{\"median_us\": {:.3}, \"runs\": {}}}",
+        median * 1e6,
+        times.len()
+    )
+    .map_err(|e| CliError::Failure(e.to_string()))
 }

@@ -31,14 +31,20 @@ struct LoopOut {
 
 /// Parses three comma-separated positive link lengths.
 pub fn parse_links(flag: &str, s: &str) -> Result<[f64; 3], CliError> {
-    let bad = |why: String| CliError::Input(format!("{flag} = {s:?}: {why}; expected three positive lengths in mm, e.g. 24,24,24"));
+    let bad = |why: String| {
+        CliError::Input(format!(
+            "{flag} = {s:?}: {why}; expected three positive lengths in mm, e.g. 24,24,24"
+        ))
+    };
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 3 {
         return Err(bad(format!("{} values given", parts.len())));
     }
     let mut out = [0.0; 3];
     for (o, p) in out.iter_mut().zip(&parts) {
-        let v: f64 = p.parse().map_err(|_| bad(format!("`{p}` is not a number")))?;
+        let v: f64 = p
+            .parse()
+            .map_err(|_| bad(format!("`{p}` is not a number")))?;
         if !v.is_finite() || v <= 0.0 || v > 1e6 {
             return Err(bad(format!("`{p}` is not a positive finite length")));
         }
@@ -54,7 +60,9 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
         Some(v) => {
             let v = finite("--spacing-mm", v)?;
             if v <= 0.0 {
-                return Err(CliError::Input(format!("--spacing-mm = {v}: must be positive")));
+                return Err(CliError::Input(format!(
+                    "--spacing-mm = {v}: must be positive"
+                )));
             }
             v
         }

@@ -1,13 +1,13 @@
 //! The `peri` command line: one file per subcommand, all on the same model.
 
-mod cell;
-mod gait;
-mod loop_cmd;
-mod output;
-mod pose;
-mod sweep;
-mod trace;
-mod validate;
+pub mod cell;
+pub mod gait;
+pub mod loop_cmd;
+pub mod output;
+pub mod pose;
+pub mod sweep;
+pub mod trace;
+pub mod validate;
 
 use crate::model::params::Params;
 use clap::{Parser, Subcommand, ValueEnum};
@@ -117,12 +117,22 @@ impl Cli {
     pub fn load_params(&self) -> Result<Params, CliError> {
         let text = match &self.params {
             Some(path) => Some(std::fs::read_to_string(path).map_err(|e| {
-                CliError::Input(format!("cannot read parameter file {}: {e}", path.display()))
+                CliError::Input(format!(
+                    "cannot read parameter file {}: {e}",
+                    path.display()
+                ))
             })?),
             None => None,
         };
-        let name = self.params.as_ref().map(|p| p.display().to_string()).unwrap_or_default();
-        Ok(Params::load(text.as_deref().map(|t| (name.as_str(), t)), &self.sets)?)
+        let name = self
+            .params
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        Ok(Params::load(
+            text.as_deref().map(|t| (name.as_str(), t)),
+            &self.sets,
+        )?)
     }
 }
 
@@ -131,7 +141,9 @@ pub fn finite(flag: &str, v: f64) -> Result<f64, CliError> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(CliError::Input(format!("{flag} = {v}: expected a finite number")))
+        Err(CliError::Input(format!(
+            "{flag} = {v}: expected a finite number"
+        )))
     }
 }
 

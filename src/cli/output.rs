@@ -16,13 +16,23 @@ fn io(e: impl std::fmt::Display) -> CliError {
 }
 
 /// Prints rows as `{"rows": [...]}` or as CSV with one column per field.
-pub fn rows<T: Serialize>(format: Format, rows: &[T], extra: Map<String, Value>, out: &mut impl Write) -> CliResult {
+pub fn rows<T: Serialize>(
+    format: Format,
+    rows: &[T],
+    extra: Map<String, Value>,
+    out: &mut impl Write,
+) -> CliResult {
     match format {
         Format::Json => {
             let mut obj = Map::new();
             obj.insert("rows".into(), serde_json::to_value(rows).map_err(io)?);
             obj.extend(extra);
-            writeln!(out, "{}", serde_json::to_string_pretty(&Value::Object(obj)).map_err(io)?).map_err(io)
+            writeln!(
+                out,
+                "{}",
+                serde_json::to_string_pretty(&Value::Object(obj)).map_err(io)?
+            )
+            .map_err(io)
         }
         Format::Csv => {
             let mut w = csv::Writer::from_writer(out);
@@ -35,10 +45,19 @@ pub fn rows<T: Serialize>(format: Format, rows: &[T], extra: Map<String, Value>,
 }
 
 fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, String)>) {
-    let key = |k: &str| if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") };
+    let key = |k: &str| {
+        if prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{prefix}.{k}")
+        }
+    };
     match v {
         Value::Object(m) => m.iter().for_each(|(k, v)| flatten(&key(k), v, out)),
-        Value::Array(a) => a.iter().enumerate().for_each(|(i, v)| flatten(&key(&(i + 1).to_string()), v, out)),
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .for_each(|(i, v)| flatten(&key(&(i + 1).to_string()), v, out)),
         Value::Null => out.push((prefix.to_string(), String::new())),
         Value::String(s) => out.push((prefix.to_string(), s.clone())),
         other => out.push((prefix.to_string(), other.to_string())),
@@ -49,7 +68,9 @@ fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, String)>) {
 pub fn object<T: Serialize>(format: Format, value: &T, out: &mut impl Write) -> CliResult {
     let v = serde_json::to_value(value).map_err(io)?;
     match format {
-        Format::Json => writeln!(out, "{}", serde_json::to_string_pretty(&v).map_err(io)?).map_err(io),
+        Format::Json => {
+            writeln!(out, "{}", serde_json::to_string_pretty(&v).map_err(io)?).map_err(io)
+        }
         Format::Csv => {
             let mut cells = Vec::new();
             flatten("", &v, &mut cells);

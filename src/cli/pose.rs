@@ -37,7 +37,10 @@ pub struct PoseOut {
 }
 
 fn tower(t: &TowerPose) -> TowerOut {
-    TowerOut { links_mm: t.links_mm.map(r6), cells_mm: t.cells_mm.map(r6) }
+    TowerOut {
+        links_mm: t.links_mm.map(r6),
+        cells_mm: t.cells_mm.map(r6),
+    }
 }
 
 impl From<&RobotPose> for PoseOut {
@@ -61,7 +64,17 @@ struct PairOut {
 }
 
 pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliResult {
-    let (l, r) = (servo_angle("--phi-l", a.phi_l, p)?, servo_angle("--phi-r", a.phi_r, p)?);
+    let (l, r) = (
+        servo_angle("--phi-l", a.phi_l, p)?,
+        servo_angle("--phi-r", a.phi_r, p)?,
+    );
     let pair = Robot::new(p).pose_pair(l, r)?;
-    object(format, &PairOut { dynamic: (&pair.dynamic).into(), kinematic: (&pair.kinematic).into() }, out)
+    object(
+        format,
+        &PairOut {
+            dynamic: (&pair.dynamic).into(),
+            kinematic: (&pair.kinematic).into(),
+        },
+        out,
+    )
 }

@@ -40,7 +40,10 @@ const MAX_STEPS: usize = 100_000;
 pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliResult {
     let (from, to) = (finite("--from", a.from)?, finite("--to", a.to)?);
     if !(1..=MAX_STEPS).contains(&a.steps) {
-        return Err(CliError::Input(format!("--steps = {}: allowed 1..={MAX_STEPS}", a.steps)));
+        return Err(CliError::Input(format!(
+            "--steps = {}: allowed 1..={MAX_STEPS}",
+            a.steps
+        )));
     }
     if p.value_of(&a.param).is_none() {
         let numeric: Vec<String> = SCHEMA
@@ -64,7 +67,11 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
             value: r6(pt.value),
             forward_mm: r6(pt.metrics.forward_mm),
             heading_deg: r6(pt.metrics.heading_rad.to_degrees()),
-            radius_mm: pt.metrics.radius_mm.is_finite().then(|| r6(pt.metrics.radius_mm)),
+            radius_mm: pt
+                .metrics
+                .radius_mm
+                .is_finite()
+                .then(|| r6(pt.metrics.radius_mm)),
             curvature_per_m: r6(pt.metrics.curvature_per_m),
             pareto: pt.pareto,
         })

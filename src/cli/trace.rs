@@ -10,16 +10,32 @@ use std::io::Write;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Left servo target, degrees (with --phi-r; a single move from rest).
-    #[arg(long, value_name = "DEG", allow_negative_numbers = true, requires = "phi_r", conflicts_with = "preset")]
+    #[arg(
+        long,
+        value_name = "DEG",
+        allow_negative_numbers = true,
+        requires = "phi_r",
+        conflicts_with = "preset"
+    )]
     pub phi_l: Option<f64>,
     /// Right servo target, degrees.
-    #[arg(long, value_name = "DEG", allow_negative_numbers = true, requires = "phi_l")]
+    #[arg(
+        long,
+        value_name = "DEG",
+        allow_negative_numbers = true,
+        requires = "phi_l"
+    )]
     pub phi_r: Option<f64>,
     /// Trace a whole Table-1 gait (steps 1–4, stop-and-stare) instead of one move.
     #[arg(long, value_enum, required_unless_present = "phi_l")]
     pub preset: Option<Preset>,
     /// Sampling interval, ms.
-    #[arg(long, default_value_t = 1.0, value_name = "X", allow_negative_numbers = true)]
+    #[arg(
+        long,
+        default_value_t = 1.0,
+        value_name = "X",
+        allow_negative_numbers = true
+    )]
     pub dt_ms: f64,
 }
 
@@ -54,11 +70,18 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
     let robot = Robot::new(p);
     let schedule = match (a.preset, a.phi_l, a.phi_r) {
         (Some(g), _, _) => g.gait().schedule_rad(),
-        (None, Some(l), Some(r)) => vec![(servo_angle("--phi-l", l, p)?, servo_angle("--phi-r", r, p)?)],
-        _ => return Err(CliError::Input("give --phi-l and --phi-r, or --preset".into())),
+        (None, Some(l), Some(r)) => {
+            vec![(servo_angle("--phi-l", l, p)?, servo_angle("--phi-r", r, p)?)]
+        }
+        _ => {
+            return Err(CliError::Input(
+                "give --phi-l and --phi-r, or --preset".into(),
+            ));
+        }
     };
     // Bound the output before integrating: a whole gait lasts well under 2 s of servo time.
-    let servo_s = schedule.iter().map(|&(l, r)| l.max(r)).fold(0.0, f64::max) / robot.tower.omega_rad_s;
+    let servo_s =
+        schedule.iter().map(|&(l, r)| l.max(r)).fold(0.0, f64::max) / robot.tower.omega_rad_s;
     if (servo_s + 1.0) / (dt * 1e-3) > MAX_ROWS {
         return Err(CliError::Input(format!(
             "--dt-ms = {dt}: too fine for a {servo_s:.3} s move (more than {MAX_ROWS} rows)"

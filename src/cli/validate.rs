@@ -30,10 +30,19 @@ const COLUMNS: [&str; 4] = ["gait", "step", "x_mm", "y_mm"];
 /// Parses measurement CSV text; errors name the line and column.
 pub fn parse_measurements(name: &str, text: &str) -> Result<Vec<Measurement>, CliError> {
     let bad = |line: u64, col: usize, why: String| {
-        CliError::Input(format!("{name}: line {line}, column {col} ({}): {why}", COLUMNS.get(col - 1).unwrap_or(&"?")))
+        CliError::Input(format!(
+            "{name}: line {line}, column {col} ({}): {why}",
+            COLUMNS.get(col - 1).unwrap_or(&"?")
+        ))
     };
-    let mut rdr = csv::ReaderBuilder::new().has_headers(true).trim(csv::Trim::All).from_reader(text.as_bytes());
-    let headers = rdr.headers().map_err(|e| CliError::Input(format!("{name}: line 1: {e}")))?.clone();
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let headers = rdr
+        .headers()
+        .map_err(|e| CliError::Input(format!("{name}: line 1: {e}")))?
+        .clone();
     let got: Vec<&str> = headers.iter().collect();
     if got != COLUMNS {
         return Err(CliError::Input(format!(
@@ -50,30 +59,68 @@ pub fn parse_measurements(name: &str, text: &str) -> Result<Vec<Measurement>, Cl
         })?;
         let line = rec.position().map(|p| p.line()).unwrap_or(0);
         if rec.len() != 4 {
-            return Err(bad(line, rec.len().clamp(1, 4), format!("{} fields; expected 4", rec.len())));
+            return Err(bad(
+                line,
+                rec.len().clamp(1, 4),
+                format!("{} fields; expected 4", rec.len()),
+            ));
         }
-        let gait = Gait::from_name(&rec[0])
-            .ok_or_else(|| bad(line, 1, format!("`{}` is not a gait; expected forward, left or right", &rec[0])))?;
+        let gait = Gait::from_name(&rec[0]).ok_or_else(|| {
+            bad(
+                line,
+                1,
+                format!(
+                    "`{}` is not a gait; expected forward, left or right",
+                    &rec[0]
+                ),
+            )
+        })?;
         let step: usize = rec[1]
             .parse()
             .ok()
             .filter(|s| *s <= GAIT_STEPS)
-            .ok_or_else(|| bad(line, 2, format!("`{}` is not a step; expected an integer 0..={GAIT_STEPS}", &rec[1])))?;
+            .ok_or_else(|| {
+                bad(
+                    line,
+                    2,
+                    format!(
+                        "`{}` is not a step; expected an integer 0..={GAIT_STEPS}",
+                        &rec[1]
+                    ),
+                )
+            })?;
         let num = |col: usize| -> Result<f64, CliError> {
             rec[col]
                 .parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
-                .ok_or_else(|| bad(line, col + 1, format!("`{}` is not a finite number (mm)", &rec[col])))
+                .ok_or_else(|| {
+                    bad(
+                        line,
+                        col + 1,
+                        format!("`{}` is not a finite number (mm)", &rec[col]),
+                    )
+                })
         };
         let (x_mm, y_mm) = (num(2)?, num(3)?);
         if out.iter().any(|m| m.gait == gait && m.step == step) {
-            return Err(bad(line, 1, format!("{} step {step} is measured twice", gait.name())));
+            return Err(bad(
+                line,
+                1,
+                format!("{} step {step} is measured twice", gait.name()),
+            ));
         }
-        out.push(Measurement { gait, step, x_mm, y_mm });
+        out.push(Measurement {
+            gait,
+            step,
+            x_mm,
+            y_mm,
+        });
     }
     if out.is_empty() {
-        return Err(CliError::Input(format!("{name}: no measurements after the header")));
+        return Err(CliError::Input(format!(
+            "{name}: no measurements after the header"
+        )));
     }
     Ok(out)
 }
@@ -89,7 +136,12 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
     })?;
     let table: Vec<Row> = errors
         .iter()
-        .map(|e| Row { gait: e.gait.name(), step: e.step, dyn_error_pct: r6(e.dyn_error_pct), kin_error_pct: r6(e.kin_error_pct) })
+        .map(|e| Row {
+            gait: e.gait.name(),
+            step: e.step,
+            dyn_error_pct: r6(e.dyn_error_pct),
+            kin_error_pct: r6(e.kin_error_pct),
+        })
         .collect();
     let max_dyn = errors.iter().map(|e| e.dyn_error_pct).fold(0.0, f64::max);
     let max_kin = errors.iter().map(|e| e.kin_error_pct).fold(0.0, f64::max);
@@ -97,7 +149,10 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
     extra.insert("max_dyn_error_pct".into(), Value::from(r6(max_dyn)));
     extra.insert("max_kin_error_pct".into(), Value::from(r6(max_kin)));
     if format == Format::Csv {
-        eprintln!("max_dyn_error_pct = {:.3}, max_kin_error_pct = {:.3}", max_dyn, max_kin);
+        eprintln!(
+            "max_dyn_error_pct = {:.3}, max_kin_error_pct = {:.3}",
+            max_dyn, max_kin
+        );
     }
     rows(format, &table, extra, out)
 }

@@ -11,7 +11,11 @@ pub enum SweepError {
     #[error(transparent)]
     Param(#[from] ParamError),
     #[error("at {key} = {value}: {source}")]
-    Model { key: String, value: f64, source: TowerError },
+    Model {
+        key: String,
+        value: f64,
+        source: TowerError,
+    },
 }
 
 /// One point of a sweep.
@@ -28,24 +32,44 @@ pub fn sweep_values(from: f64, to: f64, steps: usize) -> Vec<f64> {
     if steps == 1 {
         return vec![from];
     }
-    (0..steps).map(|i| from + (to - from) * i as f64 / (steps - 1) as f64).collect()
+    (0..steps)
+        .map(|i| from + (to - from) * i as f64 / (steps - 1) as f64)
+        .collect()
 }
 
 /// Evaluates D and κ at each value of `key`, in parallel across cores.
 pub fn sweep(base: &Params, key: &str, values: &[f64]) -> Result<Vec<SweepPoint>, SweepError> {
     // Validate every value before spending time on any.
-    let designs: Vec<Params> = values.iter().map(|&v| base.with_value(key, v)).collect::<Result<_, _>>()?;
+    let designs: Vec<Params> = values
+        .iter()
+        .map(|&v| base.with_value(key, v))
+        .collect::<Result<_, _>>()?;
     let metrics: Vec<DesignMetrics> = designs
         .par_iter()
         .zip(values.par_iter())
-        .map(|(p, &v)| Robot::new(p).metrics().map_err(|source| SweepError::Model { key: key.to_string(), value: v, source }))
+        .map(|(p, &v)| {
+            Robot::new(p).metrics().map_err(|source| SweepError::Model {
+                key: key.to_string(),
+                value: v,
+                source,
+            })
+        })
         .collect::<Result<_, _>>()?;
-    let pareto = pareto_front(&metrics.iter().map(|m| (m.forward_mm, m.curvature_per_m)).collect::<Vec<_>>());
+    let pareto = pareto_front(
+        &metrics
+            .iter()
+            .map(|m| (m.forward_mm, m.curvature_per_m))
+            .collect::<Vec<_>>(),
+    );
     Ok(values
         .iter()
         .zip(metrics)
         .zip(pareto)
-        .map(|((&value, metrics), pareto)| SweepPoint { value, metrics, pareto })
+        .map(|((&value, metrics), pareto)| SweepPoint {
+            value,
+            metrics,
+            pareto,
+        })
         .collect())
 }
 
@@ -53,6 +77,10 @@ pub fn sweep(base: &Params, key: &str, values: &[f64]) -> Result<Vec<SweepPoint>
 pub fn pareto_front(points: &[(f64, f64)]) -> Vec<bool> {
     points
         .iter()
-        .map(|&(a, b)| !points.iter().any(|&(c, d)| c >= a && d >= b && (c > a || d > b)))
+        .map(|&(a, b)| {
+            !points
+                .iter()
+                .any(|&(c, d)| c >= a && d >= b && (c > a || d > b))
+        })
         .collect()
 }

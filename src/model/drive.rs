@@ -82,7 +82,12 @@ pub fn free_twist_theta(cell: &Kresling, h: f64, theta_ref: f64) -> f64 {
 fn free_point(cell: &Kresling, h: f64, theta_ref: f64) -> FreeTwistPoint {
     let theta = free_twist_theta(cell, h, theta_ref);
     let d = cell.derivs(h, theta);
-    FreeTwistPoint { h_mm: h, theta_rad: theta, force_n: d.e_h, energy_mj: d.e }
+    FreeTwistPoint {
+        h_mm: h,
+        theta_rad: theta,
+        force_n: d.e_h,
+        energy_mj: d.e,
+    }
 }
 
 /// The free-twist curve from H1 to H2 at `samples` + 1 evenly spaced heights, continued from
@@ -131,8 +136,12 @@ pub fn free_twist_summary(cell: &Kresling) -> FreeTwistSummary {
         }
         free_point(cell, 0.5 * (lo + hi), theta_ref)
     };
-    let imax = (0..=SAMPLES).max_by(|&a, &b| curve[a].force_n.total_cmp(&curve[b].force_n)).unwrap_or(0);
-    let imin = (0..=SAMPLES).min_by(|&a, &b| curve[a].force_n.total_cmp(&curve[b].force_n)).unwrap_or(0);
+    let imax = (0..=SAMPLES)
+        .max_by(|&a, &b| curve[a].force_n.total_cmp(&curve[b].force_n))
+        .unwrap_or(0);
+    let imin = (0..=SAMPLES)
+        .min_by(|&a, &b| curve[a].force_n.total_cmp(&curve[b].force_n))
+        .unwrap_or(0);
     let peak = refine(imax, 1.0);
     let min = refine(imin, -1.0);
     // First + → − sign change after the peak, refined by bisection.
@@ -143,7 +152,11 @@ pub fn free_twist_summary(cell: &Kresling) -> FreeTwistSummary {
     let theta_ref = curve[iz].theta_rad;
     for _ in 0..100 {
         let mid = 0.5 * (lo + hi);
-        if free_point(cell, mid, theta_ref).force_n > 0.0 { lo = mid } else { hi = mid }
+        if free_point(cell, mid, theta_ref).force_n > 0.0 {
+            lo = mid
+        } else {
+            hi = mid
+        }
     }
     let snap = free_point(cell, 0.5 * (lo + hi), theta_ref);
     FreeTwistSummary {

@@ -56,8 +56,9 @@ impl Kresling {
         let n = sides as f64;
         let theta2 = PI - 2.0 * PI / n - theta1_rad;
         let r = radius_mm;
-        let h2 = (h1_mm * h1_mm + 4.0 * r * r * (PI / n).cos() * ((theta1_rad - theta2) / 2.0).sin())
-            .sqrt();
+        let h2 = (h1_mm * h1_mm
+            + 4.0 * r * r * (PI / n).cos() * ((theta1_rad - theta2) / 2.0).sin())
+        .sqrt();
         let mut cell = Kresling {
             sides,
             radius_mm,
@@ -152,7 +153,10 @@ impl Kresling {
         let (sa, ca) = self.offset_sin_cos;
         let (sb, cb) = (s * ca + c * sa, c * ca - s * sa);
         let mut out = (0.0, 0.0);
-        for (k, l0, sn, cs) in [(self.ka_n_per_mm, self.a0_mm, s, c), (self.kb_n_per_mm, self.b0_mm, sb, cb)] {
+        for (k, l0, sn, cs) in [
+            (self.ka_n_per_mm, self.a0_mm, s, c),
+            (self.kb_n_per_mm, self.b0_mm, sb, cb),
+        ] {
             let len = (h * h + 2.0 * r2 * (1.0 - cs)).sqrt();
             let d_t = r2 * sn / len;
             let d_tt = (r2 * cs - d_t * d_t) / len;
@@ -213,11 +217,19 @@ pub fn descend_to_min(x0: f64, mut d: impl FnMut(f64) -> (f64, f64)) -> f64 {
         let newton = x - g / h;
         let xn = match hi {
             Some(hi) => {
-                if h > 0.0 && (newton - lo) * (newton - hi) < 0.0 { newton } else { 0.5 * (lo + hi) }
+                if h > 0.0 && (newton - lo) * (newton - hi) < 0.0 {
+                    newton
+                } else {
+                    0.5 * (lo + hi)
+                }
             }
             None => {
                 let step = newton - x;
-                if h > 0.0 && step * dir > 0.0 { x + step.clamp(-MAX_STEP, MAX_STEP) } else { x + dir * MAX_STEP }
+                if h > 0.0 && step * dir > 0.0 {
+                    x + step.clamp(-MAX_STEP, MAX_STEP)
+                } else {
+                    x + dir * MAX_STEP
+                }
             }
         };
         if (xn - x).abs() < TOL {

@@ -42,7 +42,10 @@ pub fn residual(l: f64, d: [f64; 3], beta: f64, psi: f64) -> f64 {
 pub fn pose_from_angles(l: f64, left: [f64; 3], right: [f64; 3], beta: f64, psi: f64) -> LoopPose {
     let walk = |x0: f64, r: [f64; 3]| {
         let (a, b, c) = (u(0.0), u(beta), u(psi));
-        [x0 + r[0] * a[0] + r[1] * b[0] + r[2] * c[0], r[0] * a[1] + r[1] * b[1] + r[2] * c[1]]
+        [
+            x0 + r[0] * a[0] + r[1] * b[0] + r[2] * c[0],
+            r[0] * a[1] + r[1] * b[1] + r[2] * c[1],
+        ]
     };
     let pl = walk(-l / 2.0, left);
     let pr = walk(l / 2.0, right);
@@ -57,27 +60,6 @@ pub fn pose_from_angles(l: f64, left: [f64; 3], right: [f64; 3], beta: f64, psi:
     }
 }
 
-/// Golden-section minimum of `f` on [a, b].
-fn golden(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64) -> f64 {
-    let gr = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut x1, mut x2) = (b - gr * (b - a), a + gr * (b - a));
-    let (mut f1, mut f2) = (f(x1), f(x2));
-    for _ in 0..90 {
-        if f1 < f2 {
-            b = x2;
-            (x2, f2) = (x1, f1);
-            x1 = b - gr * (b - a);
-            f1 = f(x1);
-        } else {
-            a = x1;
-            (x1, f1) = (x2, f2);
-            x2 = a + gr * (b - a);
-            f2 = f(x2);
-        }
-    }
-    0.5 * (a + b)
-}
-
 fn bisect(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64) -> f64 {
     let fa = f(a);
     for _ in 0..200 {
@@ -85,7 +67,11 @@ fn bisect(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64) -> f64 {
         if m <= a.min(b) || m >= a.max(b) {
             break;
         }
-        if (f(m) > 0.0) == (fa > 0.0) { a = m } else { b = m }
+        if (f(m) > 0.0) == (fa > 0.0) {
+            a = m
+        } else {
+            b = m
+        }
     }
     0.5 * (a + b)
 }
@@ -109,11 +95,17 @@ pub fn solve_loop(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f6
         let vv = v(l, d1, d3, psi);
         vv[0] * vv[0] + vv[1] * vv[1]
     };
+    let grid: Vec<f64> = (0..=SAMPLES)
+        .map(|i| -PI + 2.0 * PI * i as f64 / SAMPLES as f64)
+        .collect();
     if d2.abs() <= 1e-12 * scale {
-        let psi = {
-            let grid: Vec<f64> = (0..=SAMPLES).map(|i| -PI + 2.0 * PI * i as f64 / SAMPLES as f64).collect();
-            let best = (1..SAMPLES).min_by(|&a, &b| norm2(grid[a]).total_cmp(&norm2(grid[b]))).unwrap_or(SAMPLES / 2);
-            golden(grid[best - 1], grid[best + 1], norm2)
+        // Parallelogram: with Δ1 = Δ3 = D the loop closes at tan(ψ/2) = D/l; otherwise take the
+        // least-squares ψ. β = ψ/2 either way.
+        let psi = if d1 == d3 {
+            2.0 * (d1 / l).atan()
+        } else {
+            let guess = 2.0 * ((d1 + d3) / (2.0 * l)).atan();
+            min_norm_near(l, d1, d3, guess)
         };
         return pose_from_angles(l, left, right, psi / 2.0, psi);
     }
@@ -129,7 +121,10 @@ pub fn solve_loop(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f6
         let h0 = h(psi_prev);
         let found = (1..=20).find_map(|i| {
             [1.0, -1.0].into_iter().find_map(|sgn| {
-                let (a, b) = (psi_prev + sgn * step * (i - 1) as f64, psi_prev + sgn * step * i as f64);
+                let (a, b) = (
+                    psi_prev + sgn * step * (i - 1) as f64,
+                    psi_prev + sgn * step * i as f64,
+                );
                 (h(b) * h0 <= 0.0).then(|| bisect(a, b, h))
             })
         });
@@ -140,7 +135,6 @@ pub fn solve_loop(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f6
             }
         }
     }
-    let grid: Vec<f64> = (0..=SAMPLES).map(|i| -PI + 2.0 * PI * i as f64 / SAMPLES as f64).collect();
     let hv: Vec<f64> = grid.iter().map(|&p| h(p)).collect();
     let mut roots = Vec::new();
     for i in 0..SAMPLES {
@@ -151,14 +145,17 @@ pub fn solve_loop(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f6
         }
         // A pair of close roots between samples hides in a local minimum of h.
         if i > 0 && hv[i] > 0.0 && hv[i] <= hv[i - 1] && hv[i] <= hv[i + 1] {
-            let m = golden(grid[i - 1], grid[i + 1], h);
+            let m = min_norm(l, d1, d3, grid[i - 1], grid[i + 1]);
             if h(m) < 0.0 {
                 roots.push(bisect(grid[i - 1].max(m - 2.0 * PI / SAMPLES as f64), m, h));
                 roots.push(bisect(m, grid[i + 1].min(m + 2.0 * PI / SAMPLES as f64), h));
             }
         }
     }
-    let physical = roots.into_iter().map(|p| (beta_of(p), p)).filter(|(b, _)| b.cos() > 0.0);
+    let physical = roots
+        .into_iter()
+        .map(|p| (beta_of(p), p))
+        .filter(|(b, _)| b.cos() > 0.0);
     let cost = |(b, p): (f64, f64)| match prev {
         Some((_, pp)) => (p - pp).abs(),
         None => b.abs() + (p - b).abs(),
@@ -166,9 +163,61 @@ pub fn solve_loop(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f6
     if let Some((beta, psi)) = physical.min_by(|a, b| cost(*a).total_cmp(&cost(*b))) {
         return pose_from_angles(l, left, right, beta, psi);
     }
-    // No closure: least squares, min over ψ of ||V| − |Δ2||.
-    let g = |p: f64| (norm2(p).sqrt() - d2.abs()).abs();
-    let best = (1..SAMPLES).min_by(|&a, &b| g(grid[a]).total_cmp(&g(grid[b]))).unwrap_or(SAMPLES / 2);
-    let psi = golden(grid[best - 1], grid[best + 1], g);
-    pose_from_angles(l, left, right, beta_of(psi), psi)
+    // No closure: the least-squares pose sits at a local minimum of |V|; β points along V/Δ2,
+    // kept on the forward half-plane.
+    let mut best: Option<LoopPose> = None;
+    for i in 1..SAMPLES {
+        if hv[i] <= hv[i - 1] && hv[i] <= hv[i + 1] {
+            let psi = min_norm(l, d1, d3, grid[i - 1], grid[i + 1]);
+            let beta = beta_of(psi).clamp(-PI / 2.0, PI / 2.0);
+            let pose = pose_from_angles(l, left, right, beta, psi);
+            if best.is_none_or(|b| pose.residual_mm < b.residual_mm) {
+                best = Some(pose);
+            }
+        }
+    }
+    best.unwrap_or_else(|| pose_from_angles(l, left, right, 0.0, 0.0))
+}
+
+/// d/dψ |V(ψ)|².
+fn norm2_slope(l: f64, d1: f64, d3: f64, psi: f64) -> f64 {
+    let (s, c) = psi.sin_cos();
+    let vv = v(l, d1, d3, psi);
+    2.0 * vv[0] * (-l * s + d3 * c) + 2.0 * vv[1] * (l * c + d3 * s)
+}
+
+/// Minimiser of |V|² on [a, b] (a bracket around a sampled local minimum), by bisection on the
+/// slope: precise to rounding, so mirrored inputs give mirrored answers.
+fn min_norm(l: f64, d1: f64, d3: f64, a: f64, b: f64) -> f64 {
+    let (sa, sb) = (norm2_slope(l, d1, d3, a), norm2_slope(l, d1, d3, b));
+    if sa >= 0.0 {
+        return a;
+    }
+    if sb <= 0.0 {
+        return b;
+    }
+    bisect(a, b, |p| norm2_slope(l, d1, d3, p))
+}
+
+/// Local minimiser of |V|² nearest `guess`.
+fn min_norm_near(l: f64, d1: f64, d3: f64, guess: f64) -> f64 {
+    let dir = if norm2_slope(l, d1, d3, guess) > 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    let step = 2.0 * PI / SAMPLES as f64;
+    let mut a = guess;
+    for _ in 0..SAMPLES {
+        let b = a + dir * step;
+        if norm2_slope(l, d1, d3, b) * dir >= 0.0 {
+            return if dir > 0.0 {
+                min_norm(l, d1, d3, a, b)
+            } else {
+                min_norm(l, d1, d3, b, a)
+            };
+        }
+        a = b;
+    }
+    guess
 }

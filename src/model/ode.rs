@@ -15,9 +15,30 @@ const A: [[f64; 6]; 7] = [
     [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
     [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
     [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
-    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
-    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
 ];
 /// 5th-order minus embedded 4th-order weights.
 const E: [f64; 7] = [
@@ -73,7 +94,14 @@ impl<const N: usize> DenseStep<N> {
         for i in 0..N {
             r[0][i] = y1[i] - y0[i];
         }
-        DenseStep { t0, h: t1 - t0, t_end: t1, y0, y1, r }
+        DenseStep {
+            t0,
+            h: t1 - t0,
+            t_end: t1,
+            y0,
+            y1,
+            r,
+        }
     }
 
     /// Shortens the step to end at `t` with state `y` (an event inside it).
@@ -118,7 +146,12 @@ pub struct StepUnderflow {
 
 impl<const N: usize> Dopri5<N> {
     pub fn new(tol: Tolerances) -> Self {
-        Dopri5 { tol, h_next: None, fsal: None, evaluations: 0 }
+        Dopri5 {
+            tol,
+            h_next: None,
+            fsal: None,
+            evaluations: 0,
+        }
     }
 
     /// Forgets the step-size history and cached derivative (after a discontinuity or a change
@@ -138,11 +171,21 @@ impl<const N: usize> Dopri5<N> {
     }
 
     /// Initial step as in Hairer's and SciPy's `select_initial_step`.
-    fn initial_step(&mut self, f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N], t: f64, y: &[f64; N], f0: &[f64; N]) -> f64 {
+    fn initial_step(
+        &mut self,
+        f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+        t: f64,
+        y: &[f64; N],
+        f0: &[f64; N],
+    ) -> f64 {
         let zero = [0.0; N];
         let d0 = self.norm(y, &zero, y);
         let d1 = self.norm(f0, &zero, y);
-        let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+        let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        };
         let mut y1 = *y;
         for i in 0..N {
             y1[i] += h0 * f0[i];
@@ -215,9 +258,17 @@ impl<const N: usize> Dopri5<N> {
                     }
                     let en = self.norm(&err, y, &y1);
                     if en <= 1.0 || h <= 1e-14 * t.abs().max(1.0) {
-                        let fac = if en == 0.0 { 10.0 } else { (0.9 * en.powf(-0.2)).clamp(0.2, 10.0) };
+                        let fac = if en == 0.0 {
+                            10.0
+                        } else {
+                            (0.9 * en.powf(-0.2)).clamp(0.2, 10.0)
+                        };
                         // A step cut short to land on `t_end` says nothing about the next one.
-                        let next = if last { (h * fac).max(proposed) } else { h * fac };
+                        let next = if last {
+                            (h * fac).max(proposed)
+                        } else {
+                            h * fac
+                        };
                         self.h_next = Some(next.min(self.tol.h_max));
                         let t1 = if last { t_end } else { t + h };
                         self.fsal = Some((t1, y1, k[6]));
@@ -233,7 +284,14 @@ impl<const N: usize> Dopri5<N> {
     }
 }
 
-fn dense<const N: usize>(t: f64, h: f64, t_end: f64, y0: &[f64; N], y1: &[f64; N], k: &[[f64; N]; 7]) -> DenseStep<N> {
+fn dense<const N: usize>(
+    t: f64,
+    h: f64,
+    t_end: f64,
+    y0: &[f64; N],
+    y1: &[f64; N],
+    k: &[[f64; N]; 7],
+) -> DenseStep<N> {
     let mut r = [[0.0; N]; 4];
     for i in 0..N {
         let ydiff = y1[i] - y0[i];
@@ -243,12 +301,26 @@ fn dense<const N: usize>(t: f64, h: f64, t_end: f64, y0: &[f64; N], y1: &[f64; N
         r[2][i] = ydiff - h * k[6][i] - bspl;
         r[3][i] = h * (0..7).map(|j| D[j] * k[j][i]).sum::<f64>();
     }
-    DenseStep { t0: t, h, t_end, y0: *y0, y1: *y1, r }
+    DenseStep {
+        t0: t,
+        h,
+        t_end,
+        y0: *y0,
+        y1: *y1,
+        r,
+    }
 }
 
 /// First root of `g` on [a, b] given g(a) and g(b) of opposite sign (or g(b) = 0): Illinois
 /// regula falsi to `tol` in t.
-pub fn find_root(mut g: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, mut ga: f64, mut gb: f64, tol: f64) -> f64 {
+pub fn find_root(
+    mut g: impl FnMut(f64) -> f64,
+    mut a: f64,
+    mut b: f64,
+    mut ga: f64,
+    mut gb: f64,
+    tol: f64,
+) -> f64 {
     let mut side = 0;
     for _ in 0..200 {
         if (b - a).abs() <= tol {

@@ -68,15 +68,35 @@ pub struct Params {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ParamError {
     #[error("{source_name}: malformed TOML: {message}")]
-    Syntax { source_name: String, message: String },
+    Syntax {
+        source_name: String,
+        message: String,
+    },
     #[error("unknown section [{section}]; the sections are {known}{hint}")]
-    UnknownSection { section: String, known: String, hint: String },
+    UnknownSection {
+        section: String,
+        known: String,
+        hint: String,
+    },
     #[error("unknown key `{section}.{key}`; the keys of [{section}] are {known}{hint}")]
-    UnknownKey { section: String, key: String, known: String, hint: String },
+    UnknownKey {
+        section: String,
+        key: String,
+        known: String,
+        hint: String,
+    },
     #[error("`{field}` = {value}: expected {expected}")]
-    Type { field: String, value: String, expected: String },
+    Type {
+        field: String,
+        value: String,
+        expected: String,
+    },
     #[error("`{field}` = {value} is out of range: allowed {allowed}")]
-    Range { field: String, value: String, allowed: String },
+    Range {
+        field: String,
+        value: String,
+        allowed: String,
+    },
     #[error("malformed --set `{arg}`: {why} (expected section.key=value, e.g. feet.mu=0.4)")]
     SetSyntax { arg: String, why: String },
 }
@@ -85,11 +105,23 @@ pub enum ParamError {
 pub const SCHEMA: &[(&str, &[&str])] = &[
     (
         "cell",
-        &["sides", "radius_mm", "folded_height_mm", "folded_twist_deg", "bar_stiffness_n_per_mm"],
+        &[
+            "sides",
+            "radius_mm",
+            "folded_height_mm",
+            "folded_twist_deg",
+            "bar_stiffness_n_per_mm",
+        ],
     ),
-    ("drive", &["stiffness_nmm_per_rad", "speed_rpm", "snap_order"]),
+    (
+        "drive",
+        &["stiffness_nmm_per_rad", "speed_rpm", "snap_order"],
+    ),
     ("plate", &["mass_kg", "spacing_mm"]),
-    ("bellows", &["stiffness_n_per_m", "preload_mm", "free_length_mm"]),
+    (
+        "bellows",
+        &["stiffness_n_per_m", "preload_mm", "free_length_mm"],
+    ),
     ("feet", &["mu"]),
 ];
 
@@ -112,13 +144,19 @@ fn check_known(section: &str, key: &str) -> Result<(), ParamError> {
     let Some(keys) = keys_of(section) else {
         return Err(ParamError::UnknownSection {
             section: section.to_string(),
-            known: SCHEMA.iter().map(|(s, _)| format!("[{s}]")).collect::<Vec<_>>().join(", "),
+            known: SCHEMA
+                .iter()
+                .map(|(s, _)| format!("[{s}]"))
+                .collect::<Vec<_>>()
+                .join(", "),
             hint: did_you_mean(section, SCHEMA.iter().map(|(s, _)| *s)),
         });
     };
     if !keys.contains(&key) {
         let qualified = keys.iter().map(|k| format!("{section}.{k}"));
-        let all = SCHEMA.iter().flat_map(|(s, ks)| ks.iter().map(move |k| (*s, *k)));
+        let all = SCHEMA
+            .iter()
+            .flat_map(|(s, ks)| ks.iter().map(move |k| (*s, *k)));
         // Suggest within the section first, then anywhere (a key put in the wrong section).
         let mut hint = did_you_mean(key, keys.iter().copied());
         if hint.is_empty() {
@@ -172,9 +210,15 @@ fn default_table() -> Table {
 /// Parses one `section.key=value` override; the value is read as a TOML value, and a bare word
 /// that is not valid TOML is rejected rather than guessed at.
 fn parse_set(arg: &str) -> Result<(String, String, Value), ParamError> {
-    let err = |why: &str| ParamError::SetSyntax { arg: arg.to_string(), why: why.to_string() };
+    let err = |why: &str| ParamError::SetSyntax {
+        arg: arg.to_string(),
+        why: why.to_string(),
+    };
     let (lhs, rhs) = arg.split_once('=').ok_or_else(|| err("no `=`"))?;
-    let (section, key) = lhs.trim().split_once('.').ok_or_else(|| err("the key has no section"))?;
+    let (section, key) = lhs
+        .trim()
+        .split_once('.')
+        .ok_or_else(|| err("the key has no section"))?;
     let (section, key) = (section.trim(), key.trim());
     if section.is_empty() || key.is_empty() {
         return Err(err("empty section or key"));
@@ -234,14 +278,18 @@ impl Reader<'_> {
             value: value.to_string(),
             expected: "a permutation of 1..6, e.g. [3, 4, 2, 5, 1, 6]".to_string(),
         };
-        let Value::Array(items) = value else { return Err(bad()) };
+        let Value::Array(items) = value else {
+            return Err(bad());
+        };
         if items.len() != CELLS_PER_TOWER {
             return Err(bad());
         }
         let mut out = [0u32; CELLS_PER_TOWER];
         let mut seen = [false; CELLS_PER_TOWER];
         for (slot, item) in out.iter_mut().zip(items) {
-            let Value::Integer(i) = item else { return Err(bad()) };
+            let Value::Integer(i) = item else {
+                return Err(bad());
+            };
             if !(1..=CELLS_PER_TOWER as i64).contains(i) || seen[(*i - 1) as usize] {
                 return Err(bad());
             }
@@ -253,11 +301,19 @@ impl Reader<'_> {
 }
 
 fn range_err(field: &str, value: f64, allowed: impl Into<String>) -> ParamError {
-    ParamError::Range { field: field.to_string(), value: fmt_num(value), allowed: allowed.into() }
+    ParamError::Range {
+        field: field.to_string(),
+        value: fmt_num(value),
+        allowed: allowed.into(),
+    }
 }
 
 fn fmt_num(v: f64) -> String {
-    if v.is_finite() { format!("{v}") } else { format!("{v} (not finite)") }
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        format!("{v} (not finite)")
+    }
 }
 
 /// Checks `lo < v <= hi` (or `lo <= v` when `lo_inclusive`) and finiteness.
@@ -265,7 +321,11 @@ fn check(field: &str, v: f64, lo: f64, lo_inclusive: bool, hi: f64) -> Result<()
     let lo_ok = if lo_inclusive { v >= lo } else { v > lo };
     if !v.is_finite() || !lo_ok || v > hi {
         let open = if lo_inclusive { "[" } else { "(" };
-        return Err(range_err(field, v, format!("a finite value in {open}{lo}, {hi}]")));
+        return Err(range_err(
+            field,
+            v,
+            format!("a finite value in {open}{lo}, {hi}]"),
+        ));
     }
     Ok(())
 }
@@ -360,7 +420,11 @@ impl Params {
         let r = Reader { table };
         let sides = r.int("cell", "sides")?;
         if !(3..=12).contains(&sides) {
-            return Err(range_err("cell.sides", sides as f64, "an integer in 3..=12"));
+            return Err(range_err(
+                "cell.sides",
+                sides as f64,
+                "an integer in 3..=12",
+            ));
         }
         let p = Params {
             cell: CellParams {
@@ -384,7 +448,9 @@ impl Params {
                 preload_mm: r.f64("bellows", "preload_mm")?,
                 free_length_mm: r.f64("bellows", "free_length_mm")?,
             },
-            feet: FeetParams { mu: r.f64("feet", "mu")? },
+            feet: FeetParams {
+                mu: r.f64("feet", "mu")?,
+            },
         };
         p.validate()?;
         Ok(p)
@@ -394,8 +460,20 @@ impl Params {
     pub fn validate(&self) -> Result<(), ParamError> {
         let c = &self.cell;
         check("cell.radius_mm", c.radius_mm, 0.0, false, 1000.0)?;
-        check("cell.folded_height_mm", c.folded_height_mm, 0.0, false, 1000.0)?;
-        check("cell.bar_stiffness_n_per_mm", c.bar_stiffness_n_per_mm, 0.0, false, 1e6)?;
+        check(
+            "cell.folded_height_mm",
+            c.folded_height_mm,
+            0.0,
+            false,
+            1000.0,
+        )?;
+        check(
+            "cell.bar_stiffness_n_per_mm",
+            c.bar_stiffness_n_per_mm,
+            0.0,
+            false,
+            1e6,
+        )?;
         // θ2 = π − 2π/n − θ1 must be positive (a deployed state exists) and below θ1
         // (deploying un-twists the cell and lengthens it).
         let n = c.sides as f64;
@@ -413,14 +491,50 @@ impl Params {
                 ),
             ));
         }
-        check("drive.stiffness_nmm_per_rad", self.drive.stiffness_nmm_per_rad, 0.0, false, 1e9)?;
-        check("drive.speed_rpm", self.drive.speed_rpm, 0.0, false, 10_000.0)?;
+        check(
+            "drive.stiffness_nmm_per_rad",
+            self.drive.stiffness_nmm_per_rad,
+            0.0,
+            false,
+            1e9,
+        )?;
+        check(
+            "drive.speed_rpm",
+            self.drive.speed_rpm,
+            0.0,
+            false,
+            10_000.0,
+        )?;
         check("plate.mass_kg", self.plate.mass_kg, 0.0, false, 100.0)?;
-        check("plate.spacing_mm", self.plate.spacing_mm, 0.0, false, 10_000.0)?;
+        check(
+            "plate.spacing_mm",
+            self.plate.spacing_mm,
+            0.0,
+            false,
+            10_000.0,
+        )?;
         let b = &self.bellows;
-        check("bellows.stiffness_n_per_m", b.stiffness_n_per_m, 0.0, true, 1e6)?;
-        check("bellows.free_length_mm", b.free_length_mm, 0.0, false, 10_000.0)?;
-        check("bellows.preload_mm", b.preload_mm, 0.0, true, b.free_length_mm)?;
+        check(
+            "bellows.stiffness_n_per_m",
+            b.stiffness_n_per_m,
+            0.0,
+            true,
+            1e6,
+        )?;
+        check(
+            "bellows.free_length_mm",
+            b.free_length_mm,
+            0.0,
+            false,
+            10_000.0,
+        )?;
+        check(
+            "bellows.preload_mm",
+            b.preload_mm,
+            0.0,
+            true,
+            b.free_length_mm,
+        )?;
         check("feet.mu", self.feet.mu, 0.0, true, 10.0)?;
         Ok(())
     }

@@ -132,7 +132,10 @@ pub struct Robot {
 
 impl Robot {
     pub fn new(p: &Params) -> Robot {
-        Robot { tower: TowerModel::new(p), spacing_mm: p.plate.spacing_mm }
+        Robot {
+            tower: TowerModel::new(p),
+            spacing_mm: p.plate.spacing_mm,
+        }
     }
 
     /// Link lengths r_j = 2 H1 + extensions of cells 2j−1 and 2j.
@@ -147,17 +150,33 @@ impl Robot {
     }
 
     /// Solves the loop for two towers' cell extensions.
-    pub fn pose(&self, left: &[f64; CELLS_PER_TOWER], right: &[f64; CELLS_PER_TOWER], prev: Option<&RobotPose>) -> RobotPose {
+    pub fn pose(
+        &self,
+        left: &[f64; CELLS_PER_TOWER],
+        right: &[f64; CELLS_PER_TOWER],
+        prev: Option<&RobotPose>,
+    ) -> RobotPose {
         let (ll, lr) = (self.links_mm(left), self.links_mm(right));
-        let solved = solve_loop(self.spacing_mm, ll, lr, prev.map(|p| (p.beta_rad, p.heading_rad)));
+        let solved = solve_loop(
+            self.spacing_mm,
+            ll,
+            lr,
+            prev.map(|p| (p.beta_rad, p.heading_rad)),
+        );
         RobotPose {
             x_mm: solved.centroid_mm[0],
             y_mm: solved.centroid_mm[1] - self.rest_length_mm(),
             heading_rad: solved.psi_rad,
             beta_rad: solved.beta_rad,
             residual_mm: solved.residual_mm,
-            left: TowerPose { links_mm: ll, cells_mm: *left },
-            right: TowerPose { links_mm: lr, cells_mm: *right },
+            left: TowerPose {
+                links_mm: ll,
+                cells_mm: *left,
+            },
+            right: TowerPose {
+                links_mm: lr,
+                cells_mm: *right,
+            },
             solved,
         }
     }
@@ -165,7 +184,11 @@ impl Robot {
     /// Kinematic pose at servo angles (rad).
     pub fn kinematic_pose(&self, phi_l: f64, phi_r: f64, prev: Option<&RobotPose>) -> RobotPose {
         let t = &self.tower;
-        self.pose(&t.kinematic_cells_mm(phi_l), &t.kinematic_cells_mm(phi_r), prev)
+        self.pose(
+            &t.kinematic_cells_mm(phi_l),
+            &t.kinematic_cells_mm(phi_r),
+            prev,
+        )
     }
 
     /// Drives both servos from rest straight to (φL, φR) and holds until the plate rests.
@@ -227,12 +250,19 @@ impl Robot {
         let schedule = gait.schedule_rad();
         let states = self.run_schedule(&schedule, None)?;
         let rest = self.pose(&[0.0; CELLS_PER_TOWER], &[0.0; CELLS_PER_TOWER], None);
-        let mut out = vec![PosePair { dynamic: rest, kinematic: rest }];
+        let mut out = vec![PosePair {
+            dynamic: rest,
+            kinematic: rest,
+        }];
         for (k, (l, r)) in states.iter().enumerate() {
             let prev = out[k];
             let (pl, pr) = schedule[k];
             out.push(PosePair {
-                dynamic: self.pose(&self.tower.cells_mm(l), &self.tower.cells_mm(r), Some(&prev.dynamic)),
+                dynamic: self.pose(
+                    &self.tower.cells_mm(l),
+                    &self.tower.cells_mm(r),
+                    Some(&prev.dynamic),
+                ),
                 kinematic: self.kinematic_pose(pl, pr, Some(&prev.kinematic)),
             });
         }
@@ -240,7 +270,11 @@ impl Robot {
     }
 
     /// Dense trace of a schedule sampled every `dt_s` (plus the final instant).
-    pub fn trace(&self, schedule: &[(f64, f64)], dt_s: f64) -> Result<Vec<TraceSample>, TowerError> {
+    pub fn trace(
+        &self,
+        schedule: &[(f64, f64)],
+        dt_s: f64,
+    ) -> Result<Vec<TraceSample>, TowerError> {
         let (mut tl, mut tr) = (Vec::new(), Vec::new());
         let states = self.run_schedule(schedule, Some((&mut tl, &mut tr)))?;
         let t_end = states.last().map(|(l, r)| l.t_s.max(r.t_s)).unwrap_or(0.0);
@@ -257,7 +291,12 @@ impl Robot {
             let right = sample_at(&self.tower, &tr, &mut ir, t);
             let pose = self.pose(&left.cells_mm, &right.cells_mm, prev.as_ref());
             prev = Some(pose);
-            rows.push(TraceSample { t_s: t, left, right, pose });
+            rows.push(TraceSample {
+                t_s: t,
+                left,
+                right,
+                pose,
+            });
         }
         Ok(rows)
     }
@@ -268,7 +307,11 @@ impl Robot {
     pub fn crawl(&self, gait: Gait, cycles: usize) -> Result<Vec<FloorPose>, TowerError> {
         let expanded = self.gait(gait)?[GAIT_STEPS].dynamic;
         let per_cycle = self.cycle_transform(&expanded);
-        let mut pose = FloorPose { x_mm: 0.0, y_mm: 0.0, heading_rad: 0.0 };
+        let mut pose = FloorPose {
+            x_mm: 0.0,
+            y_mm: 0.0,
+            heading_rad: 0.0,
+        };
         Ok((0..cycles)
             .map(|_| {
                 pose = pose.compose(&per_cycle);
@@ -280,8 +323,16 @@ impl Robot {
     /// Rigid motion of the body over one cycle, in the back plate's frame.
     pub fn cycle_transform(&self, expanded: &RobotPose) -> FloorPose {
         // T = F_exp ∘ F_rest⁻¹ with F_rest a pure translation by the rest length along +Y.
-        let front = FloorPose { x_mm: expanded.solved.centroid_mm[0], y_mm: expanded.solved.centroid_mm[1], heading_rad: expanded.heading_rad };
-        let back_to_rest = FloorPose { x_mm: 0.0, y_mm: -self.rest_length_mm(), heading_rad: 0.0 };
+        let front = FloorPose {
+            x_mm: expanded.solved.centroid_mm[0],
+            y_mm: expanded.solved.centroid_mm[1],
+            heading_rad: expanded.heading_rad,
+        };
+        let back_to_rest = FloorPose {
+            x_mm: 0.0,
+            y_mm: -self.rest_length_mm(),
+            heading_rad: 0.0,
+        };
         front.compose(&back_to_rest)
     }
 
@@ -292,12 +343,20 @@ impl Robot {
         let psi = left.heading_rad;
         let chord = left.x_mm.hypot(left.y_mm);
         let half = (psi.abs() / 2.0).sin();
-        let radius = if half > 0.0 { chord / (2.0 * half) } else { f64::INFINITY };
+        let radius = if half > 0.0 {
+            chord / (2.0 * half)
+        } else {
+            f64::INFINITY
+        };
         Ok(DesignMetrics {
             forward_mm: forward.y_mm,
             heading_rad: psi,
             radius_mm: radius,
-            curvature_per_m: if radius.is_finite() && radius > 0.0 { 1000.0 / radius } else { 0.0 },
+            curvature_per_m: if radius.is_finite() && radius > 0.0 {
+                1000.0 / radius
+            } else {
+                0.0
+            },
         })
     }
 }

@@ -15,8 +15,14 @@ pub enum TowerError {
     Step(#[from] StepUnderflow),
     #[error("the plate did not come to rest within {0} s of the servo stopping")]
     NoRest(f64),
-    #[error("servo angle {target_deg:.3}° is outside 0..={max_deg:.3}° or behind the current {current_deg:.3}° (an expansion only advances)")]
-    BadTarget { target_deg: f64, current_deg: f64, max_deg: f64 },
+    #[error(
+        "servo angle {target_deg:.3}° is outside 0..={max_deg:.3}° or behind the current {current_deg:.3}° (an expansion only advances)"
+    )]
+    BadTarget {
+        target_deg: f64,
+        current_deg: f64,
+        max_deg: f64,
+    },
 }
 
 /// State vector of the integrator: y (mm), ẏ (mm/s), servo work (mJ), friction work (mJ).
@@ -42,7 +48,11 @@ pub struct TowerModel {
 }
 
 /// Default integrator tolerances (also used by the SciPy baseline).
-pub const TOLERANCES: Tolerances = Tolerances { rtol: 1e-6, atol: 1e-6, h_max: 1e-2 };
+pub const TOLERANCES: Tolerances = Tolerances {
+    rtol: 1e-6,
+    atol: 1e-6,
+    h_max: 1e-2,
+};
 
 /// How long after the servo stops the plate may keep moving before it counts as a failure.
 const MAX_SETTLE_S: f64 = 30.0;
@@ -97,7 +107,11 @@ impl Servo {
         self.t0 + (self.target - self.phi0) / self.omega
     }
     pub fn phi(&self, t: f64) -> f64 {
-        if t >= self.t_stop() { self.target } else { self.phi0 + self.omega * (t - self.t0).max(0.0) }
+        if t >= self.t_stop() {
+            self.target
+        } else {
+            self.phi0 + self.omega * (t - self.t0).max(0.0)
+        }
     }
     pub fn rate(&self, t: f64) -> f64 {
         if t < self.t_stop() { self.omega } else { 0.0 }
@@ -133,7 +147,10 @@ impl TowerModel {
             *o = c as usize - 1;
         }
         TowerModel {
-            drive: Drive { cell, kt_nmm_per_rad: p.drive.stiffness_nmm_per_rad },
+            drive: Drive {
+                cell,
+                kt_nmm_per_rad: p.drive.stiffness_nmm_per_rad,
+            },
             order,
             mass_kg: p.plate.mass_kg / 2.0,
             friction_n: p.feet.mu * p.plate.mass_kg * GRAVITY_M_PER_S2 / 2.0,
@@ -183,7 +200,14 @@ impl TowerModel {
 
     /// Right-hand side for the current mode. `warm` carries θ* from one stage to the next within
     /// a step (all stages lie close together, so this only saves Newton iterations).
-    fn rhs(&self, servo: &Servo, s: &TowerState, warm: &std::cell::Cell<f64>, t: f64, x: &Vec4) -> Vec4 {
+    fn rhs(
+        &self,
+        servo: &Servo,
+        s: &TowerState,
+        warm: &std::cell::Cell<f64>,
+        t: f64,
+        x: &Vec4,
+    ) -> Vec4 {
         if s.pos >= CELLS_PER_TOWER {
             return [0.0; 4];
         }
@@ -265,7 +289,12 @@ impl TowerModel {
                 max_deg: max.to_degrees(),
             });
         }
-        let servo = Servo { t0: s.t_s, phi0: s.phi_rad, target: target.min(max), omega: self.omega_rad_s };
+        let servo = Servo {
+            t0: s.t_s,
+            phi0: s.phi_rad,
+            target: target.min(max),
+            omega: self.omega_rad_s,
+        };
         let t_stop = servo.t_stop();
         let dtheta = self.cell().twist_rad();
         let mut stepper = Dopri5::<4>::new(self.tol);
@@ -283,7 +312,11 @@ impl TowerModel {
                 servo.t0 + (boundary - servo.phi0) / servo.omega
             };
             if s.pos < CELLS_PER_TOWER && handover_due && s.t_s >= t_handover.min(t_stop) {
-                s.phi_rad = if (boundary - servo.target).abs() <= 1e-9 { servo.target } else { boundary };
+                s.phi_rad = if (boundary - servo.target).abs() <= 1e-9 {
+                    servo.target
+                } else {
+                    boundary
+                };
                 self.hand_over(s);
                 stepper.reset();
                 continue;
@@ -298,6 +331,18 @@ impl TowerModel {
                         f64::NEG_INFINITY
                     };
                     if fd <= self.friction_n {
+                        if let Some(tr) = trace.as_deref_mut() {
+                            // Mark the final rest so that samples after it read as held.
+                            tr.push(TraceStep {
+                                step: DenseStep::linear(s.t_s, s.t_s, s.x, s.x),
+                                servo,
+                                pos: s.pos,
+                                frozen_mm: s.frozen_mm,
+                                frozen_ext_mm: s.frozen_ext_mm,
+                                theta_ref: s.theta_ref,
+                                stuck: true,
+                            });
+                        }
                         return Ok(());
                     }
                     s.stuck = false;
@@ -307,7 +352,11 @@ impl TowerModel {
                     return Err(TowerError::NoRest(MAX_SETTLE_S));
                 }
             }
-            let t_end = if moving { t_handover.min(t_stop) } else { t_stop + MAX_SETTLE_S + 1.0 };
+            let t_end = if moving {
+                t_handover.min(t_stop)
+            } else {
+                t_stop + MAX_SETTLE_S + 1.0
+            };
             if s.stuck && moving {
                 // Check whether the drive already overcomes friction.
                 let ds = self.active(s.pos, s.frozen_mm, s.theta_ref, s.x[0], servo.phi(s.t_s));
@@ -335,7 +384,14 @@ impl TowerModel {
             if !s.stuck {
                 if end_x[1] < 0.0 {
                     // ẏ = 0: the plate stops; the high-friction feet forbid going back.
-                    let tr = find_root(|t| step.at(t)[1], step.t0, step.t1(), step.y0[1], end_x[1], 1e-13);
+                    let tr = find_root(
+                        |t| step.at(t)[1],
+                        step.t0,
+                        step.t1(),
+                        step.y0[1],
+                        end_x[1],
+                        1e-13,
+                    );
                     end_t = tr;
                     end_x = step.at(tr);
                     end_x[1] = 0.0;
@@ -373,7 +429,13 @@ impl TowerModel {
     /// the rise of truss + drive-spring energy exactly (V_θ = 0 along the way). The servo is
     /// stepped in increments of at most 1° so that a short excursion of the drive above μN is
     /// not stepped over; a crossing is located by root finding.
-    fn march_stuck(&self, servo: &Servo, s: &mut TowerState, t_end: f64, trace: Option<&mut Vec<TraceStep>>) {
+    fn march_stuck(
+        &self,
+        servo: &Servo,
+        s: &mut TowerState,
+        t_end: f64,
+        trace: Option<&mut Vec<TraceStep>>,
+    ) {
         const MAX_STEP_RAD: f64 = std::f64::consts::PI / 180.0;
         let t0 = s.t_s;
         let t1 = (t0 + MAX_STEP_RAD / self.omega_rad_s).min(t_end);
@@ -384,7 +446,14 @@ impl TowerModel {
         let mut t_stop = t1;
         let slips = excess(&end) > 0.0;
         if slips {
-            t_stop = find_root(|t| excess(&at(t)), t0, t1, excess(&start), excess(&end), 1e-13);
+            t_stop = find_root(
+                |t| excess(&at(t)),
+                t0,
+                t1,
+                excess(&start),
+                excess(&end),
+                1e-13,
+            );
             end = at(t_stop);
         }
         let mut x1 = s.x;

@@ -32,7 +32,10 @@ pub enum ValidateError {
 
 /// Per-step errors, in the order of the measurements.
 pub fn compare(robot: &Robot, measured: &[Measurement]) -> Result<Vec<StepError>, ValidateError> {
-    let y_max = measured.iter().map(|m| m.y_mm).fold(f64::NEG_INFINITY, f64::max);
+    let y_max = measured
+        .iter()
+        .map(|m| m.y_mm)
+        .fold(f64::NEG_INFINITY, f64::max);
     if y_max.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return Err(ValidateError::NoExpansion);
     }
@@ -43,7 +46,11 @@ pub fn compare(robot: &Robot, measured: &[Measurement]) -> Result<Vec<StepError>
         if !tables.iter().any(|(g, _)| *g == m.gait) {
             tables.push((m.gait, robot.gait(m.gait)?));
         }
-        let table = &tables.iter().find(|(g, _)| *g == m.gait).map(|(_, t)| t).ok_or(ValidateError::NoExpansion)?;
+        let table = &tables
+            .iter()
+            .find(|(g, _)| *g == m.gait)
+            .map(|(_, t)| t)
+            .ok_or(ValidateError::NoExpansion)?;
         let pair = table[m.step];
         let err = |x: f64, y: f64| (x - m.x_mm).hypot(y - m.y_mm) / y_max * 100.0;
         out.push(StepError {
