@@ -1,0 +1,482 @@
+//! Every subcommand end to end through the real binary: output shape, exact values where the
+//! model fixes them, determinism, and bad input (message and exit code 2).
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use serde_json::Value;
+use std::io::Write;
+
+fn peri() -> Command {
+    Command::cargo_bin("peri").unwrap()
+}
+
+fn json(args: &[&str]) -> Value {
+    let out = peri()
+        .args(args)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    serde_json::from_slice(&out).unwrap_or_else(|e| panic!("{args:?}: not JSON: {e}"))
+}
+
+fn stdout(args: &[&str]) -> String {
+    String::from_utf8(
+        peri()
+            .args(args)
+            .assert()
+            .success()
+            .get_output()
+            .stdout
+            .clone(),
+    )
+    .unwrap()
+}
+
+fn rejects(args: &[&str], needles: &[&str]) {
+    let a = peri().args(args).assert().code(2).stdout("");
+    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: stderr lacks {n:?}:\n{err}");
+    }
+}
+
+fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("peri-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::File::create(&path)
+        .unwrap()
+        .write_all(text.as_bytes())
+        .unwrap();
+    path
+}
+
+#[test]
+fn cell_prints_the_derived_numbers() {
+    let v = json(&["cell"]);
+    let keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    assert_eq!(
+        keys,
+        [
+            "theta2_deg",
+            "twist_per_cell_deg",
+            "deployed_height_mm",
+            "stroke_mm",
+            "a0_mm",
+            "b0_mm",
+            "edge_mm",
+            "snap_height_mm",
+            "peak_force_n",
+            "min_force_n",
+            "barrier_mj"
+        ]
+    );
+    assert_eq!(v["theta2_deg"], 35.0);
+    assert_eq!(v["twist_per_cell_deg"], 50.0);
+    assert_eq!(v["deployed_height_mm"], 17.920466);
+    assert_eq!(v["stroke_mm"], 5.920466);
+    assert_eq!(v["a0_mm"], 19.102573);
+    assert_eq!(v["b0_mm"], 24.170949);
+    // The free-twist numbers of PHYSICS.md scale with k = 2.71 N/mm.
+    assert!((v["peak_force_n"].as_f64().unwrap() / 2.71 - 0.184).abs() < 5e-4);
+    assert!((v["min_force_n"].as_f64().unwrap() / 2.71 + 0.248).abs() < 5e-4);
+    assert!((v["snap_height_mm"].as_f64().unwrap() - 12.0 - 3.342).abs() < 5e-4);
+}
+
+#[test]
+fn cell_curve_has_rows_from_zero_to_the_stroke() {
+    let v = json(&["cell", "--curve", "--samples", "50"]);
+    let curve = v["curve"].as_array().unwrap();
+    assert_eq!(curve.len(), 51);
+    assert_eq!(
+        curve[0],
+        serde_json::json!({"s_mm": 0.0, "force_n": 0.0, "twist_deg": 85.0, "energy_mj": 0.0})
+    );
+    assert_eq!(curve[50]["s_mm"], 5.920466);
+    assert_eq!(curve[50]["twist_deg"], 35.0);
+    let csv = stdout(&["cell", "--curve", "--samples", "4", "--format", "csv"]);
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "s_mm,force_n,twist_deg,energy_mj"
+    );
+    assert_eq!(csv.lines().count(), 6);
+    let flat = stdout(&["cell", "--format", "csv"]);
+    assert!(flat.starts_with("theta2_deg,twist_per_cell_deg,"), "{flat}");
+}
+
+#[test]
+fn loop_gives_exact_straight_and_closed_form_poses() {
+    assert_eq!(
+        stdout(&["loop", "--left", "24,24,24", "--right", "24,24,24"]),
+        "{\n  \"x_mm\": 0.0,\n  \"y_mm\": 72.0,\n  \"heading_deg\": 0.0,\n  \"beta_deg\": 0.0,\n  \"residual_mm\": 0.0\n}\n"
+    );
+    let v = json(&[
+        "loop",
+        "--left",
+        "24,24,24",
+        "--right",
+        "24,30,24",
+        "--spacing-mm",
+        "44",
+    ]);
+    let psi = 2.0 * (6.0f64 / 88.0).asin();
+    assert!((v["heading_deg"].as_f64().unwrap() - psi.to_degrees()).abs() < 1e-6);
+    assert!((v["beta_deg"].as_f64().unwrap() - psi.to_degrees() / 2.0).abs() < 1e-6);
+    assert_eq!(v["residual_mm"], 0.0);
+}
+
+#[test]
+fn pose_has_both_models_and_mirrors() {
+    let a = json(&["pose", "--phi-l", "100", "--phi-r", "200"]);
+    let b = json(&["pose", "--phi-l", "200", "--phi-r", "100"]);
+    for model in ["dynamic", "kinematic"] {
+        let (p, q) = (&a[model], &b[model]);
+        assert_eq!(p["x_mm"].as_f64().unwrap(), -q["x_mm"].as_f64().unwrap());
+        assert_eq!(p["y_mm"], q["y_mm"]);
+        assert!(
+            p["heading_deg"].as_f64().unwrap() > 0.0,
+            "φR > φL turns left"
+        );
+        assert_eq!(p["left"]["links_mm"].as_array().unwrap().len(), 3);
+        assert_eq!(p["right"]["cells_mm"].as_array().unwrap().len(), 6);
+        assert_eq!(p["left"], q["right"]);
+    }
+    // Kinematic cells: 100° deploys cells 3 and 4 fully, nothing else.
+    let cells: Vec<f64> = a["kinematic"]["left"]["cells_mm"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(cells, [0.0, 0.0, 5.920466, 5.920466, 0.0, 0.0]);
+    let straight = json(&["pose", "--phi-l", "150", "--phi-r", "150"]);
+    assert_eq!(straight["dynamic"]["heading_deg"], 0.0);
+    assert_eq!(straight["dynamic"]["x_mm"], 0.0);
+}
+
+#[test]
+fn gait_rows_have_the_table_1_angles() {
+    let csv = stdout(&["gait", "--preset", "left", "--format", "csv"]);
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "step,phi_l_deg,phi_r_deg,dyn_x_mm,dyn_y_mm,dyn_heading_deg,kin_x_mm,kin_y_mm,kin_heading_deg"
+    );
+    let angles: Vec<(String, String)> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[1].to_string(), f[2].to_string())
+        })
+        .collect();
+    assert_eq!(
+        angles,
+        [
+            ("0.0", "0.0"),
+            ("25.0", "50.0"),
+            ("50.0", "100.0"),
+            ("75.0", "150.0"),
+            ("100.0", "200.0")
+        ]
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+    );
+    let v = json(&["gait", "--preset", "forward"]);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 5);
+    assert_eq!(rows[4]["kin_y_mm"], 23.681864, "four full strokes");
+    assert_eq!(rows[0]["dyn_y_mm"], 0.0);
+}
+
+#[test]
+fn gait_cycles_compose_the_same_motion() {
+    let v = json(&["gait", "--preset", "left", "--cycles", "4"]);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    let h: Vec<f64> = rows
+        .iter()
+        .map(|r| r["heading_deg"].as_f64().unwrap())
+        .collect();
+    for (k, hk) in h.iter().enumerate() {
+        assert!(
+            (hk - (k + 1) as f64 * h[0]).abs() < 1e-5,
+            "heading adds up: {h:?}"
+        );
+    }
+    assert_eq!(rows[0]["cycle"], 1);
+    let f = json(&["gait", "--preset", "forward", "--cycles", "3"]);
+    let y: Vec<f64> = f["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["y_mm"].as_f64().unwrap())
+        .collect();
+    assert!((y[2] - 3.0 * y[0]).abs() < 1e-5 && y[0] > 0.0);
+}
+
+#[test]
+fn trace_columns_and_end_state() {
+    let csv = stdout(&[
+        "trace", "--phi-l", "50", "--phi-r", "100", "--dt-ms", "2", "--format", "csv",
+    ]);
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t_s,phi_l_deg,phi_r_deg,y_l_mm,y_r_mm,v_l_mm_s,v_r_mm_s,active_l,active_r,stuck_l,stuck_r,x_mm,y_mm,heading_deg,torque_l_nmm,torque_r_nmm"
+    );
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    assert_eq!(rows[0][0], "0.0");
+    assert_eq!(rows[1][0], "0.002");
+    let last = rows.last().unwrap();
+    assert_eq!((last[1].as_str(), last[2].as_str()), ("50.0", "100.0"));
+    assert_eq!(
+        (last[9].as_str(), last[10].as_str()),
+        ("true", "true"),
+        "ends at rest"
+    );
+    // After 50° the left tower works on the second cell of the order (cell 4).
+    assert_eq!(last[7], "4");
+    let v = json(&["trace", "--preset", "forward", "--dt-ms", "10"]);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.last().unwrap()["phi_l_deg"], 200.0);
+}
+
+#[test]
+fn output_is_deterministic() {
+    for args in [
+        &[
+            "trace", "--preset", "left", "--dt-ms", "0.5", "--format", "csv",
+        ][..],
+        &[
+            "sweep", "--param", "feet.mu", "--from", "0.1", "--to", "1.0", "--steps", "8",
+        ][..],
+        &["gait", "--preset", "right"][..],
+    ] {
+        assert_eq!(stdout(args), stdout(args), "{args:?}");
+    }
+}
+
+#[test]
+fn sweep_rows_and_pareto_marks() {
+    let v = json(&[
+        "sweep",
+        "--param",
+        "bellows.stiffness_n_per_m",
+        "--from",
+        "0",
+        "--to",
+        "50",
+        "--steps",
+        "6",
+    ]);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 6);
+    let keys: Vec<&str> = rows[0]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    assert_eq!(
+        keys,
+        [
+            "value",
+            "forward_mm",
+            "heading_deg",
+            "radius_mm",
+            "curvature_per_m",
+            "pareto"
+        ]
+    );
+    assert_eq!(rows[5]["value"], 50.0);
+    assert!(rows.iter().any(|r| r["pareto"] == true));
+    // A design with the largest forward locomotion is never dominated.
+    let best = rows
+        .iter()
+        .max_by(|a, b| {
+            a["forward_mm"]
+                .as_f64()
+                .unwrap()
+                .total_cmp(&b["forward_mm"].as_f64().unwrap())
+        })
+        .unwrap();
+    assert_eq!(best["pareto"], true);
+}
+
+#[test]
+fn validate_reports_both_models() {
+    let kin = json(&["gait", "--preset", "forward"]);
+    let mut text = String::from("gait,step,x_mm,y_mm\n");
+    for r in kin["rows"].as_array().unwrap() {
+        text += &format!(
+            "forward,{},{},{}\n",
+            r["step"], r["kin_x_mm"], r["kin_y_mm"]
+        );
+    }
+    let path = temp_file("kin.csv", &text);
+    let v = json(&["validate", "--measurements", path.to_str().unwrap()]);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 5);
+    // Measurements equal to the kinematic model: its error is zero, the dynamic one is not.
+    assert!(v["max_kin_error_pct"].as_f64().unwrap() < 1e-4);
+    assert!(v["max_dyn_error_pct"].as_f64().unwrap() > 1.0);
+    assert_eq!(rows[0]["gait"], "forward");
+    let csv = stdout(&[
+        "validate",
+        "--measurements",
+        path.to_str().unwrap(),
+        "--format",
+        "csv",
+    ]);
+    assert!(csv.starts_with("gait,step,dyn_error_pct,kin_error_pct\n"));
+}
+
+#[test]
+fn params_file_and_set_change_the_model() {
+    let path = temp_file("p.toml", "[cell]\nradius_mm = 12.0\n");
+    let v = json(&["cell", "--params", path.to_str().unwrap()]);
+    assert_eq!(v["edge_mm"], 12.0);
+    let v = json(&["cell", "--set", "cell.radius_mm=10"]);
+    assert_eq!(v["edge_mm"], 10.0);
+}
+
+#[test]
+fn bad_input_is_rejected_with_exit_code_2() {
+    rejects(
+        &["cell", "--set", "feet.muu=1"],
+        &["feet.muu", "did you mean `mu`"],
+    );
+    rejects(
+        &["cell", "--set", "feet.mu=-1"],
+        &["feet.mu", "-1", "allowed"],
+    );
+    rejects(
+        &["cell", "--set", "cell.folded_twist_deg=130"],
+        &["cell.folded_twist_deg", "130", "θ2"],
+    );
+    rejects(
+        &["cell", "--set", "drive.snap_order=[1,1,2,3,4,5]"],
+        &["drive.snap_order", "permutation"],
+    );
+    rejects(&["cell", "--set", "nonsense"], &["--set", "nonsense"]);
+    rejects(&["cell", "--samples", "0"], &["--samples"]);
+    rejects(
+        &["pose", "--phi-l", "400", "--phi-r", "0"],
+        &["--phi-l", "400", "0..=300"],
+    );
+    rejects(
+        &["pose", "--phi-l", "-5", "--phi-r", "0"],
+        &["--phi-l", "-5"],
+    );
+    rejects(
+        &["pose", "--phi-l", "nan", "--phi-r", "0"],
+        &["--phi-l", "NaN"],
+    );
+    rejects(&["pose", "--phi-l", "10"], &["--phi-r"]);
+    rejects(&["gait", "--preset", "backwards"], &["backwards"]);
+    rejects(
+        &["gait", "--preset", "left", "--cycles", "0"],
+        &["--cycles", "0"],
+    );
+    rejects(&["trace", "--preset", "left", "--dt-ms", "0"], &["--dt-ms"]);
+    rejects(
+        &["trace", "--preset", "left", "--dt-ms", "1e-9"],
+        &["--dt-ms", "too fine"],
+    );
+    rejects(&["trace"], &["--preset"]);
+    rejects(
+        &["loop", "--left", "24,24", "--right", "24,24,24"],
+        &["--left", "2 values"],
+    );
+    rejects(
+        &["loop", "--left", "24,x,24", "--right", "24,24,24"],
+        &["--left", "`x`"],
+    );
+    rejects(
+        &["loop", "--left", "24,-1,24", "--right", "24,24,24"],
+        &["--left", "positive"],
+    );
+    rejects(
+        &[
+            "loop",
+            "--left",
+            "24,24,24",
+            "--right",
+            "24,24,24",
+            "--spacing-mm",
+            "0",
+        ],
+        &["--spacing-mm"],
+    );
+    rejects(
+        &[
+            "sweep", "--param", "feet.nu", "--from", "0", "--to", "1", "--steps", "3",
+        ],
+        &["feet.nu", "feet.mu"],
+    );
+    rejects(
+        &[
+            "sweep", "--param", "feet.mu", "--from", "-1", "--to", "1", "--steps", "3",
+        ],
+        &["feet.mu", "-1"],
+    );
+    rejects(
+        &[
+            "sweep", "--param", "feet.mu", "--from", "0", "--to", "1", "--steps", "0",
+        ],
+        &["--steps"],
+    );
+    rejects(
+        &[
+            "sweep",
+            "--param",
+            "drive.snap_order",
+            "--from",
+            "0",
+            "--to",
+            "1",
+            "--steps",
+            "2",
+        ],
+        &["snap_order"],
+    );
+    rejects(
+        &["validate", "--measurements", "/nonexistent/m.csv"],
+        &["/nonexistent/m.csv"],
+    );
+    let bad = temp_file(
+        "bad.csv",
+        "gait,step,x_mm,y_mm\nforward,1,0,1\nforward,2,zero,3\n",
+    );
+    rejects(
+        &["validate", "--measurements", bad.to_str().unwrap()],
+        &["line 3, column 3 (x_mm)", "zero"],
+    );
+    let flat = temp_file("flat.csv", "gait,step,x_mm,y_mm\nforward,0,0,0\n");
+    rejects(
+        &["validate", "--measurements", flat.to_str().unwrap()],
+        &["positive forward expansion"],
+    );
+    let toml = temp_file("bad.toml", "[cell]\nsides = \n");
+    rejects(
+        &["cell", "--params", toml.to_str().unwrap()],
+        &["bad.toml", "line 2"],
+    );
+    rejects(
+        &["cell", "--params", "/nonexistent.toml"],
+        &["/nonexistent.toml"],
+    );
+    rejects(&["cell", "--format", "xml"], &["xml"]);
+    rejects(&["frobnicate"], &["frobnicate"]);
+}
+
+#[test]
+fn help_lists_the_subcommands() {
+    peri().arg("--help").assert().success().stdout(
+        predicate::str::contains("cell")
+            .and(predicate::str::contains("sweep"))
+            .and(predicate::str::contains("validate")),
+    );
+}
