@@ -1,1 +1,40 @@
-fn main() {}
+//! Model benchmarks: one cell expansion, a full Table-1 gait, a 256-point design sweep.
+//! Run with `cargo bench --bench model`. Targets (closing note of the model issue): a gait
+//! ≤ 1 ms on one core, the 256-point sweep ≤ 100 ms on 2 cores.
+
+use peri::model::design::{sweep, sweep_values};
+use peri::model::params::Params;
+use peri::model::robot::{Gait, Robot};
+use peri::model::tower::TowerModel;
+
+fn main() {
+    divan::main();
+}
+
+/// One tower, one cell: servo 0 → 50° and hold until the plate rests.
+#[divan::bench]
+fn single_cell_expansion(b: divan::Bencher) {
+    let m = TowerModel::new(&Params::defaults());
+    b.bench(|| {
+        let mut s = m.rest_state();
+        m.advance(&mut s, divan::black_box(50f64.to_radians()), None)
+            .unwrap();
+        s.x[0]
+    });
+}
+
+/// A Table-1 gait, steps 0–4, both towers, dynamic and kinematic models.
+#[divan::bench(args = ["forward", "left"])]
+fn table1_gait(b: divan::Bencher, gait: &str) {
+    let r = Robot::new(&Params::defaults());
+    let g = Gait::from_name(gait).unwrap();
+    b.bench(|| r.gait(divan::black_box(g)).unwrap());
+}
+
+/// 256 values of the bellows stiffness, 0–50 N/m, across all cores (rayon).
+#[divan::bench(sample_count = 20)]
+fn sweep_256_bellows(b: divan::Bencher) {
+    let p = Params::defaults();
+    let values = sweep_values(0.0, 50.0, 256);
+    b.bench(|| sweep(&p, "bellows.stiffness_n_per_m", divan::black_box(&values)).unwrap());
+}

@@ -65,10 +65,8 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
             })
             .collect::<Vec<_>>()
     });
-    if format == Format::Csv {
-        if let Some(curve) = curve {
-            return rows(format, &curve, Default::default(), out);
-        }
+    if let (Format::Csv, Some(curve)) = (format, &curve) {
+        return rows(format, curve, Default::default(), out);
     }
     let o = CellOut {
         theta2_deg: r6(c.theta2_rad.to_degrees()),

@@ -24,6 +24,12 @@ pub struct DriveState {
     pub truss_mj: f64,
     /// Drive-spring energy ½ k_t (φc − (θ1 − θ*))², mJ.
     pub spring_mj: f64,
+    /// Where the state was evaluated: H (mm) and φc (rad).
+    pub h_mm: f64,
+    pub phic_rad: f64,
+    /// Sensitivities of θ* (implicit function theorem on V_θ = 0): ∂θ*/∂H (rad/mm), ∂θ*/∂φc.
+    pub dtheta_dh: f64,
+    pub dtheta_dphic: f64,
 }
 
 impl Drive {
@@ -42,22 +48,64 @@ impl Drive {
     }
 
     /// Full quasi-static state of the cell at (H, φc), continuing from `theta_ref`.
+    ///
+    /// The state is evaluated at the last iterate of the twist solve, which is within its
+    /// 1e-12 rad tolerance of θ*, so no extra evaluation is spent on it.
     pub fn state(&self, h: f64, phic: f64, theta_ref: f64) -> DriveState {
-        let theta = self.theta_star(h, phic, theta_ref);
-        self.state_at(h, phic, theta)
+        let kt = self.kt_nmm_per_rad;
+        let mut last = (theta_ref, None);
+        descend_to_min(theta_ref, |th| {
+            let d = self.cell.derivs(h, th);
+            last = (th, Some(d));
+            (d.e_t + kt * self.stretch(th, phic), d.e_tt + kt)
+        });
+        match last {
+            (theta, Some(d)) => self.from_derivs(h, phic, theta, &d),
+            (theta, None) => self.state_at(h, phic, theta),
+        }
+    }
+
+    /// θ*(H, φc) continued from a nearby state `prev` of the same branch: the solve starts from
+    /// the first-order prediction θ + ∂θ*/∂H ΔH + ∂θ*/∂φc Δφc (capped at 0.05 rad), which
+    /// usually leaves one Newton step to take.
+    pub fn follow(&self, h: f64, phic: f64, prev: &DriveState) -> DriveState {
+        let predicted =
+            prev.dtheta_dh * (h - prev.h_mm) + prev.dtheta_dphic * (phic - prev.phic_rad);
+        let start = prev.theta
+            + if predicted.is_finite() {
+                predicted.clamp(-0.05, 0.05)
+            } else {
+                0.0
+            };
+        self.state(h, phic, start)
+    }
+
+    fn from_derivs(
+        &self,
+        h: f64,
+        phic: f64,
+        theta: f64,
+        d: &super::kresling::EnergyDerivs,
+    ) -> DriveState {
+        let s = self.stretch(theta, phic);
+        let kt = self.kt_nmm_per_rad;
+        let v_tt = d.e_tt + kt;
+        DriveState {
+            theta,
+            force_n: -d.e_h,
+            torque_nmm: kt * s,
+            truss_mj: d.e,
+            spring_mj: 0.5 * kt * s * s,
+            h_mm: h,
+            phic_rad: phic,
+            dtheta_dh: -d.e_ht / v_tt,
+            dtheta_dphic: -kt / v_tt,
+        }
     }
 
     /// The state at a given twist θ (no minimisation).
     pub fn state_at(&self, h: f64, phic: f64, theta: f64) -> DriveState {
-        let d = self.cell.derivs(h, theta);
-        let s = self.stretch(theta, phic);
-        DriveState {
-            theta,
-            force_n: -d.e_h,
-            torque_nmm: self.kt_nmm_per_rad * s,
-            truss_mj: d.e,
-            spring_mj: 0.5 * self.kt_nmm_per_rad * s * s,
-        }
+        self.from_derivs(h, phic, theta, &self.cell.derivs(h, theta))
     }
 }
 

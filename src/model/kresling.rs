@@ -103,11 +103,10 @@ impl Kresling {
         self.a(h, theta + 2.0 * PI / self.sides as f64)
     }
 
-    /// A diagonal whose far vertex sits at angle `phi` from its near one:
+    /// A diagonal whose far vertex sits at angle φ from its near one, given sin φ and cos φ:
     /// len² = H² + 2R²(1 − cos φ).
-    fn bar(&self, h: f64, phi: f64) -> Bar {
+    fn bar(&self, h: f64, (s, c): (f64, f64)) -> Bar {
         let r2 = self.radius_mm * self.radius_mm;
-        let (s, c) = phi.sin_cos();
         let len = (h * h + 2.0 * r2 * (1.0 - c)).sqrt();
         let d_h = h / len;
         let d_t = r2 * s / len;
@@ -121,6 +120,13 @@ impl Kresling {
         }
     }
 
+    /// sin and cos of θ and of θ + 2π/n, from one sin/cos evaluation.
+    fn angles(&self, theta: f64) -> ((f64, f64), (f64, f64)) {
+        let (s, c) = theta.sin_cos();
+        let (so, co) = self.offset_sin_cos;
+        ((s, c), (s * co + c * so, c * co - s * so))
+    }
+
     /// Truss energy E(H, θ) = (n/2)[k_a (a − a0)² + k_b (b − b0)²], N·mm.
     pub fn energy(&self, h: f64, theta: f64) -> f64 {
         let da = self.a(h, theta) - self.a0_mm;
@@ -131,8 +137,8 @@ impl Kresling {
     /// E and its closed-form first and second derivatives.
     pub fn derivs(&self, h: f64, theta: f64) -> EnergyDerivs {
         let n = self.sides as f64;
-        let a = self.bar(h, theta);
-        let b = self.bar(h, theta + 2.0 * PI / n);
+        let (ta, tb) = self.angles(theta);
+        let (a, b) = (self.bar(h, ta), self.bar(h, tb));
         let (ka, kb) = (self.ka_n_per_mm, self.kb_n_per_mm);
         let (ea, eb) = (a.len - self.a0_mm, b.len - self.b0_mm);
         EnergyDerivs {
@@ -245,10 +251,8 @@ pub fn descend_to_min(x0: f64, mut d: impl FnMut(f64) -> (f64, f64)) -> f64 {
         } else {
             hi = Some(x);
         }
-        if let Some(hi) = hi {
-            if (hi - lo).abs() < TOL {
-                return x;
-            }
+        if hi.is_some_and(|hi| (hi - lo).abs() < TOL) {
+            return x;
         }
     }
     x

@@ -68,6 +68,9 @@ pub struct Tolerances {
     pub atol: f64,
     /// Largest step, s.
     pub h_max: f64,
+    /// How many leading components of the state are error-controlled; the rest are
+    /// quadratures carried along (their accuracy follows from the controlled ones).
+    pub controlled: usize,
 }
 
 /// One accepted step with its dense-output polynomial.
@@ -162,12 +165,13 @@ impl<const N: usize> Dopri5<N> {
     }
 
     fn norm(&self, err: &[f64; N], y0: &[f64; N], y1: &[f64; N]) -> f64 {
+        let m = self.tol.controlled.min(N);
         let mut sum = 0.0;
-        for i in 0..N {
+        for i in 0..m {
             let sc = self.tol.atol + self.tol.rtol * y0[i].abs().max(y1[i].abs());
             sum += (err[i] / sc).powi(2);
         }
-        (sum / N as f64).sqrt()
+        (sum / m as f64).sqrt()
     }
 
     /// Initial step as in Hairer's and SciPy's `select_initial_step`.

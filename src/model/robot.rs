@@ -245,10 +245,47 @@ impl Robot {
         Ok(out)
     }
 
+    /// One tower driven stop-and-stare through servo targets (rad): its state after each.
+    /// A tower's motion does not depend on the other tower's, so gaits are assembled from
+    /// independent runs (and a run shared by both towers or by two gaits is done once).
+    pub fn tower_run(&self, targets: &[f64]) -> Result<Vec<TowerState>, TowerError> {
+        let mut s = self.tower.rest_state();
+        targets
+            .iter()
+            .map(|&phi| {
+                self.tower.advance(&mut s, phi, None)?;
+                Ok(s.clone())
+            })
+            .collect()
+    }
+
+    /// Both towers' states after each step of a schedule of (φL, φR) targets.
+    fn gait_states(
+        &self,
+        schedule: &[(f64, f64)],
+    ) -> Result<Vec<(TowerState, TowerState)>, TowerError> {
+        let (left, right): (Vec<f64>, Vec<f64>) = schedule.iter().copied().unzip();
+        let l = self.tower_run(&left)?;
+        let r = if right == left {
+            l.clone()
+        } else {
+            self.tower_run(&right)?
+        };
+        Ok(l.into_iter().zip(r).collect())
+    }
+
     /// Table-1 gait, steps 0..=4: the dynamic and kinematic poses after each step.
     pub fn gait(&self, gait: Gait) -> Result<Vec<PosePair>, TowerError> {
         let schedule = gait.schedule_rad();
-        let states = self.run_schedule(&schedule, None)?;
+        let states = self.gait_states(&schedule)?;
+        Ok(self.assemble_gait(&schedule, &states))
+    }
+
+    fn assemble_gait(
+        &self,
+        schedule: &[(f64, f64)],
+        states: &[(TowerState, TowerState)],
+    ) -> Vec<PosePair> {
         let rest = self.pose(&[0.0; CELLS_PER_TOWER], &[0.0; CELLS_PER_TOWER], None);
         let mut out = vec![PosePair {
             dynamic: rest,
@@ -266,7 +303,7 @@ impl Robot {
                 kinematic: self.kinematic_pose(pl, pr, Some(&prev.kinematic)),
             });
         }
-        Ok(out)
+        out
     }
 
     /// Dense trace of a schedule sampled every `dt_s` (plus the final instant).
@@ -338,8 +375,19 @@ impl Robot {
 
     /// D and κ of the current design.
     pub fn metrics(&self) -> Result<DesignMetrics, TowerError> {
-        let forward = self.gait(Gait::Forward)?[GAIT_STEPS].dynamic;
-        let left = self.gait(Gait::Left)?[GAIT_STEPS].dynamic;
+        // The forward gait's towers and the left gait's right tower share one schedule.
+        let (fwd, left_gait) = (Gait::Forward.schedule_rad(), Gait::Left.schedule_rad());
+        let (slow, fast): (Vec<f64>, Vec<f64>) = left_gait.iter().copied().unzip();
+        debug_assert!(fwd.iter().map(|p| p.0).eq(fast.iter().copied()));
+        let run_fast = self.tower_run(&fast)?;
+        let run_slow = self.tower_run(&slow)?;
+        let last = |r: &[TowerState]| self.tower.cells_mm(&r[GAIT_STEPS - 1]);
+        let forward = self.pose(&last(&run_fast), &last(&run_fast), None);
+        let left = self.assemble_gait(
+            &left_gait,
+            &run_slow.into_iter().zip(run_fast).collect::<Vec<_>>(),
+        )[GAIT_STEPS]
+            .dynamic;
         let psi = left.heading_rad;
         let chord = left.x_mm.hypot(left.y_mm);
         let half = (psi.abs() / 2.0).sin();

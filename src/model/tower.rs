@@ -52,6 +52,7 @@ pub const TOLERANCES: Tolerances = Tolerances {
     rtol: 1e-6,
     atol: 1e-6,
     h_max: 1e-2,
+    controlled: 4,
 };
 
 /// How long after the servo stops the plate may keep moving before it counts as a failure.
@@ -193,6 +194,20 @@ impl TowerModel {
         self.drive.state(c.h1_mm + y - frozen, phic, theta_ref)
     }
 
+    /// As `active`, continuing from a nearby state of the same cell.
+    fn active_from(
+        &self,
+        pos: usize,
+        frozen: f64,
+        prev: &DriveState,
+        y: f64,
+        phi: f64,
+    ) -> DriveState {
+        let c = self.cell();
+        let phic = phi - pos as f64 * c.twist_rad();
+        self.drive.follow(c.h1_mm + y - frozen, phic, prev)
+    }
+
     /// Net drive on the half plate F_d = F_c + K (y0 − y), N.
     fn drive_force(&self, ds: &DriveState, y: f64) -> f64 {
         ds.force_n + self.bellows_n_per_mm * (self.preload_mm - y)
@@ -204,15 +219,18 @@ impl TowerModel {
         &self,
         servo: &Servo,
         s: &TowerState,
-        warm: &std::cell::Cell<f64>,
+        warm: &std::cell::Cell<Option<DriveState>>,
         t: f64,
         x: &Vec4,
     ) -> Vec4 {
         if s.pos >= CELLS_PER_TOWER {
             return [0.0; 4];
         }
-        let ds = self.active(s.pos, s.frozen_mm, warm.get(), x[0], servo.phi(t));
-        warm.set(ds.theta);
+        let ds = match warm.get() {
+            Some(prev) => self.active_from(s.pos, s.frozen_mm, &prev, x[0], servo.phi(t)),
+            None => self.active(s.pos, s.frozen_mm, s.theta_ref, x[0], servo.phi(t)),
+        };
+        warm.set(Some(ds));
         let power = ds.torque_nmm * servo.rate(t);
         if s.stuck {
             return [0.0, 0.0, power, 0.0];
@@ -254,22 +272,19 @@ impl TowerModel {
         }
     }
 
-    /// Updates θ_ref after an accepted step; books the energy a fold jump releases.
-    fn advance_reference(&self, servo: &Servo, s: &mut TowerState) {
+    /// Updates θ_ref after an accepted step; `theta` is θ* at the step's end if known.
+    fn advance_reference(&self, s: &mut TowerState, theta: Option<f64>) {
         if s.pos >= CELLS_PER_TOWER {
             return;
         }
         let c = self.cell();
         let phic = s.phi_rad - s.pos as f64 * c.twist_rad();
         let h = c.h1_mm + s.x[0] - s.frozen_mm;
-        let theta = self.drive.theta_star(h, phic, s.theta_ref);
-        // Within a step θ* moves smoothly by far less than this; a larger move is a fold.
+        let theta = theta.unwrap_or_else(|| self.drive.theta_star(h, phic, s.theta_ref));
         if (theta - s.theta_ref).abs() > 0.2 {
-            let before = self.drive.state_at(h, phic, s.theta_ref);
             let after = self.drive.state_at(h, phic, theta);
-            s.lost_mj += (before.truss_mj + before.spring_mj) - (after.truss_mj + after.spring_mj);
+            self.book_fold(s, s.theta_ref, &after);
         }
-        let _ = servo;
         s.theta_ref = theta;
     }
 
@@ -373,30 +388,28 @@ impl TowerModel {
                 continue;
             }
             let snapshot = s.clone();
+            let warm = std::cell::Cell::new(None);
             let step = {
-                let warm = std::cell::Cell::new(snapshot.theta_ref);
                 let mut f = |t: f64, x: &Vec4| self.rhs(&servo, &snapshot, &warm, t, x);
                 stepper.step(&mut f, s.t_s, &s.x, t_end)?
             };
             let mut end_t = step.t1();
             let mut end_x = step.y1;
             let mut switched = false;
-            if !s.stuck {
-                if end_x[1] < 0.0 {
-                    // ẏ = 0: the plate stops; the high-friction feet forbid going back.
-                    let tr = find_root(
-                        |t| step.at(t)[1],
-                        step.t0,
-                        step.t1(),
-                        step.y0[1],
-                        end_x[1],
-                        1e-13,
-                    );
-                    end_t = tr;
-                    end_x = step.at(tr);
-                    end_x[1] = 0.0;
-                    switched = true;
-                }
+            if !s.stuck && end_x[1] < 0.0 {
+                // ẏ = 0: the plate stops; the high-friction feet forbid going back.
+                let tr = find_root(
+                    |t| step.at(t)[1],
+                    step.t0,
+                    step.t1(),
+                    step.y0[1],
+                    end_x[1],
+                    1e-13,
+                );
+                end_t = tr;
+                end_x = step.at(tr);
+                end_x[1] = 0.0;
+                switched = true;
             }
             let mut recorded = step;
             if switched {
@@ -416,7 +429,9 @@ impl TowerModel {
             s.t_s = end_t;
             s.x = end_x;
             s.phi_rad = servo.phi(end_t);
-            self.advance_reference(&servo, s);
+            // Without an event the last stage was evaluated at the step's end (FSAL), so its θ*
+            // is the end state's.
+            self.advance_reference(s, warm.get().filter(|_| !switched).map(|d| d.theta));
             if switched {
                 s.stuck = !s.stuck;
                 stepper.reset();
@@ -424,7 +439,8 @@ impl TowerModel {
         }
     }
 
-    /// Advances a plate held by the feet while the servo turns: the cell's twist follows
+    /// Advances a plate held by the feet while the servo turns, until the drive overcomes
+    /// friction (then `s.stuck` is cleared) or `t_end`. The cell's twist follows
     /// quasi-statically, so there is nothing to integrate but the servo's work, which equals
     /// the rise of truss + drive-spring energy exactly (V_θ = 0 along the way). The servo is
     /// stepped in increments of at most 1° so that a short excursion of the drive above μN is
@@ -434,47 +450,67 @@ impl TowerModel {
         servo: &Servo,
         s: &mut TowerState,
         t_end: f64,
-        trace: Option<&mut Vec<TraceStep>>,
+        mut trace: Option<&mut Vec<TraceStep>>,
     ) {
         const MAX_STEP_RAD: f64 = std::f64::consts::PI / 180.0;
-        let t0 = s.t_s;
-        let t1 = (t0 + MAX_STEP_RAD / self.omega_rad_s).min(t_end);
-        let at = |t: f64| self.active(s.pos, s.frozen_mm, s.theta_ref, s.x[0], servo.phi(t));
-        let excess = |ds: &DriveState| self.drive_force(ds, s.x[0]) - self.friction_n;
-        let start = at(t0);
-        let mut end = at(t1);
-        let mut t_stop = t1;
-        let slips = excess(&end) > 0.0;
-        if slips {
-            t_stop = find_root(
-                |t| excess(&at(t)),
-                t0,
-                t1,
-                excess(&start),
-                excess(&end),
-                1e-13,
-            );
-            end = at(t_stop);
+        let dt = MAX_STEP_RAD / self.omega_rad_s;
+        let (pos, frozen, y) = (s.pos, s.frozen_mm, s.x[0]);
+        let excess = |ds: &DriveState| self.drive_force(ds, y) - self.friction_n;
+        let mut start = self.active(pos, frozen, s.theta_ref, y, servo.phi(s.t_s));
+        while s.t_s < t_end {
+            let t0 = s.t_s;
+            let t1 = (t0 + dt).min(t_end);
+            let at = |t: f64| self.active_from(pos, frozen, &start, y, servo.phi(t));
+            let mut end = at(t1);
+            let mut t_stop = t1;
+            let slips = excess(&end) > 0.0;
+            if slips {
+                t_stop = find_root(
+                    |t| excess(&at(t)),
+                    t0,
+                    t1,
+                    excess(&start),
+                    excess(&end),
+                    1e-13,
+                );
+                end = at(t_stop);
+            }
+            let mut x1 = s.x;
+            x1[2] += (end.truss_mj + end.spring_mj) - (start.truss_mj + start.spring_mj);
+            if let Some(tr) = trace.as_deref_mut() {
+                tr.push(TraceStep {
+                    step: DenseStep::linear(t0, t_stop, s.x, x1),
+                    servo: *servo,
+                    pos,
+                    frozen_mm: frozen,
+                    frozen_ext_mm: s.frozen_ext_mm,
+                    theta_ref: start.theta,
+                    stuck: true,
+                });
+            }
+            s.t_s = t_stop;
+            s.x = x1;
+            s.phi_rad = servo.phi(t_stop);
+            self.book_fold(s, start.theta, &end);
+            s.theta_ref = end.theta;
+            start = end;
+            if slips {
+                s.stuck = false;
+                return;
+            }
         }
-        let mut x1 = s.x;
-        x1[2] += (end.truss_mj + end.spring_mj) - (start.truss_mj + start.spring_mj);
-        if let Some(tr) = trace {
-            tr.push(TraceStep {
-                step: DenseStep::linear(t0, t_stop, s.x, x1),
-                servo: *servo,
-                pos: s.pos,
-                frozen_mm: s.frozen_mm,
-                frozen_ext_mm: s.frozen_ext_mm,
-                theta_ref: s.theta_ref,
-                stuck: true,
-            });
-        }
-        s.t_s = t_stop;
-        s.x = x1;
-        s.phi_rad = servo.phi(t_stop);
-        self.advance_reference(servo, s);
-        if slips {
-            s.stuck = false;
+    }
+
+    /// Books the energy a jump of θ* releases between two consecutive quasi-static states (a
+    /// fold: the followed minimum vanished). Within a step θ* moves smoothly by far less than
+    /// 0.2 rad; a larger move is a jump.
+    fn book_fold(&self, s: &mut TowerState, theta_before: f64, after: &DriveState) {
+        if (after.theta - theta_before).abs() > 0.2 {
+            let c = self.cell();
+            let phic = s.phi_rad - s.pos as f64 * c.twist_rad();
+            let h = c.h1_mm + s.x[0] - s.frozen_mm;
+            let old = self.drive.state_at(h, phic, theta_before);
+            s.lost_mj += (old.truss_mj + old.spring_mj) - (after.truss_mj + after.spring_mj);
         }
     }
 
