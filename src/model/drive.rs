@@ -60,7 +60,7 @@ impl Drive {
             (d.e_t + kt * self.stretch(th, phic), d.e_tt + kt)
         });
         match last {
-            (theta, Some(d)) => self.from_derivs(h, phic, theta, &d),
+            (theta, Some(d)) => self.build_state(h, phic, theta, &d),
             (theta, None) => self.state_at(h, phic, theta),
         }
     }
@@ -80,7 +80,7 @@ impl Drive {
         self.state(h, phic, start)
     }
 
-    fn from_derivs(
+    fn build_state(
         &self,
         h: f64,
         phic: f64,
@@ -105,7 +105,7 @@ impl Drive {
 
     /// The state at a given twist θ (no minimisation).
     pub fn state_at(&self, h: f64, phic: f64, theta: f64) -> DriveState {
-        self.from_derivs(h, phic, theta, &self.cell.derivs(h, theta))
+        self.build_state(h, phic, theta, &self.cell.derivs(h, theta))
     }
 }
 
