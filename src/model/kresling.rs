@@ -213,7 +213,8 @@ pub fn descend_to_min(x0: f64, mut d: impl FnMut(f64) -> (f64, f64)) -> f64 {
     const MAX_STEP: f64 = 0.05;
     const TOL: f64 = 1e-12;
     let (mut g, mut h) = d(x0);
-    if g == 0.0 {
+    // Already at the minimum (to the tolerance): a rounding-level slope must not start a walk.
+    if g == 0.0 || (h > 0.0 && (g / h).abs() < TOL) {
         return x0;
     }
     let dir = if g < 0.0 { 1.0 } else { -1.0 };
@@ -243,7 +244,7 @@ pub fn descend_to_min(x0: f64, mut d: impl FnMut(f64) -> (f64, f64)) -> f64 {
         }
         (g, h) = d(xn);
         x = xn;
-        if g == 0.0 {
+        if g == 0.0 || (h > 0.0 && (g / h).abs() < TOL) {
             return x;
         }
         if g * dir < 0.0 {
