@@ -480,3 +480,19 @@ fn help_lists_the_subcommands() {
             .and(predicate::str::contains("validate")),
     );
 }
+
+#[test]
+fn no_subcommand_prints_an_overview() {
+    let out = stdout(&[]);
+    assert!(
+        out.contains("Forward gait") && out.contains("Design metrics"),
+        "{out}"
+    );
+    assert_eq!(
+        out.lines()
+            .filter(|l| l.trim_start().starts_with(|c: char| c.is_ascii_digit()))
+            .count(),
+        4,
+        "four gait steps:\n{out}"
+    );
+}

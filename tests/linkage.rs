@@ -129,3 +129,16 @@ proptest! {
         prop_assert!(s.beta_rad.cos() > 0.0);
     }
 }
+
+#[test]
+fn unclosable_loops_keep_the_tie_break_and_join_the_degenerate_case() {
+    // Δ2 = 0 with Δ1 ≠ Δ3 cannot close; a tiny Δ2 cannot either. Both keep β = ψ/2, and the
+    // pose does not jump between them.
+    let left = [24.0, 26.0, 24.0];
+    let exact = solve_loop(L, left, [30.0, 26.0, 27.0], None);
+    let near = solve_loop(L, left, [30.0, 26.0 + 1e-7, 27.0], None);
+    assert!(exact.residual_mm > 1e-3, "{}", exact.residual_mm);
+    assert!((near.psi_rad - exact.psi_rad).abs() < 1e-6);
+    assert!((near.beta_rad - near.psi_rad / 2.0).abs() < 1e-12);
+    assert!((near.centroid_mm[0] - exact.centroid_mm[0]).abs() < 1e-5);
+}

@@ -5,6 +5,7 @@ pub mod gait;
 pub mod loop_cmd;
 pub mod output;
 pub mod pose;
+pub mod summary;
 pub mod sweep;
 pub mod trace;
 pub mod validate;
@@ -87,8 +88,9 @@ pub struct Cli {
     /// Output format.
     #[arg(long, global = true, value_enum, default_value = "json")]
     pub format: Format,
+    /// Without a subcommand, prints an overview of the current design.
     #[command(subcommand)]
-    pub command: Command,
+    pub command: Option<Command>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -164,7 +166,10 @@ pub fn servo_angle(flag: &str, deg: f64, params: &Params) -> Result<f64, CliErro
 pub fn run(cli: &Cli) -> CliResult {
     let params = cli.load_params()?;
     let out = &mut std::io::stdout().lock();
-    match &cli.command {
+    let Some(command) = &cli.command else {
+        return summary::run(&params, out);
+    };
+    match command {
         Command::Cell(a) => cell::run(a, &params, cli.format, out),
         Command::Pose(a) => pose::run(a, &params, cli.format, out),
         Command::Gait(a) => gait::run(a, &params, cli.format, out),

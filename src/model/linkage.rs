@@ -60,6 +60,16 @@ pub fn pose_from_angles(l: f64, left: [f64; 3], right: [f64; 3], beta: f64, psi:
     }
 }
 
+/// Golden-section minimum of `f` on [a, b].
+fn golden(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64) -> f64 {
+    let gr = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..100 {
+        let (x1, x2) = (b - gr * (b - a), a + gr * (b - a));
+        if f(x1) < f(x2) { b = x2 } else { a = x1 }
+    }
+    0.5 * (a + b)
+}
+
 fn bisect(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64) -> f64 {
     let fa = f(a);
     for _ in 0..200 {
@@ -86,7 +96,8 @@ const SAMPLES: usize = 720;
 /// the middle links pointing forward (cos β > 0) are physical; the one nearest `prev` (else the
 /// one with the smallest joint angles) is taken. When Δ2 = 0 the middle links form a
 /// parallelogram and β is free: ψ minimises |V|, and β = ψ/2 (equal stiffness at the relief
-/// joints). When no ψ closes the loop the least-squares pose is returned with its residual.
+/// joints). When no ψ closes the loop, β = ψ/2 is kept and ψ minimises the residual, which is
+/// returned with the pose.
 pub fn solve_loop(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f64)>) -> LoopPose {
     let d = [right[0] - left[0], right[1] - left[1], right[2] - left[2]];
     let (d1, d2, d3) = (d[0], d[1], d[2]);
@@ -163,20 +174,32 @@ pub fn solve_loop(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f6
     if let Some((beta, psi)) = physical.min_by(|a, b| cost(*a).total_cmp(&cost(*b))) {
         return pose_from_angles(l, left, right, beta, psi);
     }
-    // No closure: the least-squares pose sits at a local minimum of |V|; β points along V/Δ2,
-    // kept on the forward half-plane.
-    let mut best: Option<LoopPose> = None;
-    for i in 1..SAMPLES {
-        if hv[i] <= hv[i - 1] && hv[i] <= hv[i + 1] {
-            let psi = min_norm(l, d1, d3, grid[i - 1], grid[i + 1]);
-            let beta = beta_of(psi).clamp(-PI / 2.0, PI / 2.0);
-            let pose = pose_from_angles(l, left, right, beta, psi);
-            if best.is_none_or(|b| pose.residual_mm < b.residual_mm) {
-                best = Some(pose);
-            }
-        }
-    }
-    best.unwrap_or_else(|| pose_from_angles(l, left, right, 0.0, 0.0))
+    // No closure (the middle links are too close in length for the end links to be bridged):
+    // keep the tie-break of the parallelogram, β = ψ/2, and take the ψ that minimises the
+    // residual there. This joins the Δ2 = 0 case continuously; the residual is reported.
+    let res = |psi: f64| residual(l, d, psi / 2.0, psi);
+    // d/dψ of the squared residual |Δ2 u(ψ/2) − V(ψ)|², for a bisection to full precision.
+    let slope = |psi: f64| {
+        let (vv, ub) = (v(l, d1, d3, psi), u(psi / 2.0));
+        let (s, c) = psi.sin_cos();
+        let (sh, ch) = (psi / 2.0).sin_cos();
+        let r = [d2 * ub[0] - vv[0], d2 * ub[1] - vv[1]];
+        let dr = [
+            -d2 * ch / 2.0 - (-l * s + d3 * c),
+            -d2 * sh / 2.0 - (l * c + d3 * s),
+        ];
+        2.0 * (r[0] * dr[0] + r[1] * dr[1])
+    };
+    let best = (1..SAMPLES)
+        .min_by(|&a, &b| res(grid[a]).total_cmp(&res(grid[b])))
+        .unwrap_or(SAMPLES / 2);
+    let (a, b) = (grid[best - 1], grid[best + 1]);
+    let psi = if slope(a) < 0.0 && slope(b) > 0.0 {
+        bisect(a, b, slope)
+    } else {
+        golden(a, b, res)
+    };
+    pose_from_angles(l, left, right, psi / 2.0, psi)
 }
 
 /// d/dψ |V(ψ)|².
