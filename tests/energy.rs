@@ -74,3 +74,17 @@ fn friction_work_is_positive_and_zero_without_friction() {
     let (_, _, friction0, _) = balance(&p0, 1e-6, &[50.0, 100.0]);
     assert_eq!(friction0, 0.0);
 }
+
+#[test]
+fn energy_balance_closes_through_twist_folds() {
+    // Deploying all six cells at the defaults takes the twist θ* through folds (its followed
+    // minimum vanishes and it jumps): the energy the jump releases is booked, and the balance
+    // still closes to the integrator tolerance.
+    let targets: Vec<f64> = (1..=6).map(|k| 50.0 * k as f64).collect();
+    for rtol in [1e-6, 1e-10] {
+        let (err, work, friction, lost) = balance(&Params::defaults(), rtol, &targets);
+        assert!(lost > 0.01, "folds release energy: {lost} mJ");
+        let scale = work.abs() + friction.abs() + 1.0;
+        assert!(err.abs() < 100.0 * rtol * scale, "rtol {rtol:e}: balance error {err:e} mJ");
+    }
+}
