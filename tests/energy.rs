@@ -85,6 +85,9 @@ fn energy_balance_closes_through_twist_folds() {
         let (err, work, friction, lost) = balance(&Params::defaults(), rtol, &targets);
         assert!(lost > 0.01, "folds release energy: {lost} mJ");
         let scale = work.abs() + friction.abs() + 1.0;
-        assert!(err.abs() < 100.0 * rtol * scale, "rtol {rtol:e}: balance error {err:e} mJ");
+        assert!(
+            err.abs() < 100.0 * rtol * scale,
+            "rtol {rtol:e}: balance error {err:e} mJ"
+        );
     }
 }

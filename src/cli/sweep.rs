@@ -2,7 +2,7 @@
 
 use super::output::{r6, rows};
 use super::{CliError, CliResult, Format, finite};
-use crate::model::design::{SweepError, sweep, sweep_values};
+use crate::model::design::{SweepError, sweep_values, sweep_with_progress};
 use crate::model::params::{Params, SCHEMA};
 use serde::Serialize;
 use std::io::Write;
@@ -57,7 +57,20 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
             numeric.join(", ")
         )));
     }
-    let points = sweep(p, &a.param, &sweep_values(from, to, a.steps)).map_err(|e| match e {
+    // A progress bar on stderr (drawn only when stderr is a terminal).
+    let bar = indicatif::ProgressBar::new(a.steps as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{prefix} [{bar:40}] {pos}/{len} designs, {eta} left",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_prefix(format!("sweep {}", a.param));
+    let result = sweep_with_progress(p, &a.param, &sweep_values(from, to, a.steps), &|| {
+        bar.inc(1)
+    });
+    bar.finish_and_clear();
+    let points = result.map_err(|e| match e {
         SweepError::Param(pe) => CliError::Input(format!("--param {}: {pe}", a.param)),
         other => CliError::Failure(format!("model failure: {other}")),
     })?;

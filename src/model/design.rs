@@ -39,6 +39,16 @@ pub fn sweep_values(from: f64, to: f64, steps: usize) -> Vec<f64> {
 
 /// Evaluates D and κ at each value of `key`, in parallel across cores.
 pub fn sweep(base: &Params, key: &str, values: &[f64]) -> Result<Vec<SweepPoint>, SweepError> {
+    sweep_with_progress(base, key, values, &|| {})
+}
+
+/// As `sweep`, calling `done` once per finished point (from any thread), e.g. for a progress bar.
+pub fn sweep_with_progress(
+    base: &Params,
+    key: &str,
+    values: &[f64],
+    done: &(dyn Fn() + Sync),
+) -> Result<Vec<SweepPoint>, SweepError> {
     // Validate every value before spending time on any.
     let designs: Vec<Params> = values
         .iter()
@@ -48,7 +58,9 @@ pub fn sweep(base: &Params, key: &str, values: &[f64]) -> Result<Vec<SweepPoint>
         .par_iter()
         .zip(values.par_iter())
         .map(|(p, &v)| {
-            Robot::new(p).metrics().map_err(|source| SweepError::Model {
+            let metrics = Robot::new(p).metrics();
+            done();
+            metrics.map_err(|source| SweepError::Model {
                 key: key.to_string(),
                 value: v,
                 source,

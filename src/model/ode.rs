@@ -361,7 +361,12 @@ pub fn find_root(
 mod tests {
     use super::*;
 
-    const TOL: Tolerances = Tolerances { rtol: 1e-9, atol: 1e-12, h_max: 1.0, controlled: 2 };
+    const TOL: Tolerances = Tolerances {
+        rtol: 1e-9,
+        atol: 1e-12,
+        h_max: 1.0,
+        controlled: 2,
+    };
 
     fn integrate(
         f: &mut impl FnMut(f64, &[f64; 2]) -> [f64; 2],
@@ -385,12 +390,21 @@ mod tests {
         // y'' = −y, y(0) = 1, y'(0) = 0: y = cos t.
         let mut f = |_t: f64, y: &[f64; 2]| [y[1], -y[0]];
         let steps = integrate(&mut f, [1.0, 0.0], 10.0);
-        assert_eq!(steps.last().unwrap().t1(), 10.0, "lands exactly on the end time");
+        assert_eq!(
+            steps.last().unwrap().t1(),
+            10.0,
+            "lands exactly on the end time"
+        );
         for s in &steps {
             for i in 0..=8 {
                 let t = s.t0 + (s.t1() - s.t0) * i as f64 / 8.0;
                 let y = s.at(t);
-                assert!((y[0] - t.cos()).abs() < 1e-7, "y({t}) = {} vs {}", y[0], t.cos());
+                assert!(
+                    (y[0] - t.cos()).abs() < 1e-7,
+                    "y({t}) = {} vs {}",
+                    y[0],
+                    t.cos()
+                );
                 assert!((y[1] + t.sin()).abs() < 1e-7);
             }
         }
@@ -404,14 +418,20 @@ mod tests {
         let steps = integrate(&mut f, [0.0, 0.0], 5.0);
         let first = steps[1].h;
         let late = steps[steps.len() - 2].h;
-        assert!(late > 2.0 * first, "steps grow once the transient has died: {first} → {late}");
+        assert!(
+            late > 2.0 * first,
+            "steps grow once the transient has died: {first} → {late}"
+        );
     }
 
     #[test]
     fn root_finding_locates_crossings() {
         let r = find_root(f64::sin, 3.0, 3.5, 3f64.sin(), 3.5f64.sin(), 1e-14);
         assert!((r - std::f64::consts::PI).abs() < 1e-12);
-        assert!(r >= std::f64::consts::PI - 1e-14, "the root is approached from the far side");
+        assert!(
+            r >= std::f64::consts::PI - 1e-14,
+            "the root is approached from the far side"
+        );
     }
 
     #[test]
