@@ -433,7 +433,7 @@ impl TowerModel {
             // is the end state's.
             self.advance_reference(s, warm.get().filter(|_| !switched).map(|d| d.theta));
             if switched {
-                s.stuck = !s.stuck;
+                s.stuck = true;
                 stepper.reset();
             }
         }
