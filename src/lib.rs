@@ -2,3 +2,6 @@
 
 pub mod cli;
 pub mod model;
+pub mod record;
+pub mod render;
+pub mod scene;

@@ -5,6 +5,7 @@ pub mod gait;
 pub mod loop_cmd;
 pub mod output;
 pub mod pose;
+pub mod render;
 pub mod summary;
 pub mod sweep;
 pub mod trace;
@@ -109,6 +110,8 @@ pub enum Command {
     Sweep(sweep::Args),
     /// Compare both models with measured front-plate positions.
     Validate(validate::Args),
+    /// Render one frame of the robot in 3D to a PNG (no window needed).
+    Render(render::Args),
     /// Times the dynamic+kinematic gait computation (for benchmarks).
     #[command(hide = true)]
     TimeGait(gait::TimeArgs),
@@ -177,6 +180,7 @@ pub fn run(cli: &Cli) -> CliResult {
         Command::Loop(a) => loop_cmd::run(a, &params, cli.format, out),
         Command::Sweep(a) => sweep::run(a, &params, cli.format, out),
         Command::Validate(a) => validate::run(a, &params, cli.format, out),
+        Command::Render(a) => render::run(a, &params),
         Command::TimeGait(a) => gait::time(a, &params, out),
     }
 }

@@ -276,9 +276,14 @@ impl Robot {
 
     /// Table-1 gait, steps 0..=4: the dynamic and kinematic poses after each step.
     pub fn gait(&self, gait: Gait) -> Result<Vec<PosePair>, TowerError> {
-        let schedule = gait.schedule_rad();
-        let states = self.gait_states(&schedule)?;
-        Ok(self.assemble_gait(&schedule, &states))
+        self.gait_prefix(gait, GAIT_STEPS)
+    }
+
+    /// The first `steps` steps of a Table-1 gait (plus the rest pose, step 0).
+    pub fn gait_prefix(&self, gait: Gait, steps: usize) -> Result<Vec<PosePair>, TowerError> {
+        let schedule = &gait.schedule_rad()[..steps.min(GAIT_STEPS)];
+        let states = self.gait_states(schedule)?;
+        Ok(self.assemble_gait(schedule, &states))
     }
 
     fn assemble_gait(

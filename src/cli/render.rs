@@ -1,0 +1,176 @@
+//! `peri render`: one frame to a PNG, without a window or display server.
+
+use super::{CliError, CliResult, Preset, servo_angle};
+use crate::model::params::Params;
+use crate::model::robot::{GAIT_STEPS, Gait, Robot};
+use crate::record;
+use crate::render::{Headless, RenderError};
+use crate::scene::camera::{Camera, CameraPreset};
+use crate::scene::compose::{gait_scene, pose_scene};
+use crate::scene::{Bounds, SceneData, SceneState};
+use clap::ValueEnum;
+use std::path::{Path, PathBuf};
+
+/// Camera preset names on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CameraArg {
+    Top,
+    Iso,
+    Side,
+}
+
+impl CameraArg {
+    pub fn preset(self) -> CameraPreset {
+        match self {
+            CameraArg::Top => CameraPreset::Top,
+            CameraArg::Iso => CameraPreset::Iso,
+            CameraArg::Side => CameraPreset::Side,
+        }
+    }
+}
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Left servo angle, degrees (with --phi-r): both servos from rest to these angles.
+    #[arg(
+        long,
+        value_name = "DEG",
+        allow_negative_numbers = true,
+        requires = "phi_r",
+        conflicts_with = "preset"
+    )]
+    pub phi_l: Option<f64>,
+    /// Right servo angle, degrees.
+    #[arg(
+        long,
+        value_name = "DEG",
+        allow_negative_numbers = true,
+        requires = "phi_l"
+    )]
+    pub phi_r: Option<f64>,
+    /// A Table-1 gait (with --step) instead of servo angles; neither means the robot at rest.
+    #[arg(long, value_enum)]
+    pub preset: Option<Preset>,
+    /// Step of the gait, 0..=4.
+    #[arg(long, value_name = "K", default_value_t = GAIT_STEPS, requires = "preset")]
+    pub step: usize,
+    /// Viewpoint.
+    #[arg(long, value_enum, default_value = "iso")]
+    pub camera: CameraArg,
+    /// Image size in pixels, WIDTHxHEIGHT.
+    #[arg(long, value_name = "WxH", default_value = "1280x720")]
+    pub size: String,
+    /// Also draw the kinematic model's pose as a translucent ghost.
+    #[arg(long)]
+    pub ghost: bool,
+    /// Output PNG file.
+    #[arg(long, value_name = "FILE.png")]
+    pub out: PathBuf,
+}
+
+/// Parses "WIDTHxHEIGHT".
+pub fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
+    let bad = |why: &str| {
+        CliError::Input(format!(
+            "--size = {s:?}: {why}; expected WIDTHxHEIGHT, e.g. 1280x720, each side 1..=8192"
+        ))
+    };
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| bad("no `x`"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .map_err(|_| bad("the width is not a whole number"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .map_err(|_| bad("the height is not a whole number"))?;
+    crate::render::headless::check_size(w, h, crate::render::headless::MAX_SIDE)
+        .map_err(|e| bad(&e.to_string()))?;
+    Ok((w, h))
+}
+
+/// Checks an output path: the right extension and a writable place.
+pub fn check_out(path: &Path, extensions: &[&str]) -> Result<(), CliError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    if !ext.as_deref().is_some_and(|e| extensions.contains(&e)) {
+        return Err(CliError::Input(format!(
+            "--out = {}: expected a file ending in .{}",
+            path.display(),
+            extensions.join(" or .")
+        )));
+    }
+    record::atomic::check_writable(path).map_err(|e| {
+        CliError::Input(format!(
+            "--out = {}: cannot write there: {e}",
+            path.display()
+        ))
+    })
+}
+
+impl From<RenderError> for CliError {
+    fn from(e: RenderError) -> Self {
+        match e {
+            RenderError::NoAdapter(_) | RenderError::Size(_) => CliError::Input(e.to_string()),
+            other => CliError::Failure(other.to_string()),
+        }
+    }
+}
+
+/// The scene the arguments describe.
+fn scene(a: &Args, p: &Params, robot: &Robot) -> Result<SceneState, CliError> {
+    Ok(match (a.preset, a.phi_l, a.phi_r) {
+        (Some(g), _, _) => {
+            if a.step > GAIT_STEPS {
+                return Err(CliError::Input(format!(
+                    "--step = {}: allowed 0..={GAIT_STEPS}",
+                    a.step
+                )));
+            }
+            gait_scene(robot, g.gait(), a.step, a.ghost)?
+        }
+        (None, Some(l), Some(r)) => pose_scene(
+            robot,
+            servo_angle("--phi-l", l, p)?,
+            servo_angle("--phi-r", r, p)?,
+            a.ghost,
+        )?,
+        _ => gait_scene(robot, Gait::Forward, 0, a.ghost)?,
+    })
+}
+
+/// Bounds to frame: the robot (and ghost) and the path on the floor.
+pub fn framing_bounds(state: &SceneState, data: &SceneData) -> Bounds {
+    let mut b = data.robot_bounds.unwrap_or(Bounds::EMPTY);
+    for p in &state.trace_mm {
+        b.add(glam::Vec3::new(p[0] as f32, p[1] as f32, 0.0));
+    }
+    b
+}
+
+pub fn run(a: &Args, p: &Params) -> CliResult {
+    let (w, h) = parse_size(&a.size)?;
+    check_out(&a.out, &["png"])?;
+    let robot = Robot::new(p);
+    let state = scene(a, p, &robot)?;
+    let mut data = SceneData::default();
+    crate::scene::build(&state, &mut data);
+    let camera = Camera::framing(
+        a.camera.preset(),
+        &framing_bounds(&state, &data),
+        w as f32 / h as f32,
+    );
+    let mut gpu = Headless::new(w, h)?;
+    eprintln!("adapter: {}", gpu.ctx.describe());
+    let rgba = gpu.render(&data, &camera)?;
+    record::png::save(&a.out, w, h, &rgba)
+        .map_err(|e| CliError::Input(format!("--out = {}: cannot write: {e}", a.out.display())))?;
+    eprintln!(
+        "wrote {} ({w}x{h}, {} camera)",
+        a.out.display(),
+        a.camera.preset().name()
+    );
+    Ok(())
+}

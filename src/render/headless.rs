@@ -1,0 +1,163 @@
+//! Rendering without a window: the same `Renderer` into an offscreen texture, then a
+//! texture-to-buffer copy (rows padded to 256 bytes) and a read-back.
+
+use super::RenderError;
+use super::context::GpuContext;
+use super::renderer::Renderer;
+use crate::scene::SceneData;
+use crate::scene::camera::Camera;
+
+/// Colour format of offscreen frames (sRGB-encoded RGBA8, as PNG expects).
+pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+/// Largest accepted image side, px.
+pub const MAX_SIDE: u32 = 8192;
+
+/// An offscreen renderer of a fixed size.
+pub struct Headless {
+    pub ctx: GpuContext,
+    pub renderer: Renderer,
+    width: u32,
+    height: u32,
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+}
+
+/// Checks an image size against the limits and the device.
+pub fn check_size(width: u32, height: u32, max: u32) -> Result<(), RenderError> {
+    let max = max.min(MAX_SIDE);
+    if width == 0 || height == 0 || width > max || height > max {
+        return Err(RenderError::Size(format!(
+            "{width}x{height}: each side must be 1..={max} pixels"
+        )));
+    }
+    Ok(())
+}
+
+impl Headless {
+    /// Opens a headless device and prepares a `width` × `height` target.
+    pub fn new(width: u32, height: u32) -> Result<Headless, RenderError> {
+        check_size(width, height, MAX_SIDE)?;
+        let ctx = GpuContext::headless()?;
+        Self::with_context(ctx, width, height)
+    }
+
+    pub fn with_context(ctx: GpuContext, width: u32, height: u32) -> Result<Headless, RenderError> {
+        check_size(width, height, ctx.max_texture_side())?;
+        let samples = ctx.msaa_samples(OFFSCREEN_FORMAT);
+        let renderer = Renderer::new(&ctx, OFFSCREEN_FORMAT, samples);
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("offscreen"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: OFFSCREEN_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        let padded_row = (width * 4).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("read-back"),
+            size: padded_row as u64 * height as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Ok(Headless {
+            ctx,
+            renderer,
+            width,
+            height,
+            texture,
+            view,
+            readback,
+            padded_row,
+        })
+    }
+
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// Renders one frame and returns its pixels, RGBA8, rows top to bottom without padding.
+    pub fn render(&mut self, scene: &SceneData, camera: &Camera) -> Result<Vec<u8>, RenderError> {
+        let mut out = vec![0u8; (self.width * self.height * 4) as usize];
+        self.render_into(scene, camera, &mut out)?;
+        Ok(out)
+    }
+
+    /// As `render`, into a caller's buffer of width × height × 4 bytes.
+    pub fn render_into(
+        &mut self,
+        scene: &SceneData,
+        camera: &Camera,
+        out: &mut [u8],
+    ) -> Result<(), RenderError> {
+        let ctx = &self.ctx;
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        self.renderer.render(
+            ctx,
+            &mut encoder,
+            &self.view,
+            (self.width, self.height),
+            scene,
+            camera,
+        );
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            },
+        );
+        ctx.queue.submit([encoder.finish()]);
+        let slice = self.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        ctx.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Device(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| RenderError::Device(e.to_string()))?
+            .map_err(|e| RenderError::Device(e.to_string()))?;
+        {
+            let data = slice
+                .get_mapped_range()
+                .map_err(|e| RenderError::Device(e.to_string()))?;
+            let row = (self.width * 4) as usize;
+            for (y, dst) in out.chunks_exact_mut(row).enumerate() {
+                let start = y * self.padded_row as usize;
+                dst.copy_from_slice(&data[start..start + row]);
+            }
+        }
+        self.readback.unmap();
+        Ok(())
+    }
+}

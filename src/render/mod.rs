@@ -1,0 +1,20 @@
+//! wgpu rendering: one code path for the window and for offscreen frames.
+
+pub mod context;
+pub mod headless;
+pub mod renderer;
+
+pub use context::GpuContext;
+pub use headless::Headless;
+pub use renderer::Renderer;
+
+/// A rendering failure.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RenderError {
+    #[error("{0}")]
+    NoAdapter(String),
+    #[error("graphics device error: {0}")]
+    Device(String),
+    #[error("bad image size {0}")]
+    Size(String),
+}

@@ -1,0 +1,147 @@
+//! Plain vertex data the renderer uploads as is (`#[repr(C)]`, mirrored by the WGSL structs).
+
+use glam::Vec3;
+
+/// A lit triangle vertex.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct MeshVertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+    pub color: [f32; 4],
+}
+
+/// An unlit line vertex (line lists: two vertices a segment).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct LineVertex {
+    pub position: [f32; 3],
+    pub color: [f32; 4],
+}
+
+/// Axis-aligned bounds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bounds {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl Bounds {
+    pub const EMPTY: Bounds = Bounds {
+        min: Vec3::splat(f32::INFINITY),
+        max: Vec3::splat(f32::NEG_INFINITY),
+    };
+
+    pub fn add(&mut self, p: Vec3) {
+        self.min = self.min.min(p);
+        self.max = self.max.max(p);
+    }
+
+    pub fn union(&self, o: &Bounds) -> Bounds {
+        Bounds {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.min.x > self.max.x
+    }
+
+    pub fn center(&self) -> Vec3 {
+        0.5 * (self.min + self.max)
+    }
+
+    pub fn radius(&self) -> f32 {
+        0.5 * (self.max - self.min).length()
+    }
+}
+
+/// Triangles (three vertices each, flat-shaded) and lines of one frame. Buffers are cleared
+/// and refilled, so a steady animation allocates nothing.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SceneData {
+    /// Opaque triangles.
+    pub opaque: Vec<MeshVertex>,
+    /// Alpha-blended triangles (bellows, ghost), drawn after the opaque ones.
+    pub translucent: Vec<MeshVertex>,
+    /// Line segments (creases, grid, scale bar, trace).
+    pub lines: Vec<LineVertex>,
+    /// Bounds of the robot (and its ghost), for framing the camera.
+    pub robot_bounds: Option<Bounds>,
+}
+
+impl SceneData {
+    pub fn clear(&mut self) {
+        self.opaque.clear();
+        self.translucent.clear();
+        self.lines.clear();
+        self.robot_bounds = None;
+    }
+}
+
+/// Appends flat-shaded triangles to a vertex list.
+pub struct TriangleSink<'a> {
+    pub out: &'a mut Vec<MeshVertex>,
+    pub bounds: &'a mut Bounds,
+}
+
+impl TriangleSink<'_> {
+    /// One triangle with its face normal.
+    pub fn triangle(&mut self, a: Vec3, b: Vec3, c: Vec3, color: [f32; 4]) {
+        let n = (b - a).cross(c - a).normalize_or_zero();
+        for p in [a, b, c] {
+            self.bounds.add(p);
+            self.out.push(MeshVertex {
+                position: p.to_array(),
+                normal: n.to_array(),
+                color,
+            });
+        }
+    }
+
+    /// A planar quad a-b-c-d (counter-clockwise seen from its front).
+    pub fn quad(&mut self, a: Vec3, b: Vec3, c: Vec3, d: Vec3, color: [f32; 4]) {
+        self.triangle(a, b, c, color);
+        self.triangle(a, c, d, color);
+    }
+
+    /// A box with centre `c`, unit axes `ax` and half-extents `h`.
+    pub fn cuboid(&mut self, c: Vec3, ax: [Vec3; 3], h: [f32; 3], color: [f32; 4]) {
+        let corner = |sx: f32, sy: f32, sz: f32| {
+            c + ax[0] * (sx * h[0]) + ax[1] * (sy * h[1]) + ax[2] * (sz * h[2])
+        };
+        let v = [
+            corner(-1.0, -1.0, -1.0),
+            corner(1.0, -1.0, -1.0),
+            corner(1.0, 1.0, -1.0),
+            corner(-1.0, 1.0, -1.0),
+            corner(-1.0, -1.0, 1.0),
+            corner(1.0, -1.0, 1.0),
+            corner(1.0, 1.0, 1.0),
+            corner(-1.0, 1.0, 1.0),
+        ];
+        for [a, b, cc, d] in [
+            [0, 3, 2, 1],
+            [4, 5, 6, 7],
+            [0, 1, 5, 4],
+            [2, 3, 7, 6],
+            [1, 2, 6, 5],
+            [3, 0, 4, 7],
+        ] {
+            self.quad(v[a], v[b], v[cc], v[d], color);
+        }
+    }
+}
+
+/// Appends a line segment.
+pub fn line(out: &mut Vec<LineVertex>, a: Vec3, b: Vec3, color: [f32; 4]) {
+    out.push(LineVertex {
+        position: a.to_array(),
+        color,
+    });
+    out.push(LineVertex {
+        position: b.to_array(),
+        color,
+    });
+}

@@ -1,0 +1,11 @@
+//! Turns model states into plain vertex data (CPU only; no GPU needed to build or test it).
+
+pub mod build;
+pub mod camera;
+pub mod compose;
+pub mod mesh;
+pub mod state;
+
+pub use build::build;
+pub use mesh::{Bounds, LineVertex, MeshVertex, SceneData};
+pub use state::{CellPhase, CellShape, RobotShape, SceneState};

@@ -1,0 +1,292 @@
+//! The scene builder (CPU only): vertex counts, crease lengths, plate orientation, symmetry,
+//! camera framing.
+
+use glam::{Vec3, Vec4Swizzles};
+use peri::model::params::Params;
+use peri::model::robot::{FloorPose, Gait, Robot};
+use peri::scene::build::colors;
+use peri::scene::camera::{Camera, CameraPreset};
+use peri::scene::compose::gait_scene;
+use peri::scene::{CellPhase, CellShape, RobotShape, SceneData, SceneState, build};
+
+fn robot() -> Robot {
+    Robot::new(&Params::defaults())
+}
+
+fn shape_with(h: f64, theta: f64, beta: f64, psi: f64) -> RobotShape {
+    let r = robot();
+    let c = *r.tower.cell();
+    let cell = CellShape {
+        height_mm: h,
+        twist_rad: theta,
+        phase: CellPhase::Deployed,
+    };
+    RobotShape {
+        sides: c.sides,
+        radius_mm: c.radius_mm,
+        folded_height_mm: c.h1_mm,
+        spacing_mm: r.spacing_mm,
+        left: [cell; 6],
+        right: [cell; 6],
+        beta_rad: beta,
+        psi_rad: psi,
+        back: FloorPose {
+            x_mm: 0.0,
+            y_mm: 0.0,
+            heading_rad: 0.0,
+        },
+        expanding: true,
+    }
+}
+
+fn built(state: &SceneState) -> SceneData {
+    let mut d = SceneData::default();
+    build(state, &mut d);
+    d
+}
+
+fn plain(shape: RobotShape) -> SceneState {
+    SceneState {
+        robot: shape,
+        ghost: None,
+        trace_mm: Vec::new(),
+    }
+}
+
+fn segments(d: &SceneData, color: [f32; 4]) -> Vec<f32> {
+    d.lines
+        .chunks_exact(2)
+        .filter(|s| s[0].color == color)
+        .map(|s| (Vec3::from(s[0].position) - Vec3::from(s[1].position)).length())
+        .collect()
+}
+
+#[test]
+fn vertex_counts() {
+    let rest = built(&gait_scene(&robot(), Gait::Forward, 0, false).unwrap());
+    // 12 cells × 2n triangles (n = 6) + 10 boxes (2 plates, 4 markers, 4 feet) × 12 triangles.
+    assert_eq!(rest.opaque.len(), 3 * (12 * 12 + 10 * 12));
+    // Bellows: 48 rings × 24 quads × 2 triangles.
+    assert_eq!(rest.translucent.len(), 3 * 48 * 24 * 2);
+    // Creases: 4 segments per polygon side per cell.
+    assert_eq!(segments(&rest, colors::MOUNTAIN).len(), 72);
+    assert_eq!(segments(&rest, colors::VALLEY).len(), 72);
+    let ghost = built(&gait_scene(&robot(), Gait::Forward, 4, true).unwrap());
+    // The ghost adds 12 cells and one front plate, translucent.
+    assert_eq!(
+        ghost.translucent.len(),
+        rest.translucent.len() + 3 * (12 * 12 + 12)
+    );
+    let mut p5 = Params::defaults();
+    p5.cell.sides = 5;
+    p5.cell.folded_twist_deg = 70.0;
+    let five = built(&gait_scene(&Robot::new(&p5), Gait::Forward, 0, false).unwrap());
+    assert_eq!(five.opaque.len(), 3 * (12 * 10 + 10 * 12));
+}
+
+#[test]
+fn stable_cells_have_the_stress_free_crease_lengths() {
+    let c = *robot().tower.cell();
+    for (h, theta) in [(c.h1_mm, c.theta1_rad), (c.h2_mm, c.theta2_rad)] {
+        let d = built(&plain(shape_with(h, theta, 0.0, 0.0)));
+        for len in segments(&d, colors::MOUNTAIN) {
+            assert!(
+                (len as f64 - c.a0_mm).abs() < 1e-3,
+                "short diagonal {len} vs a0 = {}",
+                c.a0_mm
+            );
+        }
+        for len in segments(&d, colors::VALLEY) {
+            assert!(
+                (len as f64 - c.b0_mm).abs() < 1e-3,
+                "long diagonal {len} vs b0 = {}",
+                c.b0_mm
+            );
+        }
+        for len in segments(&d, colors::EDGE) {
+            assert!((len as f64 - c.edge_mm()).abs() < 1e-3, "edge {len}");
+        }
+    }
+}
+
+#[test]
+fn gait_poses_keep_stable_cells_stress_free() {
+    // At the rest pose every cell is folded: the drawn creases are a0 and b0.
+    let c = *robot().tower.cell();
+    let d = built(&gait_scene(&robot(), Gait::Forward, 0, false).unwrap());
+    assert!(
+        segments(&d, colors::MOUNTAIN)
+            .iter()
+            .all(|l| (*l as f64 - c.a0_mm).abs() < 1e-3)
+    );
+}
+
+#[test]
+fn psi_rotates_the_front_plate() {
+    let c = *robot().tower.cell();
+    for psi in [0.0f64, 0.2, -0.35] {
+        let d = built(&plain(shape_with(c.h1_mm, c.theta1_rad, psi / 2.0, psi)));
+        let axis = Vec3::new(-(psi.sin() as f32), psi.cos() as f32, 0.0);
+        // The front plate is the plate-coloured box furthest forward; its faces include ±u(ψ).
+        let front: Vec<_> = d
+            .opaque
+            .iter()
+            .filter(|v| v.color == colors::PLATE && v.position[1] > 30.0)
+            .collect();
+        assert!(!front.is_empty());
+        assert!(
+            front
+                .iter()
+                .any(|v| Vec3::from(v.normal).dot(axis) > 0.9999),
+            "ψ = {psi}"
+        );
+        let back: Vec<_> = d
+            .opaque
+            .iter()
+            .filter(|v| v.color == colors::PLATE && v.position[1] < 30.0)
+            .collect();
+        assert!(
+            back.iter()
+                .any(|v| Vec3::from(v.normal).dot(Vec3::Y) > 0.9999)
+        );
+    }
+}
+
+/// Every point of `a`, mirrored in x, has a point of `b` within 1e-3 mm (and the counts match).
+fn mirror_match(a: &[peri::scene::MeshVertex], b: &[peri::scene::MeshVertex]) -> bool {
+    a.len() == b.len()
+        && a.iter().all(|p| {
+            let m = Vec3::new(-p.position[0], p.position[1], p.position[2]);
+            b.iter()
+                .any(|q| (Vec3::from(q.position) - m).length() < 1e-3)
+        })
+}
+
+#[test]
+fn mirrored_inputs_give_mirrored_geometry() {
+    let r = robot();
+    let left = gait_scene(&r, Gait::Left, 4, false).unwrap();
+    let right = gait_scene(&r, Gait::Right, 4, false).unwrap();
+    // The right gait is the mirror image of the left one, and the scene follows.
+    let (a, b) = (built(&left), built(&right));
+    assert!(mirror_match(&a.opaque, &b.opaque));
+    assert!(mirror_match(&a.translucent, &b.translucent));
+    // The same holds for a shape mirrored directly.
+    let m = built(&plain(left.robot.mirrored()));
+    let o = built(&plain(left.robot.clone()));
+    assert!(mirror_match(&o.opaque, &m.opaque));
+    assert_ne!(a.opaque, b.opaque, "and the two turns do differ");
+}
+
+#[test]
+fn the_back_plate_pose_moves_the_whole_robot() {
+    let r = robot();
+    let s = gait_scene(&r, Gait::Forward, 2, false).unwrap();
+    let moved = SceneState {
+        robot: s.robot.clone().placed(
+            FloorPose {
+                x_mm: 10.0,
+                y_mm: 20.0,
+                heading_rad: 0.0,
+            },
+            true,
+        ),
+        ..s.clone()
+    };
+    let (a, b) = (built(&s), built(&moved));
+    for (p, q) in a.opaque.iter().zip(&b.opaque) {
+        assert!(
+            (q.position[0] - p.position[0] - 10.0).abs() < 1e-3
+                && (q.position[1] - p.position[1] - 20.0).abs() < 1e-3
+        );
+    }
+}
+
+#[test]
+fn feet_show_which_material_grips() {
+    let s = gait_scene(&robot(), Gait::Forward, 1, false).unwrap();
+    let count = |d: &SceneData, c: [f32; 4]| d.opaque.iter().filter(|v| v.color == c).count();
+    let exp = built(&s);
+    let con = built(&plain(s.robot.clone().placed(s.robot.back, false)));
+    // Expanding: the back pair grips (high-friction down), the front pair slides; and back.
+    assert_eq!(count(&exp, colors::FOOT_GRIP), 2 * 36);
+    assert_eq!(count(&exp, colors::FOOT_SLIDE), 2 * 36);
+    let back_grips = |d: &SceneData| {
+        d.opaque
+            .iter()
+            .filter(|v| v.color == colors::FOOT_GRIP)
+            .all(|v| v.position[1] < 10.0)
+    };
+    assert!(back_grips(&exp));
+    assert!(!back_grips(&con));
+}
+
+#[test]
+fn buffers_are_reused_between_frames() {
+    let s = gait_scene(&robot(), Gait::Left, 3, true).unwrap();
+    let mut d = SceneData::default();
+    build(&s, &mut d);
+    let caps = (
+        d.opaque.capacity(),
+        d.translucent.capacity(),
+        d.lines.capacity(),
+    );
+    let first = d.clone();
+    build(&s, &mut d);
+    assert_eq!(d, first, "deterministic");
+    assert_eq!(
+        caps,
+        (
+            d.opaque.capacity(),
+            d.translucent.capacity(),
+            d.lines.capacity()
+        ),
+        "no reallocation"
+    );
+}
+
+#[test]
+fn camera_presets_frame_the_robot() {
+    let s = gait_scene(&robot(), Gait::Left, 4, false).unwrap();
+    let d = built(&s);
+    let b = d.robot_bounds.unwrap();
+    for preset in CameraPreset::ALL {
+        for aspect in [1.6f32, 1.0, 0.6] {
+            let cam = Camera::framing(preset, &b, aspect);
+            let vp = cam.view_proj();
+            for v in &d.opaque {
+                let clip = vp * Vec3::from(v.position).extend(1.0);
+                let ndc = clip.xyz() / clip.w;
+                assert!(
+                    ndc.x.abs() <= 1.0 && ndc.y.abs() <= 1.0 && (0.0..=1.0).contains(&ndc.z),
+                    "{preset:?} {aspect}: {ndc}"
+                );
+            }
+        }
+    }
+    // Top view: forward (+Y) is up in the image, the robot's right (+X) is right.
+    let top = Camera::framing(CameraPreset::Top, &b, 1.6).view_proj();
+    let ndc = |p: Vec3| {
+        let c = top * p.extend(1.0);
+        c.xyz() / c.w
+    };
+    let c = b.center();
+    assert!(ndc(c + Vec3::Y * 10.0).y > ndc(c).y && ndc(c + Vec3::X * 10.0).x > ndc(c).x);
+}
+
+#[test]
+fn orbit_pan_and_zoom_move_the_camera() {
+    let b = built(&gait_scene(&robot(), Gait::Forward, 0, false).unwrap())
+        .robot_bounds
+        .unwrap();
+    let mut cam = Camera::framing(CameraPreset::Iso, &b, 1.5);
+    let (eye, target, dist) = (cam.eye(), cam.target, cam.distance);
+    cam.orbit(0.3, 0.1);
+    assert!((cam.eye() - target).length() - dist < 1e-3 && cam.eye() != eye);
+    cam.zoom(0.5);
+    assert!((cam.distance - dist * 0.5).abs() < 1e-3);
+    cam.pan(0.1, 0.0);
+    assert!(cam.target != target);
+    cam.orbit(0.0, 10.0);
+    assert!(cam.pitch <= std::f32::consts::FRAC_PI_2 + 1e-6);
+}
