@@ -29,7 +29,7 @@ impl CameraPreset {
     fn angles(self) -> (f32, f32) {
         match self {
             CameraPreset::Top => (0.0, 90f32.to_radians()),
-            CameraPreset::Iso => (35f32.to_radians(), 32f32.to_radians()),
+            CameraPreset::Iso => (60f32.to_radians(), 30f32.to_radians()),
             CameraPreset::Side => (90f32.to_radians(), 8f32.to_radians()),
         }
     }
