@@ -8,10 +8,14 @@ fn every_wgsl_file_validates() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "wgsl") {
             let src = std::fs::read_to_string(&path).unwrap();
-            let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
-            naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
-                .validate(&module)
-                .unwrap_or_else(|e| panic!("{}: {e:?}", path.display()));
+            let module = naga::front::wgsl::parse_str(&src)
+                .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
+            naga::valid::Validator::new(
+                naga::valid::ValidationFlags::all(),
+                naga::valid::Capabilities::all(),
+            )
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{}: {e:?}", path.display()));
             count += 1;
         }
     }
@@ -21,6 +25,12 @@ fn every_wgsl_file_validates() {
 #[test]
 fn the_renderer_embeds_the_files_on_disk() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
-    assert_eq!(std::fs::read_to_string(dir.join("mesh.wgsl")).unwrap(), peri::render::renderer::MESH_WGSL);
-    assert_eq!(std::fs::read_to_string(dir.join("line.wgsl")).unwrap(), peri::render::renderer::LINE_WGSL);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("mesh.wgsl")).unwrap(),
+        peri::render::renderer::MESH_WGSL
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("line.wgsl")).unwrap(),
+        peri::render::renderer::LINE_WGSL
+    );
 }

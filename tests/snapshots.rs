@@ -47,7 +47,11 @@ fn compare(a: &[u8], b: &[u8]) -> (usize, Vec<u8>) {
         count += differs as usize;
         // Differing pixels red, the rest a faded grey copy of the new frame.
         let g = ((p[0] as u16 + p[1] as u16 + p[2] as u16) / 6 + 100) as u8;
-        diff.extend_from_slice(&if differs { [255, 0, 0, 255] } else { [g, g, g, 255] });
+        diff.extend_from_slice(&if differs {
+            [255, 0, 0, 255]
+        } else {
+            [g, g, g, 255]
+        });
     }
     (count, diff)
 }
@@ -55,7 +59,12 @@ fn compare(a: &[u8], b: &[u8]) -> (usize, Vec<u8>) {
 fn scenes() -> Vec<(String, SceneState, CameraPreset)> {
     let r = Robot::new(&Params::defaults());
     let mut out = Vec::new();
-    for (name, gait, step) in [("rest", Gait::Forward, 0), ("forward4", Gait::Forward, 4), ("left4", Gait::Left, 4), ("right2", Gait::Right, 2)] {
+    for (name, gait, step) in [
+        ("rest", Gait::Forward, 0),
+        ("forward4", Gait::Forward, 4),
+        ("left4", Gait::Left, 4),
+        ("right2", Gait::Right, 2),
+    ] {
         let s = gait_scene(&r, gait, step, false).unwrap();
         for cam in [CameraPreset::Top, CameraPreset::Iso] {
             out.push((format!("{name}_{}", cam.name()), s.clone(), cam));
@@ -81,7 +90,10 @@ fn frames_match_the_reference_images() {
         let diff_path = dir().join(format!("{name}.diff.png"));
         let Ok((w, h, want)) = png::load(&reference) else {
             png::save(&new, W, H, &got).unwrap();
-            failures.push(format!("{name}: no reference {} (run with UPDATE_SNAPSHOTS=1)", reference.display()));
+            failures.push(format!(
+                "{name}: no reference {} (run with UPDATE_SNAPSHOTS=1)",
+                reference.display()
+            ));
             continue;
         };
         assert_eq!((w, h), (W, H), "{name}: reference size");
@@ -90,7 +102,10 @@ fn frames_match_the_reference_images() {
         if count > limit {
             png::save(&new, W, H, &got).unwrap();
             png::save(&diff_path, W, H, &diff).unwrap();
-            failures.push(format!("{name}: {count} pixels differ (limit {limit}); see {}", diff_path.display()));
+            failures.push(format!(
+                "{name}: {count} pixels differ (limit {limit}); see {}",
+                diff_path.display()
+            ));
         } else {
             let _ = std::fs::remove_file(&new);
             let _ = std::fs::remove_file(&diff_path);
@@ -110,10 +125,20 @@ fn rendering_is_deterministic_sized_and_not_blank() {
     assert_eq!(a.len(), (W * H * 4) as usize);
     let first = &a[..4];
     let distinct = a.chunks_exact(4).filter(|p| p != &first).count();
-    assert!(distinct > (W * H / 10) as usize, "the robot covers a good part of the frame");
-    let other = frame(&mut gpu, &gait_scene(&r, Gait::Forward, 4, true).unwrap(), CameraPreset::Iso);
+    assert!(
+        distinct > (W * H / 10) as usize,
+        "the robot covers a good part of the frame"
+    );
+    let other = frame(
+        &mut gpu,
+        &gait_scene(&r, Gait::Forward, 4, true).unwrap(),
+        CameraPreset::Iso,
+    );
     let (count, _) = compare(&a, &other);
-    assert!(count > 1000, "different poses, different images ({count} pixels differ)");
+    assert!(
+        count > 1000,
+        "different poses, different images ({count} pixels differ)"
+    );
     let top = frame(&mut gpu, &s, CameraPreset::Top);
     assert_ne!(top, a, "different cameras, different images");
 }
@@ -130,9 +155,16 @@ fn steady_frames_upload_nothing_new() {
     for _ in 0..3 {
         gpu.render(&data, &cam).unwrap();
     }
-    assert_eq!(gpu.renderer.stats, after_first, "no uniform write, buffer or target allocation at steady state");
+    assert_eq!(
+        gpu.renderer.stats, after_first,
+        "no uniform write, buffer or target allocation at steady state"
+    );
     let mut moved = cam;
     moved.orbit(0.1, 0.0);
     gpu.render(&data, &moved).unwrap();
-    assert_eq!(gpu.renderer.stats.uniform_writes, after_first.uniform_writes + 1, "the uniform is written on change");
+    assert_eq!(
+        gpu.renderer.stats.uniform_writes,
+        after_first.uniform_writes + 1,
+        "the uniform is written on change"
+    );
 }

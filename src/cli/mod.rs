@@ -5,6 +5,7 @@ pub mod gait;
 pub mod loop_cmd;
 pub mod output;
 pub mod pose;
+pub mod record;
 pub mod render;
 pub mod summary;
 pub mod sweep;
@@ -112,6 +113,8 @@ pub enum Command {
     Validate(validate::Args),
     /// Render one frame of the robot in 3D to a PNG (no window needed).
     Render(render::Args),
+    /// Record crawl cycles as an animated GIF, a PNG sequence or an MP4 video.
+    Record(record::Args),
     /// Times the dynamic+kinematic gait computation (for benchmarks).
     #[command(hide = true)]
     TimeGait(gait::TimeArgs),
@@ -181,6 +184,7 @@ pub fn run(cli: &Cli) -> CliResult {
         Command::Sweep(a) => sweep::run(a, &params, cli.format, out),
         Command::Validate(a) => validate::run(a, &params, cli.format, out),
         Command::Render(a) => render::run(a, &params),
+        Command::Record(a) => record::run(a, &params),
         Command::TimeGait(a) => gait::time(a, &params, out),
     }
 }

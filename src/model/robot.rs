@@ -99,6 +99,22 @@ pub struct FloorPose {
 }
 
 impl FloorPose {
+    pub const IDENTITY: FloorPose = FloorPose {
+        x_mm: 0.0,
+        y_mm: 0.0,
+        heading_rad: 0.0,
+    };
+
+    /// The inverse transform.
+    pub fn inverse(&self) -> FloorPose {
+        let (s, c) = self.heading_rad.sin_cos();
+        FloorPose {
+            x_mm: -(c * self.x_mm + s * self.y_mm),
+            y_mm: -(-s * self.x_mm + c * self.y_mm),
+            heading_rad: -self.heading_rad,
+        }
+    }
+
     /// self ∘ other (other expressed in self's frame).
     pub fn compose(&self, other: &FloorPose) -> FloorPose {
         let (s, c) = self.heading_rad.sin_cos();

@@ -1,0 +1,278 @@
+//! `peri render` and `peri record` end to end through the real binary, on the real adapter.
+
+use assert_cmd::Command;
+use std::path::{Path, PathBuf};
+
+fn peri() -> Command {
+    let mut c = Command::cargo_bin("peri").unwrap();
+    c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    c
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("peri-render-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stderr_of(a: &assert_cmd::assert::Assert) -> String {
+    String::from_utf8(a.get_output().stderr.clone()).unwrap()
+}
+
+fn leftovers(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("partial"))
+        .collect()
+}
+
+#[test]
+fn render_writes_a_png_of_the_requested_size() {
+    let d = tmpdir("png");
+    let out = d.join("left.png");
+    let a = peri()
+        .args([
+            "render", "--preset", "left", "--step", "3", "--camera", "top", "--size", "320x200",
+            "--ghost", "--out",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    assert!(stderr_of(&a).contains("adapter: "), "names the adapter");
+    let img = image::open(&out).unwrap();
+    assert_eq!((img.width(), img.height()), (320, 200));
+    let pose = d.join("pose.png");
+    peri()
+        .args([
+            "render", "--phi-l", "60", "--phi-r", "120", "--size", "64x48", "--out",
+        ])
+        .arg(&pose)
+        .assert()
+        .success();
+    assert_eq!(image::open(&pose).unwrap().width(), 64);
+    assert!(leftovers(&d).is_empty());
+}
+
+#[test]
+fn render_rejects_bad_input_with_exit_2_and_writes_nothing() {
+    let d = tmpdir("bad");
+    let out = d.join("x.png");
+    for (size, needle) in [
+        ("0x10", "1..=8192"),
+        ("99999x10", "1..=8192"),
+        ("abc", "WIDTHxHEIGHT"),
+        ("10x", "height"),
+    ] {
+        let a = peri()
+            .args(["render", "--size", size, "--out"])
+            .arg(&out)
+            .assert()
+            .code(2);
+        assert!(stderr_of(&a).contains(needle), "{size}: {}", stderr_of(&a));
+    }
+    let a = peri()
+        .args(["render", "--out", "/nonexistent-dir/x.png"])
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("cannot write"), "{}", stderr_of(&a));
+    let a = peri()
+        .args(["render", "--out"])
+        .arg(d.join("x.jpg"))
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains(".png"));
+    let a = peri()
+        .args(["render", "--preset", "left", "--step", "9", "--out"])
+        .arg(&out)
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("--step"));
+    assert!(!out.exists() && leftovers(&d).is_empty());
+}
+
+#[test]
+fn no_adapter_is_a_clear_error() {
+    let d = tmpdir("noadapter");
+    // No Metal driver exists on this platform, so this backend has no adapter.
+    let a = peri()
+        .env("WGPU_BACKEND", "metal")
+        .args(["render", "--size", "64x64", "--out"])
+        .arg(d.join("x.png"))
+        .assert()
+        .code(2);
+    let err = stderr_of(&a);
+    assert!(
+        err.contains("no graphics adapter") && err.contains("mesa-vulkan-drivers"),
+        "{err}"
+    );
+}
+
+#[test]
+fn record_writes_gif_and_png_sequence() {
+    let d = tmpdir("record");
+    let gif = d.join("fwd.gif");
+    peri()
+        .args([
+            "record",
+            "--preset",
+            "forward",
+            "--fps",
+            "10",
+            "--size",
+            "160x100",
+            "--slowdown",
+            "1",
+            "--out",
+        ])
+        .arg(&gif)
+        .assert()
+        .success();
+    let mut decoder = gif::DecodeOptions::new();
+    decoder.set_color_output(gif::ColorOutput::RGBA);
+    let mut dec = decoder
+        .read_info(std::fs::File::open(&gif).unwrap())
+        .unwrap();
+    assert_eq!((dec.width(), dec.height()), (160, 100));
+    let mut frames = 0;
+    while dec.read_next_frame().unwrap().is_some() {
+        frames += 1;
+    }
+    // One cycle at 10 frames/s: the expansion sampled at 0, 0.1, 0.2, 0.3 s and at its end
+    // (0.326 s), then the contraction, the same frames reversed without repeating the end.
+    assert_eq!(frames, 9);
+    let seq = d.join("frames");
+    peri()
+        .args([
+            "record", "--preset", "left", "--fps", "10", "--size", "80x50", "--out",
+        ])
+        .arg(format!("{}/", seq.display()))
+        .assert()
+        .success();
+    let n = std::fs::read_dir(&seq).unwrap().count();
+    assert_eq!(n, frames);
+    assert!(seq.join("frame_00000.png").exists());
+    assert!(leftovers(&d).is_empty());
+    // A non-empty directory is not overwritten.
+    let a = peri()
+        .args([
+            "record", "--preset", "left", "--fps", "10", "--size", "80x50", "--out",
+        ])
+        .arg(format!("{}/", seq.display()))
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("not empty"));
+    assert_eq!(std::fs::read_dir(&seq).unwrap().count(), n);
+}
+
+#[test]
+fn record_rejects_bad_input() {
+    let d = tmpdir("record-bad");
+    let gif = d.join("x.gif");
+    for (args, needle) in [
+        (&["--fps", "0"][..], "--fps"),
+        (&["--cycles", "0"][..], "--cycles"),
+        (&["--slowdown", "0"][..], "--slowdown"),
+        (&["--slowdown", "nan"][..], "--slowdown"),
+        (&["--size", "1x0"][..], "--size"),
+    ] {
+        let a = peri()
+            .args(["record", "--preset", "left"])
+            .args(args)
+            .arg("--out")
+            .arg(&gif)
+            .assert()
+            .code(2);
+        assert!(
+            stderr_of(&a).contains(needle),
+            "{args:?}: {}",
+            stderr_of(&a)
+        );
+    }
+    let a = peri()
+        .args(["record", "--preset", "left", "--out"])
+        .arg(d.join("x.avi"))
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains(".gif"));
+    let a = peri()
+        .args([
+            "record",
+            "--preset",
+            "left",
+            "--out",
+            "/nonexistent-dir/x.gif",
+        ])
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("cannot write"));
+    // Without ffmpeg on PATH, MP4 is refused up front.
+    let a = peri()
+        .env("PATH", "/nonexistent")
+        .args(["record", "--preset", "left", "--out"])
+        .arg(d.join("x.mp4"))
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("ffmpeg"));
+    assert!(!gif.exists() && leftovers(&d).is_empty());
+}
+
+#[test]
+fn record_writes_mp4_when_ffmpeg_is_there() {
+    let ffmpeg = std::process::Command::new("ffmpeg")
+        .arg("-version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    let d = tmpdir("mp4");
+    let out = d.join("left.mp4");
+    let a = peri()
+        .args([
+            "record", "--preset", "left", "--fps", "10", "--size", "161x99", "--out",
+        ])
+        .arg(&out)
+        .assert();
+    if !ffmpeg {
+        a.code(2);
+        return;
+    }
+    a.success();
+    let bytes = std::fs::read(&out).unwrap();
+    assert!(bytes.len() > 1000 && &bytes[4..8] == b"ftyp", "an MP4 file");
+    assert!(leftovers(&d).is_empty());
+}
+
+#[test]
+fn an_interrupted_recording_leaves_no_file_at_the_target() {
+    let d = tmpdir("interrupt");
+    let out = d.join("long.gif");
+    let bin = assert_cmd::cargo::cargo_bin("peri");
+    let mut child = std::process::Command::new(bin)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .args([
+            "record",
+            "--preset",
+            "left",
+            "--cycles",
+            "20",
+            "--slowdown",
+            "4",
+            "--size",
+            "320x200",
+            "--out",
+        ])
+        .arg(&out)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until the recording is under way (its temporary file exists), then kill it.
+    let t0 = std::time::Instant::now();
+    while leftovers(&d).is_empty() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!leftovers(&d).is_empty(), "the recording had started");
+    assert!(!out.exists(), "no partial file at the target path");
+}
