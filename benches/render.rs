@@ -31,7 +31,11 @@ fn frame_1280x720(b: divan::Bencher) {
     let state = gait_scene(&Robot::new(&Params::defaults()), Gait::Left, 4, true).unwrap();
     let mut data = SceneData::default();
     build(&state, &mut data);
-    let cam = Camera::framing(CameraPreset::Iso, &data.robot_bounds.unwrap(), 1280.0 / 720.0);
+    let cam = Camera::framing(
+        CameraPreset::Iso,
+        &data.robot_bounds.unwrap(),
+        1280.0 / 720.0,
+    );
     let mut out = vec![0u8; 1280 * 720 * 4];
     b.bench_local(|| gpu.render_into(&data, &cam, &mut out).unwrap());
 }
