@@ -36,6 +36,7 @@ fn shape_with(h: f64, theta: f64, beta: f64, psi: f64) -> RobotShape {
             heading_rad: 0.0,
         },
         expanding: true,
+        sliding: [false; 2],
     }
 }
 
@@ -289,4 +290,26 @@ fn orbit_pan_and_zoom_move_the_camera() {
     assert!(cam.target != target);
     cam.orbit(0.0, 10.0);
     assert!(cam.pitch <= std::f32::consts::FRAC_PI_2 + 1e-6);
+}
+
+#[test]
+fn sliding_halves_are_marked() {
+    let s = gait_scene(&robot(), Gait::Forward, 1, false).unwrap();
+    let marks = |d: &SceneData| {
+        d.lines
+            .iter()
+            .filter(|v| v.color == colors::SLIDING)
+            .count()
+    };
+    assert_eq!(marks(&built(&s)), 0, "at rest nothing slides");
+    let one = built(&plain(s.robot.clone().with_sliding(true, false)));
+    let both = built(&plain(s.robot.clone().with_sliding(true, true)));
+    assert!(marks(&one) > 0 && marks(&both) == 2 * marks(&one));
+    // Marked ahead of the front plate while expanding.
+    let ahead = one
+        .lines
+        .iter()
+        .filter(|v| v.color == colors::SLIDING)
+        .all(|v| v.position[1] > 80.0);
+    assert!(ahead);
 }

@@ -3,7 +3,7 @@
 
 use super::linkage::{LoopPose, solve_loop};
 use super::params::{CELLS_PER_TOWER, Params};
-use super::tower::{TowerError, TowerModel, TowerSample, TowerState, TraceStep};
+use super::tower::{CellSet, TowerError, TowerModel, TowerSample, TowerState, TraceStep};
 
 /// A Table-1 gait.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -59,6 +59,8 @@ pub struct TowerPose {
     pub links_mm: [f64; 3],
     /// Extension of cells 1..6, mm.
     pub cells_mm: [f64; CELLS_PER_TOWER],
+    /// Twist θ of cells 1..6, rad.
+    pub twists_rad: [f64; CELLS_PER_TOWER],
 }
 
 /// The robot's pose: front-plate centroid displacement from rest (back plate fixed).
@@ -166,13 +168,8 @@ impl Robot {
     }
 
     /// Solves the loop for two towers' cell extensions.
-    pub fn pose(
-        &self,
-        left: &[f64; CELLS_PER_TOWER],
-        right: &[f64; CELLS_PER_TOWER],
-        prev: Option<&RobotPose>,
-    ) -> RobotPose {
-        let (ll, lr) = (self.links_mm(left), self.links_mm(right));
+    pub fn pose(&self, left: &CellSet, right: &CellSet, prev: Option<&RobotPose>) -> RobotPose {
+        let (ll, lr) = (self.links_mm(&left.ext_mm), self.links_mm(&right.ext_mm));
         let solved = solve_loop(
             self.spacing_mm,
             ll,
@@ -187,11 +184,13 @@ impl Robot {
             residual_mm: solved.residual_mm,
             left: TowerPose {
                 links_mm: ll,
-                cells_mm: *left,
+                cells_mm: left.ext_mm,
+                twists_rad: left.twist_rad,
             },
             right: TowerPose {
                 links_mm: lr,
-                cells_mm: *right,
+                cells_mm: right.ext_mm,
+                twists_rad: right.twist_rad,
             },
             solved,
         }
@@ -200,11 +199,7 @@ impl Robot {
     /// Kinematic pose at servo angles (rad).
     pub fn kinematic_pose(&self, phi_l: f64, phi_r: f64, prev: Option<&RobotPose>) -> RobotPose {
         let t = &self.tower;
-        self.pose(
-            &t.kinematic_cells_mm(phi_l),
-            &t.kinematic_cells_mm(phi_r),
-            prev,
-        )
+        self.pose(&t.kinematic_cells(phi_l), &t.kinematic_cells(phi_r), prev)
     }
 
     /// Drives both servos from rest straight to (φL, φR) and holds until the plate rests.
@@ -214,7 +209,7 @@ impl Robot {
         t.advance(&mut l, phi_l, None)?;
         t.advance(&mut r, phi_r, None)?;
         Ok(PosePair {
-            dynamic: self.pose(&t.cells_mm(&l), &t.cells_mm(&r), None),
+            dynamic: self.pose(&t.cells(&l), &t.cells(&r), None),
             kinematic: self.kinematic_pose(phi_l, phi_r, None),
         })
     }
@@ -307,7 +302,8 @@ impl Robot {
         schedule: &[(f64, f64)],
         states: &[(TowerState, TowerState)],
     ) -> Vec<PosePair> {
-        let rest = self.pose(&[0.0; CELLS_PER_TOWER], &[0.0; CELLS_PER_TOWER], None);
+        let folded = self.tower.kinematic_cells(0.0);
+        let rest = self.pose(&folded, &folded, None);
         let mut out = vec![PosePair {
             dynamic: rest,
             kinematic: rest,
@@ -317,8 +313,8 @@ impl Robot {
             let (pl, pr) = schedule[k];
             out.push(PosePair {
                 dynamic: self.pose(
-                    &self.tower.cells_mm(l),
-                    &self.tower.cells_mm(r),
+                    &self.tower.cells(l),
+                    &self.tower.cells(r),
                     Some(&prev.dynamic),
                 ),
                 kinematic: self.kinematic_pose(pl, pr, Some(&prev.kinematic)),
@@ -347,7 +343,7 @@ impl Robot {
         for t in times {
             let left = sample_at(&self.tower, &tl, &mut il, t);
             let right = sample_at(&self.tower, &tr, &mut ir, t);
-            let pose = self.pose(&left.cells_mm, &right.cells_mm, prev.as_ref());
+            let pose = self.pose(&left.cells, &right.cells, prev.as_ref());
             prev = Some(pose);
             rows.push(TraceSample {
                 t_s: t,
@@ -402,7 +398,7 @@ impl Robot {
         debug_assert!(fwd.iter().map(|p| p.0).eq(fast.iter().copied()));
         let run_fast = self.tower_run(&fast)?;
         let run_slow = self.tower_run(&slow)?;
-        let last = |r: &[TowerState]| self.tower.cells_mm(&r[GAIT_STEPS - 1]);
+        let last = |r: &[TowerState]| self.tower.cells(&r[GAIT_STEPS - 1]);
         let forward = self.pose(&last(&run_fast), &last(&run_fast), None);
         let left = self.assemble_gait(
             &left_gait,
@@ -442,7 +438,7 @@ fn sample_at(tower: &TowerModel, steps: &[TraceStep], i: &mut usize, t: f64) -> 
             active_cell: tower.order[0] + 1,
             stuck: true,
             torque_nmm: 0.0,
-            cells_mm: tower.cells_mm(&rest),
+            cells: tower.cells(&rest),
         };
     }
     while *i + 1 < steps.len() && steps[*i + 1].step.t0 <= t {

@@ -25,6 +25,15 @@ pub enum TowerError {
     },
 }
 
+/// Extension and twist of each of a tower's cells (by cell index).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellSet {
+    /// H − H1 of each cell, mm.
+    pub ext_mm: [f64; CELLS_PER_TOWER],
+    /// Twist θ of each cell, rad.
+    pub twist_rad: [f64; CELLS_PER_TOWER],
+}
+
 /// State vector of the integrator: y (mm), ẏ (mm/s), servo work (mJ), friction work (mJ).
 pub type Vec4 = [f64; 4];
 
@@ -69,6 +78,8 @@ pub struct TowerState {
     pub pos: usize,
     /// Extensions of the handed-over cells, by cell index, mm (0 for the others).
     pub frozen_ext_mm: [f64; CELLS_PER_TOWER],
+    /// Twists of the handed-over cells at hand-over, rad (θ1 for the others).
+    pub frozen_twist_rad: [f64; CELLS_PER_TOWER],
     /// Σ frozen extensions, mm.
     pub frozen_mm: f64,
     /// Last θ* of the active cell (continuation reference), rad.
@@ -90,6 +101,7 @@ pub struct TraceStep {
     pub pos: usize,
     pub frozen_mm: f64,
     pub frozen_ext_mm: [f64; CELLS_PER_TOWER],
+    pub frozen_twist_rad: [f64; CELLS_PER_TOWER],
     pub theta_ref: f64,
     pub stuck: bool,
 }
@@ -130,8 +142,8 @@ pub struct TowerSample {
     pub active_cell: usize,
     pub stuck: bool,
     pub torque_nmm: f64,
-    /// Extension of each cell (frozen or active), mm.
-    pub cells_mm: [f64; CELLS_PER_TOWER],
+    /// Extension and twist of each cell (frozen, active or folded).
+    pub cells: CellSet,
 }
 
 impl TowerModel {
@@ -179,6 +191,7 @@ impl TowerModel {
             x: [0.0; 4],
             pos: 0,
             frozen_ext_mm: [0.0; CELLS_PER_TOWER],
+            frozen_twist_rad: [self.cell().theta1_rad; CELLS_PER_TOWER],
             frozen_mm: 0.0,
             theta_ref: self.cell().theta1_rad,
             stuck: true,
@@ -260,6 +273,7 @@ impl TowerModel {
             let ds = self.active(s.pos, s.frozen_mm, s.theta_ref, s.x[0], s.phi_rad);
             s.frozen_energy_mj += ds.truss_mj + ds.spring_mj;
             s.frozen_ext_mm[self.order[s.pos]] = s.x[0] - s.frozen_mm;
+            s.frozen_twist_rad[self.order[s.pos]] = ds.theta;
             s.frozen_mm = s.x[0];
             s.pos += 1;
             s.theta_ref = c.theta1_rad;
@@ -354,6 +368,7 @@ impl TowerModel {
                                 pos: s.pos,
                                 frozen_mm: s.frozen_mm,
                                 frozen_ext_mm: s.frozen_ext_mm,
+                                frozen_twist_rad: s.frozen_twist_rad,
                                 theta_ref: s.theta_ref,
                                 stuck: true,
                             });
@@ -422,6 +437,7 @@ impl TowerModel {
                     pos: s.pos,
                     frozen_mm: s.frozen_mm,
                     frozen_ext_mm: s.frozen_ext_mm,
+                    frozen_twist_rad: s.frozen_twist_rad,
                     theta_ref: s.theta_ref,
                     stuck: s.stuck,
                 });
@@ -484,6 +500,7 @@ impl TowerModel {
                     pos,
                     frozen_mm: frozen,
                     frozen_ext_mm: s.frozen_ext_mm,
+                    frozen_twist_rad: s.frozen_twist_rad,
                     theta_ref: start.theta,
                     stuck: true,
                 });
@@ -520,10 +537,14 @@ impl TowerModel {
         let at_rest = t > ts.step.t1();
         let x = ts.step.at(t.min(ts.step.t1()));
         let phi = ts.servo.phi(t);
-        let mut cells = ts.frozen_ext_mm;
+        let mut cells = CellSet {
+            ext_mm: ts.frozen_ext_mm,
+            twist_rad: ts.frozen_twist_rad,
+        };
         let (active_cell, torque) = if ts.pos < CELLS_PER_TOWER {
             let ds = self.active(ts.pos, ts.frozen_mm, ts.theta_ref, x[0], phi);
-            cells[self.order[ts.pos]] = x[0] - ts.frozen_mm;
+            cells.ext_mm[self.order[ts.pos]] = x[0] - ts.frozen_mm;
+            cells.twist_rad[self.order[ts.pos]] = ds.theta;
             (self.order[ts.pos] + 1, ds.torque_nmm)
         } else {
             (0, 0.0)
@@ -536,33 +557,52 @@ impl TowerModel {
             active_cell,
             stuck: ts.stuck || at_rest,
             torque_nmm: torque,
-            cells_mm: cells,
+            cells,
         }
     }
 
     /// Cell extensions of a state (frozen cells plus the active one), mm.
     pub fn cells_mm(&self, s: &TowerState) -> [f64; CELLS_PER_TOWER] {
-        let mut cells = s.frozen_ext_mm;
+        self.cells(s).ext_mm
+    }
+
+    /// Extensions and twists of a state's cells (frozen ones, the active one at its last θ*,
+    /// folded ones at θ1).
+    pub fn cells(&self, s: &TowerState) -> CellSet {
+        let mut cells = CellSet {
+            ext_mm: s.frozen_ext_mm,
+            twist_rad: s.frozen_twist_rad,
+        };
         if s.pos < CELLS_PER_TOWER {
-            cells[self.order[s.pos]] = s.x[0] - s.frozen_mm;
+            cells.ext_mm[self.order[s.pos]] = s.x[0] - s.frozen_mm;
+            cells.twist_rad[self.order[s.pos]] = s.theta_ref;
         }
         cells
     }
 
     /// Kinematic model: cell extensions at servo angle φ (no mass, no loads, k_t → ∞).
     pub fn kinematic_cells_mm(&self, phi: f64) -> [f64; CELLS_PER_TOWER] {
+        self.kinematic_cells(phi).ext_mm
+    }
+
+    /// Kinematic model: extensions and twists (θ = θ1 − φc: the servo twist, imposed).
+    pub fn kinematic_cells(&self, phi: f64) -> CellSet {
         let c = self.cell();
         let dtheta = c.twist_rad();
-        let mut cells = [0.0; CELLS_PER_TOWER];
+        let mut cells = CellSet {
+            ext_mm: [0.0; CELLS_PER_TOWER],
+            twist_rad: [c.theta1_rad; CELLS_PER_TOWER],
+        };
         for (k, &cell) in self.order.iter().enumerate() {
             let start = k as f64 * dtheta;
-            cells[cell] = if phi >= start + dtheta - 1e-9 {
-                c.stroke_mm()
+            if phi >= start + dtheta - 1e-9 {
+                cells.ext_mm[cell] = c.stroke_mm();
+                cells.twist_rad[cell] = c.theta2_rad;
             } else if phi > start {
-                c.kinematic_height(c.theta1_rad - (phi - start)) - c.h1_mm
-            } else {
-                0.0
-            };
+                let theta = c.theta1_rad - (phi - start);
+                cells.ext_mm[cell] = c.kinematic_height(theta) - c.h1_mm;
+                cells.twist_rad[cell] = theta;
+            }
         }
         cells
     }

@@ -42,6 +42,8 @@ pub mod colors {
     pub const GRID_COARSE: [f32; 4] = [0.45, 0.47, 0.50, 1.0];
     pub const SCALE: [f32; 4] = [0.0, 0.0, 0.0, 1.0];
     pub const TRACE: [f32; 4] = [0.85, 0.10, 0.75, 1.0];
+    /// Motion marks ahead of a sliding foot.
+    pub const SLIDING: [f32; 4] = [0.95, 0.45, 0.0, 1.0];
 }
 
 /// Unit vector u(γ) = (−sin γ, cos γ) of PHYSICS.md §6, in the floor plane.
@@ -164,6 +166,7 @@ fn plate(
     pl: &Placement,
     ghost: bool,
     tri: &mut TriangleSink,
+    lines: &mut Vec<LineVertex>,
 ) {
     let l = r.spacing_mm as f32;
     let radius = r.radius_mm as f32;
@@ -201,7 +204,7 @@ fn plate(
     } else {
         colors::FOOT_SLIDE
     };
-    for s in [-1.0f32, 1.0] {
+    for (i, s) in [-1.0f32, 1.0].into_iter().enumerate() {
         let at = center + normal * offset + lateral * (s * l / 2.0);
         tri.cuboid(
             pl.point(at.extend(z + half_h + 0.4)),
@@ -215,6 +218,19 @@ fn plate(
             [4.0, 5.0, dims::FOOT_H / 2.0],
             foot,
         );
+        // The moving plate's sliding halves get chevrons on the floor ahead of their feet.
+        let moving = front == r.expanding;
+        if moving && r.sliding[i] {
+            let dir = if front { normal } else { -normal };
+            for k in 0..2 {
+                let tip = at + dir * (8.0 + 3.0 * k as f32);
+                for side in [-1.0f32, 1.0] {
+                    let tail = tip - dir * 2.5 + lateral * (2.5 * side);
+                    let (a, b) = (pl.point(tip.extend(0.3)), pl.point(tail.extend(0.3)));
+                    line(lines, a, b, colors::SLIDING);
+                }
+            }
+        }
     }
 }
 
@@ -286,9 +302,27 @@ fn robot(r: &RobotShape, ghost: bool, out: &mut SceneData, bounds: &mut Bounds) 
         tower(r, -1.0, &pl, ghost, &mut tri, &mut out.lines);
         tower(r, 1.0, &pl, ghost, &mut tri, &mut out.lines);
         if !ghost {
-            plate(r, Vec2::ZERO, 0.0, false, &pl, ghost, &mut tri);
+            plate(
+                r,
+                Vec2::ZERO,
+                0.0,
+                false,
+                &pl,
+                ghost,
+                &mut tri,
+                &mut out.lines,
+            );
         }
-        plate(r, front, r.psi_rad as f32, true, &pl, ghost, &mut tri);
+        plate(
+            r,
+            front,
+            r.psi_rad as f32,
+            true,
+            &pl,
+            ghost,
+            &mut tri,
+            &mut out.lines,
+        );
     }
     if !ghost {
         let mut glass = Bounds::EMPTY;

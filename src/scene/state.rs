@@ -42,6 +42,9 @@ pub struct RobotShape {
     pub back: FloorPose,
     /// True while expanding (back feet grip, front feet slide); false while contracting.
     pub expanding: bool,
+    /// Whether the left and right halves of the moving plate are sliding (else held by
+    /// friction).
+    pub sliding: [bool; 2],
 }
 
 /// Everything one frame shows.
@@ -56,13 +59,13 @@ pub struct SceneState {
 
 impl RobotShape {
     /// The shape of a solved pose with servo angles (φL, φR), rad, the back plate at the
-    /// floor origin. Cell twists are those of the kinematic relation at each cell's height,
-    /// so that stable cells show their stress-free crease lengths.
+    /// floor origin, each cell at the height and twist the model gives it (for the dynamic
+    /// model the compliant drive's θ*, which lags the servo; for the kinematic one θ1 − φc).
     pub fn from_pose(robot: &Robot, pose: &RobotPose, phi_l: f64, phi_r: f64) -> RobotShape {
         let t = &robot.tower;
         let c = *t.cell();
         let dtheta = c.twist_rad();
-        let tower = |cells: &[f64; CELLS_PER_TOWER], phi: f64| {
+        let tower = |cells: &[f64; CELLS_PER_TOWER], twists: &[f64; CELLS_PER_TOWER], phi: f64| {
             let mut out = [CellShape {
                 height_mm: c.h1_mm,
                 twist_rad: c.theta1_rad,
@@ -80,7 +83,7 @@ impl RobotShape {
                 let h = c.h1_mm + cells[cell];
                 out[cell] = CellShape {
                     height_mm: h,
-                    twist_rad: twist_for_height(&c, h),
+                    twist_rad: twists[cell],
                     phase,
                 };
             }
@@ -91,17 +94,20 @@ impl RobotShape {
             radius_mm: c.radius_mm,
             folded_height_mm: c.h1_mm,
             spacing_mm: robot.spacing_mm,
-            left: tower(&pose.left.cells_mm, phi_l),
-            right: tower(&pose.right.cells_mm, phi_r),
+            left: tower(&pose.left.cells_mm, &pose.left.twists_rad, phi_l),
+            right: tower(&pose.right.cells_mm, &pose.right.twists_rad, phi_r),
             beta_rad: pose.beta_rad,
             psi_rad: pose.heading_rad,
-            back: FloorPose {
-                x_mm: 0.0,
-                y_mm: 0.0,
-                heading_rad: 0.0,
-            },
+            back: FloorPose::IDENTITY,
             expanding: true,
+            sliding: [false; 2],
         }
+    }
+
+    /// The same shape with the moving plate's halves marked as sliding or held.
+    pub fn with_sliding(mut self, left: bool, right: bool) -> RobotShape {
+        self.sliding = [left, right];
+        self
     }
 
     /// The same shape with its back plate at another place on the floor.
@@ -125,25 +131,4 @@ impl RobotShape {
         };
         m
     }
-}
-
-/// The twist θ at which the kinematic model has height H (the inverse of H_kin, which is
-/// monotonic), clamped to the stable states outside [H1, H2].
-pub fn twist_for_height(c: &crate::model::kresling::Kresling, h: f64) -> f64 {
-    if h <= c.h1_mm {
-        return c.theta1_rad;
-    }
-    if h >= c.h2_mm {
-        return c.theta2_rad;
-    }
-    let (mut lo, mut hi) = (0.0, c.twist_rad());
-    for _ in 0..48 {
-        let mid = 0.5 * (lo + hi);
-        if c.kinematic_height(c.theta1_rad - mid) < h {
-            lo = mid
-        } else {
-            hi = mid
-        }
-    }
-    c.theta1_rad - 0.5 * (lo + hi)
 }
