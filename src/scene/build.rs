@@ -157,17 +157,27 @@ fn tower(
     }
 }
 
-/// A plate: slab across both towers with two marker dots on top and two feet below.
-fn plate(
-    r: &RobotShape,
+/// Where a plate is: the midpoint of the tower ends it carries, its heading, and which it is.
+struct PlateAt {
     center: Vec2,
     heading: f32,
     front: bool,
+}
+
+/// A plate: slab across both towers with two marker dots on top and two feet below.
+fn plate(
+    r: &RobotShape,
+    at: PlateAt,
     pl: &Placement,
     ghost: bool,
     tri: &mut TriangleSink,
     lines: &mut Vec<LineVertex>,
 ) {
+    let PlateAt {
+        center,
+        heading,
+        front,
+    } = at;
     let l = r.spacing_mm as f32;
     let radius = r.radius_mm as f32;
     let z = axis_height(r);
@@ -302,27 +312,19 @@ fn robot(r: &RobotShape, ghost: bool, out: &mut SceneData, bounds: &mut Bounds) 
         tower(r, -1.0, &pl, ghost, &mut tri, &mut out.lines);
         tower(r, 1.0, &pl, ghost, &mut tri, &mut out.lines);
         if !ghost {
-            plate(
-                r,
-                Vec2::ZERO,
-                0.0,
-                false,
-                &pl,
-                ghost,
-                &mut tri,
-                &mut out.lines,
-            );
+            let back = PlateAt {
+                center: Vec2::ZERO,
+                heading: 0.0,
+                front: false,
+            };
+            plate(r, back, &pl, ghost, &mut tri, &mut out.lines);
         }
-        plate(
-            r,
-            front,
-            r.psi_rad as f32,
-            true,
-            &pl,
-            ghost,
-            &mut tri,
-            &mut out.lines,
-        );
+        let at = PlateAt {
+            center: front,
+            heading: r.psi_rad as f32,
+            front: true,
+        };
+        plate(r, at, &pl, ghost, &mut tri, &mut out.lines);
     }
     if !ghost {
         let mut glass = Bounds::EMPTY;
