@@ -30,11 +30,7 @@ fn dir() -> PathBuf {
 fn frame(gpu: &mut Headless, state: &SceneState, preset: CameraPreset) -> Vec<u8> {
     let mut data = SceneData::default();
     build(state, &mut data);
-    let mut bounds = data.robot_bounds.unwrap();
-    for p in &state.trace_mm {
-        bounds.add(glam::Vec3::new(p[0] as f32, p[1] as f32, 0.0));
-    }
-    let cam = Camera::framing(preset, &bounds, W as f32 / H as f32);
+    let cam = Camera::framing(preset, &data.view_bounds(state), W as f32 / H as f32);
     gpu.render(&data, &cam).expect("frame renders")
 }
 

@@ -7,7 +7,7 @@ use crate::record;
 use crate::render::{Headless, RenderError};
 use crate::scene::camera::{Camera, CameraPreset};
 use crate::scene::compose::{gait_scene, pose_scene};
-use crate::scene::{Bounds, SceneData, SceneState};
+use crate::scene::{SceneData, SceneState};
 use clap::ValueEnum;
 use std::path::{Path, PathBuf};
 
@@ -141,15 +141,6 @@ fn scene(a: &Args, p: &Params, robot: &Robot) -> Result<SceneState, CliError> {
     })
 }
 
-/// Bounds to frame: the robot (and ghost) and the path on the floor.
-pub fn framing_bounds(state: &SceneState, data: &SceneData) -> Bounds {
-    let mut b = data.robot_bounds.unwrap_or(Bounds::EMPTY);
-    for p in &state.trace_mm {
-        b.add(glam::Vec3::new(p[0] as f32, p[1] as f32, 0.0));
-    }
-    b
-}
-
 pub fn run(a: &Args, p: &Params) -> CliResult {
     let (w, h) = parse_size(&a.size)?;
     check_out(&a.out, &["png"])?;
@@ -159,7 +150,7 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
     crate::scene::build(&state, &mut data);
     let camera = Camera::framing(
         a.camera.preset(),
-        &framing_bounds(&state, &data),
+        &data.view_bounds(&state),
         w as f32 / h as f32,
     );
     let mut gpu = Headless::new(w, h)?;

@@ -72,6 +72,15 @@ pub struct SceneData {
 }
 
 impl SceneData {
+    /// What a camera should frame: the robot (and its ghost) and the path on the floor.
+    pub fn view_bounds(&self, state: &super::SceneState) -> Bounds {
+        let mut b = self.robot_bounds.unwrap_or(Bounds::EMPTY);
+        for p in &state.trace_mm {
+            b.add(Vec3::new(p[0] as f32, p[1] as f32, 0.0));
+        }
+        b
+    }
+
     pub fn clear(&mut self) {
         self.opaque.clear();
         self.translucent.clear();
