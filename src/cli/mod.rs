@@ -77,6 +77,44 @@ impl Preset {
     }
 }
 
+/// What to move: both servos from rest to fixed angles, or a Table-1 gait.
+#[derive(Debug, clap::Args)]
+pub struct MotionArgs {
+    /// Left servo angle, degrees (with --phi-r): both servos from rest to these angles.
+    #[arg(
+        long,
+        value_name = "DEG",
+        allow_negative_numbers = true,
+        requires = "phi_r",
+        conflicts_with = "preset"
+    )]
+    pub phi_l: Option<f64>,
+    /// Right servo angle, degrees.
+    #[arg(
+        long,
+        value_name = "DEG",
+        allow_negative_numbers = true,
+        requires = "phi_l"
+    )]
+    pub phi_r: Option<f64>,
+    /// A Table-1 gait (stop-and-stare) instead of servo angles.
+    #[arg(long, value_enum)]
+    pub preset: Option<Preset>,
+}
+
+impl MotionArgs {
+    /// The servo targets (rad), checked against the tower's range, if angles were given.
+    pub fn angles(&self, params: &Params) -> Result<Option<(f64, f64)>, CliError> {
+        match (self.phi_l, self.phi_r) {
+            (Some(l), Some(r)) => Ok(Some((
+                servo_angle("--phi-l", l, params)?,
+                servo_angle("--phi-r", r, params)?,
+            ))),
+            _ => Ok(None),
+        }
+    }
+}
+
 /// Peri Studio: the model of the Peri origami crawling robot.
 #[derive(Debug, Parser)]
 #[command(name = "peri", version, about, propagate_version = true)]

@@ -1,6 +1,6 @@
 //! `peri render`: one frame to a PNG, without a window or display server.
 
-use super::{CliError, CliResult, Preset, servo_angle};
+use super::{CliError, CliResult, MotionArgs};
 use crate::model::params::Params;
 use crate::model::robot::{GAIT_STEPS, Gait, Robot};
 use crate::record;
@@ -31,26 +31,9 @@ impl CameraArg {
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Left servo angle, degrees (with --phi-r): both servos from rest to these angles.
-    #[arg(
-        long,
-        value_name = "DEG",
-        allow_negative_numbers = true,
-        requires = "phi_r",
-        conflicts_with = "preset"
-    )]
-    pub phi_l: Option<f64>,
-    /// Right servo angle, degrees.
-    #[arg(
-        long,
-        value_name = "DEG",
-        allow_negative_numbers = true,
-        requires = "phi_l"
-    )]
-    pub phi_r: Option<f64>,
-    /// A Table-1 gait (with --step) instead of servo angles; neither means the robot at rest.
-    #[arg(long, value_enum)]
-    pub preset: Option<Preset>,
+    /// Servo angles (a move from rest), or a gait with --step; neither means the robot at rest.
+    #[command(flatten)]
+    pub motion: MotionArgs,
     /// Step of the gait, 0..=4.
     #[arg(long, value_name = "K", default_value_t = GAIT_STEPS, requires = "preset")]
     pub step: usize,
@@ -121,8 +104,8 @@ impl From<RenderError> for CliError {
 
 /// The scene the arguments describe.
 fn scene(a: &Args, p: &Params, robot: &Robot) -> Result<SceneState, CliError> {
-    Ok(match (a.preset, a.phi_l, a.phi_r) {
-        (Some(g), _, _) => {
+    Ok(match (a.motion.preset, a.motion.angles(p)?) {
+        (Some(g), _) => {
             if a.step > GAIT_STEPS {
                 return Err(CliError::Input(format!(
                     "--step = {}: allowed 0..={GAIT_STEPS}",
@@ -131,12 +114,7 @@ fn scene(a: &Args, p: &Params, robot: &Robot) -> Result<SceneState, CliError> {
             }
             gait_scene(robot, g.gait(), a.step, a.ghost)?
         }
-        (None, Some(l), Some(r)) => pose_scene(
-            robot,
-            servo_angle("--phi-l", l, p)?,
-            servo_angle("--phi-r", r, p)?,
-            a.ghost,
-        )?,
+        (None, Some((l, r))) => pose_scene(robot, l, r, a.ghost)?,
         _ => gait_scene(robot, Gait::Forward, 0, a.ghost)?,
     })
 }

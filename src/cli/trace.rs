@@ -1,7 +1,7 @@
 //! `peri trace`: dense time history from the integrator's dense output.
 
 use super::output::{r6, rows};
-use super::{CliError, CliResult, Format, Preset, finite, servo_angle};
+use super::{CliError, CliResult, Format, MotionArgs, finite};
 use crate::model::params::Params;
 use crate::model::robot::Robot;
 use serde::Serialize;
@@ -9,26 +9,9 @@ use std::io::Write;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Left servo target, degrees (with --phi-r; a single move from rest).
-    #[arg(
-        long,
-        value_name = "DEG",
-        allow_negative_numbers = true,
-        requires = "phi_r",
-        conflicts_with = "preset"
-    )]
-    pub phi_l: Option<f64>,
-    /// Right servo target, degrees.
-    #[arg(
-        long,
-        value_name = "DEG",
-        allow_negative_numbers = true,
-        requires = "phi_l"
-    )]
-    pub phi_r: Option<f64>,
-    /// Trace a whole Table-1 gait (steps 1–4, stop-and-stare) instead of one move.
-    #[arg(long, value_enum, required_unless_present = "phi_l")]
-    pub preset: Option<Preset>,
+    /// One move from rest (--phi-l, --phi-r) or a whole gait (--preset).
+    #[command(flatten)]
+    pub motion: MotionArgs,
     /// Sampling interval, ms.
     #[arg(
         long,
@@ -68,14 +51,12 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
         return Err(CliError::Input(format!("--dt-ms = {dt}: must be positive")));
     }
     let robot = Robot::new(p);
-    let schedule = match (a.preset, a.phi_l, a.phi_r) {
-        (Some(g), _, _) => g.gait().schedule_rad(),
-        (None, Some(l), Some(r)) => {
-            vec![(servo_angle("--phi-l", l, p)?, servo_angle("--phi-r", r, p)?)]
-        }
-        _ => {
+    let schedule = match (a.motion.preset, a.motion.angles(p)?) {
+        (Some(g), _) => g.gait().schedule_rad(),
+        (None, Some(angles)) => vec![angles],
+        (None, None) => {
             return Err(CliError::Input(
-                "give --phi-l and --phi-r, or --preset".into(),
+                "give --phi-l and --phi-r, or --preset forward|left|right".into(),
             ));
         }
     };

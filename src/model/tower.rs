@@ -106,6 +106,22 @@ pub struct TraceStep {
     pub stuck: bool,
 }
 
+impl TraceStep {
+    /// A step of a tower in state `s` (its active cell, frozen cells and mode).
+    fn of(s: &TowerState, step: DenseStep<4>, servo: Servo) -> TraceStep {
+        TraceStep {
+            step,
+            servo,
+            pos: s.pos,
+            frozen_mm: s.frozen_mm,
+            frozen_ext_mm: s.frozen_ext_mm,
+            frozen_twist_rad: s.frozen_twist_rad,
+            theta_ref: s.theta_ref,
+            stuck: s.stuck,
+        }
+    }
+}
+
 /// The servo law of one move: φ(t) = φ0 + ω (t − t0) up to the target, then held.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Servo {
@@ -362,15 +378,10 @@ impl TowerModel {
                     if fd <= self.friction_n {
                         if let Some(tr) = trace.as_deref_mut() {
                             // Mark the final rest so that samples after it read as held.
+                            let rest = DenseStep::linear(s.t_s, s.t_s, s.x, s.x);
                             tr.push(TraceStep {
-                                step: DenseStep::linear(s.t_s, s.t_s, s.x, s.x),
-                                servo,
-                                pos: s.pos,
-                                frozen_mm: s.frozen_mm,
-                                frozen_ext_mm: s.frozen_ext_mm,
-                                frozen_twist_rad: s.frozen_twist_rad,
-                                theta_ref: s.theta_ref,
                                 stuck: true,
+                                ..TraceStep::of(s, rest, servo)
                             });
                         }
                         return Ok(());
@@ -431,16 +442,7 @@ impl TowerModel {
                 recorded.truncate(end_t, end_x);
             }
             if let Some(tr) = trace.as_deref_mut() {
-                tr.push(TraceStep {
-                    step: recorded,
-                    servo,
-                    pos: s.pos,
-                    frozen_mm: s.frozen_mm,
-                    frozen_ext_mm: s.frozen_ext_mm,
-                    frozen_twist_rad: s.frozen_twist_rad,
-                    theta_ref: s.theta_ref,
-                    stuck: s.stuck,
-                });
+                tr.push(TraceStep::of(s, recorded, servo));
             }
             s.t_s = end_t;
             s.x = end_x;
@@ -494,15 +496,11 @@ impl TowerModel {
             let mut x1 = s.x;
             x1[2] += (end.truss_mj + end.spring_mj) - (start.truss_mj + start.spring_mj);
             if let Some(tr) = trace.as_deref_mut() {
+                let step = DenseStep::linear(t0, t_stop, s.x, x1);
                 tr.push(TraceStep {
-                    step: DenseStep::linear(t0, t_stop, s.x, x1),
-                    servo: *servo,
-                    pos,
-                    frozen_mm: frozen,
-                    frozen_ext_mm: s.frozen_ext_mm,
-                    frozen_twist_rad: s.frozen_twist_rad,
                     theta_ref: start.theta,
                     stuck: true,
+                    ..TraceStep::of(s, step, *servo)
                 });
             }
             s.t_s = t_stop;
