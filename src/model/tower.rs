@@ -398,10 +398,10 @@ impl TowerModel {
             } else {
                 t_stop + MAX_SETTLE_S + 1.0
             };
-            if s.stuck && moving {
+            if s.stuck && moving && s.pos < CELLS_PER_TOWER {
                 // Check whether the drive already overcomes friction.
                 let ds = self.active(s.pos, s.frozen_mm, s.theta_ref, s.x[0], servo.phi(s.t_s));
-                if s.pos < CELLS_PER_TOWER && self.drive_force(&ds, s.x[0]) > self.friction_n {
+                if self.drive_force(&ds, s.x[0]) > self.friction_n {
                     s.stuck = false;
                     stepper.reset();
                 }
@@ -559,11 +559,6 @@ impl TowerModel {
         }
     }
 
-    /// Cell extensions of a state (frozen cells plus the active one), mm.
-    pub fn cells_mm(&self, s: &TowerState) -> [f64; CELLS_PER_TOWER] {
-        self.cells(s).ext_mm
-    }
-
     /// Extensions and twists of a state's cells (frozen ones, the active one at its last θ*,
     /// folded ones at θ1).
     pub fn cells(&self, s: &TowerState) -> CellSet {
@@ -578,12 +573,8 @@ impl TowerModel {
         cells
     }
 
-    /// Kinematic model: cell extensions at servo angle φ (no mass, no loads, k_t → ∞).
-    pub fn kinematic_cells_mm(&self, phi: f64) -> [f64; CELLS_PER_TOWER] {
-        self.kinematic_cells(phi).ext_mm
-    }
-
-    /// Kinematic model: extensions and twists (θ = θ1 − φc: the servo twist, imposed).
+    /// Kinematic model at servo angle φ (no mass, no loads, k_t → ∞): extensions and twists
+    /// (θ = θ1 − φc, the servo twist imposed).
     pub fn kinematic_cells(&self, phi: f64) -> CellSet {
         let c = self.cell();
         let dtheta = c.twist_rad();

@@ -248,14 +248,6 @@ impl Renderer {
         }
     }
 
-    pub fn format(&self) -> wgpu::TextureFormat {
-        self.format
-    }
-
-    pub fn samples(&self) -> u32 {
-        self.samples
-    }
-
     fn ensure_targets(&mut self, ctx: &GpuContext, size: (u32, u32)) {
         if self.targets.as_ref().is_some_and(|t| t.size == size) {
             return;

@@ -347,24 +347,23 @@ fn grid(area: &Bounds, lines: &mut Vec<LineVertex>) {
     let x1 = ((area.max.x + 20.0) / g).ceil() * g;
     let y0 = ((area.min.y - 20.0) / g).floor() * g;
     let y1 = ((area.max.y + 20.0) / g).ceil() * g;
-    let steps = |a: f32, b: f32| ((b - a) / dims::GRID_MM).round() as i32;
-    for i in 0..=steps(x0, x1) {
-        let x = x0 + i as f32 * dims::GRID_MM;
-        let c = if i % 5 == 0 {
-            colors::GRID_COARSE
-        } else {
-            colors::GRID
-        };
-        line(lines, Vec3::new(x, y0, 0.0), Vec3::new(x, y1, 0.0), c);
-    }
-    for i in 0..=steps(y0, y1) {
-        let y = y0 + i as f32 * dims::GRID_MM;
-        let c = if i % 5 == 0 {
-            colors::GRID_COARSE
-        } else {
-            colors::GRID
-        };
-        line(lines, Vec3::new(x0, y, 0.0), Vec3::new(x1, y, 0.0), c);
+    // Lines across x (at each x), then across y; every fifth one darker.
+    for (lo, hi, across) in [(x0, x1, true), (y0, y1, false)] {
+        let steps = ((hi - lo) / dims::GRID_MM).round() as i32;
+        for i in 0..=steps {
+            let v = lo + i as f32 * dims::GRID_MM;
+            let c = if i % 5 == 0 {
+                colors::GRID_COARSE
+            } else {
+                colors::GRID
+            };
+            let (a, b) = if across {
+                (Vec3::new(v, y0, 0.0), Vec3::new(v, y1, 0.0))
+            } else {
+                (Vec3::new(x0, v, 0.0), Vec3::new(x1, v, 0.0))
+            };
+            line(lines, a, b, c);
+        }
     }
     // Scale bar along the front edge of the grid, drawn as a few parallel strokes with ticks.
     let (bx, by, z) = (x0 + 5.0, y0 + 5.0, 0.2);
