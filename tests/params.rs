@@ -1,7 +1,7 @@
 //! Parameter parsing and validation at the boundary, including garbage input.
 
 use peri::cli::validate::parse_measurements;
-use peri::model::params::{DEFAULT_TOML, ParamError, Params};
+use peri::model::params::{DEFAULT_TOML, PARAMS, ParamError, ParamSpec, Params, markdown_table};
 use proptest::prelude::*;
 
 fn set(args: &[&str]) -> Result<Params, ParamError> {
@@ -20,20 +20,162 @@ fn defaults_hold_the_documented_values() {
     assert_eq!(p.plate.mass_kg, 0.0662);
     assert_eq!(p.feet.mu, 0.51);
     assert_eq!(p.bellows.stiffness_n_per_m, 10.5);
-    // Every key of the schema is documented by a comment in the default file.
-    for (section, keys) in peri::model::params::SCHEMA {
-        assert!(DEFAULT_TOML.contains(&format!("[{section}]")));
-        for key in *keys {
-            let line = DEFAULT_TOML
-                .lines()
-                .position(|l| l.starts_with(&format!("{key} =")))
-                .expect(key);
-            assert!(
-                DEFAULT_TOML.lines().nth(line - 1).unwrap().starts_with('#'),
-                "{key} has a comment"
-            );
+    // Every key of the table is documented by a comment in the default file, and the file's
+    // values are the table's defaults.
+    for spec in PARAMS {
+        assert!(DEFAULT_TOML.contains(&format!("[{}]", spec.section)));
+        let line = DEFAULT_TOML
+            .lines()
+            .position(|l| l.starts_with(&format!("{} =", spec.key)))
+            .expect(spec.key);
+        assert!(
+            DEFAULT_TOML.lines().nth(line - 1).unwrap().starts_with('#'),
+            "{} has a comment",
+            spec.key
+        );
+    }
+    assert_eq!(Params::from_toml_str(DEFAULT_TOML).unwrap(), p);
+    p.validate().unwrap();
+}
+
+#[test]
+fn the_readme_parameter_table_is_generated_from_the_program() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/README.md");
+    let readme = std::fs::read_to_string(path).unwrap();
+    let (begin, end) = ("<!-- params:begin -->\n", "<!-- params:end -->");
+    let a = readme.find(begin).expect("README has the begin marker") + begin.len();
+    let b = readme.find(end).expect("README has the end marker");
+    let table = markdown_table();
+    if std::env::var_os("UPDATE_SNAPSHOTS").is_some() {
+        std::fs::write(path, format!("{}{table}{}", &readme[..a], &readme[b..])).unwrap();
+        return;
+    }
+    assert_eq!(
+        &readme[a..b],
+        table,
+        "README's parameter table is stale: UPDATE_SNAPSHOTS=1 cargo test --release --test params"
+    );
+    for spec in PARAMS {
+        assert!(table.contains(&format!("`{}`", spec.name())));
+    }
+}
+
+#[test]
+fn validate_is_the_complete_gate_and_names_the_key() {
+    // Params built directly (as a window or a library caller would) with each invalid value.
+    let mut cases: Vec<(Params, &str)> = Vec::new();
+    for spec in PARAMS {
+        let name = spec.name();
+        let Some((lo, hi)) = spec.bounds(&Params::defaults()) else {
+            continue;
+        };
+        for bad in [lo - 1.0, hi * 2.0 + 1.0, f64::NAN, f64::INFINITY, -1e-300] {
+            if bad >= lo && bad <= hi {
+                continue;
+            }
+            let Ok(p) = Params::defaults().with_value(&name, bad) else {
+                // with_value itself refuses (validates); build the struct by hand instead.
+                let mut p = Params::defaults();
+                set_raw(&mut p, &name, bad);
+                cases.push((p, spec.key));
+                continue;
+            };
+            panic!("{name} = {bad} accepted: {p:?}");
         }
     }
+    for order in [[0; 6], [1, 1, 2, 3, 4, 5], [1, 2, 3, 4, 5, 7]] {
+        let mut p = Params::defaults();
+        p.drive.snap_order = order;
+        cases.push((p, "snap_order"));
+    }
+    let mut p = Params::defaults();
+    p.cell.sides = 2;
+    cases.push((p, "sides"));
+    assert!(cases.len() > 40);
+    for (p, key) in cases {
+        let e = p.validate().expect_err(key);
+        let fields = e.fields();
+        assert!(
+            fields.iter().any(|f| f.ends_with(key)),
+            "{key}: {e} names {fields:?}"
+        );
+        assert!(e.to_string().contains(key), "{e}");
+    }
+}
+
+/// Sets a field directly, bypassing every check.
+fn set_raw(p: &mut Params, name: &str, v: f64) {
+    match name {
+        "cell.sides" => {
+            p.cell.sides = if v.is_finite() && v > 0.0 {
+                v as u32
+            } else {
+                0
+            }
+        }
+        "cell.radius_mm" => p.cell.radius_mm = v,
+        "cell.folded_height_mm" => p.cell.folded_height_mm = v,
+        "cell.folded_twist_deg" => p.cell.folded_twist_deg = v,
+        "cell.bar_stiffness_n_per_mm" => p.cell.bar_stiffness_n_per_mm = v,
+        "drive.stiffness_nmm_per_rad" => p.drive.stiffness_nmm_per_rad = v,
+        "drive.speed_rpm" => p.drive.speed_rpm = v,
+        "plate.mass_kg" => p.plate.mass_kg = v,
+        "plate.spacing_mm" => p.plate.spacing_mm = v,
+        "bellows.stiffness_n_per_m" => p.bellows.stiffness_n_per_m = v,
+        "bellows.preload_mm" => p.bellows.preload_mm = v,
+        "bellows.free_length_mm" => p.bellows.free_length_mm = v,
+        "feet.mu" => p.feet.mu = v,
+        other => panic!("unknown {other}"),
+    }
+}
+
+#[test]
+fn the_issue_examples_of_unphysical_values_are_refused() {
+    for (arg, key) in [
+        ("drive.speed_rpm=1e-6", "drive.speed_rpm"),
+        ("plate.mass_kg=1e-12", "plate.mass_kg"),
+        ("cell.radius_mm=1e-300", "cell.radius_mm"),
+    ] {
+        let e = err_text(set(&[arg]));
+        assert!(e.contains(key) && e.contains("allowed"), "{arg}: {e}");
+    }
+}
+
+#[test]
+fn geometry_that_cannot_be_driven_names_the_cell_parameters() {
+    // n = 3, θ1 = 45°: θ2 = 15°, Δθ = 30°, six cells turn only 180° of the gaits' 200°.
+    let e = err_text(set(&["cell.sides=3", "cell.folded_twist_deg=45"]));
+    assert!(
+        e.contains("cell.folded_twist_deg") && e.contains("cell.sides") && e.contains("200"),
+        "{e}"
+    );
+    let mut p = Params::defaults();
+    p.cell.sides = 3;
+    p.cell.folded_twist_deg = 45.0;
+    let fields = p.validate().unwrap_err().fields();
+    assert_eq!(fields, ["cell.folded_twist_deg", "cell.sides"]);
+    // The bounds the window's slider shows are exactly the accepted ones.
+    let spec = ParamSpec::find("cell.folded_twist_deg").unwrap();
+    let (lo, hi) = spec.bounds(&p).unwrap();
+    assert!(p.with_value("cell.folded_twist_deg", lo).is_ok());
+    assert!(p.with_value("cell.folded_twist_deg", hi).is_ok());
+    assert!(p.with_value("cell.folded_twist_deg", lo - 1e-9).is_err());
+    assert!(p.with_value("cell.folded_twist_deg", hi + 1e-9).is_err());
+}
+
+#[test]
+fn a_set_value_is_one_toml_value() {
+    let e = err_text(set(&["feet.mu=5\n[feet]\nmu=99"]));
+    assert!(e.contains("feet.mu") && e.contains("one value"), "{e}");
+    let e = err_text(set(&["feet.mu=0.3\nx = 1"]));
+    assert!(e.contains("one value"), "{e}");
+    assert_eq!(set(&["feet.mu = 0.3 # low"]).unwrap().feet.mu, 0.3);
+}
+
+#[test]
+fn an_overflowing_number_is_called_not_finite() {
+    let e = err_text(set(&["feet.mu=1e999"]));
+    assert!(e.contains("feet.mu") && e.contains("not finite"), "{e}");
 }
 
 #[test]
@@ -42,7 +184,7 @@ fn toml_round_trip_is_exact() {
     p.feet.mu = 0.123456789012345;
     p.drive.snap_order = [1, 2, 3, 4, 5, 6];
     p.cell.sides = 5;
-    p.cell.folded_twist_deg = 70.0;
+    p.cell.folded_twist_deg = 75.0;
     let text = p.to_toml_string();
     assert_eq!(Params::from_toml_str(&text).unwrap(), p);
 }
@@ -132,7 +274,7 @@ fn out_of_range_values_name_field_value_and_range() {
 fn geometry_without_a_deployed_state_is_rejected() {
     // θ2 = 180 − 360/n − θ1 ≤ 0.
     let e = err_text(set(&["cell.sides=4", "cell.folded_twist_deg=90"]));
-    assert!(e.contains("θ2") && e.contains("(45, 90)"), "{e}");
+    assert!(e.contains("θ2") && e.contains("[61.667, 89.000]"), "{e}");
 }
 
 #[test]
@@ -233,9 +375,9 @@ proptest! {
 
     #[test]
     fn known_keys_with_any_number_never_panic(idx in 0usize..13, v in proptest::num::f64::ANY) {
-        let keys: Vec<String> = peri::model::params::SCHEMA.iter()
-            .flat_map(|(s, ks)| ks.iter().map(move |k| format!("{s}.{k}")))
-            .filter(|k| k != "drive.snap_order")
+        let keys: Vec<String> = PARAMS.iter()
+            .filter(|s| s.is_numeric())
+            .map(ParamSpec::name)
             .collect();
         let key = &keys[idx % keys.len()];
         let _ = Params::load(None, &[format!("{key}={v}")]);

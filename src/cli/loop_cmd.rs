@@ -16,7 +16,7 @@ pub struct Args {
     #[arg(long, value_name = "R1,R2,R3", allow_hyphen_values = true)]
     pub right: String,
     /// Tower spacing at the plates, mm (default: plate.spacing_mm).
-    #[arg(long, value_name = "L", allow_negative_numbers = true)]
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
     pub spacing_mm: Option<f64>,
 }
 
@@ -28,6 +28,9 @@ struct LoopOut {
     beta_deg: f64,
     residual_mm: f64,
 }
+
+/// Largest closure residual `peri loop` accepts, mm.
+const MAX_RESIDUAL_MM: f64 = 1e-6;
 
 /// Parses three comma-separated positive link lengths.
 pub fn parse_links(flag: &str, s: &str) -> Result<[f64; 3], CliError> {
@@ -69,6 +72,22 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
         None => p.plate.spacing_mm,
     };
     let s = solve_loop(l, left, right, None);
+    // The solver closes every closable loop to well under a nanometre; a larger residual means
+    // no pose joins these links (the middle links cannot bridge the end links' difference).
+    if s.residual_mm > MAX_RESIDUAL_MM {
+        return Err(CliError::Input(format!(
+            "the loop does not close for --left {} --right {} at spacing {l} mm: the best pose \
+             (heading {:.3}°) leaves a residual of {:.6} mm; the middle links (Δ2 = {} mm) \
+             cannot bridge the end links (Δ1 = {} mm, Δ3 = {} mm)",
+            a.left,
+            a.right,
+            s.psi_rad.to_degrees(),
+            s.residual_mm,
+            right[1] - left[1],
+            right[0] - left[0],
+            right[2] - left[2],
+        )));
+    }
     let o = LoopOut {
         x_mm: r6(s.centroid_mm[0]),
         y_mm: r6(s.centroid_mm[1]),

@@ -41,11 +41,11 @@ impl From<crate::model::params::ParamError> for CliError {
 }
 
 impl From<crate::model::tower::TowerError> for CliError {
+    /// Every model failure is about the input: the parameters were valid, but the move they
+    /// describe ran out of its work budget, or a servo target is out of range. The message
+    /// names the parameters to change.
     fn from(e: crate::model::tower::TowerError) -> Self {
-        match e {
-            crate::model::tower::TowerError::BadTarget { .. } => CliError::Input(e.to_string()),
-            other => CliError::Failure(format!("model failure: {other}")),
-        }
+        CliError::Input(e.to_string())
     }
 }
 
@@ -84,7 +84,7 @@ pub struct MotionArgs {
     #[arg(
         long,
         value_name = "DEG",
-        allow_negative_numbers = true,
+        allow_hyphen_values = true,
         requires = "phi_r",
         conflicts_with = "preset"
     )]
@@ -93,7 +93,7 @@ pub struct MotionArgs {
     #[arg(
         long,
         value_name = "DEG",
-        allow_negative_numbers = true,
+        allow_hyphen_values = true,
         requires = "phi_l"
     )]
     pub phi_r: Option<f64>,

@@ -10,10 +10,10 @@ use std::io::Write;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Left servo angle, degrees.
-    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub phi_l: f64,
     /// Right servo angle, degrees.
-    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub phi_r: f64,
 }
 

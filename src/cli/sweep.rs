@@ -3,7 +3,7 @@
 use super::output::{r6, rows};
 use super::{CliError, CliResult, Format, finite};
 use crate::model::design::{SweepError, sweep_values, sweep_with_progress};
-use crate::model::params::{Params, SCHEMA};
+use crate::model::params::{PARAMS, ParamSpec, Params};
 use serde::Serialize;
 use std::io::Write;
 
@@ -13,10 +13,10 @@ pub struct Args {
     #[arg(long, value_name = "SECTION.KEY")]
     pub param: String,
     /// First value.
-    #[arg(long, value_name = "A", allow_negative_numbers = true)]
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
     pub from: f64,
     /// Last value.
-    #[arg(long, value_name = "B", allow_negative_numbers = true)]
+    #[arg(long, value_name = "B", allow_hyphen_values = true)]
     pub to: f64,
     /// Number of values, both ends included.
     #[arg(long, value_name = "N")]
@@ -45,16 +45,22 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
             a.steps
         )));
     }
-    if p.value_of(&a.param).is_none() {
-        let numeric: Vec<String> = SCHEMA
+    if !ParamSpec::find(&a.param).is_some_and(ParamSpec::is_numeric) {
+        let numeric: Vec<String> = PARAMS
             .iter()
-            .flat_map(|(s, ks)| ks.iter().map(move |k| format!("{s}.{k}")))
-            .filter(|k| p.value_of(k).is_some())
+            .filter(|s| s.is_numeric())
+            .map(ParamSpec::name)
             .collect();
         return Err(CliError::Input(format!(
             "--param = {:?}: not a numeric parameter; allowed: {}",
             a.param,
             numeric.join(", ")
+        )));
+    }
+    if a.steps == 1 && from != to {
+        return Err(CliError::Input(format!(
+            "--steps = 1 computes the single value --from = {from}, but --to = {to} differs: \
+             give --to {from}, or --steps 2 or more"
         )));
     }
     // A progress bar on stderr (drawn only when stderr is a terminal).
@@ -72,7 +78,7 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
     bar.finish_and_clear();
     let points = result.map_err(|e| match e {
         SweepError::Param(pe) => CliError::Input(format!("--param {}: {pe}", a.param)),
-        other => CliError::Failure(format!("model failure: {other}")),
+        other => CliError::Input(other.to_string()),
     })?;
     let table: Vec<Row> = points
         .iter()

@@ -1,7 +1,8 @@
 //! The compliant servo drive of the active cell (PHYSICS.md §3) and the free-twist force curve
 //! a universal testing machine measures (PHYSICS.md §2).
 
-use super::kresling::{Kresling, descend_to_min};
+use super::kresling::Kresling;
+use super::solve1d::{bisect, descend_to_min, golden};
 
 /// The active cell driven through a torsional compliance k_t.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -174,15 +175,11 @@ pub fn free_twist_summary(cell: &Kresling) -> FreeTwistSummary {
     // Refines an extremum of F between samples i−1 and i+1 by golden-section search.
     let refine = |i: usize, sign: f64| -> FreeTwistPoint {
         let i = i.clamp(1, SAMPLES - 1);
-        let (mut lo, mut hi) = (curve[i - 1].h_mm, curve[i + 1].h_mm);
         let theta_ref = curve[i].theta_rad;
-        let f = |h: f64| sign * free_point(cell, h, theta_ref).force_n;
-        let gr = 0.5 * (5f64.sqrt() - 1.0);
-        for _ in 0..80 {
-            let (x1, x2) = (hi - gr * (hi - lo), lo + gr * (hi - lo));
-            if f(x1) > f(x2) { hi = x2 } else { lo = x1 }
-        }
-        free_point(cell, 0.5 * (lo + hi), theta_ref)
+        let h = golden(curve[i - 1].h_mm, curve[i + 1].h_mm, |h| {
+            -sign * free_point(cell, h, theta_ref).force_n
+        });
+        free_point(cell, h, theta_ref)
     };
     let imax = (0..=SAMPLES)
         .max_by(|&a, &b| curve[a].force_n.total_cmp(&curve[b].force_n))
@@ -196,17 +193,11 @@ pub fn free_twist_summary(cell: &Kresling) -> FreeTwistSummary {
     let iz = (imax..SAMPLES)
         .find(|&i| curve[i].force_n > 0.0 && curve[i + 1].force_n <= 0.0)
         .unwrap_or(SAMPLES - 1);
-    let (mut lo, mut hi) = (curve[iz].h_mm, curve[iz + 1].h_mm);
     let theta_ref = curve[iz].theta_rad;
-    for _ in 0..100 {
-        let mid = 0.5 * (lo + hi);
-        if free_point(cell, mid, theta_ref).force_n > 0.0 {
-            lo = mid
-        } else {
-            hi = mid
-        }
-    }
-    let snap = free_point(cell, 0.5 * (lo + hi), theta_ref);
+    let h_snap = bisect(curve[iz].h_mm, curve[iz + 1].h_mm, |h| {
+        free_point(cell, h, theta_ref).force_n
+    });
+    let snap = free_point(cell, h_snap, theta_ref);
     FreeTwistSummary {
         snap_height_mm: snap.h_mm,
         peak_force_n: peak.force_n,

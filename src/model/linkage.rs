@@ -1,6 +1,7 @@
 //! The two-tower vector loop (the paper's eqs. 6–10 as fixed in PHYSICS.md §6): link lengths
 //! of both towers → middle-link heading β, front-plate heading ψ and the front-plate pose.
 
+use super::solve1d::{bisect, golden};
 use std::f64::consts::PI;
 
 /// Solved pose of the front plate, in the back-plate frame (origin at its centre, +Y forward).
@@ -19,8 +20,9 @@ pub struct LoopPose {
     pub centroid_mm: [f64; 2],
 }
 
-/// u(γ) = (−sin γ, cos γ).
-fn u(gamma: f64) -> [f64; 2] {
+/// u(γ) = (−sin γ, cos γ): the unit vector at heading γ (docs/model.md §6), the one definition
+/// the model and the scene use.
+pub fn u(gamma: f64) -> [f64; 2] {
     let (s, c) = gamma.sin_cos();
     [-s, c]
 }
@@ -58,32 +60,6 @@ pub fn pose_from_angles(l: f64, left: [f64; 3], right: [f64; 3], beta: f64, psi:
         right_mm: pr,
         centroid_mm: [(pl[0] + pr[0]) / 2.0, (pl[1] + pr[1]) / 2.0],
     }
-}
-
-/// Golden-section minimum of `f` on [a, b].
-fn golden(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64) -> f64 {
-    let gr = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..100 {
-        let (x1, x2) = (b - gr * (b - a), a + gr * (b - a));
-        if f(x1) < f(x2) { b = x2 } else { a = x1 }
-    }
-    0.5 * (a + b)
-}
-
-fn bisect(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64) -> f64 {
-    let fa = f(a);
-    for _ in 0..200 {
-        let m = 0.5 * (a + b);
-        if m <= a.min(b) || m >= a.max(b) {
-            break;
-        }
-        if (f(m) > 0.0) == (fa > 0.0) {
-            a = m
-        } else {
-            b = m
-        }
-    }
-    0.5 * (a + b)
 }
 
 const SAMPLES: usize = 720;

@@ -1,4 +1,4 @@
-//! The physics of Peri (PHYSICS.md): pure functions and values, no I/O, no GPU, no UI.
+//! The physics of Peri (docs/model.md): pure functions and values, no I/O, no GPU, no UI.
 
 pub mod design;
 pub mod drive;
@@ -7,5 +7,6 @@ pub mod linkage;
 pub mod ode;
 pub mod params;
 pub mod robot;
+pub mod solve1d;
 pub mod tower;
 pub mod validate;

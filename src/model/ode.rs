@@ -315,51 +315,10 @@ fn dense<const N: usize>(
     }
 }
 
-/// First root of `g` on [a, b] given g(a) and g(b) of opposite sign (or g(b) = 0): Illinois
-/// regula falsi to `tol` in t.
-pub fn find_root(
-    mut g: impl FnMut(f64) -> f64,
-    mut a: f64,
-    mut b: f64,
-    mut ga: f64,
-    mut gb: f64,
-    tol: f64,
-) -> f64 {
-    let mut side = 0;
-    for _ in 0..200 {
-        if (b - a).abs() <= tol {
-            break;
-        }
-        let mut c = (a * gb - b * ga) / (gb - ga);
-        if !c.is_finite() || c <= a.min(b) || c >= a.max(b) {
-            c = 0.5 * (a + b);
-        }
-        let gc = g(c);
-        if gc == 0.0 {
-            return c;
-        }
-        if (gc > 0.0) == (gb > 0.0) {
-            b = c;
-            gb = gc;
-            if side == -1 {
-                ga *= 0.5;
-            }
-            side = -1;
-        } else {
-            a = c;
-            ga = gc;
-            if side == 1 {
-                gb *= 0.5;
-            }
-            side = 1;
-        }
-    }
-    b
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::solve1d::find_root;
 
     const TOL: Tolerances = Tolerances {
         rtol: 1e-9,

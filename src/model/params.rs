@@ -1,11 +1,17 @@
-//! Typed model parameters: parsed from TOML, overridden by `section.key=value` strings and
-//! validated once at the boundary. Errors name the field, the value and what is allowed.
+//! Typed model parameters and the one table that describes them.
+//!
+//! [`PARAMS`] lists every parameter once — section, key, unit, default, allowed range (with the
+//! reason for it), one-line meaning and accessor. TOML reading, `--set`, the did-you-mean hints,
+//! validation, the README's parameter table and the window's sliders all come from it.
+//! [`Params::validate`] is the one gate: a `Params` it accepts can be given to every constructor
+//! and solver of the model (docs/model.md §2–§7), which then finish in bounded time.
 
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use toml::{Table, Value};
 
-/// The default parameter file, embedded in the binary.
+/// The default parameter file, embedded in the binary (its values equal the table's defaults;
+/// a test checks this).
 pub const DEFAULT_TOML: &str = include_str!("../../assets/peri.toml");
 
 /// Number of Kresling cells in each tower (fixed by the robot's design).
@@ -13,6 +19,9 @@ pub const CELLS_PER_TOWER: usize = 6;
 
 /// Standard gravity, m/s².
 pub const GRAVITY_M_PER_S2: f64 = 9.81;
+
+/// The largest servo angle the Table-1 gaits ask for, degrees (step 4 of every gait).
+pub const GAIT_MAX_SERVO_DEG: f64 = 200.0;
 
 /// Kresling cell geometry and crease stiffness.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -97,33 +106,514 @@ pub enum ParamError {
         value: String,
         allowed: String,
     },
+    /// Values that are each in range but together describe a robot the model cannot drive.
+    #[error("{fields} = {values}: {why}")]
+    Combination {
+        fields: String,
+        values: String,
+        why: String,
+    },
     #[error("malformed --set `{arg}`: {why} (expected section.key=value, e.g. feet.mu=0.4)")]
     SetSyntax { arg: String, why: String },
 }
 
-/// The sections and keys of the parameter file, in file order.
-pub const SCHEMA: &[(&str, &[&str])] = &[
-    (
-        "cell",
-        &[
-            "sides",
-            "radius_mm",
-            "folded_height_mm",
-            "folded_twist_deg",
-            "bar_stiffness_n_per_mm",
-        ],
-    ),
-    (
-        "drive",
-        &["stiffness_nmm_per_rad", "speed_rpm", "snap_order"],
-    ),
-    ("plate", &["mass_kg", "spacing_mm"]),
-    (
-        "bellows",
-        &["stiffness_n_per_m", "preload_mm", "free_length_mm"],
-    ),
-    ("feet", &["mu"]),
+impl ParamError {
+    /// The `section.key` names the error is about (empty for syntax errors).
+    pub fn fields(&self) -> Vec<String> {
+        match self {
+            ParamError::Type { field, .. } | ParamError::Range { field, .. } => {
+                vec![field.clone()]
+            }
+            ParamError::Combination { fields, .. } => fields
+                .split(" with ")
+                .flat_map(|s| s.split(", "))
+                .map(|s| s.trim_matches('`').to_string())
+                .collect(),
+            ParamError::UnknownKey { section, key, .. } => vec![format!("{section}.{key}")],
+            _ => Vec::new(),
+        }
+    }
+}
+
+/// How one parameter is stored in [`Params`].
+#[derive(Clone, Copy)]
+pub enum Field {
+    /// A real number in `[min, max]` (inclusive; finer limits that depend on other parameters
+    /// come from [`ParamSpec::bounds`]).
+    Real {
+        default: f64,
+        min: f64,
+        max: f64,
+        get: fn(&Params) -> f64,
+        set: fn(&mut Params, f64),
+    },
+    /// A whole number in `min..=max`.
+    Integer {
+        default: u32,
+        min: u32,
+        max: u32,
+        get: fn(&Params) -> u32,
+        set: fn(&mut Params, u32),
+    },
+    /// A permutation of the cell numbers 1..=6.
+    Order {
+        default: [u32; CELLS_PER_TOWER],
+        get: fn(&Params) -> [u32; CELLS_PER_TOWER],
+        set: fn(&mut Params, [u32; CELLS_PER_TOWER]),
+    },
+}
+
+/// One parameter: where it lives, what it means and what it may be.
+#[derive(Clone, Copy)]
+pub struct ParamSpec {
+    pub section: &'static str,
+    pub key: &'static str,
+    /// Unit as printed next to values ("" for dimensionless).
+    pub unit: &'static str,
+    /// One-line meaning.
+    pub doc: &'static str,
+    /// Why the range is what it is.
+    pub range_why: &'static str,
+    pub field: Field,
+}
+
+impl std::fmt::Debug for ParamSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "ParamSpec({})", self.name())
+    }
+}
+
+/// Every parameter, in file order. The single source of truth for keys, units, defaults and
+/// ranges.
+///
+/// The ranges are those of a robot built like Peri (printed or paper Kresling cells a few
+/// millimetres to a few decimetres across, hobby servos, plates of grams to kilograms); every
+/// parameter set inside them — with the combined checks of [`Params::validate`] — runs every
+/// gait in bounded time.
+pub const PARAMS: &[ParamSpec] = &[
+    ParamSpec {
+        section: "cell",
+        key: "sides",
+        unit: "",
+        doc: "number of sides n of the Kresling polygon",
+        range_why: "Kresling towers are folded with 3 to 12 sides; beyond that the panels are too narrow to fold",
+        field: Field::Integer {
+            default: 6,
+            min: 3,
+            max: 12,
+            get: |p| p.cell.sides,
+            set: |p, v| p.cell.sides = v,
+        },
+    },
+    ParamSpec {
+        section: "cell",
+        key: "radius_mm",
+        unit: "mm",
+        doc: "circumradius R of the polygon",
+        range_why: "cells from a few millimetres to a few decimetres across can be printed or folded",
+        field: Field::Real {
+            default: 11.0,
+            min: 2.0,
+            max: 200.0,
+            get: |p| p.cell.radius_mm,
+            set: |p, v| p.cell.radius_mm = v,
+        },
+    },
+    ParamSpec {
+        section: "cell",
+        key: "folded_height_mm",
+        unit: "mm",
+        doc: "height H1 of the folded stable state",
+        range_why: "from nearly flat-folded (0.5 mm) to tall cells (400 mm)",
+        field: Field::Real {
+            default: 12.0,
+            min: 0.5,
+            max: 400.0,
+            get: |p| p.cell.folded_height_mm,
+            set: |p, v| p.cell.folded_height_mm = v,
+        },
+    },
+    ParamSpec {
+        section: "cell",
+        key: "folded_twist_deg",
+        unit: "°",
+        doc: "twist θ1 of the folded stable state (deployed twist θ2 = 180° − 360°/n − θ1)",
+        range_why: "θ2 must be at least 1° and six cells must turn the 200° the gaits ask for: (180° − 360°/n + 200°/6)/2 ≤ θ1 ≤ 179° − 360°/n",
+        field: Field::Real {
+            default: 85.0,
+            min: 30.0,
+            max: 170.0,
+            get: |p| p.cell.folded_twist_deg,
+            set: |p, v| p.cell.folded_twist_deg = v,
+        },
+    },
+    ParamSpec {
+        section: "cell",
+        key: "bar_stiffness_n_per_mm",
+        unit: "N/mm",
+        doc: "axial stiffness k of each crease bar (both diagonals)",
+        range_why: "paper creases (about 0.1 N/mm) to stiff printed hinges (100 N/mm)",
+        field: Field::Real {
+            default: 2.71,
+            min: 0.05,
+            max: 100.0,
+            get: |p| p.cell.bar_stiffness_n_per_mm,
+            set: |p, v| p.cell.bar_stiffness_n_per_mm = v,
+        },
+    },
+    ParamSpec {
+        section: "drive",
+        key: "stiffness_nmm_per_rad",
+        unit: "N·mm/rad",
+        doc: "torsional compliance k_t between the servo horn and the active cell",
+        range_why: "from a drive too soft to fold any cell to one that imposes the servo twist (the kinematic limit)",
+        field: Field::Real {
+            default: 11.5,
+            min: 0.1,
+            max: 10_000.0,
+            get: |p| p.drive.stiffness_nmm_per_rad,
+            set: |p, v| p.drive.stiffness_nmm_per_rad = v,
+        },
+    },
+    ParamSpec {
+        section: "drive",
+        key: "speed_rpm",
+        unit: "rpm",
+        doc: "servo speed (120 rpm = 720°/s)",
+        range_why: "hobby and robot servos turn at 5 to 600 rpm",
+        field: Field::Real {
+            default: 120.0,
+            min: 5.0,
+            max: 600.0,
+            get: |p| p.drive.speed_rpm,
+            set: |p, v| p.drive.speed_rpm = v,
+        },
+    },
+    ParamSpec {
+        section: "drive",
+        key: "snap_order",
+        unit: "",
+        doc: "order in which cells 1 (back) … 6 (front) deploy",
+        range_why: "each cell deploys exactly once",
+        field: Field::Order {
+            default: [3, 4, 2, 5, 1, 6],
+            get: |p| p.drive.snap_order,
+            set: |p, v| p.drive.snap_order = v,
+        },
+    },
+    ParamSpec {
+        section: "plate",
+        key: "mass_kg",
+        unit: "kg",
+        doc: "mass m of the front plate (each tower drives half of it)",
+        range_why: "a few grams (a paper plate) to 5 kg (a tower this size carries no more)",
+        field: Field::Real {
+            default: 0.0662,
+            min: 0.005,
+            max: 5.0,
+            get: |p| p.plate.mass_kg,
+            set: |p, v| p.plate.mass_kg = v,
+        },
+    },
+    ParamSpec {
+        section: "plate",
+        key: "spacing_mm",
+        unit: "mm",
+        doc: "distance l between the two towers at the plates",
+        range_why: "the towers may not overlap (l ≥ 2R) and stay within a metre",
+        field: Field::Real {
+            default: 44.0,
+            min: 4.0,
+            max: 1000.0,
+            get: |p| p.plate.spacing_mm,
+            set: |p, v| p.plate.spacing_mm = v,
+        },
+    },
+    ParamSpec {
+        section: "bellows",
+        key: "stiffness_n_per_m",
+        unit: "N/m",
+        doc: "axial stiffness of the bellows (each tower sees half)",
+        range_why: "no bellows (0) to a bellows a hundred times stiffer than Peri's",
+        field: Field::Real {
+            default: 10.5,
+            min: 0.0,
+            max: 1000.0,
+            get: |p| p.bellows.stiffness_n_per_m,
+            set: |p, v| p.bellows.stiffness_n_per_m = v,
+        },
+    },
+    ParamSpec {
+        section: "bellows",
+        key: "preload_mm",
+        unit: "mm",
+        doc: "compression y0 of the bellows with the robot at rest",
+        range_why: "a bellows cannot be compressed by more than its free length",
+        field: Field::Real {
+            default: 31.5,
+            min: 0.0,
+            max: 1000.0,
+            get: |p| p.bellows.preload_mm,
+            set: |p, v| p.bellows.preload_mm = v,
+        },
+    },
+    ParamSpec {
+        section: "bellows",
+        key: "free_length_mm",
+        unit: "mm",
+        doc: "free (uncompressed) length of the bellows",
+        range_why: "1 mm to a metre",
+        field: Field::Real {
+            default: 130.0,
+            min: 1.0,
+            max: 1000.0,
+            get: |p| p.bellows.free_length_mm,
+            set: |p, v| p.bellows.free_length_mm = v,
+        },
+    },
+    ParamSpec {
+        section: "feet",
+        key: "mu",
+        unit: "",
+        doc: "Coulomb friction coefficient of the low-friction feet (static = kinetic)",
+        range_why: "frictionless (0) to rubber on rough ground (2)",
+        field: Field::Real {
+            default: 0.51,
+            min: 0.0,
+            max: 2.0,
+            get: |p| p.feet.mu,
+            set: |p, v| p.feet.mu = v,
+        },
+    },
 ];
+
+impl ParamSpec {
+    /// `section.key`.
+    pub fn name(&self) -> String {
+        format!("{}.{}", self.section, self.key)
+    }
+
+    /// Looks a parameter up by its `section.key` name.
+    pub fn find(name: &str) -> Option<&'static ParamSpec> {
+        let (section, key) = name.split_once('.')?;
+        PARAMS.iter().find(|s| s.section == section && s.key == key)
+    }
+
+    /// Is the parameter a number (not the snap order)?
+    pub fn is_numeric(&self) -> bool {
+        !matches!(self.field, Field::Order { .. })
+    }
+
+    /// The current value of a numeric parameter.
+    pub fn get(&self, p: &Params) -> Option<f64> {
+        match self.field {
+            Field::Real { get, .. } => Some(get(p)),
+            Field::Integer { get, .. } => Some(get(p) as f64),
+            Field::Order { .. } => None,
+        }
+    }
+
+    /// The default of a numeric parameter.
+    pub fn default_value(&self) -> Option<f64> {
+        match self.field {
+            Field::Real { default, .. } => Some(default),
+            Field::Integer { default, .. } => Some(default as f64),
+            Field::Order { .. } => None,
+        }
+    }
+
+    /// The allowed range of a numeric parameter given the other parameters of `p` (inclusive);
+    /// `None` for the snap order.
+    pub fn bounds(&self, p: &Params) -> Option<(f64, f64)> {
+        let (lo, hi) = match self.field {
+            Field::Real { min, max, .. } => (min, max),
+            Field::Integer { min, max, .. } => (min as f64, max as f64),
+            Field::Order { .. } => return None,
+        };
+        Some(match (self.section, self.key) {
+            ("cell", "folded_twist_deg") => twist_bounds_deg(p.cell.sides),
+            ("bellows", "preload_mm") => (lo, hi.min(p.bellows.free_length_mm)),
+            ("plate", "spacing_mm") => (lo.max(2.0 * p.cell.radius_mm), hi),
+            _ => (lo, hi),
+        })
+    }
+
+    /// The range as written in messages and the README, e.g. `[2, 200] mm`.
+    pub fn range_text(&self) -> String {
+        let unit = if self.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", self.unit)
+        };
+        match self.field {
+            Field::Real { min, max, .. } => format!("[{min}, {max}]{unit}"),
+            Field::Integer { min, max, .. } => format!("an integer in {min}..={max}"),
+            Field::Order { .. } => "a permutation of 1..6, e.g. [3, 4, 2, 5, 1, 6]".into(),
+        }
+    }
+
+    fn default_text(&self) -> String {
+        match self.field {
+            Field::Real { default, .. } => format!("{default}"),
+            Field::Integer { default, .. } => format!("{default}"),
+            Field::Order { default, .. } => format!("{default:?}"),
+        }
+    }
+
+    /// Sets a numeric parameter (no validation; see [`Params::with_value`]).
+    fn set_number(&self, p: &mut Params, v: f64) -> Result<(), ParamError> {
+        match self.field {
+            Field::Real { set, .. } => set(p, v),
+            Field::Integer { set, min, max, .. } => {
+                if !v.is_finite() || v.fract() != 0.0 {
+                    return Err(ParamError::Type {
+                        field: self.name(),
+                        value: fmt_num(v),
+                        expected: "an integer".into(),
+                    });
+                }
+                if v < min as f64 || v > max as f64 {
+                    return Err(self.range_err(v));
+                }
+                set(p, v as u32)
+            }
+            Field::Order { .. } => {
+                return Err(ParamError::Type {
+                    field: self.name(),
+                    value: fmt_num(v),
+                    expected: "a numeric parameter (snap_order is a list)".into(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads the parameter from a TOML value into `p` (types only; ranges are `validate`'s).
+    fn set_toml(&self, p: &mut Params, value: &Value) -> Result<(), ParamError> {
+        let type_err = |expected: &str| ParamError::Type {
+            field: self.name(),
+            value: value.to_string(),
+            expected: expected.into(),
+        };
+        match (self.field, value) {
+            (Field::Real { set, .. }, Value::Float(f)) => set(p, *f),
+            (Field::Real { set, .. }, Value::Integer(i)) => set(p, *i as f64),
+            (Field::Real { .. }, _) => return Err(type_err("a number")),
+            (Field::Integer { set, min, max, .. }, Value::Integer(i)) => {
+                if *i < min as i64 || *i > max as i64 {
+                    return Err(self.range_err(*i as f64));
+                }
+                set(p, *i as u32)
+            }
+            (Field::Integer { .. }, _) => return Err(type_err("an integer")),
+            (Field::Order { set, .. }, Value::Array(items)) => {
+                let expected = "a permutation of 1..6, e.g. [3, 4, 2, 5, 1, 6]";
+                if items.len() != CELLS_PER_TOWER {
+                    return Err(type_err(expected));
+                }
+                let mut out = [0u32; CELLS_PER_TOWER];
+                for (slot, item) in out.iter_mut().zip(items) {
+                    match item {
+                        Value::Integer(i) if (1..=CELLS_PER_TOWER as i64).contains(i) => {
+                            *slot = *i as u32
+                        }
+                        _ => return Err(type_err(expected)),
+                    }
+                }
+                set(p, out)
+            }
+            (Field::Order { .. }, _) => {
+                return Err(type_err("a permutation of 1..6, e.g. [3, 4, 2, 5, 1, 6]"));
+            }
+        }
+        Ok(())
+    }
+
+    fn range_err(&self, v: f64) -> ParamError {
+        ParamError::Range {
+            field: self.name(),
+            value: fmt_num(v),
+            allowed: format!("{} ({})", self.range_text(), self.range_why),
+        }
+    }
+
+    /// Checks the parameter's own range (not the combined limits).
+    fn check(&self, p: &Params) -> Result<(), ParamError> {
+        match self.field {
+            Field::Real { min, max, get, .. } => {
+                let v = get(p);
+                if !(v.is_finite() && v >= min && v <= max) {
+                    return Err(self.range_err(v));
+                }
+            }
+            Field::Integer { min, max, get, .. } => {
+                let v = get(p);
+                if v < min || v > max {
+                    return Err(self.range_err(v as f64));
+                }
+            }
+            Field::Order { get, .. } => {
+                let order = get(p);
+                let mut seen = [false; CELLS_PER_TOWER];
+                for c in order {
+                    let ok = (1..=CELLS_PER_TOWER as u32).contains(&c) && !seen[c as usize - 1];
+                    if !ok {
+                        return Err(ParamError::Type {
+                            field: self.name(),
+                            value: format!("{order:?}"),
+                            expected: self.range_text(),
+                        });
+                    }
+                    seen[c as usize - 1] = true;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Allowed folded twist θ1 (degrees, inclusive) for `sides`: the deployed twist θ2 = 180° −
+/// 360°/n − θ1 at least 1°, and six cells' twist Δθ = θ1 − θ2 at least the 200°/6 the gaits ask
+/// for.
+pub fn twist_bounds_deg(sides: u32) -> (f64, f64) {
+    let sum = 180.0 - 360.0 / sides.max(3) as f64;
+    (
+        (sum + GAIT_MAX_SERVO_DEG / CELLS_PER_TOWER as f64) / 2.0,
+        sum - 1.0,
+    )
+}
+
+/// The parameter table as Markdown (the README embeds it; a test keeps the two equal).
+pub fn markdown_table() -> String {
+    let mut s =
+        String::from("| parameter | unit | default | allowed | meaning |\n|---|---|---|---|---|\n");
+    for spec in PARAMS {
+        let unit = if spec.unit.is_empty() {
+            "–"
+        } else {
+            spec.unit
+        };
+        s.push_str(&format!(
+            "| `{}` | {unit} | {} | {} — {} | {} |\n",
+            spec.name(),
+            spec.default_text(),
+            spec.range_text(),
+            spec.range_why,
+            spec.doc
+        ));
+    }
+    s
+}
+
+fn sections() -> impl Iterator<Item = &'static str> {
+    let mut last = "";
+    PARAMS.iter().filter_map(move |s| {
+        (s.section != last).then(|| {
+            last = s.section;
+            s.section
+        })
+    })
+}
 
 fn did_you_mean<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) -> String {
     let best = candidates
@@ -136,63 +626,37 @@ fn did_you_mean<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) -> St
     }
 }
 
-fn keys_of(section: &str) -> Option<&'static [&'static str]> {
-    SCHEMA.iter().find(|(s, _)| *s == section).map(|(_, k)| *k)
-}
-
-fn check_known(section: &str, key: &str) -> Result<(), ParamError> {
-    let Some(keys) = keys_of(section) else {
+/// The table entry for `section.key`, or an error naming the known sections or keys.
+fn lookup(section: &str, key: &str) -> Result<&'static ParamSpec, ParamError> {
+    if let Some(spec) = PARAMS.iter().find(|s| s.section == section && s.key == key) {
+        return Ok(spec);
+    }
+    if !sections().any(|s| s == section) {
         return Err(ParamError::UnknownSection {
             section: section.to_string(),
-            known: SCHEMA
-                .iter()
-                .map(|(s, _)| format!("[{s}]"))
+            known: sections()
+                .map(|s| format!("[{s}]"))
                 .collect::<Vec<_>>()
                 .join(", "),
-            hint: did_you_mean(section, SCHEMA.iter().map(|(s, _)| *s)),
-        });
-    };
-    if !keys.contains(&key) {
-        let qualified = keys.iter().map(|k| format!("{section}.{k}"));
-        let all = SCHEMA
-            .iter()
-            .flat_map(|(s, ks)| ks.iter().map(move |k| (*s, *k)));
-        // Suggest within the section first, then anywhere (a key put in the wrong section).
-        let mut hint = did_you_mean(key, keys.iter().copied());
-        if hint.is_empty() {
-            let full: Vec<String> = all.map(|(s, k)| format!("{s}.{k}")).collect();
-            hint = did_you_mean(&format!("{section}.{key}"), full.iter().map(|s| s.as_str()));
-        }
-        return Err(ParamError::UnknownKey {
-            section: section.to_string(),
-            key: key.to_string(),
-            known: qualified.collect::<Vec<_>>().join(", "),
-            hint,
+            hint: did_you_mean(section, sections()),
         });
     }
-    Ok(())
-}
-
-fn overlay(base: &mut Table, user: &Table) -> Result<(), ParamError> {
-    for (section, value) in user {
-        if keys_of(section).is_none() {
-            check_known(section, "")?;
-        }
-        let Value::Table(entries) = value else {
-            return Err(ParamError::Type {
-                field: section.clone(),
-                value: value.to_string(),
-                expected: format!("a table [{section}]"),
-            });
-        };
-        for (key, v) in entries {
-            check_known(section, key)?;
-            if let Some(Value::Table(dst)) = base.get_mut(section) {
-                dst.insert(key.clone(), v.clone());
-            }
-        }
+    let in_section = || PARAMS.iter().filter(|s| s.section == section);
+    // Suggest within the section first, then anywhere (a key put in the wrong section).
+    let mut hint = did_you_mean(key, in_section().map(|s| s.key));
+    if hint.is_empty() {
+        let full: Vec<String> = PARAMS.iter().map(ParamSpec::name).collect();
+        hint = did_you_mean(&format!("{section}.{key}"), full.iter().map(|s| s.as_str()));
     }
-    Ok(())
+    Err(ParamError::UnknownKey {
+        section: section.to_string(),
+        key: key.to_string(),
+        known: in_section()
+            .map(ParamSpec::name)
+            .collect::<Vec<_>>()
+            .join(", "),
+        hint,
+    })
 }
 
 fn parse_table(text: &str, source_name: &str) -> Result<Table, ParamError> {
@@ -202,14 +666,36 @@ fn parse_table(text: &str, source_name: &str) -> Result<Table, ParamError> {
     })
 }
 
-fn default_table() -> Table {
-    // The embedded default file is part of the program and is checked by a test.
-    parse_table(DEFAULT_TOML, "assets/peri.toml").expect("embedded defaults are valid TOML")
+/// Applies a parsed document's values to `p`.
+fn apply_table(p: &mut Params, user: &Table) -> Result<(), ParamError> {
+    for (section, value) in user {
+        let Value::Table(entries) = value else {
+            if !sections().any(|s| s == section) {
+                lookup(section, "")?;
+            }
+            return Err(ParamError::Type {
+                field: section.clone(),
+                value: value.to_string(),
+                expected: format!("a table [{section}]"),
+            });
+        };
+        if entries.is_empty() {
+            // `[section]` alone: check the section name.
+            if !sections().any(|s| s == section) {
+                lookup(section, "")?;
+            }
+        }
+        for (key, v) in entries {
+            lookup(section, key)?.set_toml(p, v)?;
+        }
+    }
+    Ok(())
 }
 
-/// Parses one `section.key=value` override; the value is read as a TOML value, and a bare word
-/// that is not valid TOML is rejected rather than guessed at.
-fn parse_set(arg: &str) -> Result<(String, String, Value), ParamError> {
+/// Parses one `section.key=value` override. The value is exactly one TOML value: a bare word
+/// that is not valid TOML is rejected rather than guessed at, and so is anything after the value
+/// (another key, a table header).
+fn parse_set(arg: &str) -> Result<(&'static ParamSpec, Value), ParamError> {
     let err = |why: &str| ParamError::SetSyntax {
         arg: arg.to_string(),
         why: why.to_string(),
@@ -223,88 +709,34 @@ fn parse_set(arg: &str) -> Result<(String, String, Value), ParamError> {
     if section.is_empty() || key.is_empty() {
         return Err(err("empty section or key"));
     }
-    check_known(section, key)?;
+    let spec = lookup(section, key)?;
     let rhs = rhs.trim();
     if rhs.is_empty() {
         return Err(err("empty value"));
     }
-    let doc = format!("v = {rhs}");
-    let value = doc
-        .parse::<Table>()
-        .ok()
-        .and_then(|mut t| t.remove("v"))
-        .ok_or_else(|| ParamError::Type {
-            field: format!("{section}.{key}"),
-            value: rhs.to_string(),
-            expected: "a number, or for snap_order a list like [3, 4, 2, 5, 1, 6]".to_string(),
-        })?;
-    Ok((section.to_string(), key.to_string(), value))
-}
-
-struct Reader<'a> {
-    table: &'a Table,
-}
-
-impl Reader<'_> {
-    fn value(&self, section: &str, key: &str) -> &Value {
-        // Every schema key is present: the defaults hold all of them and overlays only replace.
-        &self.table[section][key]
-    }
-    fn f64(&self, section: &str, key: &str) -> Result<f64, ParamError> {
-        match self.value(section, key) {
-            Value::Float(f) => Ok(*f),
-            Value::Integer(i) => Ok(*i as f64),
-            other => Err(ParamError::Type {
-                field: format!("{section}.{key}"),
-                value: other.to_string(),
-                expected: "a number".to_string(),
-            }),
-        }
-    }
-    fn int(&self, section: &str, key: &str) -> Result<i64, ParamError> {
-        match self.value(section, key) {
-            Value::Integer(i) => Ok(*i),
-            other => Err(ParamError::Type {
-                field: format!("{section}.{key}"),
-                value: other.to_string(),
-                expected: "an integer".to_string(),
-            }),
-        }
-    }
-    fn order(&self) -> Result<[u32; CELLS_PER_TOWER], ParamError> {
-        let value = self.value("drive", "snap_order");
-        let bad = || ParamError::Type {
-            field: "drive.snap_order".to_string(),
-            value: value.to_string(),
-            expected: "a permutation of 1..6, e.g. [3, 4, 2, 5, 1, 6]".to_string(),
-        };
-        let Value::Array(items) = value else {
-            return Err(bad());
-        };
-        if items.len() != CELLS_PER_TOWER {
-            return Err(bad());
-        }
-        let mut out = [0u32; CELLS_PER_TOWER];
-        let mut seen = [false; CELLS_PER_TOWER];
-        for (slot, item) in out.iter_mut().zip(items) {
-            let Value::Integer(i) = item else {
-                return Err(bad());
-            };
-            if !(1..=CELLS_PER_TOWER as i64).contains(i) || seen[(*i - 1) as usize] {
-                return Err(bad());
-            }
-            seen[(*i - 1) as usize] = true;
-            *slot = *i as u32;
-        }
-        Ok(out)
-    }
-}
-
-fn range_err(field: &str, value: f64, allowed: impl Into<String>) -> ParamError {
-    ParamError::Range {
-        field: field.to_string(),
-        value: fmt_num(value),
-        allowed: allowed.into(),
+    let type_err = |expected: String| ParamError::Type {
+        field: spec.name(),
+        value: rhs.to_string(),
+        expected,
+    };
+    let expected = match spec.field {
+        Field::Order { .. } => "a list like [3, 4, 2, 5, 1, 6]".to_string(),
+        Field::Integer { .. } => "an integer".to_string(),
+        Field::Real { .. } => "a number".to_string(),
+    };
+    match format!("v = {rhs}").parse::<Table>() {
+        Ok(mut t) if t.len() == 1 => t.remove("v").map(|v| (spec, v)).ok_or_else(|| {
+            // The single key is not `v`: the value text itself contained `=`.
+            type_err(format!("{expected}, one value only"))
+        }),
+        Ok(_) => Err(type_err(format!(
+            "{expected}, one value only (the text after it is not part of a value)"
+        ))),
+        Err(_) => match rhs.parse::<f64>() {
+            // TOML has no literal for a number that overflows to infinity (e.g. 1e999).
+            Ok(v) if !v.is_finite() => Err(spec.range_err(v)),
+            _ => Err(type_err(expected)),
+        },
     }
 }
 
@@ -316,41 +748,56 @@ fn fmt_num(v: f64) -> String {
     }
 }
 
-/// Checks `lo < v <= hi` (or `lo <= v` when `lo_inclusive`) and finiteness.
-fn check(field: &str, v: f64, lo: f64, lo_inclusive: bool, hi: f64) -> Result<(), ParamError> {
-    let lo_ok = if lo_inclusive { v >= lo } else { v > lo };
-    if !v.is_finite() || !lo_ok || v > hi {
-        let open = if lo_inclusive { "[" } else { "(" };
-        return Err(range_err(
-            field,
-            v,
-            format!("a finite value in {open}{lo}, {hi}]"),
-        ));
-    }
-    Ok(())
-}
-
 impl Params {
-    /// The embedded defaults.
+    /// The table's defaults (equal to `assets/peri.toml`).
     pub fn defaults() -> Params {
-        Self::from_table(&default_table()).expect("embedded defaults are valid")
+        let mut p = Params {
+            cell: CellParams {
+                sides: 0,
+                radius_mm: 0.0,
+                folded_height_mm: 0.0,
+                folded_twist_deg: 0.0,
+                bar_stiffness_n_per_mm: 0.0,
+            },
+            drive: DriveParams {
+                stiffness_nmm_per_rad: 0.0,
+                speed_rpm: 0.0,
+                snap_order: [0; CELLS_PER_TOWER],
+            },
+            plate: PlateParams {
+                mass_kg: 0.0,
+                spacing_mm: 0.0,
+            },
+            bellows: BellowsParams {
+                stiffness_n_per_m: 0.0,
+                preload_mm: 0.0,
+                free_length_mm: 0.0,
+            },
+            feet: FeetParams { mu: 0.0 },
+        };
+        for spec in PARAMS {
+            match spec.field {
+                Field::Real { default, set, .. } => set(&mut p, default),
+                Field::Integer { default, set, .. } => set(&mut p, default),
+                Field::Order { default, set, .. } => set(&mut p, default),
+            }
+        }
+        p
     }
 
     /// Parses a parameter file over the defaults (keys it omits keep their default), then
     /// applies `section.key=value` overrides in order, then validates.
     pub fn load(file: Option<(&str, &str)>, sets: &[String]) -> Result<Params, ParamError> {
-        let mut table = default_table();
+        let mut p = Params::defaults();
         if let Some((name, text)) = file {
-            let user = parse_table(text, name)?;
-            overlay(&mut table, &user)?;
+            apply_table(&mut p, &parse_table(text, name)?)?;
         }
         for arg in sets {
-            let (section, key, value) = parse_set(arg)?;
-            if let Some(Value::Table(dst)) = table.get_mut(&section) {
-                dst.insert(key, value);
-            }
+            let (spec, value) = parse_set(arg)?;
+            spec.set_toml(&mut p, &value)?;
         }
-        Self::from_table(&table)
+        p.validate()?;
+        Ok(p)
     }
 
     /// Parses a complete or partial TOML document over the defaults.
@@ -370,172 +817,68 @@ impl Params {
             arg: key.to_string(),
             why: "the key has no section".to_string(),
         })?;
-        check_known(section, name)?;
-        let mut table: Table = parse_table(&self.to_toml_string(), "parameters")?;
-        let v = if section == "cell" && name == "sides" {
-            if value.fract() != 0.0 || !value.is_finite() {
-                return Err(ParamError::Type {
-                    field: key.to_string(),
-                    value: fmt_num(value),
-                    expected: "an integer".to_string(),
-                });
-            }
-            Value::Integer(value as i64)
-        } else if section == "drive" && name == "snap_order" {
-            return Err(ParamError::Type {
-                field: key.to_string(),
-                value: fmt_num(value),
-                expected: "a numeric parameter (snap_order is a list)".to_string(),
-            });
-        } else {
-            Value::Float(value)
-        };
-        if let Some(Value::Table(dst)) = table.get_mut(section) {
-            dst.insert(name.to_string(), v);
-        }
-        Self::from_table(&table)
-    }
-
-    /// Reads a numeric parameter by its `section.key` name.
-    pub fn value_of(&self, key: &str) -> Option<f64> {
-        Some(match key {
-            "cell.sides" => self.cell.sides as f64,
-            "cell.radius_mm" => self.cell.radius_mm,
-            "cell.folded_height_mm" => self.cell.folded_height_mm,
-            "cell.folded_twist_deg" => self.cell.folded_twist_deg,
-            "cell.bar_stiffness_n_per_mm" => self.cell.bar_stiffness_n_per_mm,
-            "drive.stiffness_nmm_per_rad" => self.drive.stiffness_nmm_per_rad,
-            "drive.speed_rpm" => self.drive.speed_rpm,
-            "plate.mass_kg" => self.plate.mass_kg,
-            "plate.spacing_mm" => self.plate.spacing_mm,
-            "bellows.stiffness_n_per_m" => self.bellows.stiffness_n_per_m,
-            "bellows.preload_mm" => self.bellows.preload_mm,
-            "bellows.free_length_mm" => self.bellows.free_length_mm,
-            "feet.mu" => self.feet.mu,
-            _ => return None,
-        })
-    }
-
-    fn from_table(table: &Table) -> Result<Params, ParamError> {
-        let r = Reader { table };
-        let sides = r.int("cell", "sides")?;
-        if !(3..=12).contains(&sides) {
-            return Err(range_err(
-                "cell.sides",
-                sides as f64,
-                "an integer in 3..=12",
-            ));
-        }
-        let p = Params {
-            cell: CellParams {
-                sides: sides as u32,
-                radius_mm: r.f64("cell", "radius_mm")?,
-                folded_height_mm: r.f64("cell", "folded_height_mm")?,
-                folded_twist_deg: r.f64("cell", "folded_twist_deg")?,
-                bar_stiffness_n_per_mm: r.f64("cell", "bar_stiffness_n_per_mm")?,
-            },
-            drive: DriveParams {
-                stiffness_nmm_per_rad: r.f64("drive", "stiffness_nmm_per_rad")?,
-                speed_rpm: r.f64("drive", "speed_rpm")?,
-                snap_order: r.order()?,
-            },
-            plate: PlateParams {
-                mass_kg: r.f64("plate", "mass_kg")?,
-                spacing_mm: r.f64("plate", "spacing_mm")?,
-            },
-            bellows: BellowsParams {
-                stiffness_n_per_m: r.f64("bellows", "stiffness_n_per_m")?,
-                preload_mm: r.f64("bellows", "preload_mm")?,
-                free_length_mm: r.f64("bellows", "free_length_mm")?,
-            },
-            feet: FeetParams {
-                mu: r.f64("feet", "mu")?,
-            },
-        };
+        let spec = lookup(section, name)?;
+        let mut p = self.clone();
+        spec.set_number(&mut p, value)?;
         p.validate()?;
         Ok(p)
     }
 
-    /// Range checks, including that the geometry has a valid pair of stable states.
+    /// Reads a numeric parameter by its `section.key` name.
+    pub fn value_of(&self, key: &str) -> Option<f64> {
+        ParamSpec::find(key)?.get(self)
+    }
+
+    /// The complete gate: every parameter in its range (the table's), the snap order a
+    /// permutation, and the combinations the model needs — a folded twist that has a deployed
+    /// state and lets six cells turn the gaits' 200°, a preload within the bellows, towers that
+    /// do not overlap.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let c = &self.cell;
-        check("cell.radius_mm", c.radius_mm, 0.0, false, 1000.0)?;
-        check(
-            "cell.folded_height_mm",
-            c.folded_height_mm,
-            0.0,
-            false,
-            1000.0,
-        )?;
-        check(
-            "cell.bar_stiffness_n_per_mm",
-            c.bar_stiffness_n_per_mm,
-            0.0,
-            false,
-            1e6,
-        )?;
-        // θ2 = π − 2π/n − θ1 must be positive (a deployed state exists) and below θ1
-        // (deploying un-twists the cell and lengthens it).
-        let n = c.sides as f64;
-        let hi = 180.0 - 360.0 / n;
-        let lo = hi / 2.0;
-        let t = c.folded_twist_deg;
-        if !t.is_finite() || t <= lo || t >= hi {
-            return Err(range_err(
-                "cell.folded_twist_deg",
-                t,
-                format!(
-                    "({lo}, {hi}) for {} sides, so that the deployed twist θ2 = {hi} − θ1 \
-                     is positive and smaller than θ1",
-                    c.sides
-                ),
-            ));
+        for spec in PARAMS {
+            spec.check(self)?;
         }
-        check(
-            "drive.stiffness_nmm_per_rad",
-            self.drive.stiffness_nmm_per_rad,
-            0.0,
-            false,
-            1e9,
-        )?;
-        check(
-            "drive.speed_rpm",
-            self.drive.speed_rpm,
-            0.0,
-            false,
-            10_000.0,
-        )?;
-        check("plate.mass_kg", self.plate.mass_kg, 0.0, false, 100.0)?;
-        check(
-            "plate.spacing_mm",
-            self.plate.spacing_mm,
-            0.0,
-            false,
-            10_000.0,
-        )?;
+        let c = &self.cell;
+        let (lo, hi) = twist_bounds_deg(c.sides);
+        let t = c.folded_twist_deg;
+        if !(t >= lo && t <= hi) {
+            let sum = 180.0 - 360.0 / c.sides as f64;
+            return Err(ParamError::Combination {
+                fields: "`cell.folded_twist_deg` with `cell.sides`".into(),
+                values: format!("{t} with {}", c.sides),
+                why: format!(
+                    "allowed a folded twist in [{lo:.3}, {hi:.3}]° with {n} sides: the \
+                     deployed twist θ2 = {sum:.3}° − θ1 = {t2:.3}° must be at least 1°, and the \
+                     twist per cell Δθ = θ1 − θ2 = {dt:.3}° must let six cells turn the \
+                     {GAIT_MAX_SERVO_DEG}° the gaits ask for (Δθ ≥ {min_dt:.3}°)",
+                    n = c.sides,
+                    t2 = sum - t,
+                    dt = 2.0 * t - sum,
+                    min_dt = GAIT_MAX_SERVO_DEG / CELLS_PER_TOWER as f64,
+                ),
+            });
+        }
         let b = &self.bellows;
-        check(
-            "bellows.stiffness_n_per_m",
-            b.stiffness_n_per_m,
-            0.0,
-            true,
-            1e6,
-        )?;
-        check(
-            "bellows.free_length_mm",
-            b.free_length_mm,
-            0.0,
-            false,
-            10_000.0,
-        )?;
-        check(
-            "bellows.preload_mm",
-            b.preload_mm,
-            0.0,
-            true,
-            b.free_length_mm,
-        )?;
-        check("feet.mu", self.feet.mu, 0.0, true, 10.0)?;
+        if b.preload_mm > b.free_length_mm {
+            return Err(ParamError::Combination {
+                fields: "`bellows.preload_mm` with `bellows.free_length_mm`".into(),
+                values: format!("{} with {}", b.preload_mm, b.free_length_mm),
+                why: format!(
+                    "allowed a preload in [0, {}] mm: the bellows cannot be compressed by more \
+                     than its free length",
+                    b.free_length_mm
+                ),
+            });
+        }
+        if self.plate.spacing_mm < 2.0 * c.radius_mm {
+            return Err(ParamError::Combination {
+                fields: "`plate.spacing_mm` with `cell.radius_mm`".into(),
+                values: format!("{} with {}", self.plate.spacing_mm, c.radius_mm),
+                why: format!(
+                    "allowed a spacing of at least 2R = {} mm, or the towers would overlap",
+                    2.0 * c.radius_mm
+                ),
+            });
+        }
         Ok(())
     }
 

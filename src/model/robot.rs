@@ -92,6 +92,37 @@ pub struct TraceSample {
     pub pose: RobotPose,
 }
 
+/// A simulated schedule: both towers' recorded steps and their states after each step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Timeline {
+    pub left: Vec<TraceStep>,
+    pub right: Vec<TraceStep>,
+    /// Both towers' states after each step of the schedule.
+    pub states: Vec<(TowerState, TowerState)>,
+    /// Simulated time until both plates rest after the last step, s.
+    pub duration_s: f64,
+}
+
+impl Timeline {
+    /// How many samples `sample_times(dt_s)` gives (known before sampling, to bound output).
+    pub fn sample_count(&self, dt_s: f64) -> usize {
+        let n = (self.duration_s / dt_s).floor();
+        if !n.is_finite() || n >= usize::MAX as f64 / 2.0 {
+            return usize::MAX;
+        }
+        let n = n as usize;
+        n + 1 + usize::from(self.duration_s - n as f64 * dt_s > 1e-12)
+    }
+
+    /// 0, dt, 2 dt, … up to the duration, and the final instant.
+    pub fn sample_times(&self, dt_s: f64) -> impl Iterator<Item = f64> + use<> {
+        let t_end = self.duration_s;
+        let n = (t_end / dt_s).floor() as usize;
+        let tail = (t_end - n as f64 * dt_s > 1e-12).then_some(t_end);
+        (0..=n).map(move |i| i as f64 * dt_s).chain(tail)
+    }
+}
+
 /// A planar rigid pose on the floor (mm, rad).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FloorPose {
@@ -323,35 +354,53 @@ impl Robot {
         out
     }
 
-    /// Dense trace of a schedule sampled every `dt_s` (plus the final instant).
-    pub fn trace(
+    /// Integrates a stop-and-stare schedule once, keeping every step so that the motion can be
+    /// sampled at any instant afterwards (a trace, an animation, a scrub bar).
+    pub fn simulate(&self, schedule: &[(f64, f64)]) -> Result<Timeline, TowerError> {
+        let (mut left, mut right) = (Vec::new(), Vec::new());
+        let states = self.run_schedule(schedule, Some((&mut left, &mut right)))?;
+        let duration_s = states.last().map(|(l, r)| l.t_s.max(r.t_s)).unwrap_or(0.0);
+        Ok(Timeline {
+            left,
+            right,
+            states,
+            duration_s,
+        })
+    }
+
+    /// Samples a timeline at increasing times, calling `each` with every sample (nothing is
+    /// kept: the caller decides what to store).
+    pub fn sample_timeline(
         &self,
-        schedule: &[(f64, f64)],
-        dt_s: f64,
-    ) -> Result<Vec<TraceSample>, TowerError> {
-        let (mut tl, mut tr) = (Vec::new(), Vec::new());
-        let states = self.run_schedule(schedule, Some((&mut tl, &mut tr)))?;
-        let t_end = states.last().map(|(l, r)| l.t_s.max(r.t_s)).unwrap_or(0.0);
-        let n = (t_end / dt_s).floor() as usize;
-        let mut times: Vec<f64> = (0..=n).map(|i| i as f64 * dt_s).collect();
-        if t_end - n as f64 * dt_s > 1e-12 {
-            times.push(t_end);
-        }
+        timeline: &Timeline,
+        times: impl IntoIterator<Item = f64>,
+        mut each: impl FnMut(TraceSample),
+    ) {
         let (mut il, mut ir) = (0, 0);
         let mut prev: Option<RobotPose> = None;
-        let mut rows = Vec::with_capacity(times.len());
         for t in times {
-            let left = sample_at(&self.tower, &tl, &mut il, t);
-            let right = sample_at(&self.tower, &tr, &mut ir, t);
+            let left = sample_at(&self.tower, &timeline.left, &mut il, t);
+            let right = sample_at(&self.tower, &timeline.right, &mut ir, t);
             let pose = self.pose(&left.cells, &right.cells, prev.as_ref());
             prev = Some(pose);
-            rows.push(TraceSample {
+            each(TraceSample {
                 t_s: t,
                 left,
                 right,
                 pose,
             });
         }
+    }
+
+    /// Dense trace of a schedule sampled every `dt_s` (plus the final instant).
+    pub fn trace(
+        &self,
+        schedule: &[(f64, f64)],
+        dt_s: f64,
+    ) -> Result<Vec<TraceSample>, TowerError> {
+        let timeline = self.simulate(schedule)?;
+        let mut rows = Vec::with_capacity(timeline.sample_count(dt_s));
+        self.sample_timeline(&timeline, timeline.sample_times(dt_s), |s| rows.push(s));
         Ok(rows)
     }
 

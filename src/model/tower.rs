@@ -4,17 +4,23 @@
 
 use super::drive::{Drive, DriveState};
 use super::kresling::Kresling;
-use super::ode::{DenseStep, Dopri5, StepUnderflow, Tolerances, find_root};
+use super::ode::{DenseStep, Dopri5, Tolerances};
 use super::params::{CELLS_PER_TOWER, GRAVITY_M_PER_S2, Params};
+use super::solve1d::find_root;
 use std::f64::consts::PI;
 
 /// Failure of a tower simulation.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TowerError {
-    #[error(transparent)]
-    Step(#[from] StepUnderflow),
-    #[error("the plate did not come to rest within {0} s of the servo stopping")]
-    NoRest(f64),
+    /// The work budget ran out (steps or simulated time); `hint` names the likely parameters.
+    #[error("the simulation gave up after {steps} integration steps at t = {t_s:.3} s: {hint}")]
+    Budget {
+        steps: usize,
+        t_s: f64,
+        hint: String,
+    },
+    #[error("the plate was still moving {settle_s:.1} s after the servo stopped: {hint}")]
+    NoRest { settle_s: f64, hint: String },
     #[error(
         "servo angle {target_deg:.3}° is outside 0..={max_deg:.3}° or behind the current {current_deg:.3}° (an expansion only advances)"
     )]
@@ -23,6 +29,19 @@ pub enum TowerError {
         current_deg: f64,
         max_deg: f64,
     },
+}
+
+/// The work one servo move may take: accepted and rejected steps of every kind, and how long
+/// the plate may keep moving after the servo stops. Derived from the parameters so that any
+/// valid design finishes in bounded time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Budget {
+    /// Most steps (integration steps and quasi-static servo increments) per move.
+    pub max_steps: usize,
+    /// Longest the plate may move after the servo stops, s.
+    pub settle_s: f64,
+    /// Shortest natural period of the half plate on its cells, s (for messages).
+    pub period_s: f64,
 }
 
 /// Extension and twist of each of a tower's cells (by cell index).
@@ -54,6 +73,7 @@ pub struct TowerModel {
     /// Servo speed ω, rad/s.
     pub omega_rad_s: f64,
     pub tol: Tolerances,
+    pub budget: Budget,
 }
 
 /// Default integrator tolerances (also used by the SciPy baseline).
@@ -63,9 +83,6 @@ pub const TOLERANCES: Tolerances = Tolerances {
     h_max: 1e-2,
     controlled: 4,
 };
-
-/// How long after the servo stops the plate may keep moving before it counts as a failure.
-const MAX_SETTLE_S: f64 = 30.0;
 
 /// Everything that evolves along one tower's expansion.
 #[derive(Debug, Clone, PartialEq)]
@@ -91,6 +108,22 @@ pub struct TowerState {
     /// Energy removed by non-smooth events (a jump of θ* at a fold; a moving plate meeting a
     /// fully handed-over, rigid tower), mJ.
     pub lost_mj: f64,
+}
+
+/// What a tower does next during a move (see [`TowerModel::advance`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    /// φ reached the end of the active cell's range: freeze the cell at φ, start the next.
+    HandOver { phi: f64 },
+    /// The servo has stopped and the feet hold the plate: the move is over.
+    Done,
+    /// The feet held the plate but the drive now overcomes friction: it starts to slide.
+    Release,
+    /// The servo turns and the feet hold the plate: march quasi-statically up to `t_end`.
+    Gripped { t_end: f64 },
+    /// The plate slides: integrate up to `t_end` (a hand-over, the servo stop or the settle
+    /// limit).
+    Sliding { t_end: f64 },
 }
 
 /// One accepted integration step with what is needed to evaluate the model inside it.
@@ -175,19 +208,54 @@ impl TowerModel {
         for (o, c) in order.iter_mut().zip(p.drive.snap_order) {
             *o = c as usize - 1;
         }
+        let mass_kg = p.plate.mass_kg / 2.0;
+        let omega_rad_s = p.drive.speed_rpm * 2.0 * PI / 60.0;
+        // The stiffest the cells can hold the plate is ∂²E/∂H² ≤ n (k_a + k_b) (each bar's
+        // length changes at most as fast as H): the shortest natural period of the half plate.
+        let k_n_per_m = 2.0 * cell.sides as f64 * p.cell.bar_stiffness_n_per_mm * 1000.0;
+        let period_s = 2.0 * PI * (mass_kg / k_n_per_m).sqrt();
+        let servo_s = CELLS_PER_TOWER as f64 * cell.twist_rad() / omega_rad_s;
+        let settle_s = 30.0_f64.max(1000.0 * period_s);
+        // Each natural period takes some tens of steps at the tolerances while the plate slides;
+        // the servo's quasi-static increments are 1° each. Both with a wide margin.
+        let slide_steps = 100.0 * (servo_s + settle_s) / period_s.min(TOLERANCES.h_max);
+        let budget = Budget {
+            max_steps: (20_000.0 + slide_steps.min(5e6)) as usize,
+            settle_s,
+            period_s,
+        };
         TowerModel {
             drive: Drive {
                 cell,
                 kt_nmm_per_rad: p.drive.stiffness_nmm_per_rad,
             },
             order,
-            mass_kg: p.plate.mass_kg / 2.0,
+            mass_kg,
             friction_n: p.feet.mu * p.plate.mass_kg * GRAVITY_M_PER_S2 / 2.0,
             bellows_n_per_mm: p.bellows.stiffness_n_per_m / 2.0 / 1000.0,
             preload_mm: p.bellows.preload_mm,
-            omega_rad_s: p.drive.speed_rpm * 2.0 * PI / 60.0,
+            omega_rad_s,
             tol: TOLERANCES,
+            budget,
         }
+    }
+
+    /// What to change when a move runs out of budget.
+    fn budget_hint(&self) -> String {
+        format!(
+            "the half plate ({:.4} kg) on its cells (bars of {} N/mm) rings with a period of \
+             {:.3} ms; raise plate.mass_kg or lower cell.bar_stiffness_n_per_mm, or change \
+             drive.speed_rpm",
+            self.mass_kg,
+            self.cell().ka_n_per_mm,
+            self.budget.period_s * 1e3
+        )
+    }
+
+    fn settle_hint(&self) -> String {
+        "the drive stays just above friction; change feet.mu, bellows.stiffness_n_per_m or \
+         bellows.preload_mm"
+            .to_string()
     }
 
     pub fn cell(&self) -> &Kresling {
@@ -318,8 +386,74 @@ impl TowerModel {
         s.theta_ref = theta;
     }
 
+    /// What the tower does next in a move from state `s` under `servo`.
+    fn phase(&self, s: &TowerState, servo: &Servo) -> Phase {
+        let t_stop = servo.t_stop();
+        let moving = s.t_s < t_stop;
+        if s.pos < CELLS_PER_TOWER {
+            // A hand-over is due when φ reaches the end of the active cell's range; a target
+            // within 1e-9 rad of that end counts as reaching it.
+            let boundary = (s.pos + 1) as f64 * self.cell().twist_rad();
+            if boundary <= servo.target + 1e-9 {
+                let at_target = (boundary - servo.target).abs() <= 1e-9;
+                let t_handover = if at_target {
+                    t_stop
+                } else {
+                    servo.t0 + (boundary - servo.phi0) / servo.omega
+                };
+                if s.t_s >= t_handover.min(t_stop) {
+                    let phi = if at_target { servo.target } else { boundary };
+                    return Phase::HandOver { phi };
+                }
+                if moving {
+                    return self.held_or_sliding(s, servo, t_handover.min(t_stop));
+                }
+            } else if moving {
+                return self.held_or_sliding(s, servo, t_stop);
+            }
+        }
+        if moving {
+            // Every cell handed over (the tower is rigid) while the servo still turns.
+            return Phase::Sliding { t_end: t_stop };
+        }
+        if s.stuck || s.pos >= CELLS_PER_TOWER {
+            let fd = if s.pos < CELLS_PER_TOWER {
+                let ds = self.active(s.pos, s.frozen_mm, s.theta_ref, s.x[0], servo.target);
+                self.drive_force(&ds, s.x[0])
+            } else {
+                f64::NEG_INFINITY
+            };
+            return if fd <= self.friction_n {
+                Phase::Done
+            } else {
+                Phase::Release
+            };
+        }
+        Phase::Sliding {
+            t_end: t_stop + self.budget.settle_s + 1.0,
+        }
+    }
+
+    /// While the servo turns: a held plate stays held until the drive overcomes friction.
+    fn held_or_sliding(&self, s: &TowerState, servo: &Servo, t_end: f64) -> Phase {
+        if !s.stuck {
+            return Phase::Sliding { t_end };
+        }
+        let ds = self.active(s.pos, s.frozen_mm, s.theta_ref, s.x[0], servo.phi(s.t_s));
+        if self.drive_force(&ds, s.x[0]) > self.friction_n {
+            Phase::Release
+        } else {
+            Phase::Gripped { t_end }
+        }
+    }
+
     /// Drives the servo from the current angle to `target` at ω, then holds it until the plate
     /// is at rest (stop-and-stare). Appends every accepted step to `trace` when given.
+    ///
+    /// A state machine over [`Phase`]: hand-overs at the ends of the cells' ranges, quasi-static
+    /// marching while the feet hold the plate, adaptive integration while it slides, and the end
+    /// of the move once the servo has stopped and the plate is held. Runs within the model's
+    /// [`Budget`].
     pub fn advance(
         &self,
         s: &mut TowerState,
@@ -341,120 +475,120 @@ impl TowerModel {
             omega: self.omega_rad_s,
         };
         let t_stop = servo.t_stop();
-        let dtheta = self.cell().twist_rad();
         let mut stepper = Dopri5::<4>::new(self.tol);
+        let mut steps = 0usize;
         loop {
-            let moving = s.t_s < t_stop;
-            // A hand-over is due when φ reaches the end of the active cell's range; a target
-            // within 1e-9 rad of that end counts as reaching it.
-            let boundary = (s.pos + 1) as f64 * dtheta;
-            let handover_due = s.pos < CELLS_PER_TOWER && boundary <= servo.target + 1e-9;
-            let t_handover = if !handover_due {
-                f64::INFINITY
-            } else if (boundary - servo.target).abs() <= 1e-9 {
-                t_stop
-            } else {
-                servo.t0 + (boundary - servo.phi0) / servo.omega
-            };
-            if s.pos < CELLS_PER_TOWER && handover_due && s.t_s >= t_handover.min(t_stop) {
-                s.phi_rad = if (boundary - servo.target).abs() <= 1e-9 {
-                    servo.target
-                } else {
-                    boundary
-                };
-                self.hand_over(s);
-                stepper.reset();
-                continue;
+            if steps > self.budget.max_steps {
+                return Err(TowerError::Budget {
+                    steps,
+                    t_s: s.t_s,
+                    hint: self.budget_hint(),
+                });
             }
-            if !moving {
-                s.phi_rad = servo.target;
-                if s.stuck || s.pos >= CELLS_PER_TOWER {
-                    let fd = if s.pos < CELLS_PER_TOWER {
-                        let ds = self.active(s.pos, s.frozen_mm, s.theta_ref, s.x[0], s.phi_rad);
-                        self.drive_force(&ds, s.x[0])
-                    } else {
-                        f64::NEG_INFINITY
-                    };
-                    if fd <= self.friction_n {
-                        if let Some(tr) = trace.as_deref_mut() {
-                            // Mark the final rest so that samples after it read as held.
-                            let rest = DenseStep::linear(s.t_s, s.t_s, s.x, s.x);
-                            tr.push(TraceStep {
-                                stuck: true,
-                                ..TraceStep::of(s, rest, servo)
-                            });
-                        }
-                        return Ok(());
+            match self.phase(s, &servo) {
+                Phase::HandOver { phi } => {
+                    s.phi_rad = phi;
+                    self.hand_over(s);
+                    stepper.reset();
+                }
+                Phase::Done => {
+                    s.phi_rad = servo.target;
+                    if let Some(tr) = trace.as_deref_mut() {
+                        // Mark the final rest so that samples after it read as held.
+                        let rest = DenseStep::linear(s.t_s, s.t_s, s.x, s.x);
+                        tr.push(TraceStep {
+                            stuck: true,
+                            ..TraceStep::of(s, rest, servo)
+                        });
+                    }
+                    return Ok(());
+                }
+                Phase::Release => {
+                    if s.t_s >= t_stop {
+                        s.phi_rad = servo.target;
                     }
                     s.stuck = false;
                     stepper.reset();
                 }
-                if s.t_s > t_stop + MAX_SETTLE_S {
-                    return Err(TowerError::NoRest(MAX_SETTLE_S));
+                Phase::Gripped { t_end } => {
+                    self.march_stuck(&servo, s, t_end, &mut steps, trace.as_deref_mut());
+                    if !s.stuck {
+                        stepper.reset();
+                    }
                 }
-            }
-            let t_end = if moving {
-                t_handover.min(t_stop)
-            } else {
-                t_stop + MAX_SETTLE_S + 1.0
-            };
-            if s.stuck && moving && s.pos < CELLS_PER_TOWER {
-                // Check whether the drive already overcomes friction.
-                let ds = self.active(s.pos, s.frozen_mm, s.theta_ref, s.x[0], servo.phi(s.t_s));
-                if self.drive_force(&ds, s.x[0]) > self.friction_n {
-                    s.stuck = false;
-                    stepper.reset();
+                Phase::Sliding { t_end } => {
+                    if s.t_s >= t_stop {
+                        s.phi_rad = servo.target;
+                        if s.t_s > t_stop + self.budget.settle_s {
+                            return Err(TowerError::NoRest {
+                                settle_s: self.budget.settle_s,
+                                hint: self.settle_hint(),
+                            });
+                        }
+                    }
+                    steps += 1;
+                    self.slide(s, &servo, t_end, &mut stepper, trace.as_deref_mut())
+                        .map_err(|_| TowerError::Budget {
+                            steps,
+                            t_s: s.t_s,
+                            hint: self.budget_hint(),
+                        })?;
                 }
-            }
-            if s.stuck && moving && s.pos < CELLS_PER_TOWER {
-                self.march_stuck(&servo, s, t_end, trace.as_deref_mut());
-                if !s.stuck {
-                    stepper.reset();
-                }
-                continue;
-            }
-            let snapshot = s.clone();
-            let warm = std::cell::Cell::new(None);
-            let step = {
-                let mut f = |t: f64, x: &Vec4| self.rhs(&servo, &snapshot, &warm, t, x);
-                stepper.step(&mut f, s.t_s, &s.x, t_end)?
-            };
-            let mut end_t = step.t1();
-            let mut end_x = step.y1;
-            let mut switched = false;
-            if !s.stuck && end_x[1] < 0.0 {
-                // ẏ = 0: the plate stops; the high-friction feet forbid going back.
-                let tr = find_root(
-                    |t| step.at(t)[1],
-                    step.t0,
-                    step.t1(),
-                    step.y0[1],
-                    end_x[1],
-                    1e-13,
-                );
-                end_t = tr;
-                end_x = step.at(tr);
-                end_x[1] = 0.0;
-                switched = true;
-            }
-            let mut recorded = step;
-            if switched {
-                recorded.truncate(end_t, end_x);
-            }
-            if let Some(tr) = trace.as_deref_mut() {
-                tr.push(TraceStep::of(s, recorded, servo));
-            }
-            s.t_s = end_t;
-            s.x = end_x;
-            s.phi_rad = servo.phi(end_t);
-            // Without an event the last stage was evaluated at the step's end (FSAL), so its θ*
-            // is the end state's.
-            self.advance_reference(s, warm.get().filter(|_| !switched).map(|d| d.theta));
-            if switched {
-                s.stuck = true;
-                stepper.reset();
             }
         }
+    }
+
+    /// One accepted integration step of a sliding plate towards `t_end`, stopping early where
+    /// the plate comes to rest (ẏ = 0: the high-friction feet forbid going back).
+    fn slide(
+        &self,
+        s: &mut TowerState,
+        servo: &Servo,
+        t_end: f64,
+        stepper: &mut Dopri5<4>,
+        trace: Option<&mut Vec<TraceStep>>,
+    ) -> Result<(), super::ode::StepUnderflow> {
+        let snapshot = s.clone();
+        let warm = std::cell::Cell::new(None);
+        let step = {
+            let mut f = |t: f64, x: &Vec4| self.rhs(servo, &snapshot, &warm, t, x);
+            stepper.step(&mut f, s.t_s, &s.x, t_end)?
+        };
+        let mut end_t = step.t1();
+        let mut end_x = step.y1;
+        let mut switched = false;
+        if !s.stuck && end_x[1] < 0.0 {
+            let tr = find_root(
+                |t| step.at(t)[1],
+                step.t0,
+                step.t1(),
+                step.y0[1],
+                end_x[1],
+                1e-13,
+            );
+            end_t = tr;
+            end_x = step.at(tr);
+            end_x[1] = 0.0;
+            switched = true;
+        }
+        let mut recorded = step;
+        if switched {
+            recorded.truncate(end_t, end_x);
+        }
+        if let Some(tr) = trace {
+            tr.push(TraceStep::of(s, recorded, *servo));
+        }
+        s.t_s = end_t;
+        s.x = end_x;
+        s.phi_rad = servo.phi(end_t);
+        // Without an event the last stage was evaluated at the step's end (FSAL), so its θ* is
+        // the end state's.
+        self.advance_reference(s, warm.get().filter(|_| !switched).map(|d| d.theta));
+        if switched {
+            s.stuck = true;
+            stepper.reset();
+        }
+        Ok(())
     }
 
     /// Advances a plate held by the feet while the servo turns, until the drive overcomes
@@ -468,6 +602,7 @@ impl TowerModel {
         servo: &Servo,
         s: &mut TowerState,
         t_end: f64,
+        steps: &mut usize,
         mut trace: Option<&mut Vec<TraceStep>>,
     ) {
         const MAX_STEP_RAD: f64 = std::f64::consts::PI / 180.0;
@@ -475,7 +610,8 @@ impl TowerModel {
         let (pos, frozen, y) = (s.pos, s.frozen_mm, s.x[0]);
         let excess = |ds: &DriveState| self.drive_force(ds, y) - self.friction_n;
         let mut start = self.active(pos, frozen, s.theta_ref, y, servo.phi(s.t_s));
-        while s.t_s < t_end {
+        while s.t_s < t_end && *steps <= self.budget.max_steps {
+            *steps += 1;
             let t0 = s.t_s;
             let t1 = (t0 + dt).min(t_end);
             let at = |t: f64| self.active_from(pos, frozen, &start, y, servo.phi(t));

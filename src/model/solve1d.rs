@@ -1,0 +1,129 @@
+//! The one-dimensional solvers the model is built on: a safeguarded Newton descent that follows
+//! a minimum continuously (the twist θ*, docs/model.md §3), bisection, golden-section search and
+//! Illinois regula falsi for event location (docs/model.md §5). Each runs a bounded number of
+//! iterations whatever its input.
+
+/// Finds the local minimum of a 1D function reached by descending from `x0`, given a closure
+/// returning (f′, f″). Safeguarded Newton: Newton steps where the function is convex, capped
+/// steps downhill where it is not, and Newton–bisection once a sign change of f′ brackets the
+/// minimum. Because it only ever walks downhill from `x0`, it follows a minimum continuously
+/// and, when that minimum has vanished (a fold), lands on the next one in the direction of
+/// descent — the continuation rule of PHYSICS.md §3.
+pub fn descend_to_min(x0: f64, mut d: impl FnMut(f64) -> (f64, f64)) -> f64 {
+    const MAX_STEP: f64 = 0.05;
+    const TOL: f64 = 1e-12;
+    let (mut g, mut h) = d(x0);
+    // Already at the minimum (to the tolerance): a rounding-level slope must not start a walk.
+    if g == 0.0 || (h > 0.0 && (g / h).abs() < TOL) {
+        return x0;
+    }
+    let dir = if g < 0.0 { 1.0 } else { -1.0 };
+    // f′·dir < 0 at `lo`; f′·dir ≥ 0 at `hi` once a sign change has been seen.
+    let (mut x, mut lo, mut hi) = (x0, x0, None::<f64>);
+    for _ in 0..400 {
+        let newton = x - g / h;
+        let xn = match hi {
+            Some(hi) => {
+                if h > 0.0 && (newton - lo) * (newton - hi) < 0.0 {
+                    newton
+                } else {
+                    0.5 * (lo + hi)
+                }
+            }
+            None => {
+                let step = newton - x;
+                if h > 0.0 && step * dir > 0.0 {
+                    x + step.clamp(-MAX_STEP, MAX_STEP)
+                } else {
+                    x + dir * MAX_STEP
+                }
+            }
+        };
+        if (xn - x).abs() < TOL {
+            return xn;
+        }
+        (g, h) = d(xn);
+        x = xn;
+        if g == 0.0 || (h > 0.0 && (g / h).abs() < TOL) {
+            return x;
+        }
+        if g * dir < 0.0 {
+            lo = x;
+        } else {
+            hi = Some(x);
+        }
+        if hi.is_some_and(|hi| (hi - lo).abs() < TOL) {
+            return x;
+        }
+    }
+    x
+}
+
+/// Golden-section minimum of `f` on [a, b].
+pub fn golden(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64) -> f64 {
+    let gr = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..100 {
+        let (x1, x2) = (b - gr * (b - a), a + gr * (b - a));
+        if f(x1) < f(x2) { b = x2 } else { a = x1 }
+    }
+    0.5 * (a + b)
+}
+
+/// A root of `f` in [a, b] (f(a) and f(b) of opposite sign) by bisection to full precision.
+pub fn bisect(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64) -> f64 {
+    let fa = f(a);
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if m <= a.min(b) || m >= a.max(b) {
+            break;
+        }
+        if (f(m) > 0.0) == (fa > 0.0) {
+            a = m
+        } else {
+            b = m
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// First root of `g` on [a, b] given g(a) and g(b) of opposite sign (or g(b) = 0): Illinois
+/// regula falsi to `tol` in t.
+pub fn find_root(
+    mut g: impl FnMut(f64) -> f64,
+    mut a: f64,
+    mut b: f64,
+    mut ga: f64,
+    mut gb: f64,
+    tol: f64,
+) -> f64 {
+    let mut side = 0;
+    for _ in 0..200 {
+        if (b - a).abs() <= tol {
+            break;
+        }
+        let mut c = (a * gb - b * ga) / (gb - ga);
+        if !c.is_finite() || c <= a.min(b) || c >= a.max(b) {
+            c = 0.5 * (a + b);
+        }
+        let gc = g(c);
+        if gc == 0.0 {
+            return c;
+        }
+        if (gc > 0.0) == (gb > 0.0) {
+            b = c;
+            gb = gc;
+            if side == -1 {
+                ga *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = c;
+            ga = gc;
+            if side == 1 {
+                gb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    b
+}
