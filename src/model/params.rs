@@ -606,13 +606,11 @@ pub fn markdown_table() -> String {
 }
 
 fn sections() -> impl Iterator<Item = &'static str> {
-    let mut last = "";
-    PARAMS.iter().filter_map(move |s| {
-        (s.section != last).then(|| {
-            last = s.section;
-            s.section
-        })
-    })
+    PARAMS
+        .iter()
+        .enumerate()
+        .filter(|(i, s)| *i == 0 || PARAMS[i - 1].section != s.section)
+        .map(|(_, s)| s.section)
 }
 
 fn did_you_mean<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) -> String {
