@@ -53,9 +53,14 @@ pub fn run(p: &Params, out: &mut impl Write) -> CliResult {
         l4.heading_rad.to_degrees(),
         left[4].kinematic.heading_rad.to_degrees()
     ))?;
+    let radius = if m.radius_mm.is_finite() {
+        format!("{:.1} mm", m.radius_mm)
+    } else {
+        "∞ (no turn)".to_string()
+    };
     w(format!(
-        "Design metrics: forward locomotion D = {:.3} mm/cycle, turning radius ρ = {:.1} mm, curvature κ = {:.2} 1/m",
-        m.forward_mm, m.radius_mm, m.curvature_per_m
+        "Design metrics: forward locomotion D = {:.3} mm/cycle, turning radius ρ = {radius}, curvature κ = {:.2} 1/m",
+        m.forward_mm, m.curvature_per_m
     ))?;
     w(String::new())?;
     w("More: peri --help (cell, pose, gait, trace, loop, sweep, validate).".into())

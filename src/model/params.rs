@@ -224,7 +224,7 @@ pub const PARAMS: &[ParamSpec] = &[
         key: "folded_height_mm",
         unit: "mm",
         doc: "height H1 of the folded stable state",
-        range_why: "from nearly flat-folded (0.5 mm) to tall cells (400 mm)",
+        range_why: "from nearly flat-folded (0.5 mm) to twice the radius: taller cells barely extend",
         field: Field::Real {
             default: 12.0,
             min: 0.5,
@@ -434,6 +434,7 @@ impl ParamSpec {
             ("cell", "folded_twist_deg") => twist_bounds_deg(p.cell.sides),
             ("bellows", "preload_mm") => (lo, hi.min(p.bellows.free_length_mm)),
             ("plate", "spacing_mm") => (lo.max(2.0 * p.cell.radius_mm), hi),
+            ("cell", "folded_height_mm") => (lo, hi.min(MAX_HEIGHT_PER_RADIUS * p.cell.radius_mm)),
             _ => (lo, hi),
         })
     }
@@ -571,6 +572,10 @@ impl ParamSpec {
         Ok(())
     }
 }
+
+/// Tallest folded cell, in radii: the stroke S ≈ 2R² cos(π/n) sin(Δθ/2) / H1 of a taller cell
+/// is a fraction of its height, and such a tower barely moves the plate.
+pub const MAX_HEIGHT_PER_RADIUS: f64 = 2.0;
 
 /// Allowed folded twist θ1 (degrees, inclusive) for `sides`: the deployed twist θ2 = 180° −
 /// 360°/n − θ1 at least 1°, and six cells' twist Δθ = θ1 − θ2 at least the 200°/6 the gaits ask
@@ -864,6 +869,17 @@ impl Params {
                     "allowed a preload in [0, {}] mm: the bellows cannot be compressed by more \
                      than its free length",
                     b.free_length_mm
+                ),
+            });
+        }
+        if c.folded_height_mm > MAX_HEIGHT_PER_RADIUS * c.radius_mm {
+            return Err(ParamError::Combination {
+                fields: "`cell.folded_height_mm` with `cell.radius_mm`".into(),
+                values: format!("{} with {}", c.folded_height_mm, c.radius_mm),
+                why: format!(
+                    "allowed a folded height of at most {MAX_HEIGHT_PER_RADIUS} R = {} mm: a \
+                     taller cell barely extends",
+                    MAX_HEIGHT_PER_RADIUS * c.radius_mm
                 ),
             });
         }
