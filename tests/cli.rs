@@ -496,3 +496,96 @@ fn no_subcommand_prints_an_overview() {
         "four gait steps:\n{out}"
     );
 }
+
+#[test]
+fn geometry_that_cannot_be_driven_is_input_for_every_command() {
+    // n = 3, θ1 = 45°: six cells turn only 180° of the gaits' 200°.
+    let geometry = ["--set", "cell.sides=3", "--set", "cell.folded_twist_deg=45"];
+    for cmd in [
+        &[
+            "sweep", "--param", "feet.mu", "--from", "0.1", "--to", "1", "--steps", "3",
+        ][..],
+        &["gait", "--preset", "forward"],
+        &["cell"],
+        &[],
+    ] {
+        let args: Vec<&str> = geometry.iter().chain(cmd).copied().collect();
+        rejects(&args, &["cell.folded_twist_deg", "cell.sides", "200"]);
+    }
+}
+
+#[test]
+fn trace_is_bounded_by_the_simulated_duration_not_the_servo_time() {
+    // The forward gait's servo turns for 0.278 s but the plates rest at 0.326 s: at 1.5e-4 ms
+    // the servo time alone needs 1.85 M rows, the real motion 2.17 M (over the 2 M limit).
+    rejects(
+        &["trace", "--preset", "forward", "--dt-ms", "1.5e-4"],
+        &["--dt-ms", "0.326 s simulated", "2000000 rows"],
+    );
+    rejects(
+        &["trace", "--preset", "forward", "--dt-ms", "1e-5"],
+        &["--dt-ms", "servo time"],
+    );
+}
+
+#[test]
+fn an_unclosable_loop_is_an_error_with_its_residual() {
+    rejects(
+        &["loop", "--left", "1,1,1", "--right", "100,100,100"],
+        &["does not close", "residual of 11.", "mm"],
+    );
+}
+
+#[test]
+fn non_finite_servo_angles_are_named() {
+    for v in ["-inf", "inf", "nan", "-1"] {
+        rejects(
+            &["pose", "--phi-l", v, "--phi-r", "100"],
+            &["--phi-l", "allowed 0..=300"],
+        );
+        rejects(
+            &["trace", "--phi-l", "100", "--phi-r", v],
+            &["--phi-r", "allowed 0..=300"],
+        );
+    }
+}
+
+#[test]
+fn a_one_point_sweep_must_not_ignore_to() {
+    rejects(
+        &[
+            "sweep", "--param", "feet.mu", "--from", "0.2", "--to", "0.9", "--steps", "1",
+        ],
+        &["--steps = 1", "--to = 0.9"],
+    );
+    let v = json(&[
+        "sweep", "--param", "feet.mu", "--from", "0.2", "--to", "0.2", "--steps", "1",
+    ]);
+    assert_eq!(v["rows"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn a_set_value_is_one_value_and_overflow_is_not_finite() {
+    rejects(
+        &["--set", "feet.mu=5\n[feet]\nmu=99", "cell"],
+        &["feet.mu", "one value"],
+    );
+    rejects(
+        &["--set", "feet.mu=1e999", "cell"],
+        &["feet.mu", "not finite"],
+    );
+}
+
+#[test]
+fn physical_ranges_refuse_the_values_that_used_to_hang() {
+    for (set, key) in [
+        ("drive.speed_rpm=1e-6", "drive.speed_rpm"),
+        ("plate.mass_kg=1e-12", "plate.mass_kg"),
+        ("cell.radius_mm=1e-300", "cell.radius_mm"),
+    ] {
+        rejects(
+            &["--set", set, "gait", "--preset", "left"],
+            &[key, "allowed"],
+        );
+    }
+}

@@ -45,3 +45,20 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn running_out_of_work_budget_is_an_error_naming_the_parameters() {
+    let mut robot = Robot::new(&Params::defaults());
+    robot.tower.budget.max_steps = 50;
+    let e = robot.gait(Gait::Left).expect_err("50 steps cannot run a gait");
+    let text = e.to_string();
+    assert!(
+        text.contains("gave up after") && text.contains("plate.mass_kg"),
+        "{text}"
+    );
+    let mut robot = Robot::new(&Params::defaults());
+    robot.tower.budget.settle_s = 0.0;
+    // A plate still sliding when the servo stops (step 1 of the forward gait overshoots).
+    let e = robot.gait(Gait::Forward).expect_err("no time to settle");
+    assert!(e.to_string().contains("still moving"), "{e}");
+}
