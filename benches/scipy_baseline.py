@@ -2,7 +2,7 @@
 # requirements: numpy scipy  (pip install -r benches/requirements.txt)
 """SciPy baseline for the Peri half-plate model.
 
-Integrates the same model as `src/model/tower.rs` (PHYSICS.md §3 and §5) with SciPy's
+Integrates the same model as `src/model/tower.rs` (docs/model.md §3 and §5) with SciPy's
 `solve_ivp` (RK45 = Dormand-Prince 5(4), the method of MATLAB's ode45) at the same tolerances,
 with event location at v = 0 and segment ends at the cell hand-overs and at the servo stop,
 then runs `peri` on the same gait and prints both times, their ratio and the largest difference

@@ -5,3 +5,4 @@ pub mod model;
 pub mod record;
 pub mod render;
 pub mod scene;
+pub mod sim;

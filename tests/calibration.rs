@@ -1,4 +1,4 @@
-//! The calibration targets of PHYSICS.md §5 hold for the shipped defaults.
+//! The calibration targets of docs/model.md §5 hold for the shipped defaults.
 
 use peri::model::params::Params;
 use peri::model::robot::{Gait, Robot};
@@ -63,7 +63,7 @@ fn every_forward_cell_snaps() {
 
 #[test]
 fn bellows_preload_balances_friction() {
-    // K y0 ≈ μN (PHYSICS.md §5): the default preload is the balance point to 1 %.
+    // K y0 ≈ μN (docs/model.md §5): the default preload is the balance point to 1 %.
     let p = Params::defaults();
     let balance_mm = p.feet.mu * p.plate.mass_kg * 9.81 / p.bellows.stiffness_n_per_m * 1000.0;
     assert!(

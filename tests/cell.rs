@@ -1,4 +1,4 @@
-//! Kresling geometry and free-twist curve against the numbers of PHYSICS.md §2, and the
+//! Kresling geometry and free-twist curve against the numbers of docs/model.md §2, and the
 //! closed-form derivatives against finite differences.
 
 use peri::model::drive::{free_twist_curve, free_twist_summary};

@@ -1,4 +1,4 @@
-//! The compliant drive's limits (PHYSICS.md §3).
+//! The compliant drive's limits (docs/model.md §3).
 
 use peri::model::drive::{Drive, free_twist_theta};
 use peri::model::kresling::Kresling;

@@ -1,4 +1,4 @@
-//! Coulomb friction of the feet: stick/slip, never backwards (PHYSICS.md §5).
+//! Coulomb friction of the feet: stick/slip, never backwards (docs/model.md §5).
 
 use peri::model::params::Params;
 use peri::model::robot::{Gait, Robot};

@@ -1,4 +1,4 @@
-//! The vector loop (PHYSICS.md §6): closure, symmetry and the degenerate tie-break.
+//! The vector loop (docs/model.md §6): closure, symmetry and the degenerate tie-break.
 
 use peri::model::linkage::{pose_from_angles, residual, solve_loop};
 use peri::model::params::Params;

@@ -1,4 +1,4 @@
-//! Design sweeps over one parameter with Pareto marking (PHYSICS.md §7).
+//! Design sweeps over one parameter with Pareto marking (docs/model.md §7).
 
 use super::params::{ParamError, Params};
 use super::robot::{DesignMetrics, Robot};

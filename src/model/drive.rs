@@ -1,5 +1,5 @@
-//! The compliant servo drive of the active cell (PHYSICS.md §3) and the free-twist force curve
-//! a universal testing machine measures (PHYSICS.md §2).
+//! The compliant servo drive of the active cell (docs/model.md §3) and the free-twist force curve
+//! a universal testing machine measures (docs/model.md §2).
 
 use super::kresling::Kresling;
 use super::solve1d::{bisect, descend_to_min, golden};

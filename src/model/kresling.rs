@@ -50,7 +50,7 @@ struct Bar {
 }
 
 impl Kresling {
-    /// Builds a cell from its folded state; the deployed state follows from PHYSICS.md §2.
+    /// Builds a cell from its folded state; the deployed state follows from docs/model.md §2.
     /// The caller guarantees a valid geometry (`Params::validate`).
     pub fn new(sides: usize, radius_mm: f64, h1_mm: f64, theta1_rad: f64, k_n_per_mm: f64) -> Self {
         let n = sides as f64;
@@ -173,7 +173,7 @@ impl Kresling {
         out
     }
 
-    /// Kinematic height H_kin at twist θ: argmin_H (a − a0)² + (b − b0)² (PHYSICS.md §4).
+    /// Kinematic height H_kin at twist θ: argmin_H (a − a0)² + (b − b0)² (docs/model.md §4).
     ///
     /// With u = H², the stationarity condition a0/a + b0/b = 2 is strictly decreasing and convex
     /// in u, so the minimiser is unique and Newton from u = 0 converges monotonically.

@@ -1,4 +1,4 @@
-//! The two-tower vector loop (the paper's eqs. 6–10 as fixed in PHYSICS.md §6): link lengths
+//! The two-tower vector loop (the paper's eqs. 6–10 as fixed in docs/model.md §6): link lengths
 //! of both towers → middle-link heading β, front-plate heading ψ and the front-plate pose.
 
 use super::solve1d::{bisect, golden};

@@ -1,5 +1,5 @@
 //! The whole robot: two towers, the vector loop, Table-1 gaits, traces, crawl cycles and the
-//! design metrics of PHYSICS.md §7.
+//! design metrics of docs/model.md §7.
 
 use super::linkage::{LoopPose, solve_loop};
 use super::params::{CELLS_PER_TOWER, Params};
@@ -159,7 +159,7 @@ impl FloorPose {
     }
 }
 
-/// Locomotion metrics of one design (PHYSICS.md §7).
+/// Locomotion metrics of one design (docs/model.md §7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DesignMetrics {
     /// Forward locomotion D per cycle, mm.

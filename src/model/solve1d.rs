@@ -8,7 +8,7 @@
 /// steps downhill where it is not, and Newton–bisection once a sign change of f′ brackets the
 /// minimum. Because it only ever walks downhill from `x0`, it follows a minimum continuously
 /// and, when that minimum has vanished (a fold), lands on the next one in the direction of
-/// descent — the continuation rule of PHYSICS.md §3.
+/// descent — the continuation rule of docs/model.md §3.
 pub fn descend_to_min(x0: f64, mut d: impl FnMut(f64) -> (f64, f64)) -> f64 {
     const MAX_STEP: f64 = 0.05;
     const TOL: f64 = 1e-12;

@@ -1,6 +1,6 @@
 //! One tower pushing half the front plate: the compliant drive, the bellows and Coulomb
-//! friction, integrated adaptively with event location (PHYSICS.md §5), and the kinematic
-//! tower of PHYSICS.md §4.
+//! friction, integrated adaptively with event location (docs/model.md §5), and the kinematic
+//! tower of docs/model.md §4.
 
 use super::drive::{Drive, DriveState};
 use super::kresling::Kresling;
