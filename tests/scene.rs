@@ -313,3 +313,79 @@ fn sliding_halves_are_marked() {
         .all(|v| v.position[1] > 80.0);
     assert!(ahead);
 }
+
+/// Normalised device coordinates of `p` seen by `cam`.
+fn ndc_of(cam: &Camera, p: Vec3) -> Vec3 {
+    let c = cam.view_proj() * p.extend(1.0);
+    c.xyz() / c.w
+}
+
+/// Where the fixed world points go on screen when the camera pans by (dx, dy).
+fn screen_shift(cam: &Camera, dx: f32, dy: f32) -> Vec<Vec3> {
+    let points = [
+        cam.target,
+        cam.target + Vec3::new(7.0, -4.0, 3.0),
+        cam.target + Vec3::new(-5.0, 6.0, -2.0),
+    ];
+    let mut moved = *cam;
+    moved.pan(dx, dy);
+    points
+        .iter()
+        .map(|&p| ndc_of(&moved, p) - ndc_of(cam, p))
+        .collect()
+}
+
+#[test]
+fn pan_moves_the_picture_the_same_way_in_every_preset() {
+    let b = built(&gait_scene(&robot(), Gait::Forward, 0, false).unwrap())
+        .robot_bounds
+        .unwrap();
+    let aspect = 1.5;
+    for preset in CameraPreset::ALL {
+        let cam = Camera::framing(preset, &b, aspect);
+        // Panning right slides the world left on screen, by the fraction of the view height
+        // asked for (NDC spans 2 over the height and 2·aspect over the width).
+        for d in screen_shift(&cam, 0.1, 0.0) {
+            assert!(d.x < 0.0, "{preset:?}: pan(+x) moved the world by {d}");
+            assert!(d.y.abs() < 0.02 * d.x.abs(), "{preset:?}: pan(+x) {d}");
+        }
+        let d = screen_shift(&cam, 0.1, 0.0)[0];
+        assert!((d.x + 0.2 / aspect).abs() < 1e-3, "{preset:?}: {d}");
+        // Panning up slides the world down.
+        for d in screen_shift(&cam, 0.0, 0.1) {
+            assert!(d.y < 0.0, "{preset:?}: pan(+y) moved the world by {d}");
+            assert!(d.x.abs() < 0.02 * d.y.abs(), "{preset:?}: pan(+y) {d}");
+        }
+        let d = screen_shift(&cam, 0.0, 0.1)[0];
+        assert!((d.y + 0.2).abs() < 1e-3, "{preset:?}: {d}");
+        // And the other way round.
+        assert!(screen_shift(&cam, -0.1, 0.0)[0].x > 0.0, "{preset:?}");
+        assert!(screen_shift(&cam, 0.0, -0.1)[0].y > 0.0, "{preset:?}");
+    }
+}
+
+#[test]
+fn pan_and_view_stay_continuous_near_straight_up_and_down() {
+    let b = built(&gait_scene(&robot(), Gait::Forward, 0, false).unwrap())
+        .robot_bounds
+        .unwrap();
+    for yaw_deg in [0.0f32, 35.0, 90.0, -120.0] {
+        for pitch_deg in [
+            -89.9f32, -89.5, -88.9, -60.0, 0.0, 30.0, 88.9, 89.5, 89.99, 90.0,
+        ] {
+            let mut cam = Camera::framing(CameraPreset::Iso, &b, 1.2);
+            cam.yaw = yaw_deg.to_radians();
+            cam.pitch = pitch_deg.to_radians();
+            let what = format!("yaw {yaw_deg}°, pitch {pitch_deg}°");
+            // The camera's horizontal right (yaw 0: +X) is to the right on screen.
+            let (sy, cy) = cam.yaw.sin_cos();
+            let right = Vec3::new(cy, -sy, 0.0);
+            let r = ndc_of(&cam, cam.target + right * 5.0) - ndc_of(&cam, cam.target);
+            assert!(r.x > 0.0 && r.y.abs() < 0.02 * r.x, "{what}: right is {r}");
+            let dx = screen_shift(&cam, 0.1, 0.0)[0];
+            assert!(dx.x < 0.0 && dx.y.abs() < 0.02 * dx.x.abs(), "{what}: {dx}");
+            let dy = screen_shift(&cam, 0.0, 0.1)[0];
+            assert!(dy.y < 0.0 && dy.x.abs() < 0.02 * dy.y.abs(), "{what}: {dy}");
+        }
+    }
+}

@@ -81,6 +81,14 @@ impl Camera {
         self.distance = (bounds.radius().max(1.0) / half_fov.sin()) * 1.08;
     }
 
+    /// Horizontal screen-right direction. It depends on the yaw alone, so it stays the same
+    /// from level views up to straight down (where `back × Z` degenerates and, at a pitch of
+    /// exactly 90° in f32, even flips sign because cos(π/2) rounds below zero).
+    fn right(&self) -> Vec3 {
+        let (sy, cy) = self.yaw.sin_cos();
+        Vec3::new(cy, -sy, 0.0)
+    }
+
     /// Direction from the target to the eye.
     fn back(&self) -> Vec3 {
         let (sy, cy) = self.yaw.sin_cos();
@@ -94,10 +102,11 @@ impl Camera {
 
     /// World → clip (wgpu's 0..1 depth range).
     pub fn view_proj(&self) -> Mat4 {
-        // Looking straight down, "up" on screen is the horizontal direction the eye faces.
+        // Looking straight down, "up" on screen is the horizontal direction the eye faces;
+        // looking straight up from below, it is the opposite one (as Z up gives nearby).
         let up = if self.pitch.abs() > 89f32.to_radians() {
             let (sy, cy) = self.yaw.sin_cos();
-            Vec3::new(sy, cy, 0.0)
+            Vec3::new(sy, cy, 0.0) * self.pitch.signum()
         } else {
             Vec3::Z
         };
@@ -116,9 +125,8 @@ impl Camera {
 
     /// Moves the target in the view plane by fractions of the view height.
     pub fn pan(&mut self, dx: f32, dy: f32) {
-        let back = self.back();
-        let right = back.cross(Vec3::Z).normalize_or(Vec3::X) * -1.0;
-        let up = right.cross(-back).normalize_or(Vec3::Y);
+        let right = self.right();
+        let up = right.cross(-self.back()).normalize_or(Vec3::Z);
         let scale = 2.0 * self.distance * (0.5 * self.fov_y).tan();
         self.target += (right * dx + up * dy) * scale;
     }
