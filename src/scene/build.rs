@@ -118,8 +118,6 @@ fn tower(
     let cells = if side < 0.0 { &r.left } else { &r.right };
     let mut p = Vec2::new(side * r.spacing_mm as f32 / 2.0, 0.0);
     let mut acc = 0.0f32;
-    let mut bottom = vec![Vec3::ZERO; n];
-    let mut top = vec![Vec3::ZERO; n];
     for (k, c) in cells.iter().enumerate() {
         let gamma = headings[k / 2];
         let d = u(gamma);
@@ -130,27 +128,35 @@ fn tower(
         let theta = c.twist_rad as f32;
         let base = p.extend(z);
         let tip = (p + d * h).extend(z);
-        for i in 0..n {
+        // Corner i of the bottom and top polygons, computed where it is needed (no buffer, so
+        // any number of sides draws without allocating).
+        let corners = |i: usize| {
             let a = 2.0 * PI * i as f32 / n as f32 + acc;
-            bottom[i] = pl.point(base + radius * (a.cos() * e1 + a.sin() * e2));
-            top[i] = pl.point(tip + radius * ((a + theta).cos() * e1 + (a + theta).sin() * e2));
-        }
+            (
+                pl.point(base + radius * (a.cos() * e1 + a.sin() * e2)),
+                pl.point(tip + radius * ((a + theta).cos() * e1 + (a + theta).sin() * e2)),
+            )
+        };
         let color = if ghost {
             colors::GHOST
         } else {
             cell_color(c.phase)
         };
+        let first = corners(0);
+        let mut this = first;
         for i in 0..n {
-            let j = (i + 1) % n;
+            let next = if i + 1 == n { first } else { corners(i + 1) };
+            let ((bottom_i, top_i), (bottom_j, top_j)) = (this, next);
             // Panels between the short diagonal a = B_i T_i and the long one b = B_i T_{i+1}.
-            tri.triangle(bottom[i], bottom[j], top[j], color);
-            tri.triangle(bottom[i], top[j], top[i], color);
+            tri.triangle(bottom_i, bottom_j, top_j, color);
+            tri.triangle(bottom_i, top_j, top_i, color);
             if !ghost {
-                line(lines, bottom[i], top[i], colors::MOUNTAIN);
-                line(lines, bottom[i], top[j], colors::VALLEY);
-                line(lines, bottom[i], bottom[j], colors::EDGE);
-                line(lines, top[i], top[j], colors::EDGE);
+                line(lines, bottom_i, top_i, colors::MOUNTAIN);
+                line(lines, bottom_i, top_j, colors::VALLEY);
+                line(lines, bottom_i, bottom_j, colors::EDGE);
+                line(lines, top_i, top_j, colors::EDGE);
             }
+            this = next;
         }
         acc += theta;
         p += d * h;
@@ -270,18 +276,16 @@ fn bellows(r: &RobotShape, front: Vec2, pl: &Placement, tri: &mut TriangleSink) 
             .normalize_or_zero()
     };
     let base_r = r.spacing_mm as f32 / 2.0 + r.radius_mm as f32 + 0.5 * dims::PLATE_MARGIN;
-    let ring = |i: usize| -> Vec<Vec3> {
+    let ring = |i: usize| -> [Vec3; AROUND] {
         let s = i as f32 / RINGS as f32;
         let c = hermite(s);
         let t = tangent(s);
         let e1 = Vec3::new(t.y, -t.x, 0.0);
         let rad = base_r * (1.0 + 0.05 * (2.0 * PI * dims::BELLOWS_FOLDS as f32 * s).cos());
-        (0..AROUND)
-            .map(|k| {
-                let a = 2.0 * PI * k as f32 / AROUND as f32;
-                pl.point(c.extend(z) + rad * (a.cos() * e1 + a.sin() * Vec3::Z))
-            })
-            .collect()
+        std::array::from_fn(|k| {
+            let a = 2.0 * PI * k as f32 / AROUND as f32;
+            pl.point(c.extend(z) + rad * (a.cos() * e1 + a.sin() * Vec3::Z))
+        })
     };
     let mut prev = ring(0);
     for i in 1..=RINGS {
@@ -386,7 +390,8 @@ fn grid(area: &Bounds, lines: &mut Vec<LineVertex>) {
     }
 }
 
-/// Fills `out` with the frame for `state` (buffers are reused).
+/// Fills `out` with the frame for `state`. Buffers are reused and nothing else is allocated,
+/// so rebuilding a scene of the same shape into the same `out` allocates nothing.
 pub fn build(state: &SceneState, out: &mut SceneData) {
     out.clear();
     let mut bounds = Bounds::EMPTY;
