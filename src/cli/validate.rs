@@ -131,7 +131,9 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
         .map_err(|e| CliError::Input(format!("cannot read measurements {name}: {e}")))?;
     let measured = parse_measurements(&name, &text)?;
     let errors = compare(&Robot::new(p), &measured).map_err(|e| match e {
-        ValidateError::NoExpansion => CliError::Input(format!("{name}: {e}")),
+        ValidateError::NoExpansion | ValidateError::NoSuchStep { .. } => {
+            CliError::Input(format!("{name}: {e}"))
+        }
         ValidateError::Model(m) => m.into(),
     })?;
     let table: Vec<Row> = errors
