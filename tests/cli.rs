@@ -496,3 +496,52 @@ fn no_subcommand_prints_an_overview() {
         "four gait steps:\n{out}"
     );
 }
+
+#[test]
+fn oversized_inputs_are_refused_quickly() {
+    let start = std::time::Instant::now();
+    rejects(
+        &["validate", "--measurements", "/dev/zero"],
+        &["--measurements", "/dev/zero", "16 MiB"],
+    );
+    rejects(
+        &["cell", "--params", "/dev/zero"],
+        &["--params", "/dev/zero", "16 MiB"],
+    );
+    assert!(
+        start.elapsed() < std::time::Duration::from_secs(20),
+        "took {:?}",
+        start.elapsed()
+    );
+    // A regular file over the limit is refused from its length.
+    let big = temp_file("big.csv", "");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len(peri::cli::input::MAX_INPUT_BYTES + 1)
+        .unwrap();
+    rejects(
+        &["validate", "--measurements", big.to_str().unwrap()],
+        &["--measurements", "big.csv", "16 MiB"],
+    );
+}
+
+#[test]
+fn unreadable_inputs_are_bad_input() {
+    let dir = std::env::temp_dir();
+    let dir = dir.to_str().unwrap();
+    rejects(
+        &["validate", "--measurements", dir],
+        &["--measurements", dir, "directory"],
+    );
+    rejects(&["cell", "--params", dir], &["--params", dir, "directory"]);
+    rejects(
+        &["validate", "--measurements", "/nonexistent/m.csv"],
+        &["--measurements", "/nonexistent/m.csv", "no such file"],
+    );
+    let latin1 = temp_file("latin1.csv", "");
+    std::fs::write(&latin1, b"gait,step,x_mm,y_mm\nforward,1,0,1\n\xe9\n").unwrap();
+    rejects(
+        &["validate", "--measurements", latin1.to_str().unwrap()],
+        &["--measurements", "latin1.csv", "not UTF-8", "line 3"],
+    );
+}

@@ -2,6 +2,7 @@
 
 pub mod cell;
 pub mod gait;
+pub mod input;
 pub mod loop_cmd;
 pub mod output;
 pub mod pose;
@@ -162,12 +163,7 @@ impl Cli {
     /// Loads the parameters named by --params and --set.
     pub fn load_params(&self) -> Result<Params, CliError> {
         let text = match &self.params {
-            Some(path) => Some(std::fs::read_to_string(path).map_err(|e| {
-                CliError::Input(format!(
-                    "cannot read parameter file {}: {e}",
-                    path.display()
-                ))
-            })?),
+            Some(path) => Some(input::read_text("--params", path)?),
             None => None,
         };
         let name = self

@@ -1,5 +1,6 @@
 //! `peri validate`: both models against a CSV of measured front-plate positions.
 
+use super::input::read_text;
 use super::output::{r6, rows};
 use super::{CliError, CliResult, Format};
 use crate::model::params::Params;
@@ -126,9 +127,8 @@ pub fn parse_measurements(name: &str, text: &str) -> Result<Vec<Measurement>, Cl
 }
 
 pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliResult {
-    let name = a.measurements.display().to_string();
-    let text = std::fs::read_to_string(&a.measurements)
-        .map_err(|e| CliError::Input(format!("cannot read measurements {name}: {e}")))?;
+    let text = read_text("--measurements", &a.measurements)?;
+    let name = format!("--measurements {}", a.measurements.display());
     let measured = parse_measurements(&name, &text)?;
     let errors = compare(&Robot::new(p), &measured).map_err(|e| match e {
         ValidateError::NoExpansion | ValidateError::NoSuchStep { .. } => {
