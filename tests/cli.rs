@@ -498,6 +498,32 @@ fn no_subcommand_prints_an_overview() {
 }
 
 #[test]
+fn validate_reports_the_physical_line_of_a_bad_row() {
+    for (ending, name) in [("\n", "lf.csv"), ("\r\n", "crlf.csv"), ("\r", "cr.csv")] {
+        let text = [
+            "gait,step,x_mm,y_mm",
+            "forward,1,0,1",
+            "",
+            "",
+            "",
+            "forward,2,0,nope",
+        ]
+        .join(ending);
+        let path = temp_file(name, &text);
+        rejects(
+            &["validate", "--measurements", path.to_str().unwrap()],
+            &[name, "line 6, column 4 (y_mm)", "nope"],
+        );
+    }
+    // A step outside the gait, after a CRLF header.
+    let path = temp_file("step.csv", "gait,step,x_mm,y_mm\r\n\r\nleft,5,0,1\r\n");
+    rejects(
+        &["validate", "--measurements", path.to_str().unwrap()],
+        &["line 3, column 2 (step)", "`5`", "0..=4"],
+    );
+}
+
+#[test]
 fn oversized_inputs_are_refused_quickly() {
     let start = std::time::Instant::now();
     rejects(

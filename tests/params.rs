@@ -215,6 +215,64 @@ fn measurement_csv_errors_name_line_and_column() {
     }
 }
 
+/// The error for `text`, which must be rejected.
+fn csv_error(text: &str) -> String {
+    parse_measurements("m.csv", text)
+        .expect_err(&text.escape_debug().to_string()[..text.len().min(80)])
+        .to_string()
+}
+
+#[test]
+fn measurement_errors_name_the_physical_line_for_any_line_ending() {
+    let rows = [
+        "gait,step,x_mm,y_mm",
+        "forward,1,0,1",
+        "",
+        "",
+        "",
+        "forward,2,zero,3",
+    ];
+    for (ending, what) in [("\n", "LF"), ("\r\n", "CRLF"), ("\r", "CR")] {
+        let text = rows.join(ending) + ending;
+        let e = csv_error(&text);
+        assert!(e.contains("line 6, column 3 (x_mm)"), "{what}: {e}");
+        // Without the final line ending, too.
+        let e = csv_error(&rows.join(ending));
+        assert!(e.contains("line 6, column 3 (x_mm)"), "{what}: {e}");
+    }
+    // Blank lines before the header and between rows, endings mixed.
+    let e = csv_error("\n\ngait,step,x_mm,y_mm\r\n\r\nforward,1,0,1\r\rleft,9,0,0\n");
+    assert!(e.contains("line 7, column 2 (step)"), "{e}");
+    let e = csv_error("\n\r\n\rgait,step,x,y\n");
+    assert!(e.contains("line 4: header"), "{e}");
+    // A quoted field spanning two lines counts both.
+    let e = csv_error("gait,step,x_mm,y_mm\nforward,1,\"0\n\",1\nforward,2,0,1,9\n");
+    assert!(e.contains("line 4"), "{e}");
+    // A row with the wrong number of fields.
+    let e = csv_error("gait,step,x_mm,y_mm\r\n\r\nforward,1,0\r\n");
+    assert!(e.contains("line 3"), "{e}");
+}
+
+#[test]
+fn measurement_errors_count_a_million_blank_lines() {
+    for ending in ["\n", "\r\n", "\r"] {
+        let mut text = String::from("gait,step,x_mm,y_mm");
+        text += ending;
+        text += "forward,1,0,1";
+        text += &ending.repeat(1_000_000);
+        text += "forward,1,0,2";
+        text += ending;
+        let e = csv_error(&text);
+        assert!(
+            e.contains("line 1000002") && e.contains("twice"),
+            "{ending:?}: {e}"
+        );
+        // And the rows either side of them are still read.
+        let ok = text.replace("forward,1,0,2", "left,3,1,2");
+        assert_eq!(parse_measurements("m.csv", &ok).unwrap().len(), 2);
+    }
+}
+
 proptest! {
     #[test]
     fn random_toml_text_never_panics(text in "\\PC{0,200}") {

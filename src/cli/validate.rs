@@ -1,6 +1,6 @@
 //! `peri validate`: both models against a CSV of measured front-plate positions.
 
-use super::input::read_text;
+use super::input::{LineNumbers, read_text};
 use super::output::{r6, rows};
 use super::{CliError, CliResult, Format};
 use crate::model::params::Params;
@@ -28,8 +28,28 @@ struct Row {
 
 const COLUMNS: [&str; 4] = ["gait", "step", "x_mm", "y_mm"];
 
-/// Parses measurement CSV text; errors name the line and column.
+/// Parses measurement CSV text; errors name the physical line (LF, CRLF or CR endings, blank
+/// lines counted) and the column.
 pub fn parse_measurements(name: &str, text: &str) -> Result<Vec<Measurement>, CliError> {
+    // The csv reader's own line count skips blank lines and lone CRs, so the line is counted
+    // here from the record's byte offset. That offset is where the reader started looking for
+    // the record, i.e. before the line breaks of any blank lines it skipped: a record starts at
+    // the first byte after it that is not a line break.
+    let bytes = text.as_bytes();
+    let mut lines = LineNumbers::new(bytes);
+    let mut line_of = |pos: Option<&csv::Position>| {
+        pos.map(|p| {
+            let from = usize::try_from(p.byte())
+                .unwrap_or(usize::MAX)
+                .min(bytes.len());
+            let start = bytes[from..]
+                .iter()
+                .position(|b| !matches!(b, b'\r' | b'\n'))
+                .map_or(bytes.len(), |k| from + k);
+            lines.line_of(start)
+        })
+        .unwrap_or(0)
+    };
     let bad = |line: u64, col: usize, why: String| {
         CliError::Input(format!(
             "{name}: line {line}, column {col} ({}): {why}",
@@ -42,12 +62,13 @@ pub fn parse_measurements(name: &str, text: &str) -> Result<Vec<Measurement>, Cl
         .from_reader(text.as_bytes());
     let headers = rdr
         .headers()
-        .map_err(|e| CliError::Input(format!("{name}: line 1: {e}")))?
+        .map_err(|e| CliError::Input(format!("{name}: line {}: {e}", line_of(e.position()))))?
         .clone();
+    let header_line = line_of(headers.position());
     let got: Vec<&str> = headers.iter().collect();
     if got != COLUMNS {
         return Err(CliError::Input(format!(
-            "{name}: line 1: header is {:?}; expected exactly {}",
+            "{name}: line {header_line}: header is {:?}; expected exactly {}",
             got.join(","),
             COLUMNS.join(",")
         )));
@@ -55,10 +76,10 @@ pub fn parse_measurements(name: &str, text: &str) -> Result<Vec<Measurement>, Cl
     let mut out: Vec<Measurement> = Vec::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| {
-            let line = e.position().map(|p| p.line()).unwrap_or(0);
+            let line = line_of(e.position());
             CliError::Input(format!("{name}: line {line}: {e}"))
         })?;
-        let line = rec.position().map(|p| p.line()).unwrap_or(0);
+        let line = line_of(rec.position());
         if rec.len() != 4 {
             return Err(bad(
                 line,
