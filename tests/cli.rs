@@ -589,3 +589,78 @@ fn physical_ranges_refuse_the_values_that_used_to_hang() {
         );
     }
 }
+
+#[test]
+fn validate_reports_the_physical_line_of_a_bad_row() {
+    for (ending, name) in [("\n", "lf.csv"), ("\r\n", "crlf.csv"), ("\r", "cr.csv")] {
+        let text = [
+            "gait,step,x_mm,y_mm",
+            "forward,1,0,1",
+            "",
+            "",
+            "",
+            "forward,2,0,nope",
+        ]
+        .join(ending);
+        let path = temp_file(name, &text);
+        rejects(
+            &["validate", "--measurements", path.to_str().unwrap()],
+            &[name, "line 6, column 4 (y_mm)", "nope"],
+        );
+    }
+    // A step outside the gait, after a CRLF header.
+    let path = temp_file("step.csv", "gait,step,x_mm,y_mm\r\n\r\nleft,5,0,1\r\n");
+    rejects(
+        &["validate", "--measurements", path.to_str().unwrap()],
+        &["line 3, column 2 (step)", "`5`", "0..=4"],
+    );
+}
+
+#[test]
+fn oversized_inputs_are_refused_quickly() {
+    let start = std::time::Instant::now();
+    rejects(
+        &["validate", "--measurements", "/dev/zero"],
+        &["--measurements", "/dev/zero", "16 MiB"],
+    );
+    rejects(
+        &["cell", "--params", "/dev/zero"],
+        &["--params", "/dev/zero", "16 MiB"],
+    );
+    assert!(
+        start.elapsed() < std::time::Duration::from_secs(20),
+        "took {:?}",
+        start.elapsed()
+    );
+    // A regular file over the limit is refused from its length.
+    let big = temp_file("big.csv", "");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len(peri::cli::input::MAX_INPUT_BYTES + 1)
+        .unwrap();
+    rejects(
+        &["validate", "--measurements", big.to_str().unwrap()],
+        &["--measurements", "big.csv", "16 MiB"],
+    );
+}
+
+#[test]
+fn unreadable_inputs_are_bad_input() {
+    let dir = std::env::temp_dir();
+    let dir = dir.to_str().unwrap();
+    rejects(
+        &["validate", "--measurements", dir],
+        &["--measurements", dir, "directory"],
+    );
+    rejects(&["cell", "--params", dir], &["--params", dir, "directory"]);
+    rejects(
+        &["validate", "--measurements", "/nonexistent/m.csv"],
+        &["--measurements", "/nonexistent/m.csv", "no such file"],
+    );
+    let latin1 = temp_file("latin1.csv", "");
+    std::fs::write(&latin1, b"gait,step,x_mm,y_mm\nforward,1,0,1\n\xe9\n").unwrap();
+    rejects(
+        &["validate", "--measurements", latin1.to_str().unwrap()],
+        &["--measurements", "latin1.csv", "not UTF-8", "line 3"],
+    );
+}
