@@ -79,7 +79,7 @@ fn cell_prints_the_derived_numbers() {
     assert_eq!(v["stroke_mm"], 5.920466);
     assert_eq!(v["a0_mm"], 19.102573);
     assert_eq!(v["b0_mm"], 24.170949);
-    // The free-twist numbers of PHYSICS.md scale with k = 2.71 N/mm.
+    // The free-twist numbers of docs/model.md §2 scale with k = 2.71 N/mm.
     assert!((v["peak_force_n"].as_f64().unwrap() / 2.71 - 0.184).abs() < 5e-4);
     assert!((v["min_force_n"].as_f64().unwrap() / 2.71 + 0.248).abs() < 5e-4);
     assert!((v["snap_height_mm"].as_f64().unwrap() - 12.0 - 3.342).abs() < 5e-4);

@@ -1,4 +1,4 @@
-//! Comparison of both models with measured front-plate positions (PHYSICS.md §8).
+//! Comparison of both models with measured front-plate positions (docs/model.md §8).
 
 use super::robot::{GAIT_STEPS, Gait, PosePair, Robot};
 use super::tower::TowerError;

@@ -46,9 +46,10 @@ pub mod colors {
     pub const SLIDING: [f32; 4] = [0.95, 0.45, 0.0, 1.0];
 }
 
-/// Unit vector u(γ) = (−sin γ, cos γ) of PHYSICS.md §6, in the floor plane.
+/// The model's unit vector u(γ) (docs/model.md §6) in the floor plane.
 fn u(gamma: f32) -> Vec2 {
-    Vec2::new(-gamma.sin(), gamma.cos())
+    let [x, y] = crate::model::linkage::u(gamma as f64);
+    Vec2::new(x as f32, y as f32)
 }
 
 /// Robot frame → floor frame of its back plate.
