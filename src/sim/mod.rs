@@ -225,6 +225,8 @@ struct Outbox {
     error: Option<SimError>,
     /// Panics caught so far, with their messages.
     panics: Vec<String>,
+    /// Requests computed to the end (published or failed), and requests abandoned or skipped.
+    computed: u64,
 }
 
 struct Shared {
@@ -311,6 +313,12 @@ impl Sim {
         lock(&self.shared.outbox).panics.clone()
     }
 
+    /// How many requests were computed to the end (fewer than were made when they came in
+    /// bursts).
+    pub fn computed(&self) -> u64 {
+        lock(&self.shared.outbox).computed
+    }
+
     /// Makes the next computation panic (to test recovery), and requests one.
     pub fn inject_panic(&self) {
         lock(&self.shared.inbox).panic_next = true;
@@ -383,6 +391,7 @@ fn run(shared: &Shared) {
             compute(version, &inputs, requested_at, &superseded)
         }));
         let mut out = lock(&shared.outbox);
+        out.computed += 1;
         match result {
             Ok(Ok(Some(snapshot))) => {
                 last_good = Some(inputs);
@@ -390,6 +399,7 @@ fn run(shared: &Shared) {
                 out.error = None;
             }
             Ok(Ok(None)) => continue,
+
             Ok(Err(e)) => out.error = Some(e),
             Err(payload) => {
                 let message = panic_message(payload.as_ref());

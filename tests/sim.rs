@@ -1,0 +1,117 @@
+//! The simulation thread: snapshots answer requests, bursts are coalesced, errors keep the last
+//! good snapshot and name the parameter, a panic is reported and recovered from.
+
+use peri::model::params::Params;
+use peri::sim::{Inputs, Sim};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Duration;
+
+const WAIT: Duration = Duration::from_secs(20);
+
+fn spawn() -> (Sim, Arc<AtomicUsize>) {
+    let notified = Arc::new(AtomicUsize::new(0));
+    let n = Arc::clone(&notified);
+    let sim = Sim::spawn(Inputs::default(), move || {
+        n.fetch_add(1, Ordering::SeqCst);
+    });
+    (sim, notified)
+}
+
+#[test]
+fn a_request_is_answered_with_its_snapshot() {
+    let (sim, notified) = spawn();
+    assert!(sim.wait_for(1, WAIT));
+    let rest = sim.latest().unwrap();
+    assert_eq!(rest.pose.dynamic.heading_rad, 0.0);
+    assert!(notified.load(Ordering::SeqCst) >= 1);
+    // φR > φL turns left: heading > 0, and the snapshot says what it was computed from.
+    let v = sim.request(|i| {
+        i.phi_l_deg = 100.0;
+        i.phi_r_deg = 200.0;
+    });
+    assert!(sim.wait_for(v, WAIT));
+    let s = sim.latest().unwrap();
+    assert_eq!(s.version, v);
+    assert_eq!((s.inputs.phi_l_deg, s.inputs.phi_r_deg), (100.0, 200.0));
+    assert!(s.pose.dynamic.heading_rad > 0.0 && s.pose.kinematic.heading_rad > 0.0);
+    assert!(s.pose.dynamic.x_mm < 0.0);
+    // The same numbers as the CLI's model.
+    let robot = peri::model::robot::Robot::new(&Params::defaults());
+    let pair = robot
+        .pose_pair(100f64.to_radians(), 200f64.to_radians())
+        .unwrap();
+    assert_eq!(s.pose, pair);
+    assert_eq!(s.gait_table, robot.gait(s.inputs.gait).unwrap());
+    assert_eq!(s.floor_path.len(), s.inputs.cycles);
+    assert!(s.timeline.len() > 100 && s.pose_path_mm.len() > 10);
+    assert!(s.torque_nmm.iter().all(|t| t.is_finite()));
+}
+
+#[test]
+fn a_burst_of_requests_is_coalesced_and_the_latest_wins() {
+    let (sim, _) = spawn();
+    assert!(sim.wait_for(1, WAIT));
+    let mut last = 0;
+    for i in 0..2000 {
+        last = sim.request(|inp| inp.phi_r_deg = (i % 300) as f64);
+    }
+    assert!(sim.wait_for(last, WAIT));
+    let s = sim.latest().unwrap();
+    assert_eq!(s.version, last);
+    assert_eq!(s.inputs.phi_r_deg, (1999 % 300) as f64);
+    assert!(
+        sim.computed() < 1000,
+        "{} of 2001 requests computed",
+        sim.computed()
+    );
+}
+
+#[test]
+fn an_invalid_request_keeps_the_last_good_snapshot_and_names_the_key() {
+    let (sim, _) = spawn();
+    assert!(sim.wait_for(1, WAIT));
+    let good = sim.latest().unwrap();
+    let v = sim.request(|i| i.params.plate.mass_kg = 0.0);
+    assert!(sim.wait_for(v, WAIT));
+    let e = sim.error().expect("an error");
+    assert_eq!(e.version, v);
+    assert_eq!(e.fields, ["plate.mass_kg"]);
+    // The same message the CLI prints for this value.
+    let cli = Params::defaults()
+        .with_value("plate.mass_kg", 0.0)
+        .unwrap_err();
+    assert_eq!(e.message, cli.to_string());
+    assert_eq!(sim.latest().unwrap().version, good.version);
+    // Out-of-range servo angles name the servo.
+    let v = sim.request(|i| {
+        i.params = Params::defaults();
+        i.phi_l_deg = 400.0;
+    });
+    assert!(sim.wait_for(v, WAIT));
+    assert_eq!(sim.error().unwrap().fields, ["phi_l"]);
+    // A good request clears the error.
+    let v = sim.request(|i| i.phi_l_deg = 50.0);
+    assert!(sim.wait_for(v, WAIT));
+    assert!(sim.error().is_none());
+    assert_eq!(sim.latest().unwrap().version, v);
+}
+
+#[test]
+fn a_panic_is_reported_and_the_thread_goes_on_with_the_last_good_inputs() {
+    let (sim, _) = spawn();
+    let v = sim.request(|i| i.phi_r_deg = 150.0);
+    assert!(sim.wait_for(v, WAIT));
+    sim.inject_panic();
+    let deadline = std::time::Instant::now() + WAIT;
+    while sim.panics().is_empty() && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert_eq!(sim.panics(), ["injected test panic"]);
+    // The thread recomputes the last good inputs and keeps answering.
+    let v = sim.request(|i| i.phi_l_deg = 75.0);
+    assert!(sim.wait_for(v, WAIT));
+    let s = sim.latest().unwrap();
+    assert_eq!((s.inputs.phi_l_deg, s.inputs.phi_r_deg), (75.0, 150.0));
+    assert!(sim.error().is_none());
+}
