@@ -48,6 +48,26 @@ impl Headless {
         check_size(width, height, ctx.max_texture_side())?;
         let samples = ctx.msaa_samples(OFFSCREEN_FORMAT);
         let renderer = Renderer::new(&ctx, OFFSCREEN_FORMAT, samples);
+        let (texture, view, readback, padded_row) = Self::targets(&ctx, width, height);
+        Ok(Headless {
+            ctx,
+            renderer,
+            width,
+            height,
+            texture,
+            view,
+            readback,
+            padded_row,
+        })
+    }
+
+    /// The colour target (also bindable as a texture, so a window can show it), its view and
+    /// the read-back buffer of a `width` × `height` frame.
+    fn targets(
+        ctx: &GpuContext,
+        width: u32,
+        height: u32,
+    ) -> (wgpu::Texture, wgpu::TextureView, wgpu::Buffer, u32) {
         let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("offscreen"),
             size: wgpu::Extent3d {
@@ -59,7 +79,9 @@ impl Headless {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: OFFSCREEN_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         });
         let view = texture.create_view(&Default::default());
@@ -70,16 +92,43 @@ impl Headless {
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        Ok(Headless {
+        (texture, view, readback, padded_row)
+    }
+
+    /// Changes the frame size (a window's 3D view being resized); a no-op at the same size.
+    pub fn resize(&mut self, width: u32, height: u32) -> Result<(), RenderError> {
+        if (width, height) == (self.width, self.height) {
+            return Ok(());
+        }
+        check_size(width, height, self.ctx.max_texture_side())?;
+        (self.texture, self.view, self.readback, self.padded_row) =
+            Self::targets(&self.ctx, width, height);
+        (self.width, self.height) = (width, height);
+        Ok(())
+    }
+
+    /// The colour target's view (sRGB RGBA8), e.g. to show the frame in a window.
+    pub fn view(&self) -> &wgpu::TextureView {
+        &self.view
+    }
+
+    /// Renders one frame into the colour target without reading it back (a window shows it).
+    pub fn draw(&mut self, scene: &SceneData, camera: &Camera) {
+        let ctx = &self.ctx;
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        self.renderer.render(
             ctx,
-            renderer,
-            width,
-            height,
-            texture,
-            view,
-            readback,
-            padded_row,
-        })
+            &mut encoder,
+            &self.view,
+            (self.width, self.height),
+            scene,
+            camera,
+        );
+        ctx.queue.submit([encoder.finish()]);
     }
 
     pub fn size(&self) -> (u32, u32) {
