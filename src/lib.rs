@@ -1,5 +1,6 @@
 //! Peri Studio: the model of the Peri origami crawling robot and the tools built on it.
 
+pub mod app;
 pub mod cli;
 pub mod model;
 pub mod record;

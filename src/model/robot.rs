@@ -187,6 +187,19 @@ impl Robot {
         }
     }
 
+    /// Checks a servo angle in degrees against the tower's range (0 to six cells' twist) and
+    /// converts it to radians; the error names `name`, the value and the range.
+    pub fn servo_rad(&self, name: &str, deg: f64) -> Result<f64, String> {
+        let max = self.tower.max_phi().to_degrees();
+        if !deg.is_finite() || deg < 0.0 || deg > max + 1e-9 {
+            return Err(format!(
+                "{name} = {deg}: allowed 0..={max:.3} degrees (six cells of {:.3}° each)",
+                max / CELLS_PER_TOWER as f64
+            ));
+        }
+        Ok(deg.to_radians())
+    }
+
     /// Link lengths r_j = 2 H1 + extensions of cells 2j−1 and 2j.
     pub fn links_mm(&self, cells: &[f64; CELLS_PER_TOWER]) -> [f64; 3] {
         let h1 = self.tower.cell().h1_mm;

@@ -10,6 +10,9 @@ use crate::scene::camera::Camera;
 /// Colour format of offscreen frames (sRGB-encoded RGBA8, as PNG expects).
 pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 
+/// The offscreen format without sRGB decoding (see [`Headless::display_view`]).
+const DISPLAY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
 /// Largest accepted image side, px.
 pub const MAX_SIDE: u32 = 8192;
 
@@ -23,6 +26,9 @@ pub struct Headless {
     view: wgpu::TextureView,
     readback: wgpu::Buffer,
     padded_row: u32,
+    /// The colour target viewed without sRGB decoding, for a compositor that samples it as
+    /// gamma-encoded data (egui); the sRGB view where the device cannot reinterpret formats.
+    display_view: wgpu::TextureView,
 }
 
 /// Checks an image size against the limits and the device.
@@ -48,7 +54,8 @@ impl Headless {
         check_size(width, height, ctx.max_texture_side())?;
         let samples = ctx.msaa_samples(OFFSCREEN_FORMAT);
         let renderer = Renderer::new(&ctx, OFFSCREEN_FORMAT, samples);
-        let (texture, view, readback, padded_row) = Self::targets(&ctx, width, height);
+        let (texture, view, readback, padded_row, display_view) =
+            Self::targets(&ctx, width, height);
         Ok(Headless {
             ctx,
             renderer,
@@ -58,6 +65,7 @@ impl Headless {
             view,
             readback,
             padded_row,
+            display_view,
         })
     }
 
@@ -67,7 +75,23 @@ impl Headless {
         ctx: &GpuContext,
         width: u32,
         height: u32,
-    ) -> (wgpu::Texture, wgpu::TextureView, wgpu::Buffer, u32) {
+    ) -> (
+        wgpu::Texture,
+        wgpu::TextureView,
+        wgpu::Buffer,
+        u32,
+        wgpu::TextureView,
+    ) {
+        let reinterpret = ctx
+            .adapter
+            .get_downlevel_capabilities()
+            .flags
+            .contains(wgpu::DownlevelFlags::VIEW_FORMATS);
+        let display_formats: &[wgpu::TextureFormat] = if reinterpret {
+            &[DISPLAY_FORMAT]
+        } else {
+            &[]
+        };
         let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("offscreen"),
             size: wgpu::Extent3d {
@@ -82,9 +106,17 @@ impl Headless {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::COPY_SRC
                 | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
+            view_formats: display_formats,
         });
         let view = texture.create_view(&Default::default());
+        let display_view = if reinterpret {
+            texture.create_view(&wgpu::TextureViewDescriptor {
+                format: Some(DISPLAY_FORMAT),
+                ..Default::default()
+            })
+        } else {
+            view.clone()
+        };
         let padded_row = (width * 4).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
         let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("read-back"),
@@ -92,7 +124,7 @@ impl Headless {
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        (texture, view, readback, padded_row)
+        (texture, view, readback, padded_row, display_view)
     }
 
     /// Changes the frame size (a window's 3D view being resized); a no-op at the same size.
@@ -101,15 +133,21 @@ impl Headless {
             return Ok(());
         }
         check_size(width, height, self.ctx.max_texture_side())?;
-        (self.texture, self.view, self.readback, self.padded_row) =
-            Self::targets(&self.ctx, width, height);
+        (
+            self.texture,
+            self.view,
+            self.readback,
+            self.padded_row,
+            self.display_view,
+        ) = Self::targets(&self.ctx, width, height);
         (self.width, self.height) = (width, height);
         Ok(())
     }
 
-    /// The colour target's view (sRGB RGBA8), e.g. to show the frame in a window.
-    pub fn view(&self) -> &wgpu::TextureView {
-        &self.view
+    /// The colour target for display by a compositor that expects gamma-encoded texels
+    /// (egui): the same bytes viewed as plain RGBA8.
+    pub fn display_view(&self) -> &wgpu::TextureView {
+        &self.display_view
     }
 
     /// Renders one frame into the colour target without reading it back (a window shows it).

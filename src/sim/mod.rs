@@ -122,16 +122,17 @@ pub fn compute(
         .validate()
         .map_err(|e| SimError::params(version, &e))?;
     let robot = Robot::new(&inputs.params);
-    let max_deg = robot.tower.max_phi().to_degrees();
-    for (name, v) in [("phi_l", inputs.phi_l_deg), ("phi_r", inputs.phi_r_deg)] {
-        if !(v.is_finite() && (0.0..=max_deg + 1e-9).contains(&v)) {
-            return Err(SimError {
-                version,
-                message: format!("{name} = {v}°: allowed 0..={max_deg:.3}°"),
-                fields: vec![name.into()],
-            });
-        }
-    }
+    let servo = |name: &str, v: f64| {
+        robot.servo_rad(name, v).map_err(|message| SimError {
+            version,
+            message,
+            fields: vec![name.into()],
+        })
+    };
+    let (l, r) = (
+        servo("phi_l", inputs.phi_l_deg)?,
+        servo("phi_r", inputs.phi_r_deg)?,
+    );
     if !(1..=MAX_CYCLES).contains(&inputs.cycles) {
         return Err(SimError {
             version,
@@ -139,7 +140,6 @@ pub fn compute(
             fields: vec!["cycles".into()],
         });
     }
-    let (l, r) = (inputs.phi_l_deg.to_radians(), inputs.phi_r_deg.to_radians());
     let servo_fields = ["phi_l", "phi_r"];
     // The pose first: it is what a dragged slider shows.
     let timeline_pose = robot

@@ -1,0 +1,389 @@
+//! The winit event loop, the window surface and the egui pass. The 3D view is the headless
+//! renderer's target (same code path as `peri render`), shown by egui as a texture.
+//!
+//! Frames are drawn only when something changed: an input event egui wants repainted, a new
+//! snapshot from the simulation thread, playback, or egui's own `repaint_delay`. The redraw
+//! event itself is not fed to egui-winit, which would report it as a reason to repaint and
+//! spin the loop at full CPU.
+
+use super::studio::{Action, Studio};
+use crate::render::{GpuContext, Headless};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use winit::application::ApplicationHandler;
+use winit::event::{StartCause, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy};
+use winit::window::{Window, WindowId};
+
+/// Events the app sends itself.
+#[derive(Debug, Clone, Copy)]
+pub enum UserEvent {
+    /// The simulation thread published something.
+    Wake,
+}
+
+/// Why the window could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum WindowError {
+    #[error("{0}")]
+    NoDisplay(String),
+    #[error("{0}")]
+    Gpu(String),
+}
+
+struct Gfx {
+    window: Arc<Window>,
+    instance: wgpu::Instance,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    /// The 3D view: a headless target on the window's device.
+    view3d: Headless,
+    egui_renderer: egui_wgpu::Renderer,
+    scene_texture: Option<egui::TextureId>,
+}
+
+struct App {
+    studio: Option<Studio>,
+    make_studio: Option<Box<dyn FnOnce(EventLoopProxy<UserEvent>) -> Studio>>,
+    proxy: EventLoopProxy<UserEvent>,
+    gfx: Option<Gfx>,
+    egui_ctx: egui::Context,
+    egui_state: Option<egui_winit::State>,
+    next_repaint: Option<Instant>,
+    error: Option<WindowError>,
+}
+
+/// Opens the window and runs until it is closed. `make` builds the studio once the event loop
+/// exists (its simulation thread wakes the loop through the proxy).
+pub fn run(
+    make: impl FnOnce(EventLoopProxy<UserEvent>) -> Studio + 'static,
+) -> Result<(), WindowError> {
+    if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
+        return Err(WindowError::NoDisplay(
+            "no display: neither DISPLAY nor WAYLAND_DISPLAY is set".into(),
+        ));
+    }
+    let event_loop = EventLoop::<UserEvent>::with_user_event()
+        .build()
+        .map_err(|e| WindowError::NoDisplay(format!("cannot open the display: {e}")))?;
+    let mut app = App {
+        studio: None,
+        make_studio: Some(Box::new(make)),
+        proxy: event_loop.create_proxy(),
+        gfx: None,
+        egui_ctx: egui::Context::default(),
+        egui_state: None,
+        next_repaint: None,
+        error: None,
+    };
+    event_loop
+        .run_app(&mut app)
+        .map_err(|e| WindowError::NoDisplay(format!("the event loop failed: {e}")))?;
+    match app.error {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// A waker for the simulation thread: posts a `Wake` to the event loop.
+pub fn waker(proxy: EventLoopProxy<UserEvent>) -> impl Fn() + Send + Sync + 'static {
+    let proxy = Mutex::new(proxy);
+    move || {
+        if let Ok(p) = proxy.lock() {
+            let _ = p.send_event(UserEvent::Wake);
+        }
+    }
+}
+
+impl App {
+    fn init(&mut self, event_loop: &ActiveEventLoop) -> Result<(), WindowError> {
+        let attrs = Window::default_attributes()
+            .with_title("Peri Studio")
+            .with_inner_size(winit::dpi::LogicalSize::new(1280.0, 800.0))
+            .with_min_inner_size(winit::dpi::LogicalSize::new(480.0, 320.0));
+        let window = Arc::new(
+            event_loop
+                .create_window(attrs)
+                .map_err(|e| WindowError::NoDisplay(format!("cannot create a window: {e}")))?,
+        );
+        let backends = crate::render::context::backends_from_env()
+            .map_err(|e| WindowError::Gpu(e.to_string()))?;
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends,
+            ..wgpu::InstanceDescriptor::new_with_display_handle(Box::new(
+                event_loop.owned_display_handle(),
+            ))
+        });
+        let surface = instance
+            .create_surface(window.clone())
+            .map_err(|e| WindowError::Gpu(format!("cannot draw into the window: {e}")))?;
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            compatible_surface: Some(&surface),
+            ..Default::default()
+        }))
+        .map_err(|e| {
+            WindowError::Gpu(format!(
+                "{} ({e})",
+                crate::render::context::NO_ADAPTER_HELP
+            ))
+        })?;
+        let ctx = GpuContext::from_adapter(adapter).map_err(|e| WindowError::Gpu(e.to_string()))?;
+        let size = window.inner_size();
+        let caps = surface.get_capabilities(&ctx.adapter);
+        let format = egui_wgpu::preferred_framebuffer_format(&caps.formats)
+            .map_err(|e| WindowError::Gpu(format!("no usable surface format: {e}")))?;
+        let config = wgpu::SurfaceConfiguration {
+            format,
+            present_mode: wgpu::PresentMode::AutoVsync,
+            ..surface
+                .get_default_config(&ctx.adapter, size.width.max(1), size.height.max(1))
+                .ok_or_else(|| WindowError::Gpu("the adapter cannot draw this window".into()))?
+        };
+        surface.configure(&ctx.device, &config);
+        let egui_renderer = egui_wgpu::Renderer::new(
+            &ctx.device,
+            format,
+            egui_wgpu::RendererOptions::default(),
+        );
+        let max_side = ctx.max_texture_side() as usize;
+        let adapter_name = ctx.describe();
+        let view3d = Headless::with_context(ctx, 64, 64).map_err(|e| WindowError::Gpu(e.to_string()))?;
+        self.egui_state = Some(egui_winit::State::new(
+            self.egui_ctx.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            window.theme(),
+            Some(max_side),
+        ));
+        if let Some(make) = self.make_studio.take() {
+            let mut studio = make(self.proxy.clone());
+            studio.adapter = adapter_name;
+            self.studio = Some(studio);
+        }
+        window.request_redraw();
+        self.gfx = Some(Gfx {
+            window,
+            instance,
+            surface,
+            config,
+            view3d,
+            egui_renderer,
+            scene_texture: None,
+        });
+        Ok(())
+    }
+
+    fn redraw(&mut self, event_loop: &ActiveEventLoop) {
+        let (Some(gfx), Some(state), Some(studio)) = (
+            self.gfx.as_mut(),
+            self.egui_state.as_mut(),
+            self.studio.as_mut(),
+        ) else {
+            return;
+        };
+        let raw_input = state.take_egui_input(&gfx.window);
+        studio.scene_texture = gfx.scene_texture;
+        let mut out = self.egui_ctx.run_ui(raw_input, |ui| studio.ui(ui));
+        state.handle_platform_output(&gfx.window, std::mem::take(&mut out.platform_output));
+        let root = out.viewport_output.get(&egui::ViewportId::ROOT);
+        let close = root.is_some_and(|v| {
+            v.commands
+                .iter()
+                .any(|c| matches!(c, egui::ViewportCommand::Close))
+        });
+        let delay = root.map_or(Duration::MAX, |v| v.repaint_delay);
+        self.next_repaint = if delay.is_zero() {
+            gfx.window.request_redraw();
+            None
+        } else {
+            Instant::now().checked_add(delay)
+        };
+
+        // The 3D view at the size the UI laid out, drawn before egui samples it.
+        if let Some((w, h)) = studio.scene_px {
+            let max = gfx.view3d.ctx.max_texture_side().min(crate::render::headless::MAX_SIDE);
+            let (w, h) = (w.clamp(1, max), h.clamp(1, max));
+            if gfx.view3d.size() != (w, h) || gfx.scene_texture.is_none() {
+                if gfx.view3d.resize(w, h).is_ok() {
+                    let device = &gfx.view3d.ctx.device;
+                    let view = gfx.view3d.display_view();
+                    match gfx.scene_texture {
+                        Some(id) => gfx.egui_renderer.update_egui_texture_from_wgpu_texture(
+                            device,
+                            view,
+                            wgpu::FilterMode::Linear,
+                            id,
+                        ),
+                        None => {
+                            gfx.scene_texture = Some(gfx.egui_renderer.register_native_texture(
+                                device,
+                                view,
+                                wgpu::FilterMode::Linear,
+                            ))
+                        }
+                    }
+                    // The UI laid out this frame before the texture existed: draw again.
+                    gfx.window.request_redraw();
+                }
+            }
+            gfx.view3d.draw(&studio.scene, &studio.camera);
+        }
+
+        let ctx = &gfx.view3d.ctx;
+        let ppp = out.pixels_per_point;
+        let jobs = self
+            .egui_ctx
+            .tessellate(std::mem::take(&mut out.shapes), ppp);
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [gfx.config.width, gfx.config.height],
+            pixels_per_point: ppp,
+        };
+        for (id, deltas) in out.textures_delta.set.drain() {
+            for delta in deltas {
+                gfx.egui_renderer
+                    .update_texture(&ctx.device, &ctx.queue, id, &delta);
+            }
+        }
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("egui") });
+        let user = gfx
+            .egui_renderer
+            .update_buffers(&ctx.device, &ctx.queue, &mut encoder, &jobs, &screen);
+        let frame = match gfx.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => {
+                Some(f)
+            }
+            wgpu::CurrentSurfaceTexture::Outdated => {
+                gfx.surface.configure(&ctx.device, &gfx.config);
+                gfx.window.request_redraw();
+                None
+            }
+            wgpu::CurrentSurfaceTexture::Lost => {
+                // Recreate the surface on the same window and try again next frame.
+                if let Ok(s) = gfx.instance.create_surface(gfx.window.clone()) {
+                    gfx.surface = s;
+                    gfx.surface.configure(&ctx.device, &gfx.config);
+                }
+                gfx.window.request_redraw();
+                None
+            }
+            _ => None,
+        };
+        if let Some(frame) = &frame {
+            let view = frame.texture.create_view(&Default::default());
+            let mut pass = encoder
+                .begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("egui"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &view,
+                        resolve_target: None,
+                        depth_slice: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    ..Default::default()
+                })
+                .forget_lifetime();
+            gfx.egui_renderer.render(&mut pass, &jobs, &screen);
+        }
+        ctx.queue.submit(user.into_iter().chain([encoder.finish()]));
+        for id in out.textures_delta.free.drain() {
+            gfx.egui_renderer.free_texture(&id);
+        }
+        if let Some(frame) = frame {
+            gfx.window.pre_present_notify();
+            ctx.queue.present(frame);
+        }
+
+        for action in std::mem::take(&mut studio.actions) {
+            match action {
+                Action::Quit => event_loop.exit(),
+                Action::Screenshot(path) => {
+                    let (w, h) = gfx.view3d.size();
+                    let mut rgba = vec![0u8; (w * h * 4) as usize];
+                    let result = gfx
+                        .view3d
+                        .render_into(&studio.scene, &studio.camera, &mut rgba)
+                        .map_err(|e| e.to_string())
+                        .and_then(|()| {
+                            crate::record::png::save(&path, w, h, &rgba).map_err(|e| e.to_string())
+                        });
+                    match result {
+                        Ok(()) => studio.say(format!("screenshot: {} ({w}x{h})", path.display()), false),
+                        Err(e) => studio.say(format!("screenshot failed: {e}"), true),
+                    }
+                    gfx.window.request_redraw();
+                }
+            }
+        }
+        if close {
+            event_loop.exit();
+        }
+    }
+}
+
+impl ApplicationHandler<UserEvent> for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.gfx.is_none()
+            && let Err(e) = self.init(event_loop)
+        {
+            self.error = Some(e);
+            event_loop.exit();
+        }
+    }
+
+    fn new_events(&mut self, _event_loop: &ActiveEventLoop, cause: StartCause) {
+        if let StartCause::ResumeTimeReached { .. } = cause
+            && let Some(gfx) = &self.gfx
+        {
+            gfx.window.request_redraw();
+        }
+    }
+
+    fn user_event(&mut self, _event_loop: &ActiveEventLoop, event: UserEvent) {
+        match event {
+            UserEvent::Wake => {
+                if let Some(gfx) = &self.gfx {
+                    gfx.window.request_redraw();
+                }
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        if let WindowEvent::RedrawRequested = event {
+            self.redraw(event_loop);
+            return;
+        }
+        let (Some(gfx), Some(state)) = (self.gfx.as_mut(), self.egui_state.as_mut()) else {
+            return;
+        };
+        let response = state.on_window_event(&gfx.window, &event);
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(size) if size.width > 0 && size.height > 0 => {
+                let max = gfx.view3d.ctx.max_texture_side();
+                gfx.config.width = size.width.min(max);
+                gfx.config.height = size.height.min(max);
+                gfx.surface.configure(&gfx.view3d.ctx.device, &gfx.config);
+                gfx.window.request_redraw();
+            }
+            _ => {}
+        }
+        if response.repaint {
+            gfx.window.request_redraw();
+        }
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        event_loop.set_control_flow(match self.next_repaint {
+            Some(t) => ControlFlow::WaitUntil(t),
+            None => ControlFlow::Wait,
+        });
+    }
+}

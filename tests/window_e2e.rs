@@ -1,0 +1,216 @@
+//! End to end through the real binary in a real X server (Xvfb): the window opens and shows the
+//! robot, dragging the φR slider with the mouse changes the 3D view where the robot is, Ctrl+P
+//! writes a PNG of the view, and Ctrl+Q closes the window with exit code 0.
+//!
+//! Needs `Xvfb`, `xdotool` and ImageMagick's `import` (CI installs them). It is skipped, loudly,
+//! only when Xvfb cannot be started at all.
+
+use image::RgbaImage;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// Kills a child process when dropped (the X server, the app).
+struct Guard(Child);
+
+impl Drop for Guard {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn have(tool: &str) -> bool {
+    Command::new("sh")
+        .args(["-c", &format!("command -v {tool}")])
+        .stdout(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+/// Starts Xvfb on a free display number; `None` when it cannot start.
+fn start_xvfb() -> Option<(Guard, String)> {
+    if !have("Xvfb") {
+        return None;
+    }
+    for n in 0..20 {
+        let display = format!(":{}", 140 + (std::process::id() % 50) + n * 50);
+        let child = Command::new("Xvfb")
+            .args([display.as_str(), "-screen", "0", "1280x800x24", "-nolisten", "tcp"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .ok()?;
+        let mut guard = Guard(child);
+        let end = Instant::now() + Duration::from_secs(10);
+        while Instant::now() < end {
+            if let Ok(Some(_)) = guard.0.try_wait() {
+                break; // display in use: try the next number
+            }
+            let ok = Command::new("xdotool")
+                .arg("getdisplaygeometry")
+                .env("DISPLAY", &display)
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .status()
+                .is_ok_and(|s| s.success());
+            if ok {
+                return Some((guard, display));
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+    None
+}
+
+fn xdotool(display: &str, args: &[&str]) -> String {
+    let out = Command::new("xdotool")
+        .args(args)
+        .env("DISPLAY", display)
+        .output()
+        .expect("xdotool runs");
+    assert!(out.status.success(), "xdotool {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).trim().to_string()
+}
+
+fn screenshot(display: &str, window: &str, dir: &Path, name: &str) -> RgbaImage {
+    let path = dir.join(name);
+    let ok = Command::new("import")
+        .args(["-window", window, path.to_str().unwrap()])
+        .env("DISPLAY", display)
+        .status()
+        .expect("ImageMagick import runs")
+        .success();
+    assert!(ok, "import -window {window}");
+    image::open(&path).expect("a PNG").to_rgba8()
+}
+
+/// Share of pixels that differ (any channel by more than 24/255) inside a rectangle.
+fn changed(a: &RgbaImage, b: &RgbaImage, x0: u32, y0: u32, x1: u32, y1: u32) -> f64 {
+    let mut n = 0;
+    let mut total = 0;
+    for y in y0..y1.min(a.height()).min(b.height()) {
+        for x in x0..x1.min(a.width()).min(b.width()) {
+            total += 1;
+            let (p, q) = (a.get_pixel(x, y).0, b.get_pixel(x, y).0);
+            if (0..3).any(|c| p[c].abs_diff(q[c]) > 24) {
+                n += 1;
+            }
+        }
+    }
+    n as f64 / total.max(1) as f64
+}
+
+/// Distinct colours (a blank or single-colour window has one or two).
+fn colours(img: &RgbaImage) -> usize {
+    let mut set = std::collections::HashSet::new();
+    for p in img.pixels().step_by(7) {
+        set.insert([p[0] >> 3, p[1] >> 3, p[2] >> 3]);
+    }
+    set.len()
+}
+
+/// Pixels of the cells' blue (folded) and orange/green (driven, deployed) inside a rectangle.
+fn robot_pixels(img: &RgbaImage, x0: u32, y0: u32, x1: u32, y1: u32) -> usize {
+    let mut n = 0;
+    for y in y0..y1.min(img.height()) {
+        for x in x0..x1.min(img.width()) {
+            let [r, g, b, _] = img.get_pixel(x, y).0;
+            let (r, g, b) = (r as i32, g as i32, b as i32);
+            let blue = b > r + 40 && b > g;
+            let orange = r > b + 60 && g > b + 20;
+            let green = g > r + 30 && g > b + 20;
+            n += usize::from(blue || orange || green);
+        }
+    }
+    n
+}
+
+#[test]
+fn the_window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes() {
+    for tool in ["xdotool", "import"] {
+        assert!(have(tool), "{tool} is needed (apt-get install xdotool imagemagick)");
+    }
+    let Some((_xvfb, display)) = start_xvfb() else {
+        eprintln!("\n*** SKIPPED: Xvfb could not be started (apt-get install xvfb) ***\n");
+        return;
+    };
+    let dir: PathBuf = std::env::temp_dir().join(format!("peri-e2e-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let app = Command::new(env!("CARGO_BIN_EXE_peri"))
+        .current_dir(&dir)
+        .env("DISPLAY", &display)
+        .env_remove("WAYLAND_DISPLAY")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("peri starts");
+    let mut app = Guard(app);
+    let window = xdotool(&display, &["search", "--sync", "--name", "^Peri Studio$"]);
+    let window = window.lines().next().unwrap().to_string();
+
+    // Wait for the first frames with the robot in the 3D view (the middle of the window).
+    let (vx0, vy0, vx1, vy1) = (330, 60, 930, 760);
+    let end = Instant::now() + Duration::from_secs(60);
+    let before = loop {
+        std::thread::sleep(Duration::from_millis(500));
+        let img = screenshot(&display, &window, &dir, "before.png");
+        if colours(&img) > 20 && robot_pixels(&img, vx0, vy0, vx1, vy1) > 500 {
+            break img;
+        }
+        assert!(Instant::now() < end, "the window never showed the robot");
+    };
+    assert_eq!((before.width(), before.height()), (1280, 800));
+
+    // Drag the φR slider (second slider of the left panel) from its left end to its right.
+    let (sx0, sx1, sy) = ("14", "112", "64");
+    xdotool(&display, &["mousemove", "--window", &window, sx0, sy]);
+    xdotool(&display, &["mousedown", "1"]);
+    for x in [30, 50, 70, 90, 112] {
+        xdotool(&display, &["mousemove", "--window", &window, &x.to_string(), sy]);
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let _ = sx1;
+    xdotool(&display, &["mouseup", "1"]);
+    let end = Instant::now() + Duration::from_secs(30);
+    let after = loop {
+        std::thread::sleep(Duration::from_millis(300));
+        let img = screenshot(&display, &window, &dir, "after.png");
+        if changed(&before, &img, vx0, vy0, vx1, vy1) > 0.01 {
+            break img;
+        }
+        assert!(Instant::now() < end, "dragging φR did not change the 3D view");
+    };
+    assert!(robot_pixels(&after, vx0, vy0, vx1, vy1) > 500);
+
+    // Ctrl+P: a PNG of the 3D view in the working directory.
+    xdotool(&display, &["key", "--window", &window, "ctrl+p"]);
+    let end = Instant::now() + Duration::from_secs(20);
+    let shot = loop {
+        let found = std::fs::read_dir(&dir).unwrap().flatten().find(|e| {
+            let n = e.file_name().to_string_lossy().to_string();
+            n.starts_with("peri-screenshot-") && n.ends_with(".png")
+        });
+        if let Some(e) = found {
+            std::thread::sleep(Duration::from_millis(200));
+            break image::open(e.path()).expect("a whole PNG").to_rgba8();
+        }
+        assert!(Instant::now() < end, "Ctrl+P wrote no screenshot");
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert!(shot.width() > 400 && shot.height() > 400, "{}x{}", shot.width(), shot.height());
+    assert!(robot_pixels(&shot, 0, 0, shot.width(), shot.height()) > 500);
+
+    // Ctrl+Q closes the window; the process exits cleanly.
+    xdotool(&display, &["key", "--window", &window, "ctrl+q"]);
+    let end = Instant::now() + Duration::from_secs(20);
+    let status = loop {
+        if let Some(s) = app.0.try_wait().unwrap() {
+            break s;
+        }
+        assert!(Instant::now() < end, "the window did not close");
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert!(status.success(), "exit status {status}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
