@@ -496,3 +496,95 @@ fn no_subcommand_prints_an_overview() {
         "four gait steps:\n{out}"
     );
 }
+
+#[test]
+fn a_full_stderr_is_not_a_panic() {
+    let bin = assert_cmd::cargo::cargo_bin("peri");
+    let full = || {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap()
+    };
+    let run = |args: &[&str], stdout_full: bool| {
+        let mut c = std::process::Command::new(&bin);
+        c.args(args);
+        if stdout_full {
+            c.stdout(full()).stderr(std::process::Stdio::piped());
+        } else {
+            c.stderr(full()).stdout(std::process::Stdio::piped());
+        }
+        c.output().unwrap()
+    };
+    // The error message cannot be written: still the input error's exit code, no panic.
+    let o = run(&["--set", "feet.mu=99", "cell"], false);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
+    // CSV validation prints a summary on stderr.
+    let path = temp_file("one.csv", "gait,step,x_mm,y_mm\nforward,2,0,40\n");
+    let o = run(
+        &[
+            "--format",
+            "csv",
+            "validate",
+            "--measurements",
+            path.to_str().unwrap(),
+        ],
+        false,
+    );
+    assert_eq!(o.status.code(), Some(0));
+    assert!(o.stdout.starts_with(b"gait,step,"));
+    // A full stdout is a write failure, said on stderr.
+    let o = run(&["cell"], true);
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr),
+        "error: cannot write output: No space left on device (os error 28)\n"
+    );
+}
+
+#[test]
+fn a_closed_pipe_ends_quietly_with_the_sigpipe_status() {
+    let bin = assert_cmd::cargo::cargo_bin("peri");
+    for args in [
+        &[
+            "sweep", "--param", "feet.mu", "--from", "0.1", "--to", "1", "--steps", "200",
+        ][..],
+        &["--format", "csv", "trace", "--preset", "left"][..],
+        &[][..],
+    ] {
+        // The reader is gone before anything is written (`| head -0`).
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = std::process::Command::new(&bin)
+            .args(args)
+            .stdout(writer)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(141), "{args:?}");
+        assert_eq!(String::from_utf8_lossy(&out.stderr), "", "{args:?}");
+    }
+    // The reader takes one line and stops (`| head -1`).
+    let mut child = std::process::Command::new(&bin)
+        .args([
+            "sweep", "--param", "feet.mu", "--from", "0.1", "--to", "1", "--steps", "200",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    std::io::BufRead::read_line(
+        &mut std::io::BufReader::new(child.stdout.take().unwrap()),
+        &mut line,
+    )
+    .unwrap();
+    assert_eq!(line, "{\n");
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        matches!(out.status.code(), Some(0 | 141)),
+        "{:?}",
+        out.status
+    );
+    assert_eq!(String::from_utf8_lossy(&out.stderr), "");
+}

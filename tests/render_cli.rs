@@ -276,3 +276,91 @@ fn an_interrupted_recording_leaves_no_file_at_the_target() {
     assert!(!leftovers(&d).is_empty(), "the recording had started");
     assert!(!out.exists(), "no partial file at the target path");
 }
+
+fn record_args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec![
+        "record", "--preset", "left", "--fps", "10", "--size", "80x50",
+    ];
+    v.extend_from_slice(extra);
+    v
+}
+
+#[test]
+fn an_unknown_wgpu_backend_is_named() {
+    let d = tmpdir("nogpu");
+    for (backend, needles) in [
+        (
+            "bogus",
+            &[
+                "WGPU_BACKEND = \"bogus\"",
+                "unknown backend",
+                "vulkan",
+                "gl",
+            ][..],
+        ),
+        ("vulkan,nope", &["unknown backend \"nope\""][..]),
+    ] {
+        for out in ["x.gif", "seq/"] {
+            let a = peri()
+                .env("WGPU_BACKEND", backend)
+                .args(record_args(&["--out"]))
+                .arg(d.join(out))
+                .assert()
+                .code(2);
+            let err = stderr_of(&a);
+            for n in needles {
+                assert!(err.contains(n), "{backend} {out}: {err}");
+            }
+            assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0, "{backend} {out}");
+        }
+    }
+    let a = peri()
+        .env("WGPU_BACKEND", "bogus")
+        .args(["render", "--size", "8x8", "--out"])
+        .arg(d.join("x.png"))
+        .assert()
+        .code(2);
+    assert!(stderr_of(&a).contains("unknown backend \"bogus\""));
+    // Known names in any case, with spaces, are accepted.
+    peri()
+        .env("WGPU_BACKEND", " Vulkan, GL ")
+        .args(["render", "--size", "8x8", "--out"])
+        .arg(d.join("ok.png"))
+        .assert()
+        .success();
+}
+
+#[test]
+fn a_successful_render_prints_no_error_without_xdg_runtime_dir() {
+    let d = tmpdir("xdg");
+    let a = Command::cargo_bin("peri")
+        .unwrap()
+        .env_remove("XDG_RUNTIME_DIR")
+        .args(["render", "--size", "16x16", "--out"])
+        .arg(d.join("x.png"))
+        .assert()
+        .success();
+    let err = stderr_of(&a);
+    assert!(!err.to_lowercase().contains("error"), "{err}");
+    assert!(err.contains("adapter: ") && err.contains("wrote "), "{err}");
+}
+
+#[test]
+fn a_full_stderr_does_not_stop_a_render() {
+    let d = tmpdir("fullerr");
+    let out = d.join("x.png");
+    let status = std::process::Command::new(assert_cmd::cargo::cargo_bin("peri"))
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .args(["render", "--size", "16x16", "--out"])
+        .arg(&out)
+        .stderr(
+            std::fs::OpenOptions::new()
+                .write(true)
+                .open("/dev/full")
+                .unwrap(),
+        )
+        .status()
+        .unwrap();
+    assert_eq!(status.code(), Some(0));
+    assert_eq!(image::open(&out).unwrap().width(), 16);
+}

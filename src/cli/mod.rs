@@ -209,23 +209,33 @@ pub fn servo_angle(flag: &str, deg: f64, params: &Params) -> Result<f64, CliErro
 /// Runs the parsed command.
 pub fn run(cli: &Cli) -> CliResult {
     let params = cli.load_params()?;
-    let out = &mut std::io::stdout().lock();
+    let out = &mut output::Stdout(std::io::stdout().lock());
+    run_command(cli, &params, out)?;
+    std::io::Write::flush(out).map_err(|e| CliError::Failure(format!("cannot write output: {e}")))
+}
+
+fn run_command(cli: &Cli, params: &Params, out: &mut impl std::io::Write) -> CliResult {
     let Some(command) = &cli.command else {
-        return summary::run(&params, out);
+        return summary::run(params, out);
     };
     match command {
-        Command::Cell(a) => cell::run(a, &params, cli.format, out),
-        Command::Pose(a) => pose::run(a, &params, cli.format, out),
-        Command::Gait(a) => gait::run(a, &params, cli.format, out),
-        Command::Trace(a) => trace::run(a, &params, cli.format, out),
-        Command::Loop(a) => loop_cmd::run(a, &params, cli.format, out),
-        Command::Sweep(a) => sweep::run(a, &params, cli.format, out),
-        Command::Validate(a) => validate::run(a, &params, cli.format, out),
-        Command::Render(a) => render::run(a, &params),
-        Command::Record(a) => record::run(a, &params),
-        Command::TimeGait(a) => gait::time(a, &params, out),
+        Command::Cell(a) => cell::run(a, params, cli.format, out),
+        Command::Pose(a) => pose::run(a, params, cli.format, out),
+        Command::Gait(a) => gait::run(a, params, cli.format, out),
+        Command::Trace(a) => trace::run(a, params, cli.format, out),
+        Command::Loop(a) => loop_cmd::run(a, params, cli.format, out),
+        Command::Sweep(a) => sweep::run(a, params, cli.format, out),
+        Command::Validate(a) => validate::run(a, params, cli.format, out),
+        Command::Render(a) => render::run(a, params),
+        Command::Record(a) => record::run(a, params),
+        Command::TimeGait(a) => gait::time(a, params, out),
     }
 }
+
+/// Exit status when stdout's reader went away (`peri … | head -1`): quietly, as a program
+/// killed by SIGPIPE would end (128 + 13), so that a pipeline with `pipefail` still sees that
+/// the output was cut short. (Rust ignores SIGPIPE, so the write fails instead.)
+pub const EXIT_BROKEN_PIPE: i32 = 141;
 
 /// Entry point of the binary: parses, runs and maps errors to exit codes.
 pub fn main() -> i32 {
@@ -239,8 +249,9 @@ pub fn main() -> i32 {
     };
     match run(&cli) {
         Ok(()) => 0,
+        Err(_) if output::stdout_closed() => EXIT_BROKEN_PIPE,
         Err(e) => {
-            eprintln!("error: {e}");
+            output::err_line(format_args!("error: {e}"));
             e.exit_code()
         }
     }

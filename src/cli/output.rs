@@ -3,7 +3,49 @@
 use super::{CliError, CliResult, Format};
 use serde::Serialize;
 use serde_json::{Map, Value};
-use std::io::Write;
+use std::io::{self, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Prints one line on stderr. A closed or full stderr is ignored: there is nowhere left to
+/// say anything (unlike `eprintln!`, which panics).
+pub fn err_line(msg: impl std::fmt::Display) {
+    let _ = writeln!(io::stderr(), "{msg}");
+}
+
+/// Set once a write to stdout failed because its reader went away.
+static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
+
+/// Whether the reader of stdout went away (a broken pipe) during this run.
+pub fn stdout_closed() -> bool {
+    STDOUT_CLOSED.load(Ordering::Relaxed)
+}
+
+/// Standard output that notes a broken pipe, the one place where it is told apart from other
+/// write errors (see `stdout_closed`).
+pub struct Stdout<W: Write>(pub W);
+
+impl<W: Write> Stdout<W> {
+    fn note<T>(r: io::Result<T>) -> io::Result<T> {
+        if let Err(e) = &r
+            && e.kind() == io::ErrorKind::BrokenPipe
+        {
+            STDOUT_CLOSED.store(true, Ordering::Relaxed);
+        }
+        r
+    }
+}
+
+impl<W: Write> Write for Stdout<W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        Self::note(self.0.write(buf))
+    }
+    fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
+        Self::note(self.0.write_all(buf))
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        Self::note(self.0.flush())
+    }
+}
 
 /// Rounds to 1e-6 (nanometres, micro-newtons) for stable, readable output; maps −0 to 0.
 pub fn r6(x: f64) -> f64 {

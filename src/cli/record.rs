@@ -1,5 +1,6 @@
 //! `peri record`: an animation of crawl cycles, as GIF, PNG sequence or MP4.
 
+use super::output::err_line;
 use super::render::{CameraArg, parse_size};
 use super::{CliError, CliResult, Preset, finite};
 use crate::model::params::Params;
@@ -83,6 +84,7 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
     if kind != OutputKind::PngDir {
         super::render::check_out(&a.out, &["gif", "mp4"])?;
     }
+    crate::render::context::backends_from_env()?;
 
     let robot = Robot::new(p);
     let dt = 1.0 / (a.fps as f64 * slowdown);
@@ -119,7 +121,7 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
         OutputKind::PngDir => Box::new(PngDirSink::create(&a.out, w, h).map_err(io_err)?),
     };
     let mut gpu = Headless::new(w, h)?;
-    eprintln!("adapter: {}", gpu.ctx.describe());
+    err_line(format_args!("adapter: {}", gpu.ctx.describe()));
     let bar = indicatif::ProgressBar::new(frames.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -151,11 +153,11 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
     }
     result?;
     let seconds = frames.len() as f64 / a.fps as f64;
-    eprintln!(
+    err_line(format_args!(
         "wrote {} ({} frames, {w}x{h}, {seconds:.2} s at {} fps)",
         a.out.display(),
         frames.len(),
         a.fps
-    );
+    ));
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! `peri render`: one frame to a PNG, without a window or display server.
 
+use super::output::err_line;
 use super::{CliError, CliResult, MotionArgs};
 use crate::model::params::Params;
 use crate::model::robot::{GAIT_STEPS, Gait, Robot};
@@ -96,7 +97,9 @@ pub fn check_out(path: &Path, extensions: &[&str]) -> Result<(), CliError> {
 impl From<RenderError> for CliError {
     fn from(e: RenderError) -> Self {
         match e {
-            RenderError::NoAdapter(_) | RenderError::Size(_) => CliError::Input(e.to_string()),
+            RenderError::NoAdapter(_) | RenderError::Size(_) | RenderError::Backend(_) => {
+                CliError::Input(e.to_string())
+            }
             other => CliError::Failure(other.to_string()),
         }
     }
@@ -121,6 +124,7 @@ fn scene(a: &Args, p: &Params, robot: &Robot) -> Result<SceneState, CliError> {
 
 pub fn run(a: &Args, p: &Params) -> CliResult {
     let (w, h) = parse_size(&a.size)?;
+    crate::render::context::backends_from_env()?;
     check_out(&a.out, &["png"])?;
     let robot = Robot::new(p);
     let state = scene(a, p, &robot)?;
@@ -132,14 +136,14 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
         w as f32 / h as f32,
     );
     let mut gpu = Headless::new(w, h)?;
-    eprintln!("adapter: {}", gpu.ctx.describe());
+    err_line(format_args!("adapter: {}", gpu.ctx.describe()));
     let rgba = gpu.render(&data, &camera)?;
     record::png::save(&a.out, w, h, &rgba)
         .map_err(|e| CliError::Input(format!("--out = {}: cannot write: {e}", a.out.display())))?;
-    eprintln!(
+    err_line(format_args!(
         "wrote {} ({w}x{h}, {} camera)",
         a.out.display(),
         a.camera.preset().name()
-    );
+    ));
     Ok(())
 }

@@ -149,10 +149,10 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
     extra.insert("max_dyn_error_pct".into(), Value::from(r6(max_dyn)));
     extra.insert("max_kin_error_pct".into(), Value::from(r6(max_kin)));
     if format == Format::Csv {
-        eprintln!(
+        super::output::err_line(format_args!(
             "max_dyn_error_pct = {:.3}, max_kin_error_pct = {:.3}",
             max_dyn, max_kin
-        );
+        ));
     }
     rows(format, &table, extra, out)
 }

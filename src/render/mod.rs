@@ -15,6 +15,8 @@ pub enum RenderError {
     NoAdapter(String),
     #[error("graphics device error: {0}")]
     Device(String),
+    #[error("{0}")]
+    Backend(String),
     #[error("bad image size {0}")]
     Size(String),
 }
