@@ -364,3 +364,56 @@ fn a_full_stderr_does_not_stop_a_render() {
     assert_eq!(status.code(), Some(0));
     assert_eq!(image::open(&out).unwrap().width(), 16);
 }
+
+#[test]
+fn too_many_frames_are_refused_at_once() {
+    let d = tmpdir("toomany");
+    let t0 = std::time::Instant::now();
+    let a = peri()
+        .args([
+            "record",
+            "--preset",
+            "left",
+            "--cycles",
+            "1000",
+            "--fps",
+            "120",
+            "--slowdown",
+            "1000",
+            "--out",
+        ])
+        .arg(d.join("x.mp4"))
+        .assert()
+        .code(2);
+    let err = stderr_of(&a);
+    assert!(
+        err.contains("--cycles 1000 --fps 120 --slowdown 1000 make ")
+            && err.contains("frames, more than the 20000 one recording may have: lower --cycles, --fps or --slowdown"),
+        "{err}"
+    );
+    assert!(t0.elapsed().as_secs() < 10, "refused before simulating");
+    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0);
+}
+
+#[test]
+fn frames_are_encoded_in_batches_of_bounded_size() {
+    use peri::cli::record::batch_frames;
+    assert_eq!(batch_frames(640 * 400 * 4), 16);
+    assert_eq!(batch_frames(8192 * 8192 * 4), 1);
+    assert_eq!(batch_frames(4096 * 4096 * 4), 4);
+    assert_eq!(batch_frames(usize::MAX), 1);
+    assert_eq!(batch_frames(0), 16);
+}
+
+#[test]
+fn camera_names_are_top_iso_side() {
+    let a = peri()
+        .args(["render", "--camera", "front", "--out", "x.png"])
+        .assert()
+        .code(2);
+    assert!(
+        stderr_of(&a).contains("[possible values: top, iso, side]"),
+        "{}",
+        stderr_of(&a)
+    );
+}

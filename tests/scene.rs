@@ -313,3 +313,90 @@ fn sliding_halves_are_marked() {
         .all(|v| v.position[1] > 80.0);
     assert!(ahead);
 }
+
+fn sliding_marks(d: &SceneData) -> usize {
+    d.lines
+        .iter()
+        .filter(|v| v.color == colors::SLIDING)
+        .count()
+}
+
+#[test]
+fn crawl_frames_mark_the_sliding_halves_of_the_trace() {
+    use peri::scene::anim::Crawl;
+    let r = robot();
+    let dt = 0.02;
+    let crawl = Crawl::new(&r, Gait::Left, 2, dt).unwrap();
+    let rows = r.trace(&Gait::Left.schedule_rad(), dt).unwrap();
+    let per = 2 * rows.len() - 1;
+    assert_eq!(crawl.len(), 2 * per);
+    let (mut sliding, mut stuck) = (0, 0);
+    for (i, f) in crawl.frames().enumerate() {
+        let j = i % per;
+        let s = &rows[if j < rows.len() {
+            j
+        } else {
+            2 * rows.len() - 2 - j
+        }];
+        assert_eq!(
+            f.robot.sliding,
+            [!s.left.stuck, !s.right.stuck],
+            "frame {i} carries its sample's stuck flags"
+        );
+        let marks = sliding_marks(&built(&plain(f.robot.clone())));
+        if f.robot.sliding.contains(&true) {
+            assert!(marks > 0, "frame {i}: a sliding plate has chevrons");
+            sliding += 1;
+        } else {
+            assert_eq!(marks, 0, "frame {i}: a plate held by friction has none");
+            stuck += 1;
+        }
+    }
+    assert!(
+        sliding > 0 && stuck > 0,
+        "{sliding} sliding, {stuck} stuck frames"
+    );
+    // The first frame is the robot at rest.
+    assert_eq!(crawl.frame(0).unwrap().robot.sliding, [false, false]);
+    assert!(crawl.frame(crawl.len()).is_none());
+}
+
+#[test]
+fn the_frame_count_is_known_before_sampling() {
+    use peri::scene::anim::{Crawl, expansion_s, frame_count};
+    let r = robot();
+    for gait in [Gait::Forward, Gait::Left] {
+        let t = expansion_s(&r, gait).unwrap();
+        assert!(t > 0.1 && t < 10.0, "{t}");
+        for (cycles, dt) in [(1, 0.1), (3, 1.0 / 30.0), (2, 0.01), (1, 1.0)] {
+            let crawl = Crawl::new(&r, gait, cycles, dt).unwrap();
+            assert_eq!(
+                frame_count(t, cycles, dt),
+                crawl.len(),
+                "{gait:?} {cycles} {dt}"
+            );
+        }
+    }
+    // Huge counts saturate instead of overflowing.
+    assert_eq!(frame_count(1.0, 1000, 1e-300), usize::MAX);
+}
+
+#[test]
+fn crawl_frames_advance_the_body_cycle_by_cycle() {
+    use peri::scene::anim::{Crawl, crawl_frames};
+    let r = robot();
+    let crawl = Crawl::new(&r, Gait::Forward, 3, 0.05).unwrap();
+    let frames = crawl_frames(&r, Gait::Forward, 3, 0.05).unwrap();
+    assert_eq!(frames.len(), crawl.len());
+    let per = crawl.frames_per_cycle();
+    // Each cycle starts where the last one's contraction ended, further forward.
+    let backs: Vec<f64> = (0..3).map(|c| frames[c * per].robot.back.y_mm).collect();
+    assert!(backs[0] == 0.0 && backs[1] > 1.0 && (backs[2] - 2.0 * backs[1]).abs() < 1e-6);
+    let last = &frames[per - 1];
+    assert!(!last.robot.expanding && (last.robot.back.y_mm - backs[1]).abs() < 1e-9);
+    // The view frames the robot everywhere along the path.
+    let b = crawl.view_bounds();
+    for f in &frames {
+        assert!(f.front_mm[1] as f32 <= b.max.y && f.front_mm[1] as f32 >= b.min.y);
+    }
+}

@@ -1,18 +1,17 @@
 //! `peri record`: an animation of crawl cycles, as GIF, PNG sequence or MP4.
 
 use super::output::err_line;
-use super::render::{CameraArg, parse_size};
+use super::render::parse_size;
 use super::{CliError, CliResult, Preset, finite};
 use crate::model::params::Params;
 use crate::model::robot::Robot;
-use crate::record::anim::crawl_frames;
 use crate::record::encode::{
     FrameSink, GifSink, Mp4Sink, OutputKind, PngDirSink, discard, ffmpeg_available,
 };
 use crate::render::Headless;
-use crate::scene::camera::Camera;
-use crate::scene::{Bounds, SceneData, SceneState, build};
-use glam::Vec3;
+use crate::scene::anim::{Crawl, expansion_s, frame_count};
+use crate::scene::camera::{Camera, CameraPreset};
+use crate::scene::{SceneData, SceneState, build};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -31,7 +30,7 @@ pub struct Args {
     pub size: String,
     /// Viewpoint (fixed for the whole recording, framing the whole path).
     #[arg(long, value_enum, default_value = "iso")]
-    pub camera: CameraArg,
+    pub camera: CameraPreset,
     /// Play X times slower than real time (the servo turns at its real speed in simulation).
     #[arg(
         long,
@@ -47,10 +46,18 @@ pub struct Args {
 
 /// Most frames one recording may have.
 const MAX_FRAMES: usize = 20_000;
-/// Frames rendered before each encoding batch (encoded in parallel).
+/// Most frames rendered before each encoding batch (encoded in parallel).
 const BATCH: usize = 16;
+/// Most bytes of RGBA frames held at once (one frame at least, whatever its size).
+const MAX_BATCH_BYTES: usize = 256 << 20;
 
-pub fn run(a: &Args, p: &Params) -> CliResult {
+/// Frames per batch for frames of `frame_bytes` bytes: at most `BATCH` and `MAX_BATCH_BYTES`.
+pub fn batch_frames(frame_bytes: usize) -> usize {
+    (MAX_BATCH_BYTES / frame_bytes.max(1)).clamp(1, BATCH)
+}
+
+/// Checks the arguments and the target, before any work: the output kind and where it goes.
+fn check(a: &Args) -> Result<(u32, u32, f64, OutputKind), CliError> {
     let (w, h) = parse_size(&a.size)?;
     if !(1..=120).contains(&a.fps) {
         return Err(CliError::Input(format!(
@@ -85,34 +92,32 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
         super::render::check_out(&a.out, &["gif", "mp4"])?;
     }
     crate::render::context::backends_from_env()?;
+    Ok((w, h, slowdown, kind))
+}
 
+pub fn run(a: &Args, p: &Params) -> CliResult {
+    let (w, h, slowdown, kind) = check(a)?;
     let robot = Robot::new(p);
+    let gait = a.preset.gait();
     let dt = 1.0 / (a.fps as f64 * slowdown);
-    let frames = crawl_frames(&robot, a.preset.gait(), a.cycles, dt)?;
-    if frames.len() > MAX_FRAMES {
+    // The frame count from the expansion's duration alone, before anything is sampled.
+    let count = frame_count(expansion_s(&robot, gait)?, a.cycles, dt);
+    if count > MAX_FRAMES {
         return Err(CliError::Input(format!(
-            "{} frames is more than {MAX_FRAMES}: lower --cycles, --fps or --slowdown",
-            frames.len()
+            "--cycles {} --fps {} --slowdown {slowdown} make {count} frames, more than the \
+             {MAX_FRAMES} one recording may have: lower --cycles, --fps or --slowdown",
+            a.cycles, a.fps
         )));
     }
-
-    // One camera for the whole recording, framing every frame and the path.
-    let mut state = SceneState {
-        robot: frames[0].robot.clone(),
-        ghost: None,
-        trace_mm: Vec::with_capacity(frames.len()),
-    };
-    let mut data = SceneData::default();
-    let mut bounds = Bounds::EMPTY;
-    for (i, f) in frames.iter().enumerate() {
-        if i % 4 == 0 || i + 1 == frames.len() {
-            state.robot = f.robot.clone();
-            build(&state, &mut data);
-            bounds = bounds.union(&data.robot_bounds.unwrap_or(Bounds::EMPTY));
-        }
-        bounds.add(Vec3::new(f.front_mm[0] as f32, f.front_mm[1] as f32, 0.0));
+    let crawl = Crawl::new(&robot, gait, a.cycles, dt)?;
+    let frames = crawl.len();
+    if frames == 0 || frames > MAX_FRAMES {
+        return Err(CliError::Failure(format!(
+            "the crawl has {frames} frames (expected 1..={MAX_FRAMES})"
+        )));
     }
-    let camera = Camera::framing(a.camera.preset(), &bounds, w as f32 / h as f32);
+    // One camera for the whole recording, framing every frame and the path.
+    let camera = Camera::framing(a.camera, &crawl.view_bounds(), w as f32 / h as f32);
 
     let io_err = |e: std::io::Error| CliError::Input(format!("--out = {}: {e}", a.out.display()));
     let mut sink: Box<dyn FrameSink> = match kind {
@@ -122,26 +127,40 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
     };
     let mut gpu = Headless::new(w, h)?;
     err_line(format_args!("adapter: {}", gpu.ctx.describe()));
-    let bar = indicatif::ProgressBar::new(frames.len() as u64);
+    let bar = indicatif::ProgressBar::new(frames as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "recording [{bar:40}] {pos}/{len} frames, {eta} left",
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
+    let frame_bytes = w as usize * h as usize * 4;
+    let per_batch = batch_frames(frame_bytes);
     let result = (|| -> CliResult {
-        state.trace_mm.clear();
-        let mut batch: Vec<Vec<u8>> = Vec::with_capacity(BATCH);
-        for (i, f) in frames.iter().enumerate() {
-            state.robot = f.robot.clone();
-            state.trace_mm.push(f.front_mm);
-            build(&state, &mut data);
-            batch.push(gpu.render(&data, &camera)?);
-            if batch.len() == BATCH || i + 1 == frames.len() {
-                sink.write_batch(&mut batch)
+        let mut state: Option<SceneState> = None;
+        let mut data = SceneData::default();
+        // Frame buffers, reused from batch to batch.
+        let mut batch: Vec<Vec<u8>> = Vec::with_capacity(per_batch);
+        let mut filled = 0;
+        for (i, f) in crawl.frames().enumerate() {
+            let s = state.get_or_insert_with(|| SceneState {
+                robot: f.robot.clone(),
+                ghost: None,
+                trace_mm: Vec::with_capacity(frames),
+            });
+            s.robot = f.robot;
+            s.trace_mm.push(f.front_mm);
+            build(s, &mut data);
+            if batch.len() == filled {
+                batch.push(vec![0; frame_bytes]);
+            }
+            gpu.render_into(&data, &camera, &mut batch[filled])?;
+            filled += 1;
+            if filled == per_batch || i + 1 == frames {
+                sink.write_batch(&mut batch[..filled])
                     .map_err(|e| CliError::Failure(format!("encoding failed: {e}")))?;
-                bar.inc(batch.len() as u64);
-                batch.clear();
+                bar.inc(filled as u64);
+                filled = 0;
             }
         }
         sink.finish()
@@ -152,11 +171,10 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
         discard(&kind, &a.out);
     }
     result?;
-    let seconds = frames.len() as f64 / a.fps as f64;
+    let seconds = frames as f64 / a.fps as f64;
     err_line(format_args!(
-        "wrote {} ({} frames, {w}x{h}, {seconds:.2} s at {} fps)",
+        "wrote {} ({frames} frames, {w}x{h}, {seconds:.2} s at {} fps)",
         a.out.display(),
-        frames.len(),
         a.fps
     ));
     Ok(())

@@ -9,26 +9,7 @@ use crate::render::{Headless, RenderError};
 use crate::scene::camera::{Camera, CameraPreset};
 use crate::scene::compose::{gait_scene, pose_scene};
 use crate::scene::{SceneData, SceneState};
-use clap::ValueEnum;
 use std::path::{Path, PathBuf};
-
-/// Camera preset names on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum CameraArg {
-    Top,
-    Iso,
-    Side,
-}
-
-impl CameraArg {
-    pub fn preset(self) -> CameraPreset {
-        match self {
-            CameraArg::Top => CameraPreset::Top,
-            CameraArg::Iso => CameraPreset::Iso,
-            CameraArg::Side => CameraPreset::Side,
-        }
-    }
-}
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -40,7 +21,7 @@ pub struct Args {
     pub step: usize,
     /// Viewpoint.
     #[arg(long, value_enum, default_value = "iso")]
-    pub camera: CameraArg,
+    pub camera: CameraPreset,
     /// Image size in pixels, WIDTHxHEIGHT.
     #[arg(long, value_name = "WxH", default_value = "1280x720")]
     pub size: String,
@@ -130,11 +111,7 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
     let state = scene(a, p, &robot)?;
     let mut data = SceneData::default();
     crate::scene::build(&state, &mut data);
-    let camera = Camera::framing(
-        a.camera.preset(),
-        &data.view_bounds(&state),
-        w as f32 / h as f32,
-    );
+    let camera = Camera::framing(a.camera, &data.view_bounds(&state), w as f32 / h as f32);
     let mut gpu = Headless::new(w, h)?;
     err_line(format_args!("adapter: {}", gpu.ctx.describe()));
     let rgba = gpu.render(&data, &camera)?;
@@ -143,7 +120,7 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
     err_line(format_args!(
         "wrote {} ({w}x{h}, {} camera)",
         a.out.display(),
-        a.camera.preset().name()
+        a.camera.name()
     ));
     Ok(())
 }

@@ -2,7 +2,6 @@
 //! output is written atomically (to a temporary name beside the target, then renamed), so a
 //! failed or interrupted run leaves no partial file at the target path.
 
-pub mod anim;
 pub mod atomic;
 pub mod encode;
 pub mod png;

@@ -3,8 +3,8 @@
 use super::mesh::Bounds;
 use glam::{Mat4, Vec3};
 
-/// Named viewpoints.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Named viewpoints (on the command line: `top`, `iso`, `side`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum CameraPreset {
     /// Straight down, robot forward pointing up the image (the paper's top-view camera).
     Top,

@@ -1,5 +1,6 @@
 //! Turns model states into plain vertex data (CPU only; no GPU needed to build or test it).
 
+pub mod anim;
 pub mod build;
 pub mod camera;
 pub mod compose;

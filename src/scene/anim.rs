@@ -1,0 +1,191 @@
+//! Crawl animations, for recordings and for an interactive window alike: the frames of crawl
+//! cycles in simulation time, made one at a time on demand, and the bounds a fixed camera
+//! must frame to show a whole crawl.
+//!
+//! Each cycle is the gait's expansion (back feet grip, front plate moves) followed by its
+//! perfect reversal as the contraction (front feet grip, back plate follows), so the body
+//! advances by the cycle's rigid motion. The halves of the moving plate that slide (their
+//! tower is not held by friction in the trace) are marked.
+
+use super::mesh::{Bounds, SceneData};
+use super::state::{RobotShape, SceneState};
+use crate::model::robot::{FloorPose, Gait, Robot, TraceSample};
+use crate::model::tower::TowerError;
+use glam::Vec3;
+
+/// One frame: the robot as drawn and where its front-plate centroid is on the floor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnimFrame {
+    pub robot: RobotShape,
+    pub front_mm: [f64; 2],
+}
+
+/// The front plate's frame (centroid, heading) in the back plate's frame.
+fn front_pose(s: &TraceSample) -> FloorPose {
+    FloorPose {
+        x_mm: s.pose.solved.centroid_mm[0],
+        y_mm: s.pose.solved.centroid_mm[1],
+        heading_rad: s.pose.heading_rad,
+    }
+}
+
+fn world_point(p: &FloorPose, local: [f64; 2]) -> [f64; 2] {
+    let w = p.compose(&FloorPose {
+        x_mm: local[0],
+        y_mm: local[1],
+        heading_rad: 0.0,
+    });
+    [w.x_mm, w.y_mm]
+}
+
+/// Duration of one expansion of `gait` (the whole schedule), s: from a trace sampled only at
+/// its ends, so it is cheap to know before choosing a sampling rate.
+pub fn expansion_s(robot: &Robot, gait: Gait) -> Result<f64, TowerError> {
+    let rows = robot.trace(&gait.schedule_rad(), 1e9)?;
+    Ok(rows.last().map_or(0.0, |r| r.t_s))
+}
+
+/// Samples `Robot::trace` takes of a run lasting `duration_s` at `dt_s`: 0, dt, 2 dt, … and
+/// the end if it falls between. Saturates instead of overflowing.
+pub fn samples(duration_s: f64, dt_s: f64) -> usize {
+    let n = (duration_s / dt_s).floor();
+    if !(n.is_finite() && n < 1e15) {
+        return usize::MAX;
+    }
+    let extra = usize::from(duration_s - n * dt_s > 1e-12);
+    (n as usize).saturating_add(1 + extra)
+}
+
+/// Frames of `cycles` crawl cycles whose expansion lasts `expansion_s`, one every `dt_s`:
+/// what `Crawl::new(..).len()` will be, known before the simulation is sampled.
+pub fn frame_count(expansion_s: f64, cycles: usize, dt_s: f64) -> usize {
+    let rows = samples(expansion_s, dt_s);
+    rows.saturating_mul(2)
+        .saturating_sub(1)
+        .saturating_mul(cycles)
+}
+
+/// `cycles` crawl cycles of a gait sampled every `dt_s` of simulation time. Holds one traced
+/// expansion; frames are made on demand, so a long crawl costs no more memory than one cycle.
+#[derive(Debug, Clone)]
+pub struct Crawl<'a> {
+    robot: &'a Robot,
+    rows: Vec<TraceSample>,
+    /// The back plate's pose on the floor at the start of each cycle.
+    backs: Vec<FloorPose>,
+    /// The front plate, in the back plate's frame, at the end of the expansion.
+    expanded_front: FloorPose,
+}
+
+impl<'a> Crawl<'a> {
+    pub fn new(robot: &'a Robot, gait: Gait, cycles: usize, dt_s: f64) -> Result<Self, TowerError> {
+        let rows = robot.trace(&gait.schedule_rad(), dt_s)?;
+        let (rest_front, expanded_front) = match (rows.first(), rows.last()) {
+            (Some(first), Some(last)) => (front_pose(first), front_pose(last)),
+            _ => (FloorPose::IDENTITY, FloorPose::IDENTITY),
+        };
+        let mut backs = Vec::with_capacity(cycles);
+        let mut back = FloorPose::IDENTITY;
+        for _ in 0..cycles {
+            backs.push(back);
+            let front_world = back.compose(&expanded_front);
+            back = front_world.compose(&rest_front.inverse());
+        }
+        Ok(Crawl {
+            robot,
+            rows,
+            backs,
+            expanded_front,
+        })
+    }
+
+    /// Frames of one cycle: the expansion's samples, then the same reversed without repeating
+    /// the turning point.
+    pub fn frames_per_cycle(&self) -> usize {
+        (2 * self.rows.len()).saturating_sub(1)
+    }
+
+    pub fn len(&self) -> usize {
+        self.frames_per_cycle() * self.backs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The trace sample frame `j` of a cycle shows, and whether it is in the expansion.
+    fn sample(&self, j: usize) -> (&TraceSample, bool) {
+        let n = self.rows.len();
+        if j < n {
+            (&self.rows[j], true)
+        } else {
+            (&self.rows[2 * n - 2 - j], false)
+        }
+    }
+
+    /// Frame `i` (0-based) of the whole crawl, if there is one.
+    pub fn frame(&self, i: usize) -> Option<AnimFrame> {
+        let per = self.frames_per_cycle();
+        if per == 0 {
+            return None;
+        }
+        let back = *self.backs.get(i / per)?;
+        let (s, expanding) = self.sample(i % per);
+        let shape = RobotShape::from_pose(self.robot, &s.pose, s.left.phi_rad, s.right.phi_rad)
+            .with_sliding(!s.left.stuck, !s.right.stuck);
+        Some(if expanding {
+            AnimFrame {
+                robot: shape.placed(back, true),
+                front_mm: world_point(&back, s.pose.solved.centroid_mm),
+            }
+        } else {
+            // Contraction: the expansion played backwards with the front plate held where it
+            // ended, so the back plate moves instead.
+            let front_world = back.compose(&self.expanded_front);
+            let b = front_world.compose(&front_pose(s).inverse());
+            AnimFrame {
+                robot: shape.placed(b, false),
+                front_mm: [front_world.x_mm, front_world.y_mm],
+            }
+        })
+    }
+
+    /// Every frame in order.
+    pub fn frames(&self) -> impl Iterator<Item = AnimFrame> + '_ {
+        (0..self.len()).map_while(|i| self.frame(i))
+    }
+
+    /// What a fixed camera must frame to show the whole crawl: the robot in every fourth
+    /// frame and the last, and the front plate's whole path.
+    pub fn view_bounds(&self) -> Bounds {
+        let n = self.len();
+        let mut bounds = Bounds::EMPTY;
+        let mut data = SceneData::default();
+        let mut state: Option<SceneState> = None;
+        for (i, f) in self.frames().enumerate() {
+            bounds.add(Vec3::new(f.front_mm[0] as f32, f.front_mm[1] as f32, 0.0));
+            if i % 4 == 0 || i + 1 == n {
+                let s = state.get_or_insert_with(|| SceneState {
+                    robot: f.robot.clone(),
+                    ghost: None,
+                    trace_mm: Vec::new(),
+                });
+                s.robot = f.robot;
+                super::build(s, &mut data);
+                bounds = bounds.union(&data.robot_bounds.unwrap_or(Bounds::EMPTY));
+            }
+        }
+        bounds
+    }
+}
+
+/// Every frame of `cycles` crawl cycles of `gait`, one every `dt_s` of simulation time (for
+/// short crawls; `Crawl` makes them one at a time).
+pub fn crawl_frames(
+    robot: &Robot,
+    gait: Gait,
+    cycles: usize,
+    dt_s: f64,
+) -> Result<Vec<AnimFrame>, TowerError> {
+    Ok(Crawl::new(robot, gait, cycles, dt_s)?.frames().collect())
+}
