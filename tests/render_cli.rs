@@ -286,9 +286,148 @@ fn record_args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
 }
 
 #[test]
-fn an_unknown_wgpu_backend_is_named() {
+fn temporaries_are_not_predictable_and_links_are_not_followed() {
+    // A link planted where the old scheme put the temporary (`.NAME.partial-PID`) and a link
+    // at the target itself: writing the target replaces neither victim's contents.
+    let d = tmpdir("links");
+    let victim = d.join("victim");
+    std::fs::write(&victim, b"precious").unwrap();
+    let out = d.join("a.png");
+    let planted = d.join(format!(".a.png.partial-{}", std::process::id()));
+    std::os::unix::fs::symlink(&victim, &planted).unwrap();
+    peri::record::atomic::check_target(&out, peri::record::atomic::Target::File).unwrap();
+    peri::record::png::save(&out, 2, 1, &[255; 8]).unwrap();
+    assert_eq!(std::fs::read(&victim).unwrap(), b"precious");
+    assert!(std::fs::symlink_metadata(&out).unwrap().is_file());
+    let linked = d.join("b.png");
+    std::os::unix::fs::symlink(&victim, &linked).unwrap();
+    peri::record::png::save(&linked, 2, 1, &[255; 8]).unwrap();
+    assert_eq!(std::fs::read(&victim).unwrap(), b"precious");
+    assert!(std::fs::symlink_metadata(&linked).unwrap().is_file());
+    std::fs::remove_file(&planted).unwrap();
+    assert!(leftovers(&d).is_empty(), "{:?}", leftovers(&d));
+    assert!(peri::record::atomic::live_paths().is_empty());
+}
+
+#[test]
+fn concurrent_recordings_to_one_target_do_not_share_a_temporary() {
+    let d = tmpdir("concurrent");
+    let bin = assert_cmd::cargo::cargo_bin("peri");
+    let ffmpeg = peri::record::encode::ffmpeg_available();
+    let names: &[&str] = if ffmpeg {
+        &["same.gif", "same.mp4"]
+    } else {
+        &["same.gif"]
+    };
+    for name in names {
+        let out = d.join(name);
+        let runs: Vec<_> = (0..2)
+            .map(|_| {
+                std::process::Command::new(&bin)
+                    .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+                    .args(record_args(&["--out"]))
+                    .arg(&out)
+                    .stderr(std::process::Stdio::piped())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        for r in runs {
+            let o = r.wait_with_output().unwrap();
+            assert!(
+                o.status.success(),
+                "{name}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+        let bytes = std::fs::read(&out).unwrap();
+        if name.ends_with(".gif") {
+            let mut frames = 0;
+            let mut dec = gif::DecodeOptions::new().read_info(&bytes[..]).unwrap();
+            while dec.read_next_frame().unwrap().is_some() {
+                frames += 1;
+            }
+            assert_eq!(frames, 9);
+        } else {
+            assert!(&bytes[4..8] == b"ftyp" && bytes.len() > 1000);
+        }
+    }
+    assert!(leftovers(&d).is_empty(), "{:?}", leftovers(&d));
+}
+
+/// Starts a long recording, waits for its temporary, sends `signal` and returns the status.
+fn interrupt(d: &Path, out: &str, signal: i32) -> std::process::ExitStatus {
+    let bin = assert_cmd::cargo::cargo_bin("peri");
+    let mut child = std::process::Command::new(bin)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .args([
+            "record",
+            "--preset",
+            "left",
+            "--cycles",
+            "20",
+            "--slowdown",
+            "4",
+            "--size",
+            "320x200",
+            "--out",
+        ])
+        .arg(d.join(out))
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while leftovers(d).is_empty() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(!leftovers(d).is_empty(), "the recording had started");
+    // Well into the recording: PNG files in a temporary directory, GIF frames written.
+    std::thread::sleep(std::time::Duration::from_millis(800));
+    let pid = libc::pid_t::try_from(child.id()).unwrap();
+    // SAFETY: sends a signal to our own child.
+    assert_eq!(unsafe { libc::kill(pid, signal) }, 0);
+    child.wait().unwrap()
+}
+
+#[test]
+fn sigint_and_sigterm_remove_the_temporaries() {
+    for (out, signal, code) in [
+        ("int.gif", libc::SIGINT, 130),
+        ("term.gif", libc::SIGTERM, 143),
+        ("frames/", libc::SIGTERM, 143),
+        ("intframes/", libc::SIGINT, 130),
+    ] {
+        let d = tmpdir(&format!("signal-{}", out.trim_end_matches('/')));
+        let status = interrupt(&d, out, signal);
+        assert_eq!(status.code(), Some(code), "{out}");
+        assert!(leftovers(&d).is_empty(), "{out}: {:?}", leftovers(&d));
+        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0, "{out}: nothing");
+    }
+}
+
+#[test]
+fn sigterm_stops_ffmpeg_and_removes_its_temporary() {
+    if !peri::record::encode::ffmpeg_available() {
+        return;
+    }
+    let d = tmpdir("signal-mp4");
+    let status = interrupt(&d, "m.mp4", libc::SIGTERM);
+    assert_eq!(status.code(), Some(143));
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    assert_eq!(
+        std::fs::read_dir(&d).unwrap().count(),
+        0,
+        "{:?}",
+        leftovers(&d)
+    );
+}
+
+#[test]
+fn no_output_is_started_without_a_graphics_device() {
     let d = tmpdir("nogpu");
+    // A backend wgpu knows whose driver this platform lacks, and one it does not know.
     for (backend, needles) in [
+        ("metal", &["no graphics adapter"][..]),
         (
             "bogus",
             &[
@@ -331,38 +470,74 @@ fn an_unknown_wgpu_backend_is_named() {
 }
 
 #[test]
-fn a_successful_render_prints_no_error_without_xdg_runtime_dir() {
-    let d = tmpdir("xdg");
-    let a = Command::cargo_bin("peri")
-        .unwrap()
-        .env_remove("XDG_RUNTIME_DIR")
-        .args(["render", "--size", "16x16", "--out"])
-        .arg(d.join("x.png"))
+fn bad_targets_are_refused_before_any_work() {
+    let d = tmpdir("targets");
+    std::fs::write(d.join("afile"), b"keep").unwrap();
+    std::fs::create_dir(d.join("d.gif")).unwrap();
+    std::fs::create_dir(d.join("d.png")).unwrap();
+    std::fs::create_dir(d.join("plain")).unwrap();
+    let t = |p: &str| format!("{}/{p}", d.display());
+    for (args, needle) in [
+        (
+            record_args(&["--out", &t("afile/")]),
+            "afile/: cannot write there: exists and is not a directory".to_string(),
+        ),
+        (
+            record_args(&["--out", &t("d.gif")]),
+            format!(
+                "d.gif: cannot write there: is a directory (a PNG sequence in it is asked for \
+                 with the trailing /: --out {}/)",
+                t("d.gif")
+            ),
+        ),
+        (
+            record_args(&["--out", &t("plain")]),
+            format!(
+                "(for a PNG sequence in this directory write {}/)",
+                t("plain")
+            ),
+        ),
+        (
+            record_args(&["--out", &t("missing/x.gif")]),
+            format!("the directory {} does not exist", t("missing")),
+        ),
+        (
+            record_args(&["--out", &t("missing/seq/")]),
+            format!("the directory {} does not exist", t("missing")),
+        ),
+        (
+            record_args(&["--out", &t("afile/x.gif")]),
+            format!("{} is not a directory", t("afile")),
+        ),
+        (
+            vec!["render", "--size", "8x8", "--out", &t("d.png")],
+            "d.png: cannot write there: is a directory".into(),
+        ),
+        (
+            vec!["render", "--size", "8x8", "--out", &t("x.png/")],
+            "ends in `/`, expected a file name".into(),
+        ),
+    ] {
+        let t0 = std::time::Instant::now();
+        let a = peri().args(&args).assert().code(2);
+        let err = stderr_of(&a);
+        assert!(err.contains(&needle), "{args:?}: {err}");
+        assert!(
+            !err.contains("adapter"),
+            "refused before opening the device"
+        );
+        assert!(t0.elapsed().as_secs() < 20);
+    }
+    assert_eq!(std::fs::read(d.join("afile")).unwrap(), b"keep");
+    assert_eq!(std::fs::read_dir(d.join("d.gif")).unwrap().count(), 0);
+    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 4);
+    // An existing empty directory asked for with the trailing / is filled.
+    peri()
+        .args(record_args(&["--out", &t("plain/")]))
         .assert()
         .success();
-    let err = stderr_of(&a);
-    assert!(!err.to_lowercase().contains("error"), "{err}");
-    assert!(err.contains("adapter: ") && err.contains("wrote "), "{err}");
-}
-
-#[test]
-fn a_full_stderr_does_not_stop_a_render() {
-    let d = tmpdir("fullerr");
-    let out = d.join("x.png");
-    let status = std::process::Command::new(assert_cmd::cargo::cargo_bin("peri"))
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .args(["render", "--size", "16x16", "--out"])
-        .arg(&out)
-        .stderr(
-            std::fs::OpenOptions::new()
-                .write(true)
-                .open("/dev/full")
-                .unwrap(),
-        )
-        .status()
-        .unwrap();
-    assert_eq!(status.code(), Some(0));
-    assert_eq!(image::open(&out).unwrap().width(), 16);
+    assert_eq!(std::fs::read_dir(d.join("plain")).unwrap().count(), 9);
+    assert!(leftovers(&d).is_empty());
 }
 
 #[test]
@@ -396,6 +571,68 @@ fn too_many_frames_are_refused_at_once() {
 }
 
 #[test]
+fn gif_frame_rates_must_be_whole_hundredths() {
+    let d = tmpdir("gif-fps");
+    for fps in ["30", "70", "120", "3", "100"] {
+        let a = peri()
+            .args([
+                "record", "--preset", "left", "--size", "8x8", "--fps", fps, "--out",
+            ])
+            .arg(d.join("x.gif"))
+            .assert()
+            .code(2);
+        assert!(
+            stderr_of(&a).contains(&format!(
+                "--fps = {fps}: a GIF stores frame delays in whole hundredths of a second, so \
+                 for .gif --fps must be one of 1, 2, 4, 5, 10, 20, 25, 50 (MP4 and PNG \
+                 sequences allow 1..=120)"
+            )),
+            "{fps}: {}",
+            stderr_of(&a)
+        );
+    }
+    // Each allowed rate is stored exactly.
+    let gif = d.join("x.gif");
+    peri()
+        .args([
+            "record", "--preset", "left", "--size", "8x8", "--fps", "20", "--out",
+        ])
+        .arg(&gif)
+        .assert()
+        .success();
+    let mut dec = gif::DecodeOptions::new()
+        .read_info(std::fs::File::open(&gif).unwrap())
+        .unwrap();
+    while let Some(f) = dec.read_next_frame().unwrap() {
+        assert_eq!(f.delay, 5);
+    }
+    // Other outputs keep 1..=120.
+    peri()
+        .args([
+            "record", "--preset", "left", "--size", "8x8", "--fps", "30", "--out",
+        ])
+        .arg(format!("{}/seq30/", d.display()))
+        .assert()
+        .success();
+    assert_eq!(std::fs::read_dir(d.join("seq30")).unwrap().count(), 21);
+}
+
+#[test]
+fn a_successful_render_prints_no_error_without_xdg_runtime_dir() {
+    let d = tmpdir("xdg");
+    let a = Command::cargo_bin("peri")
+        .unwrap()
+        .env_remove("XDG_RUNTIME_DIR")
+        .args(["render", "--size", "16x16", "--out"])
+        .arg(d.join("x.png"))
+        .assert()
+        .success();
+    let err = stderr_of(&a);
+    assert!(!err.to_lowercase().contains("error"), "{err}");
+    assert!(err.contains("adapter: ") && err.contains("wrote "), "{err}");
+}
+
+#[test]
 fn frames_are_encoded_in_batches_of_bounded_size() {
     use peri::cli::record::batch_frames;
     assert_eq!(batch_frames(640 * 400 * 4), 16);
@@ -416,4 +653,24 @@ fn camera_names_are_top_iso_side() {
         "{}",
         stderr_of(&a)
     );
+}
+
+#[test]
+fn a_full_stderr_does_not_stop_a_render() {
+    let d = tmpdir("fullerr");
+    let out = d.join("x.png");
+    let status = std::process::Command::new(assert_cmd::cargo::cargo_bin("peri"))
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .args(["render", "--size", "16x16", "--out"])
+        .arg(&out)
+        .stderr(
+            std::fs::OpenOptions::new()
+                .write(true)
+                .open("/dev/full")
+                .unwrap(),
+        )
+        .status()
+        .unwrap();
+    assert_eq!(status.code(), Some(0));
+    assert_eq!(image::open(&out).unwrap().width(), 16);
 }

@@ -1,12 +1,13 @@
 //! `peri record`: an animation of crawl cycles, as GIF, PNG sequence or MP4.
 
 use super::output::err_line;
-use super::render::parse_size;
+use super::render::{check_out_target, parse_size};
 use super::{CliError, CliResult, Preset, finite};
 use crate::model::params::Params;
 use crate::model::robot::Robot;
+use crate::record::atomic::Target;
 use crate::record::encode::{
-    FrameSink, GifSink, Mp4Sink, OutputKind, PngDirSink, discard, ffmpeg_available,
+    FrameSink, GIF_FPS, GifSink, Mp4Sink, OutputKind, PngDirSink, ffmpeg_available,
 };
 use crate::render::Headless;
 use crate::scene::anim::{Crawl, expansion_s, frame_count};
@@ -22,8 +23,9 @@ pub struct Args {
     /// Number of crawl cycles (expansion + contraction).
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub cycles: usize,
-    /// Frames per second of the output.
-    #[arg(long, default_value_t = 30)]
+    /// Frames per second of the output: 1..=120; for a .gif one of 1, 2, 4, 5, 10, 20, 25, 50
+    /// (GIF frame delays are whole hundredths of a second).
+    #[arg(long, default_value_t = 25)]
     pub fps: u32,
     /// Image size in pixels, WIDTHxHEIGHT.
     #[arg(long, value_name = "WxH", default_value = "640x400")]
@@ -78,19 +80,42 @@ fn check(a: &Args) -> Result<(u32, u32, f64, OutputKind), CliError> {
         )));
     }
     let kind = OutputKind::from_path(&a.out).ok_or_else(|| {
+        let hint = if a.out.is_dir() {
+            format!(" (for a PNG sequence in this directory write {}/)", a.out.display())
+        } else {
+            String::new()
+        };
         CliError::Input(format!(
-            "--out = {}: expected FILE.gif, FILE.mp4 or a directory DIR/",
+            "--out = {}: expected FILE.gif, FILE.mp4 or a directory DIR/ (with the trailing /){hint}",
             a.out.display()
         ))
     })?;
+    if kind == OutputKind::Gif && !GIF_FPS.contains(&a.fps) {
+        let allowed: Vec<String> = GIF_FPS.iter().map(u32::to_string).collect();
+        return Err(CliError::Input(format!(
+            "--fps = {}: a GIF stores frame delays in whole hundredths of a second, so for .gif \
+             --fps must be one of {} (MP4 and PNG sequences allow 1..=120)",
+            a.fps,
+            allowed.join(", ")
+        )));
+    }
     if kind == OutputKind::Mp4 && !ffmpeg_available() {
         return Err(CliError::Input(
             "--out ….mp4 needs ffmpeg on PATH (Debian/Ubuntu: apt-get install ffmpeg); or record a .gif or a PNG directory".into(),
         ));
     }
-    if kind != OutputKind::PngDir {
-        super::render::check_out(&a.out, &["gif", "mp4"])?;
+    let target = match kind {
+        OutputKind::PngDir => Target::Dir,
+        OutputKind::Gif | OutputKind::Mp4 => Target::File,
+    };
+    if target == Target::File && a.out.is_dir() {
+        return Err(CliError::Input(format!(
+            "--out = {0}: cannot write there: is a directory (a PNG sequence in it is asked for \
+             with the trailing /: --out {0}/)",
+            a.out.display()
+        )));
     }
+    check_out_target(&a.out, target)?;
     crate::render::context::backends_from_env()?;
     Ok((w, h, slowdown, kind))
 }
@@ -119,14 +144,15 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
     // One camera for the whole recording, framing every frame and the path.
     let camera = Camera::framing(a.camera, &crawl.view_bounds(), w as f32 / h as f32);
 
+    // The device first: without one, no output is started.
+    let mut gpu = Headless::new(w, h)?;
+    err_line(format_args!("adapter: {}", gpu.ctx.describe()));
     let io_err = |e: std::io::Error| CliError::Input(format!("--out = {}: {e}", a.out.display()));
     let mut sink: Box<dyn FrameSink> = match kind {
         OutputKind::Gif => Box::new(GifSink::create(&a.out, w, h, a.fps).map_err(io_err)?),
         OutputKind::Mp4 => Box::new(Mp4Sink::create(&a.out, w, h, a.fps).map_err(io_err)?),
         OutputKind::PngDir => Box::new(PngDirSink::create(&a.out, w, h).map_err(io_err)?),
     };
-    let mut gpu = Headless::new(w, h)?;
-    err_line(format_args!("adapter: {}", gpu.ctx.describe()));
     let bar = indicatif::ProgressBar::new(frames as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -167,9 +193,6 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
             .map_err(|e| CliError::Failure(format!("cannot finish {}: {e}", a.out.display())))
     })();
     bar.finish_and_clear();
-    if result.is_err() {
-        discard(&kind, &a.out);
-    }
     result?;
     let seconds = frames as f64 / a.fps as f64;
     err_line(format_args!(

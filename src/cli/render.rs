@@ -5,6 +5,7 @@ use super::{CliError, CliResult, MotionArgs};
 use crate::model::params::Params;
 use crate::model::robot::{GAIT_STEPS, Gait, Robot};
 use crate::record;
+use crate::record::atomic::{Target, check_target};
 use crate::render::{Headless, RenderError};
 use crate::scene::camera::{Camera, CameraPreset};
 use crate::scene::compose::{gait_scene, pose_scene};
@@ -54,7 +55,7 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
     Ok((w, h))
 }
 
-/// Checks an output path: the right extension and a writable place.
+/// Checks an output file path: the right extension and a writable place.
 pub fn check_out(path: &Path, extensions: &[&str]) -> Result<(), CliError> {
     let ext = path
         .extension()
@@ -67,9 +68,14 @@ pub fn check_out(path: &Path, extensions: &[&str]) -> Result<(), CliError> {
             extensions.join(" or .")
         )));
     }
-    record::atomic::check_writable(path).map_err(|e| {
+    check_out_target(path, Target::File)
+}
+
+/// Checks that an output file or directory can be written there.
+pub fn check_out_target(path: &Path, kind: Target) -> Result<(), CliError> {
+    check_target(path, kind).map_err(|why| {
         CliError::Input(format!(
-            "--out = {}: cannot write there: {e}",
+            "--out = {}: cannot write there: {why}",
             path.display()
         ))
     })

@@ -1,49 +1,344 @@
-//! Temporary file + rename.
+//! Temporary outputs beside their targets, moved into place by one rename.
+//!
+//! Temporaries are created exclusively (never through an existing file or link) with an
+//! unpredictable name in the target's directory, so the rename is atomic and two runs writing
+//! the same target never share one: the last rename wins, with a complete file. Every live
+//! temporary is kept in a registry; a SIGINT, SIGTERM or SIGHUP removes them (stopping the
+//! child processes writing them first) and exits with 128 + the signal number.
 
-use std::fs::File;
-use std::io::{self, BufWriter, Write};
+use std::fs::{File, Permissions};
+use std::io::{self, Write};
+use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
+use std::process::Child;
+use std::sync::{Mutex, MutexGuard, Once, PoisonError};
 
-/// A temporary path beside `target` (same directory, so the rename is atomic).
-pub fn temp_path(target: &Path) -> PathBuf {
-    let name = target
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "output".into());
-    target.with_file_name(format!(".{name}.partial-{}", std::process::id()))
+/// Something to clean up when a signal ends the process.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Live {
+    /// A temporary file or directory (removed with its contents).
+    Path(PathBuf),
+    /// A child process writing a temporary (killed before the paths are removed).
+    Process(u32),
 }
 
-/// Checks that `target` can be written (its directory exists and accepts a new file) before any
-/// expensive work, by creating and removing the temporary file.
-pub fn check_writable(target: &Path) -> io::Result<()> {
-    if target.is_dir() {
-        return Err(io::Error::new(
-            io::ErrorKind::IsADirectory,
-            "is a directory",
-        ));
+static LIVE: Mutex<Vec<Live>> = Mutex::new(Vec::new());
+
+fn live() -> MutexGuard<'static, Vec<Live>> {
+    LIVE.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+fn unregister(registry: &mut Vec<Live>, item: &Live) {
+    if let Some(i) = registry.iter().rposition(|l| l == item) {
+        registry.remove(i);
     }
-    let tmp = temp_path(target);
-    File::create(&tmp)?;
-    std::fs::remove_file(&tmp)
+}
+
+/// The temporaries alive now (for tests and diagnostics).
+pub fn live_paths() -> Vec<PathBuf> {
+    live()
+        .iter()
+        .filter_map(|l| match l {
+            Live::Path(p) => Some(p.clone()),
+            Live::Process(_) => None,
+        })
+        .collect()
+}
+
+/// Stops the registered processes, then removes the registered paths.
+fn remove_all(registry: &mut Vec<Live>) {
+    for item in registry.iter() {
+        if let Live::Process(pid) = item
+            && let Ok(pid) = libc::pid_t::try_from(*pid)
+        {
+            // SAFETY: plain system calls on a process id: a child of ours, unregistered as soon
+            // as it has been reaped.
+            unsafe {
+                libc::kill(pid, libc::SIGKILL);
+                libc::waitpid(pid, std::ptr::null_mut(), 0);
+            }
+        }
+    }
+    for item in registry.drain(..) {
+        if let Live::Path(p) = item {
+            // Another thread may still be adding files to a directory: retry a few times.
+            for _ in 0..10 {
+                let gone = match std::fs::symlink_metadata(&p) {
+                    Err(_) => true,
+                    Ok(m) if m.is_dir() => std::fs::remove_dir_all(&p).is_ok(),
+                    Ok(_) => std::fs::remove_file(&p).is_ok(),
+                };
+                if gone {
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/// Installs (once) the handler of SIGINT, SIGTERM and SIGHUP: it removes the live temporaries
+/// and ends the process with status 128 + the signal (130, 143, 129).
+pub fn install_signal_handler() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+        // A signal ignored when the process started (`nohup`, a shell's background job) stays
+        // ignored.
+        let handled: Vec<i32> = [SIGINT, SIGTERM, SIGHUP]
+            .into_iter()
+            .filter(|&s| !ignored(s))
+            .collect();
+        let Ok(mut signals) = signal_hook::iterator::Signals::new(handled) else {
+            return;
+        };
+        let spawned = std::thread::Builder::new()
+            .name("peri-signals".into())
+            .spawn(move || {
+                if let Some(sig) = signals.forever().next() {
+                    // Held until the end: no temporary is registered or renamed meanwhile.
+                    let mut registry = live();
+                    remove_all(&mut registry);
+                    let _ = writeln!(io::stderr(), "\ninterrupted: no output written");
+                    // SAFETY: `_exit` ends the process at once, without running atexit
+                    // handlers that might race with the graphics driver on other threads.
+                    unsafe { libc::_exit(128 + sig) };
+                }
+            });
+        drop(spawned);
+    });
+}
+
+/// Whether `signal` is ignored now (SIG_IGN).
+fn ignored(signal: i32) -> bool {
+    // SAFETY: sigaction with a null new action only reads the current one into `old`, a
+    // zeroed (valid) struct.
+    unsafe {
+        let mut old: libc::sigaction = std::mem::zeroed();
+        libc::sigaction(signal, std::ptr::null(), &mut old) == 0
+            && old.sa_sigaction == libc::SIG_IGN
+    }
+}
+
+fn file_name(target: &Path) -> String {
+    target
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "output".into())
+}
+
+/// The directory a target lives in ("." for a bare name).
+fn parent_dir(target: &Path) -> &Path {
+    match target.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
+/// `.NAME.partial-XXXXXX` beside `target`, XXXXXX random.
+fn builder(prefix: &str) -> tempfile::Builder<'_, '_> {
+    let mut b = tempfile::Builder::new();
+    b.prefix(prefix).rand_bytes(8);
+    b
+}
+
+/// What an output target must be.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Target {
+    /// A file (created or replaced).
+    File,
+    /// A directory (created, or an existing empty one replaced).
+    Dir,
+}
+
+/// Checks, before any expensive work, that `target` can be written as a file or a directory:
+/// the right kind of thing or nothing at that path, an existing directory to hold it, and that
+/// directory accepts a new entry (tried with an exclusive, unpredictable temporary name).
+/// The error says what is wrong, without the path.
+pub fn check_target(target: &Path, kind: Target) -> Result<(), String> {
+    let slash = target.as_os_str().as_encoded_bytes().ends_with(b"/");
+    let path = if slash {
+        PathBuf::from(target.to_string_lossy().trim_end_matches('/'))
+    } else {
+        target.to_path_buf()
+    };
+    let meta = std::fs::metadata(&path).ok();
+    match kind {
+        Target::File => {
+            if slash {
+                return Err("ends in `/`, expected a file name".into());
+            }
+            if meta.as_ref().is_some_and(|m| m.is_dir()) {
+                return Err("is a directory".into());
+            }
+        }
+        Target::Dir => {
+            if let Some(m) = &meta {
+                if !m.is_dir() {
+                    return Err("exists and is not a directory".into());
+                }
+                let mut entries = std::fs::read_dir(&path).map_err(|e| e.to_string())?;
+                if entries.next().is_some() {
+                    return Err("the directory is not empty".into());
+                }
+            }
+        }
+    }
+    let dir = parent_dir(&path);
+    match std::fs::metadata(dir) {
+        Err(_) => return Err(format!("the directory {} does not exist", dir.display())),
+        Ok(m) if !m.is_dir() => return Err(format!("{} is not a directory", dir.display())),
+        Ok(_) => {}
+    }
+    let prefix = format!(".{}.partial-", file_name(&path));
+    let tried = match kind {
+        Target::File => builder(&prefix).tempfile_in(dir).map(drop),
+        Target::Dir => builder(&prefix).tempdir_in(dir).map(drop),
+    };
+    tried.map_err(|e| format!("cannot write in {}: {e}", dir.display()))
+}
+
+/// A temporary file beside its target, removed if dropped before `persist`.
+pub struct TempFile {
+    file: Option<tempfile::NamedTempFile>,
+    path: PathBuf,
+}
+
+impl TempFile {
+    /// Creates `.NAME.partial-XXXXXXXX` exclusively in the directory of `target`.
+    pub fn beside(target: &Path) -> io::Result<TempFile> {
+        install_signal_handler();
+        let prefix = format!(".{}.partial-", file_name(target));
+        let mut registry = live();
+        let file = builder(&prefix)
+            .permissions(Permissions::from_mode(0o666))
+            .tempfile_in(parent_dir(target))?;
+        let path = file.path().to_path_buf();
+        registry.push(Live::Path(path.clone()));
+        Ok(TempFile {
+            file: Some(file),
+            path,
+        })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn file(&mut self) -> io::Result<&mut File> {
+        self.file
+            .as_mut()
+            .map(|f| f.as_file_mut())
+            .ok_or_else(|| io::Error::other("temporary file already closed"))
+    }
+
+    /// Flushes to disk and renames onto `target` (replacing it, not following a link there).
+    pub fn persist(mut self, target: &Path) -> io::Result<()> {
+        self.file()?.sync_all()?;
+        let mut registry = live();
+        let file = self.file.take().expect("checked above");
+        let result = file.persist(target).map(drop).map_err(|e| e.error);
+        unregister(&mut registry, &Live::Path(self.path.clone()));
+        result
+    }
+}
+
+impl Write for TempFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.file()?.write(buf)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        self.file()?.flush()
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        let mut registry = live();
+        drop(self.file.take());
+        unregister(&mut registry, &Live::Path(self.path.clone()));
+    }
+}
+
+/// A temporary directory beside its target, removed with its contents if dropped before
+/// `persist`.
+pub struct TempDir {
+    dir: Option<tempfile::TempDir>,
+    path: PathBuf,
+}
+
+impl TempDir {
+    /// Creates `.NAME.partial-XXXXXXXX/` exclusively in the directory of `target`.
+    pub fn beside(target: &Path) -> io::Result<TempDir> {
+        install_signal_handler();
+        let prefix = format!(".{}.partial-", file_name(target));
+        let mut registry = live();
+        let dir = builder(&prefix)
+            .permissions(Permissions::from_mode(0o777))
+            .tempdir_in(parent_dir(target))?;
+        let path = dir.path().to_path_buf();
+        registry.push(Live::Path(path.clone()));
+        Ok(TempDir {
+            dir: Some(dir),
+            path,
+        })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Renames the directory onto `target`, which must not exist or be an empty directory.
+    pub fn persist(mut self, target: &Path) -> io::Result<()> {
+        let mut registry = live();
+        let result = std::fs::rename(&self.path, target);
+        if result.is_ok()
+            && let Some(d) = self.dir.take()
+        {
+            let _ = d.keep();
+        }
+        unregister(&mut registry, &Live::Path(self.path.clone()));
+        result
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let mut registry = live();
+        drop(self.dir.take());
+        unregister(&mut registry, &Live::Path(self.path.clone()));
+    }
+}
+
+/// A registered child process: killed by the signal handler before the temporaries are
+/// removed. Drop the guard as soon as the child has been waited for.
+pub struct ProcessGuard(u32);
+
+impl ProcessGuard {
+    /// Spawns `command` and registers the child (with no gap a signal could fall into).
+    pub fn spawn(command: &mut std::process::Command) -> io::Result<(Child, ProcessGuard)> {
+        install_signal_handler();
+        let mut registry = live();
+        let child = command.spawn()?;
+        let pid = child.id();
+        registry.push(Live::Process(pid));
+        Ok((child, ProcessGuard(pid)))
+    }
+}
+
+impl Drop for ProcessGuard {
+    fn drop(&mut self) {
+        unregister(&mut live(), &Live::Process(self.0));
+    }
 }
 
 /// Writes `target` through `write`, atomically: on error the temporary file is removed and the
 /// target is left as it was.
 pub fn write_file(
     target: &Path,
-    write: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>,
+    write: impl FnOnce(&mut io::BufWriter<TempFile>) -> io::Result<()>,
 ) -> io::Result<()> {
-    let tmp = temp_path(target);
-    let result = (|| {
-        let mut w = BufWriter::new(File::create(&tmp)?);
-        write(&mut w)?;
-        w.flush()?;
-        w.get_ref().sync_all()?;
-        drop(w);
-        std::fs::rename(&tmp, target)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    let mut w = io::BufWriter::new(TempFile::beside(target)?);
+    write(&mut w)?;
+    let tmp = w.into_inner().map_err(|e| e.into_error())?;
+    tmp.persist(target)
 }

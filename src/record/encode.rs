@@ -1,7 +1,8 @@
-//! Frame sinks: animated GIF, numbered PNG sequence, MP4 through ffmpeg. Each writes to a
-//! temporary path and moves it into place only when the whole recording succeeded.
+//! Frame sinks: animated GIF, numbered PNG sequence, MP4 through ffmpeg. Each writes to an
+//! exclusive temporary beside the target and moves it into place only when the whole recording
+//! succeeded; dropped before `finish`, a sink removes its temporary.
 
-use super::atomic::temp_path;
+use super::atomic::{ProcessGuard, TempDir, TempFile};
 use rayon::prelude::*;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
@@ -9,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
 /// What `--out` asks for.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OutputKind {
     Gif,
     Mp4,
@@ -17,10 +18,10 @@ pub enum OutputKind {
 }
 
 impl OutputKind {
-    /// From the path: `.gif`, `.mp4`, or a directory (trailing `/` or an existing directory).
+    /// From the path: a trailing `/` is a directory of PNG files, else `.gif` or `.mp4`.
+    /// (An existing directory without the `/` is not taken as one: it is an error later.)
     pub fn from_path(path: &Path) -> Option<OutputKind> {
-        let s = path.to_string_lossy();
-        if s.ends_with('/') || path.is_dir() {
+        if path.as_os_str().as_encoded_bytes().ends_with(b"/") {
             return Some(OutputKind::PngDir);
         }
         match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
@@ -30,6 +31,11 @@ impl OutputKind {
         }
     }
 }
+
+/// Frame rates a GIF shows exactly: its frame delays are whole hundredths of a second, so
+/// 100 / fps must be a whole number; 100 fps (1/100 s) is left out because browsers play
+/// delays under 2/100 s at 10 fps.
+pub const GIF_FPS: [u32; 8] = [1, 2, 4, 5, 10, 20, 25, 50];
 
 /// Is `ffmpeg` runnable?
 pub fn ffmpeg_available() -> bool {
@@ -50,8 +56,7 @@ pub trait FrameSink {
 
 /// Animated GIF, looping forever. Colour quantisation (NeuQuant) runs in parallel per frame.
 pub struct GifSink {
-    encoder: gif::Encoder<BufWriter<File>>,
-    tmp: PathBuf,
+    encoder: gif::Encoder<BufWriter<TempFile>>,
     target: PathBuf,
     width: u16,
     height: u16,
@@ -71,16 +76,20 @@ impl GifSink {
                 "GIF frames are at most 65535 pixels a side",
             ));
         };
-        let tmp = temp_path(target);
-        let file = BufWriter::new(File::create(&tmp)?);
+        if !GIF_FPS.contains(&fps) {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!("a GIF cannot show {fps} frames per second exactly"),
+            ));
+        }
+        let file = BufWriter::new(TempFile::beside(target)?);
         let mut encoder = gif::Encoder::new(file, width, height, &[]).map_err(io::Error::other)?;
         encoder
             .set_repeat(gif::Repeat::Infinite)
             .map_err(io::Error::other)?;
-        let delay_cs = ((100.0 / fps as f64).round() as u16).max(1);
+        let delay_cs = (100 / fps) as u16;
         Ok(GifSink {
             encoder,
-            tmp,
             target: target.to_path_buf(),
             width,
             height,
@@ -108,22 +117,17 @@ impl FrameSink for GifSink {
 
     fn finish(self: Box<Self>) -> io::Result<()> {
         let GifSink {
-            encoder,
-            tmp,
-            target,
-            ..
+            encoder, target, ..
         } = *self;
-        let mut file = encoder.into_inner().map_err(io::Error::other)?;
-        file.flush()?;
-        file.get_ref().sync_all()?;
-        drop(file);
-        std::fs::rename(&tmp, &target)
+        let file = encoder.into_inner().map_err(io::Error::other)?;
+        let tmp = file.into_inner().map_err(|e| e.into_error())?;
+        tmp.persist(&target)
     }
 }
 
 /// Numbered PNG files `frame_00000.png`, … in a directory.
 pub struct PngDirSink {
-    tmp: PathBuf,
+    tmp: TempDir,
     target: PathBuf,
     width: u32,
     height: u32,
@@ -140,8 +144,7 @@ impl PngDirSink {
                 "the directory is not empty",
             ));
         }
-        let tmp = temp_path(&target);
-        std::fs::create_dir_all(&tmp)?;
+        let tmp = TempDir::beside(&target)?;
         Ok(PngDirSink {
             tmp,
             target,
@@ -154,10 +157,10 @@ impl PngDirSink {
 
 impl FrameSink for PngDirSink {
     fn write_batch(&mut self, frames: &mut [Vec<u8>]) -> io::Result<()> {
-        let (dir, w, h, first) = (&self.tmp, self.width, self.height, self.next);
+        let (dir, w, h, first) = (self.tmp.path(), self.width, self.height, self.next);
         frames.par_iter().enumerate().try_for_each(|(i, rgba)| {
             let path = dir.join(format!("frame_{:05}.png", first + i));
-            let mut out = BufWriter::new(File::create(path)?);
+            let mut out = BufWriter::new(File::create_new(path)?);
             super::png::encode(&mut out, w, h, rgba)?;
             out.flush()
         })?;
@@ -166,24 +169,26 @@ impl FrameSink for PngDirSink {
     }
 
     fn finish(self: Box<Self>) -> io::Result<()> {
-        if self.target.is_dir() {
-            std::fs::remove_dir(&self.target)?;
-        }
-        std::fs::rename(&self.tmp, &self.target)
+        // rename(2) replaces an empty directory.
+        let PngDirSink { tmp, target, .. } = *self;
+        tmp.persist(&target)
     }
 }
 
 /// H.264 MP4 by piping raw RGBA frames to `ffmpeg`.
 pub struct Mp4Sink {
     child: Child,
-    tmp: PathBuf,
+    guard: Option<ProcessGuard>,
+    tmp: Option<TempFile>,
     target: PathBuf,
 }
 
 impl Mp4Sink {
     pub fn create(target: &Path, width: u32, height: u32, fps: u32) -> io::Result<Mp4Sink> {
-        let tmp = temp_path(target).with_extension("mp4");
-        let child = Command::new("ffmpeg")
+        // Created here, exclusively; ffmpeg (-y) writes into it.
+        let tmp = TempFile::beside(target)?;
+        let mut command = Command::new("ffmpeg");
+        command
             .args([
                 "-y",
                 "-loglevel",
@@ -211,13 +216,14 @@ impl Mp4Sink {
                 "yuv420p",
             ])
             .args(["-movflags", "+faststart", "-f", "mp4"])
-            .arg(&tmp)
+            .arg(tmp.path())
             .stdin(Stdio::piped())
-            .stdout(Stdio::null())
-            .spawn()?;
+            .stdout(Stdio::null());
+        let (child, guard) = ProcessGuard::spawn(&mut command)?;
         Ok(Mp4Sink {
             child,
-            tmp,
+            guard: Some(guard),
+            tmp: Some(tmp),
             target: target.to_path_buf(),
         })
     }
@@ -238,39 +244,28 @@ impl FrameSink for Mp4Sink {
 
     fn finish(mut self: Box<Self>) -> io::Result<()> {
         drop(self.child.stdin.take());
-        let status = self.child.wait()?;
+        let status = self.child.wait();
+        drop(self.guard.take());
+        let status = status?;
         if !status.success() {
-            let _ = std::fs::remove_file(&self.tmp);
             return Err(io::Error::other(format!("ffmpeg failed ({status})")));
         }
-        std::fs::rename(&self.tmp, &self.target)
+        let tmp = self
+            .tmp
+            .take()
+            .ok_or_else(|| io::Error::other("no output"))?;
+        tmp.persist(&self.target)
     }
 }
 
 impl Drop for Mp4Sink {
     fn drop(&mut self) {
-        // On an early return the child is stopped and its partial output removed.
+        // On an early return the child is stopped, then its partial output removed.
         if self.child.try_wait().ok().flatten().is_none() {
             let _ = self.child.kill();
             let _ = self.child.wait();
         }
-        let _ = std::fs::remove_file(&self.tmp);
-    }
-}
-
-/// Removes a sink's temporary output after a failure.
-pub fn discard(kind: &OutputKind, target: &Path) {
-    let target = PathBuf::from(target.to_string_lossy().trim_end_matches('/'));
-    let tmp = temp_path(&target);
-    match kind {
-        OutputKind::PngDir => {
-            let _ = std::fs::remove_dir_all(&tmp);
-        }
-        OutputKind::Mp4 => {
-            let _ = std::fs::remove_file(tmp.with_extension("mp4"));
-        }
-        OutputKind::Gif => {
-            let _ = std::fs::remove_file(&tmp);
-        }
+        drop(self.guard.take());
+        drop(self.tmp.take());
     }
 }
