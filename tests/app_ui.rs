@@ -4,17 +4,29 @@
 
 use egui::accesskit::Role;
 use egui_kittest::Harness;
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 use peri::app::Studio;
 use peri::app::playback::Showing;
 use peri::model::params::Params;
 use std::time::{Duration, Instant};
 
+/// UI snapshot images live with the other reference images; `UPDATE_SNAPSHOTS=1` rewrites
+/// them. Thresholds set on lavapipe (the CI adapter): a pixel differs beyond egui_kittest's
+/// default colour threshold, and at most 0.5 % of the 1280×800 pixels may.
+fn snapshot_options() -> egui_kittest::SnapshotOptions {
+    egui_kittest::SnapshotOptions::new()
+        .output_path(concat!(env!("CARGO_MANIFEST_DIR"), "/screenshots"))
+        .failed_pixel_count_threshold(5120)
+}
+
 fn harness() -> Harness<'static, Studio> {
     Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
         .with_step_dt(1.0 / 60.0)
-        .build_ui_state(|ui, st: &mut Studio| st.ui(ui), Studio::new(Params::defaults(), || {}))
+        .build_ui_state(
+            |ui, st: &mut Studio| st.ui(ui),
+            Studio::new(Params::defaults(), || {}),
+        )
 }
 
 /// Steps frames until `done` holds or 20 s pass (the simulation thread answers in the
@@ -31,7 +43,11 @@ fn step_until(h: &mut Harness<'_, Studio>, what: &str, done: impl Fn(&Studio) ->
 
 fn heading_deg(h: &Harness<'_, Studio>) -> f64 {
     let node = h.get_by_label_contains("heading ψ =");
-    let text = node.accesskit_node().label().unwrap_or_default().to_string();
+    let text = node
+        .accesskit_node()
+        .label()
+        .or_else(|| node.value())
+        .unwrap_or_default();
     let value = text
         .split('=')
         .nth(1)
@@ -64,7 +80,7 @@ fn dragging_phi_r_past_phi_l_turns_left() {
     // The slider shows the value it was given.
     let slider = h.get_by_role_and_label(Role::Slider, "φR right servo");
     assert_eq!(slider.accesskit_node().numeric_value(), Some(200.0));
-    h.snapshot("app_turning_left");
+    h.snapshot_options("app_turning_left", &snapshot_options());
 }
 
 #[test]
@@ -76,9 +92,16 @@ fn an_invalid_typed_value_is_refused_with_the_models_message() {
         .set_value_accesskit(5.0);
     h.step();
     h.step();
-    let expected = Params::defaults().with_value("feet.mu", 5.0).unwrap_err().to_string();
+    let expected = Params::defaults()
+        .with_value("feet.mu", 5.0)
+        .unwrap_err()
+        .to_string();
     h.get_by_label(&expected);
-    assert_eq!(h.state().params, Params::defaults(), "the model is unchanged");
+    assert_eq!(
+        h.state().params,
+        Params::defaults(),
+        "the model is unchanged"
+    );
     assert_eq!(h.state().sim.inputs().params, Params::defaults());
     std::thread::sleep(Duration::from_millis(50));
     h.step();
@@ -126,6 +149,7 @@ fn save_then_open_round_trips_the_parameters() {
     // A broken file is reported and changes nothing.
     std::fs::write(&path, "[feet]\nmu = 7\n").unwrap();
     h.get_by_label("Open").click();
+    h.step();
     h.step();
     assert_eq!(h.state().params.bellows.stiffness_n_per_m, 20.0);
     h.get_by_label_contains("cannot open");

@@ -36,7 +36,14 @@ fn start_xvfb() -> Option<(Guard, String)> {
     for n in 0..20 {
         let display = format!(":{}", 140 + (std::process::id() % 50) + n * 50);
         let child = Command::new("Xvfb")
-            .args([display.as_str(), "-screen", "0", "1280x800x24", "-nolisten", "tcp"])
+            .args([
+                display.as_str(),
+                "-screen",
+                "0",
+                "1280x800x24",
+                "-nolisten",
+                "tcp",
+            ])
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -69,7 +76,11 @@ fn xdotool(display: &str, args: &[&str]) -> String {
         .env("DISPLAY", display)
         .output()
         .expect("xdotool runs");
-    assert!(out.status.success(), "xdotool {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "xdotool {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8_lossy(&out.stdout).trim().to_string()
 }
 
@@ -129,7 +140,10 @@ fn robot_pixels(img: &RgbaImage, x0: u32, y0: u32, x1: u32, y1: u32) -> usize {
 #[test]
 fn the_window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes() {
     for tool in ["xdotool", "import"] {
-        assert!(have(tool), "{tool} is needed (apt-get install xdotool imagemagick)");
+        assert!(
+            have(tool),
+            "{tool} is needed (apt-get install xdotool imagemagick)"
+        );
     }
     let Some((_xvfb, display)) = start_xvfb() else {
         eprintln!("\n*** SKIPPED: Xvfb could not be started (apt-get install xvfb) ***\n");
@@ -167,7 +181,10 @@ fn the_window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes()
     xdotool(&display, &["mousemove", "--window", &window, sx0, sy]);
     xdotool(&display, &["mousedown", "1"]);
     for x in [30, 50, 70, 90, 112] {
-        xdotool(&display, &["mousemove", "--window", &window, &x.to_string(), sy]);
+        xdotool(
+            &display,
+            &["mousemove", "--window", &window, &x.to_string(), sy],
+        );
         std::thread::sleep(Duration::from_millis(50));
     }
     let _ = sx1;
@@ -179,12 +196,18 @@ fn the_window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes()
         if changed(&before, &img, vx0, vy0, vx1, vy1) > 0.01 {
             break img;
         }
-        assert!(Instant::now() < end, "dragging φR did not change the 3D view");
+        assert!(
+            Instant::now() < end,
+            "dragging φR did not change the 3D view"
+        );
     };
     assert!(robot_pixels(&after, vx0, vy0, vx1, vy1) > 500);
 
-    // Ctrl+P: a PNG of the 3D view in the working directory.
-    xdotool(&display, &["key", "--window", &window, "ctrl+p"]);
+    // Ctrl+P: a PNG of the 3D view in the working directory. Keys go through XTEST to the
+    // focused window (winit ignores synthetic events sent to a window).
+    xdotool(&display, &["windowfocus", "--sync", &window]);
+    xdotool(&display, &["mousemove", "--window", &window, "640", "400"]);
+    xdotool(&display, &["key", "ctrl+p"]);
     let end = Instant::now() + Duration::from_secs(20);
     let shot = loop {
         let found = std::fs::read_dir(&dir).unwrap().flatten().find(|e| {
@@ -198,11 +221,16 @@ fn the_window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes()
         assert!(Instant::now() < end, "Ctrl+P wrote no screenshot");
         std::thread::sleep(Duration::from_millis(100));
     };
-    assert!(shot.width() > 400 && shot.height() > 400, "{}x{}", shot.width(), shot.height());
+    assert!(
+        shot.width() > 400 && shot.height() > 400,
+        "{}x{}",
+        shot.width(),
+        shot.height()
+    );
     assert!(robot_pixels(&shot, 0, 0, shot.width(), shot.height()) > 500);
 
     // Ctrl+Q closes the window; the process exits cleanly.
-    xdotool(&display, &["key", "--window", &window, "ctrl+q"]);
+    xdotool(&display, &["key", "ctrl+q"]);
     let end = Instant::now() + Duration::from_secs(20);
     let status = loop {
         if let Some(s) = app.0.try_wait().unwrap() {

@@ -26,7 +26,10 @@ pub fn ui(st: &mut Studio, ui: &mut Ui, duration_s: f64) {
     egui::CollapsingHeader::new("All parameters")
         .default_open(false)
         .show(ui, |ui| {
-            for spec in PARAMS.iter().filter(|s| !PROMINENT.contains(&s.name().as_str())) {
+            for spec in PARAMS
+                .iter()
+                .filter(|s| !PROMINENT.contains(&s.name().as_str()))
+            {
                 match spec.field {
                     Field::Order { .. } => snap_order(st, ui, spec),
                     _ => param_slider(st, ui, spec),
@@ -53,15 +56,11 @@ pub fn ui(st: &mut Studio, ui: &mut Ui, duration_s: f64) {
 
 /// Shows a refused value's message (or the model's error for this control) under it.
 fn message(st: &Studio, ui: &mut Ui, key: &str) {
-    let msg = st
-        .refused
-        .get(key)
-        .map(|(_, m)| m.clone())
-        .or_else(|| {
-            st.sim_error()
-                .filter(|e| e.fields.iter().any(|f| f == key))
-                .map(|e| e.message)
-        });
+    let msg = st.refused.get(key).map(|(_, m)| m.clone()).or_else(|| {
+        st.sim_error()
+            .filter(|e| e.fields.iter().any(|f| f == key))
+            .map(|e| e.message)
+    });
     if let Some(m) = msg {
         ui.label(RichText::new(m).color(ui.visuals().error_fg_color).small());
     }
@@ -98,7 +97,11 @@ fn servos(st: &mut Studio, ui: &mut Ui) {
                 "servo angle, 0..={max:.0}° (six cells of {:.1}° each); double-click: 0°",
                 max / 6.0
             ));
-        let v = if double_clicked(ui, &r) { Some(0.0) } else { r.changed().then_some(v) };
+        let v = if double_clicked(ui, &r) {
+            Some(0.0)
+        } else {
+            r.changed().then_some(v)
+        };
         if let Some(v) = v {
             set_servo(st, i, v);
         }
@@ -153,9 +156,11 @@ pub fn set_servo(st: &mut Studio, i: usize, deg: f64) {
 /// typed values outside refused with the model's message, double-click resets the default.
 fn param_slider(st: &mut Studio, ui: &mut Ui, spec: &ParamSpec) {
     let name = spec.name();
-    let (Some((lo, hi)), Some(current), Some(default)) =
-        (spec.bounds(&st.params), spec.get(&st.params), spec.default_value())
-    else {
+    let (Some((lo, hi)), Some(current), Some(default)) = (
+        spec.bounds(&st.params),
+        spec.get(&st.params),
+        spec.default_value(),
+    ) else {
         return;
     };
     let mut v = st.refused.get(&name).map_or(current, |r| r.0);
@@ -223,11 +228,7 @@ fn snap_order(st: &mut Studio, ui: &mut Ui, spec: &ParamSpec) {
         let mut changed = false;
         for (k, c) in order.iter_mut().enumerate() {
             changed |= ui
-                .add(
-                    egui::DragValue::new(c)
-                        .range(1..=6)
-                        .speed(0.05),
-                )
+                .add(egui::DragValue::new(c).range(1..=6).speed(0.05))
                 .labelled_by(label_id)
                 .on_hover_text(format!("cell deployed {}{}", k + 1, ordinal(k + 1)))
                 .changed();
@@ -288,7 +289,10 @@ fn gait(st: &mut Studio, ui: &mut Ui, duration_s: f64) {
         } else {
             st.refused.insert(
                 "cycles".into(),
-                (cycles as f64, format!("cycles = {cycles}: allowed 1..={MAX_CYCLES}")),
+                (
+                    cycles as f64,
+                    format!("cycles = {cycles}: allowed 1..={MAX_CYCLES}"),
+                ),
             );
         }
     }
@@ -302,10 +306,18 @@ fn gait(st: &mut Studio, ui: &mut Ui, duration_s: f64) {
         if ui.button(play).on_hover_text("Space").clicked() {
             st.playback.toggle(duration_s);
         }
-        if ui.button("Step back").on_hover_text("step back (←)").clicked() {
+        if ui
+            .button("Step back")
+            .on_hover_text("step back (←)")
+            .clicked()
+        {
             st.playback.step(false, duration_s);
         }
-        if ui.button("Step").on_hover_text("step forward (→)").clicked() {
+        if ui
+            .button("Step")
+            .on_hover_text("step forward (→)")
+            .clicked()
+        {
             st.playback.step(true, duration_s);
         }
         if ui.button("Rewind").on_hover_text("rewind (Home)").clicked() {

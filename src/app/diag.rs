@@ -70,7 +70,8 @@ impl Diagnostics {
     pub fn frame_done(&mut self, start: Instant) {
         let now = Instant::now();
         if let Some(last) = self.last_frame {
-            self.frame.push(now, start.duration_since(last).as_secs_f64());
+            self.frame
+                .push(now, start.duration_since(last).as_secs_f64());
         }
         self.last_frame = Some(start);
         if let Some((requested, compute)) = self.pending.take() {
@@ -82,7 +83,10 @@ impl Diagnostics {
 
     /// One line per series: p50 / p99 in ms.
     pub fn lines(&self) -> Vec<String> {
-        let ms = |s: &Series, q| s.quantile(q).map_or("–".into(), |v| format!("{:.2}", v * 1e3));
+        let ms = |s: &Series, q| {
+            s.quantile(q)
+                .map_or("–".into(), |v| format!("{:.2}", v * 1e3))
+        };
         [
             ("frame time", &self.frame),
             ("model time per request", &self.compute),

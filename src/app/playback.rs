@@ -92,7 +92,11 @@ mod tests {
         p.tick(10.0, 2.0);
         assert_eq!((p.t_s, p.playing), (2.0, false));
         p.toggle(2.0);
-        assert_eq!((p.t_s, p.playing), (0.0, true), "play from the end restarts");
+        assert_eq!(
+            (p.t_s, p.playing),
+            (0.0, true),
+            "play from the end restarts"
+        );
         p.step(false, 2.0);
         assert_eq!((p.t_s, p.playing), (0.0, false));
         p.step(true, 2.0);

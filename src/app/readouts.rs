@@ -27,29 +27,32 @@ pub fn ui(st: &mut Studio, ui: &mut Ui, snap: Option<&Snapshot>) {
         "both servos from rest to φL = {:.1}°, φR = {:.1}°",
         s.inputs.phi_l_deg, s.inputs.phi_r_deg
     ));
-    egui::Grid::new("pose").num_columns(3).striped(true).show(ui, |ui| {
-        ui.label("");
-        ui.strong("dynamic");
-        ui.strong("kinematic");
-        ui.end_row();
-        row(ui, "x (mm)", d.x_mm, k.x_mm, 3);
-        row(ui, "y (mm)", d.y_mm, k.y_mm, 3);
-        row(
-            ui,
-            "heading (°)",
-            d.heading_rad.to_degrees(),
-            k.heading_rad.to_degrees(),
-            3,
-        );
-        row(
-            ui,
-            "β middle links (°)",
-            d.beta_rad.to_degrees(),
-            k.beta_rad.to_degrees(),
-            3,
-        );
-        row(ui, "loop residual (mm)", d.residual_mm, k.residual_mm, 6);
-    });
+    egui::Grid::new("pose")
+        .num_columns(3)
+        .striped(true)
+        .show(ui, |ui| {
+            ui.label("");
+            ui.strong("dynamic");
+            ui.strong("kinematic");
+            ui.end_row();
+            row(ui, "x (mm)", d.x_mm, k.x_mm, 3);
+            row(ui, "y (mm)", d.y_mm, k.y_mm, 3);
+            row(
+                ui,
+                "heading (°)",
+                d.heading_rad.to_degrees(),
+                k.heading_rad.to_degrees(),
+                3,
+            );
+            row(
+                ui,
+                "β middle links (°)",
+                d.beta_rad.to_degrees(),
+                k.beta_rad.to_degrees(),
+                3,
+            );
+            row(ui, "loop residual (mm)", d.residual_mm, k.residual_mm, 6);
+        });
     ui.label(format!(
         "{HEADING_LABEL} = {:.3}° (left turn > 0)",
         d.heading_rad.to_degrees()
@@ -82,21 +85,30 @@ pub fn ui(st: &mut Studio, ui: &mut Ui, snap: Option<&Snapshot>) {
     });
     ui.separator();
     ui.heading(format!("{} gait, step by step", s.inputs.gait.name()));
-    egui::Grid::new("steps").num_columns(5).striped(true).show(ui, |ui| {
-        for h in ["step", "φL, φR (°)", "dyn y (mm)", "kin y (mm)", "dyn ψ (°)"] {
-            ui.strong(h);
-        }
-        ui.end_row();
-        for (i, p) in s.gait_table.iter().enumerate() {
-            let (l, r) = s.inputs.gait.step_deg(i);
-            ui.label(format!("{i}"));
-            ui.label(format!("{l:.0}, {r:.0}"));
-            ui.label(format!("{:.3}", p.dynamic.y_mm));
-            ui.label(format!("{:.3}", p.kinematic.y_mm));
-            ui.label(format!("{:.2}", p.dynamic.heading_rad.to_degrees()));
+    egui::Grid::new("steps")
+        .num_columns(5)
+        .striped(true)
+        .show(ui, |ui| {
+            for h in [
+                "step",
+                "φL, φR (°)",
+                "dyn y (mm)",
+                "kin y (mm)",
+                "dyn ψ (°)",
+            ] {
+                ui.strong(h);
+            }
             ui.end_row();
-        }
-    });
+            for (i, p) in s.gait_table.iter().enumerate() {
+                let (l, r) = s.inputs.gait.step_deg(i);
+                ui.label(format!("{i}"));
+                ui.label(format!("{l:.0}, {r:.0}"));
+                ui.label(format!("{:.3}", p.dynamic.y_mm));
+                ui.label(format!("{:.3}", p.kinematic.y_mm));
+                ui.label(format!("{:.2}", p.dynamic.heading_rad.to_degrees()));
+                ui.end_row();
+            }
+        });
     step_plot(ui, s);
     time_plot(st, ui, s);
 }

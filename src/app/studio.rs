@@ -86,7 +86,6 @@ pub struct Studio {
     pub shown_version: u64,
     /// Panics of the simulation thread already reported.
     panics_seen: usize,
-    last_frame: Option<Instant>,
 }
 
 impl Studio {
@@ -123,7 +122,6 @@ impl Studio {
             actions: Vec::new(),
             shown_version: 0,
             panics_seen: 0,
-            last_frame: None,
         }
     }
 
@@ -159,10 +157,9 @@ impl Studio {
     /// The whole UI, once per frame.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let now = Instant::now();
-        let wall_s = self
-            .last_frame
-            .map_or(0.0, |t| now.duration_since(t).as_secs_f64().min(0.25));
-        self.last_frame = Some(now);
+        // egui's frame interval while frames follow each other (so a pause in repainting does
+        // not make playback jump).
+        let wall_s = ui.input(|i| i.stable_dt as f64).min(0.1);
         let snapshot = self.snapshot();
         if let Some(s) = &snapshot
             && s.version != self.shown_version
@@ -182,9 +179,7 @@ impl Studio {
                 true,
             );
         }
-        let duration = snapshot
-            .as_ref()
-            .map_or(0.0, |s| view::crawl_duration_s(s));
+        let duration = snapshot.as_ref().map_or(0.0, |s| view::crawl_duration_s(s));
         self.keys(ui, duration);
         if self.playback.tick(wall_s, duration) {
             ui.ctx().request_repaint();
@@ -204,7 +199,8 @@ impl Studio {
             .resizable(true)
             .default_size(330.0)
             .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| readouts::ui(self, ui, snapshot.as_deref()));
+                egui::ScrollArea::vertical()
+                    .show(ui, |ui| readouts::ui(self, ui, snapshot.as_deref()));
             });
         egui::CentralPanel::default()
             .frame(egui::Frame::NONE)
@@ -280,7 +276,11 @@ impl Studio {
                     "crawl t = {:.3} s ({}×{})",
                     self.playback.t_s,
                     self.playback.speed,
-                    if self.playback.playing { "" } else { ", paused" }
+                    if self.playback.playing {
+                        ""
+                    } else {
+                        ", paused"
+                    }
                 ),
             };
             ui.label(t);

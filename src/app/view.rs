@@ -88,10 +88,15 @@ pub fn scene_state(st: &Studio, s: &Snapshot) -> SceneState {
         }
         Showing::Crawl => {
             let crawl = Crawl::from_rows(&s.robot, &s.timeline, s.inputs.cycles);
-            let i = ((st.playback.t_s / TIMELINE_DT_S).round() as usize).min(crawl.len().saturating_sub(1));
+            let i = ((st.playback.t_s / TIMELINE_DT_S).round() as usize)
+                .min(crawl.len().saturating_sub(1));
             let frame = crawl.frame(i);
             let trace = if st.view.front_path {
-                (0..=i).step_by(4).chain([i]).filter_map(|j| crawl.frame(j).map(|f| f.front_mm)).collect()
+                (0..=i)
+                    .step_by(4)
+                    .chain([i])
+                    .filter_map(|j| crawl.frame(j).map(|f| f.front_mm))
+                    .collect()
             } else {
                 Vec::new()
             };

@@ -123,10 +123,7 @@ impl App {
             ..Default::default()
         }))
         .map_err(|e| {
-            WindowError::Gpu(format!(
-                "{} ({e})",
-                crate::render::context::NO_ADAPTER_HELP
-            ))
+            WindowError::Gpu(format!("{} ({e})", crate::render::context::NO_ADAPTER_HELP))
         })?;
         let ctx = GpuContext::from_adapter(adapter).map_err(|e| WindowError::Gpu(e.to_string()))?;
         let size = window.inner_size();
@@ -141,14 +138,12 @@ impl App {
                 .ok_or_else(|| WindowError::Gpu("the adapter cannot draw this window".into()))?
         };
         surface.configure(&ctx.device, &config);
-        let egui_renderer = egui_wgpu::Renderer::new(
-            &ctx.device,
-            format,
-            egui_wgpu::RendererOptions::default(),
-        );
+        let egui_renderer =
+            egui_wgpu::Renderer::new(&ctx.device, format, egui_wgpu::RendererOptions::default());
         let max_side = ctx.max_texture_side() as usize;
         let adapter_name = ctx.describe();
-        let view3d = Headless::with_context(ctx, 64, 64).map_err(|e| WindowError::Gpu(e.to_string()))?;
+        let view3d =
+            Headless::with_context(ctx, 64, 64).map_err(|e| WindowError::Gpu(e.to_string()))?;
         self.egui_state = Some(egui_winit::State::new(
             self.egui_ctx.clone(),
             egui::ViewportId::ROOT,
@@ -203,7 +198,11 @@ impl App {
 
         // The 3D view at the size the UI laid out, drawn before egui samples it.
         if let Some((w, h)) = studio.scene_px {
-            let max = gfx.view3d.ctx.max_texture_side().min(crate::render::headless::MAX_SIDE);
+            let max = gfx
+                .view3d
+                .ctx
+                .max_texture_side()
+                .min(crate::render::headless::MAX_SIDE);
             let (w, h) = (w.clamp(1, max), h.clamp(1, max));
             if gfx.view3d.size() != (w, h) || gfx.scene_texture.is_none() {
                 if gfx.view3d.resize(w, h).is_ok() {
@@ -248,14 +247,15 @@ impl App {
         }
         let mut encoder = ctx
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("egui") });
-        let user = gfx
-            .egui_renderer
-            .update_buffers(&ctx.device, &ctx.queue, &mut encoder, &jobs, &screen);
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("egui"),
+            });
+        let user =
+            gfx.egui_renderer
+                .update_buffers(&ctx.device, &ctx.queue, &mut encoder, &jobs, &screen);
         let frame = match gfx.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => {
-                Some(f)
-            }
+            wgpu::CurrentSurfaceTexture::Success(f)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(f) => Some(f),
             wgpu::CurrentSurfaceTexture::Outdated => {
                 gfx.surface.configure(&ctx.device, &gfx.config);
                 gfx.window.request_redraw();
@@ -314,7 +314,9 @@ impl App {
                             crate::record::png::save(&path, w, h, &rgba).map_err(|e| e.to_string())
                         });
                     match result {
-                        Ok(()) => studio.say(format!("screenshot: {} ({w}x{h})", path.display()), false),
+                        Ok(()) => {
+                            studio.say(format!("screenshot: {} ({w}x{h})", path.display()), false)
+                        }
                         Err(e) => studio.say(format!("screenshot failed: {e}"), true),
                     }
                     gfx.window.request_redraw();

@@ -1,8 +1,9 @@
 //! `peri gait`: Table-1 gaits step by step, or crawled over several cycles.
 
 use super::output::{r6, rows};
-use super::{CliError, CliResult, Format, Preset};
+use super::{CliError, CliResult, Format};
 use crate::model::params::Params;
+use crate::model::robot::Gait;
 use crate::model::robot::Robot;
 use serde::Serialize;
 use std::io::Write;
@@ -11,7 +12,7 @@ use std::io::Write;
 pub struct Args {
     /// Which gait of Table 1.
     #[arg(long, value_enum)]
-    pub preset: Preset,
+    pub preset: Gait,
     /// Instead of the steps, crawl N cycles and give the back plate's floor pose after each.
     #[arg(long, value_name = "N")]
     pub cycles: Option<usize>,
@@ -43,7 +44,7 @@ const MAX_CYCLES: usize = 100_000;
 
 pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliResult {
     let robot = Robot::new(p);
-    let gait = a.preset.gait();
+    let gait = a.preset;
     if let Some(n) = a.cycles {
         if !(1..=MAX_CYCLES).contains(&n) {
             return Err(CliError::Input(format!(
@@ -88,7 +89,7 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
 #[derive(Debug, clap::Args)]
 pub struct TimeArgs {
     #[arg(long, value_enum, default_value = "forward")]
-    pub preset: Preset,
+    pub preset: Gait,
     #[arg(long, default_value_t = 200)]
     pub runs: usize,
 }
@@ -99,7 +100,7 @@ pub fn time(a: &TimeArgs, p: &Params, out: &mut impl Write) -> CliResult {
     let mut times: Vec<f64> = (0..a.runs.max(1))
         .map(|_| {
             let t0 = std::time::Instant::now();
-            let r = robot.gait(a.preset.gait());
+            let r = robot.gait(a.preset);
             let dt = t0.elapsed().as_secs_f64();
             std::hint::black_box(r).map(|_| dt)
         })

@@ -14,6 +14,7 @@ pub mod trace;
 pub mod validate;
 
 use crate::model::params::Params;
+use crate::model::robot::Gait;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
@@ -59,25 +60,6 @@ pub enum Format {
     Csv,
 }
 
-/// Which Table-1 gait.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Preset {
-    Forward,
-    Left,
-    Right,
-}
-
-impl Preset {
-    pub fn gait(self) -> crate::model::robot::Gait {
-        use crate::model::robot::Gait;
-        match self {
-            Preset::Forward => Gait::Forward,
-            Preset::Left => Gait::Left,
-            Preset::Right => Gait::Right,
-        }
-    }
-}
-
 /// What to move: both servos from rest to fixed angles, or a Table-1 gait.
 #[derive(Debug, clap::Args)]
 pub struct MotionArgs {
@@ -100,7 +82,7 @@ pub struct MotionArgs {
     pub phi_r: Option<f64>,
     /// A Table-1 gait (stop-and-stare) instead of servo angles.
     #[arg(long, value_enum)]
-    pub preset: Option<Preset>,
+    pub preset: Option<Gait>,
 }
 
 impl MotionArgs {
@@ -129,13 +111,16 @@ pub struct Cli {
     /// Output format.
     #[arg(long, global = true, value_enum, default_value = "json")]
     pub format: Format,
-    /// Without a subcommand, prints an overview of the current design.
+    /// Without a subcommand, opens the Peri Studio window (without a display: the overview of
+    /// `peri summary`).
     #[command(subcommand)]
     pub command: Option<Command>,
 }
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// An overview of the current design: cell, gaits, design metrics.
+    Summary,
     /// Kresling cell: stable states, derived sizes and the free-twist force curve.
     Cell(cell::Args),
     /// Drive both servos from rest to fixed angles: dynamic and kinematic poses.
@@ -191,37 +176,57 @@ pub fn finite(flag: &str, v: f64) -> Result<f64, CliError> {
 
 /// Checks a servo angle in degrees against the tower's range and converts it to radians.
 pub fn servo_angle(flag: &str, deg: f64, params: &Params) -> Result<f64, CliError> {
-    let robot = crate::model::robot::Robot::new(params);
-    let max = robot.tower.max_phi().to_degrees();
-    if !deg.is_finite() || deg < 0.0 || deg > max + 1e-9 {
-        return Err(CliError::Input(format!(
-            "{flag} = {deg}: allowed 0..={max:.3} degrees (six cells of {:.3}° each)",
-            max / 6.0
-        )));
-    }
-    Ok(deg.to_radians())
+    crate::model::robot::Robot::new(params)
+        .servo_rad(flag, deg)
+        .map_err(CliError::Input)
 }
 
 /// Runs the parsed command.
 pub fn run(cli: &Cli) -> CliResult {
     let params = cli.load_params()?;
-    let out = &mut std::io::stdout().lock();
+    let out = &mut output::Stdout(std::io::stdout().lock());
+    run_command(cli, &params, out)?;
+    std::io::Write::flush(out).map_err(|e| CliError::Failure(format!("cannot write output: {e}")))
+}
+
+fn run_command(cli: &Cli, params: &Params, out: &mut impl std::io::Write) -> CliResult {
     let Some(command) = &cli.command else {
-        return summary::run(&params, out);
+        return window(params, out);
     };
     match command {
-        Command::Cell(a) => cell::run(a, &params, cli.format, out),
-        Command::Pose(a) => pose::run(a, &params, cli.format, out),
-        Command::Gait(a) => gait::run(a, &params, cli.format, out),
-        Command::Trace(a) => trace::run(a, &params, cli.format, out),
-        Command::Loop(a) => loop_cmd::run(a, &params, cli.format, out),
-        Command::Sweep(a) => sweep::run(a, &params, cli.format, out),
-        Command::Validate(a) => validate::run(a, &params, cli.format, out),
-        Command::Render(a) => render::run(a, &params),
-        Command::Record(a) => record::run(a, &params),
-        Command::TimeGait(a) => gait::time(a, &params, out),
+        Command::Summary => summary::run(params, out),
+        Command::Cell(a) => cell::run(a, params, cli.format, out),
+        Command::Pose(a) => pose::run(a, params, cli.format, out),
+        Command::Gait(a) => gait::run(a, params, cli.format, out),
+        Command::Trace(a) => trace::run(a, params, cli.format, out),
+        Command::Loop(a) => loop_cmd::run(a, params, cli.format, out),
+        Command::Sweep(a) => sweep::run(a, params, cli.format, out),
+        Command::Validate(a) => validate::run(a, params, cli.format, out),
+        Command::Render(a) => render::run(a, params),
+        Command::Record(a) => record::run(a, params),
+        Command::TimeGait(a) => gait::time(a, params, out),
     }
 }
+
+/// `peri` alone: the window; without a display, one line saying so and the overview.
+fn window(params: &Params, out: &mut impl std::io::Write) -> CliResult {
+    match crate::app::run(params.clone()) {
+        Ok(()) => Ok(()),
+        Err(crate::app::WindowError::NoDisplay(why)) => {
+            output::err_line(format_args!(
+                "peri: {why}, so no window; `peri render` and `peri record` draw without one. \
+                 The design (as `peri summary` prints it):"
+            ));
+            summary::run(params, out)
+        }
+        Err(e) => Err(CliError::Input(format!("cannot open the window: {e}"))),
+    }
+}
+
+/// Exit status when stdout's reader went away (`peri … | head -1`): quietly, as a program
+/// killed by SIGPIPE would end (128 + 13), so that a pipeline with `pipefail` still sees that
+/// the output was cut short. (Rust ignores SIGPIPE, so the write fails instead.)
+pub const EXIT_BROKEN_PIPE: i32 = 141;
 
 /// Entry point of the binary: parses, runs and maps errors to exit codes.
 pub fn main() -> i32 {
@@ -235,8 +240,9 @@ pub fn main() -> i32 {
     };
     match run(&cli) {
         Ok(()) => 0,
+        Err(_) if output::stdout_closed() => EXIT_BROKEN_PIPE,
         Err(e) => {
-            eprintln!("error: {e}");
+            output::err_line(format_args!("error: {e}"));
             e.exit_code()
         }
     }

@@ -1,33 +1,16 @@
 //! `peri render`: one frame to a PNG, without a window or display server.
 
+use super::output::err_line;
 use super::{CliError, CliResult, MotionArgs};
 use crate::model::params::Params;
 use crate::model::robot::{GAIT_STEPS, Gait, Robot};
 use crate::record;
+use crate::record::atomic::{Target, check_target};
 use crate::render::{Headless, RenderError};
 use crate::scene::camera::{Camera, CameraPreset};
 use crate::scene::compose::{gait_scene, pose_scene};
 use crate::scene::{SceneData, SceneState};
-use clap::ValueEnum;
 use std::path::{Path, PathBuf};
-
-/// Camera preset names on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum CameraArg {
-    Top,
-    Iso,
-    Side,
-}
-
-impl CameraArg {
-    pub fn preset(self) -> CameraPreset {
-        match self {
-            CameraArg::Top => CameraPreset::Top,
-            CameraArg::Iso => CameraPreset::Iso,
-            CameraArg::Side => CameraPreset::Side,
-        }
-    }
-}
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -39,7 +22,7 @@ pub struct Args {
     pub step: usize,
     /// Viewpoint.
     #[arg(long, value_enum, default_value = "iso")]
-    pub camera: CameraArg,
+    pub camera: CameraPreset,
     /// Image size in pixels, WIDTHxHEIGHT.
     #[arg(long, value_name = "WxH", default_value = "1280x720")]
     pub size: String,
@@ -72,7 +55,7 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
     Ok((w, h))
 }
 
-/// Checks an output path: the right extension and a writable place.
+/// Checks an output file path: the right extension and a writable place.
 pub fn check_out(path: &Path, extensions: &[&str]) -> Result<(), CliError> {
     let ext = path
         .extension()
@@ -85,9 +68,14 @@ pub fn check_out(path: &Path, extensions: &[&str]) -> Result<(), CliError> {
             extensions.join(" or .")
         )));
     }
-    record::atomic::check_writable(path).map_err(|e| {
+    check_out_target(path, Target::File)
+}
+
+/// Checks that an output file or directory can be written there.
+pub fn check_out_target(path: &Path, kind: Target) -> Result<(), CliError> {
+    check_target(path, kind).map_err(|why| {
         CliError::Input(format!(
-            "--out = {}: cannot write there: {e}",
+            "--out = {}: cannot write there: {why}",
             path.display()
         ))
     })
@@ -96,7 +84,9 @@ pub fn check_out(path: &Path, extensions: &[&str]) -> Result<(), CliError> {
 impl From<RenderError> for CliError {
     fn from(e: RenderError) -> Self {
         match e {
-            RenderError::NoAdapter(_) | RenderError::Size(_) => CliError::Input(e.to_string()),
+            RenderError::NoAdapter(_) | RenderError::Size(_) | RenderError::Backend(_) => {
+                CliError::Input(e.to_string())
+            }
             other => CliError::Failure(other.to_string()),
         }
     }
@@ -112,7 +102,7 @@ fn scene(a: &Args, p: &Params, robot: &Robot) -> Result<SceneState, CliError> {
                     a.step
                 )));
             }
-            gait_scene(robot, g.gait(), a.step, a.ghost)?
+            gait_scene(robot, g, a.step, a.ghost)?
         }
         (None, Some((l, r))) => pose_scene(robot, l, r, a.ghost)?,
         _ => gait_scene(robot, Gait::Forward, 0, a.ghost)?,
@@ -121,25 +111,22 @@ fn scene(a: &Args, p: &Params, robot: &Robot) -> Result<SceneState, CliError> {
 
 pub fn run(a: &Args, p: &Params) -> CliResult {
     let (w, h) = parse_size(&a.size)?;
+    crate::render::context::backends_from_env()?;
     check_out(&a.out, &["png"])?;
     let robot = Robot::new(p);
     let state = scene(a, p, &robot)?;
     let mut data = SceneData::default();
     crate::scene::build(&state, &mut data);
-    let camera = Camera::framing(
-        a.camera.preset(),
-        &data.view_bounds(&state),
-        w as f32 / h as f32,
-    );
+    let camera = Camera::framing(a.camera, &data.view_bounds(&state), w as f32 / h as f32);
     let mut gpu = Headless::new(w, h)?;
-    eprintln!("adapter: {}", gpu.ctx.describe());
+    err_line(format_args!("adapter: {}", gpu.ctx.describe()));
     let rgba = gpu.render(&data, &camera)?;
     record::png::save(&a.out, w, h, &rgba)
         .map_err(|e| CliError::Input(format!("--out = {}: cannot write: {e}", a.out.display())))?;
-    eprintln!(
+    err_line(format_args!(
         "wrote {} ({w}x{h}, {} camera)",
         a.out.display(),
-        a.camera.preset().name()
-    );
+        a.camera.name()
+    ));
     Ok(())
 }

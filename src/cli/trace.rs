@@ -73,7 +73,7 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
     }
     let robot = Robot::new(p);
     let schedule = match (a.motion.preset, a.motion.angles(p)?) {
-        (Some(g), _) => g.gait().schedule_rad(),
+        (Some(g), _) => g.schedule_rad(),
         (None, Some(angles)) => vec![angles],
         (None, None) => {
             return Err(CliError::Input(

@@ -5,8 +5,8 @@ use super::linkage::{LoopPose, solve_loop};
 use super::params::{CELLS_PER_TOWER, Params};
 use super::tower::{CellSet, TowerError, TowerModel, TowerSample, TowerState, TraceStep};
 
-/// A Table-1 gait.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+/// A Table-1 gait (also the CLI's `--preset` value: forward, left, right).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum Gait {
     Forward,
     Left,

@@ -87,11 +87,8 @@ impl Headless {
             .get_downlevel_capabilities()
             .flags
             .contains(wgpu::DownlevelFlags::VIEW_FORMATS);
-        let display_formats: &[wgpu::TextureFormat] = if reinterpret {
-            &[DISPLAY_FORMAT]
-        } else {
-            &[]
-        };
+        let display_formats: &[wgpu::TextureFormat] =
+            if reinterpret { &[DISPLAY_FORMAT] } else { &[] };
         let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("offscreen"),
             size: wgpu::Extent3d {
