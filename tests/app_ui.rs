@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 fn snapshot_options() -> egui_kittest::SnapshotOptions {
     egui_kittest::SnapshotOptions::new()
         .output_path(concat!(env!("CARGO_MANIFEST_DIR"), "/screenshots"))
-        .failed_pixel_count_threshold(5120)
+        .max_failed_pixels(5120)
 }
 
 fn harness() -> Harness<'static, Studio> {

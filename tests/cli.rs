@@ -483,7 +483,7 @@ fn help_lists_the_subcommands() {
 
 #[test]
 fn no_subcommand_prints_an_overview() {
-    let out = stdout(&[]);
+    let out = stdout(&["summary"]);
     assert!(
         out.contains("Forward gait") && out.contains("Design metrics"),
         "{out}"
@@ -494,6 +494,21 @@ fn no_subcommand_prints_an_overview() {
             .count(),
         4,
         "four gait steps:\n{out}"
+    );
+    // `peri` alone opens the window; without a display it says so in one line, prints the same
+    // overview and succeeds.
+    let a = peri()
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .assert()
+        .success();
+    let o = a.get_output();
+    assert_eq!(String::from_utf8_lossy(&o.stdout), out);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("DISPLAY") && err.contains("WAYLAND_DISPLAY") && err.contains("peri render"),
+        "{err}"
     );
 }
 
@@ -719,7 +734,7 @@ fn a_closed_pipe_ends_quietly_with_the_sigpipe_status() {
             "sweep", "--param", "feet.mu", "--from", "0.1", "--to", "1", "--steps", "200",
         ][..],
         &["--format", "csv", "trace", "--preset", "left"][..],
-        &[][..],
+        &["summary"][..],
     ] {
         // The reader is gone before anything is written (`| head -0`).
         let (reader, writer) = std::io::pipe().unwrap();

@@ -204,28 +204,28 @@ impl App {
                 .max_texture_side()
                 .min(crate::render::headless::MAX_SIDE);
             let (w, h) = (w.clamp(1, max), h.clamp(1, max));
-            if gfx.view3d.size() != (w, h) || gfx.scene_texture.is_none() {
-                if gfx.view3d.resize(w, h).is_ok() {
-                    let device = &gfx.view3d.ctx.device;
-                    let view = gfx.view3d.display_view();
-                    match gfx.scene_texture {
-                        Some(id) => gfx.egui_renderer.update_egui_texture_from_wgpu_texture(
+            if (gfx.view3d.size() != (w, h) || gfx.scene_texture.is_none())
+                && gfx.view3d.resize(w, h).is_ok()
+            {
+                let device = &gfx.view3d.ctx.device;
+                let view = gfx.view3d.display_view();
+                match gfx.scene_texture {
+                    Some(id) => gfx.egui_renderer.update_egui_texture_from_wgpu_texture(
+                        device,
+                        view,
+                        wgpu::FilterMode::Linear,
+                        id,
+                    ),
+                    None => {
+                        gfx.scene_texture = Some(gfx.egui_renderer.register_native_texture(
                             device,
                             view,
                             wgpu::FilterMode::Linear,
-                            id,
-                        ),
-                        None => {
-                            gfx.scene_texture = Some(gfx.egui_renderer.register_native_texture(
-                                device,
-                                view,
-                                wgpu::FilterMode::Linear,
-                            ))
-                        }
+                        ))
                     }
-                    // The UI laid out this frame before the texture existed: draw again.
-                    gfx.window.request_redraw();
                 }
+                // The UI laid out this frame before the texture existed: draw again.
+                gfx.window.request_redraw();
             }
             gfx.view3d.draw(&studio.scene, &studio.camera);
         }
