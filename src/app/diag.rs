@@ -51,6 +51,8 @@ impl Series {
 pub struct Diagnostics {
     /// Wall time between frames.
     pub frame: Series,
+    /// Wall time the window spends drawing one frame (UI, 3D view, egui pass, present).
+    pub draw: Series,
     /// Model time per computed request.
     pub compute: Series,
     /// Request → first frame showing its snapshot.
@@ -88,7 +90,8 @@ impl Diagnostics {
                 .map_or("–".into(), |v| format!("{:.2}", v * 1e3))
         };
         [
-            ("frame time", &self.frame),
+            ("frame interval", &self.frame),
+            ("draw time per frame", &self.draw),
             ("model time per request", &self.compute),
             ("request → frame latency", &self.latency),
         ]

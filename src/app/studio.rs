@@ -72,6 +72,9 @@ pub struct Studio {
     pub status: Option<(String, bool)>,
     pub show_help: bool,
     pub show_diag: bool,
+    /// The side panels are shown (each can be collapsed from the view's toolbar).
+    pub show_controls: bool,
+    pub show_readouts: bool,
     /// The graphics adapter, for the status bar and F1.
     pub adapter: String,
     /// Texture of the 3D view and the size (physical pixels) the view wants next frame.
@@ -114,6 +117,8 @@ impl Studio {
             status: None,
             show_help: false,
             show_diag: false,
+            show_controls: true,
+            show_readouts: true,
             adapter: String::new(),
             scene_texture: None,
             scene_px: None,

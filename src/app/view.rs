@@ -10,6 +10,9 @@ use crate::scene::{RobotShape, SceneState, build};
 use crate::sim::{Snapshot, TIMELINE_DT_S};
 use egui::Ui;
 
+/// How much farther than a tight fit the camera stands when it frames the robot.
+const FRAME_MARGIN: f32 = 1.35;
+
 /// What the 3D view draws besides the robot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ViewOptions {
@@ -135,6 +138,8 @@ pub fn ui(st: &mut Studio, ui: &mut Ui, snap: Option<&Snapshot>) {
                 &st.scene.view_bounds(&state),
                 st.camera.aspect,
             );
+            // Room for the robot to expand and turn without leaving the view.
+            st.camera.zoom(FRAME_MARGIN);
             st.reframe = false;
         }
     }
@@ -159,7 +164,12 @@ pub fn ui(st: &mut Studio, ui: &mut Ui, snap: Option<&Snapshot>) {
 }
 
 fn toolbar(st: &mut Studio, ui: &mut Ui) {
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
+        ui.toggle_value(&mut st.show_controls, "controls")
+            .on_hover_text("show or hide the left panel");
+        ui.toggle_value(&mut st.show_readouts, "readouts")
+            .on_hover_text("show or hide the right panel");
+        ui.separator();
         ui.label("camera");
         for p in [CameraPreset::Top, CameraPreset::Iso, CameraPreset::Side] {
             if ui

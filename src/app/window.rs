@@ -171,6 +171,7 @@ impl App {
     }
 
     fn redraw(&mut self, event_loop: &ActiveEventLoop) {
+        let start = Instant::now();
         let (Some(gfx), Some(state), Some(studio)) = (
             self.gfx.as_mut(),
             self.egui_state.as_mut(),
@@ -299,6 +300,7 @@ impl App {
             gfx.window.pre_present_notify();
             ctx.queue.present(frame);
         }
+        studio.diag.draw.push(Instant::now(), start.elapsed().as_secs_f64());
 
         for action in std::mem::take(&mut studio.actions) {
             match action {
