@@ -138,8 +138,13 @@ impl App {
                 .ok_or_else(|| WindowError::Gpu("the adapter cannot draw this window".into()))?
         };
         surface.configure(&ctx.device, &config);
-        let egui_renderer =
-            egui_wgpu::Renderer::new(&ctx.device, format, egui_wgpu::RendererOptions::default());
+        // No dithering: the UI has flat colours, and on a software rasteriser every fragment
+        // counts.
+        let options = egui_wgpu::RendererOptions {
+            dithering: false,
+            ..Default::default()
+        };
+        let egui_renderer = egui_wgpu::Renderer::new(&ctx.device, format, options);
         let max_side = ctx.max_texture_side() as usize;
         let adapter_name = ctx.describe();
         let view3d =
