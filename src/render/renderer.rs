@@ -75,6 +75,15 @@ impl GrowableBuffer {
     }
 }
 
+/// Where a pipeline draws: opaque (depth tested and written), translucent (alpha blended,
+/// depth tested, not written) or overlay (alpha blended over everything, no depth test).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Layer {
+    Opaque,
+    Translucent,
+    Overlay,
+}
+
 /// Render targets that depend on the output size: MSAA colour and depth.
 struct Targets {
     size: (u32, u32),
@@ -97,12 +106,16 @@ pub struct Renderer {
     mesh_opaque: wgpu::RenderPipeline,
     mesh_blend: wgpu::RenderPipeline,
     lines: wgpu::RenderPipeline,
+    mesh_overlay: wgpu::RenderPipeline,
+    lines_overlay: wgpu::RenderPipeline,
     uniform: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     last_uniform: Option<FrameUniform>,
     opaque: GrowableBuffer,
     translucent: GrowableBuffer,
     line_buf: GrowableBuffer,
+    overlay: GrowableBuffer,
+    overlay_lines: GrowableBuffer,
     targets: Option<Targets>,
     pub stats: UploadStats,
 }
@@ -165,7 +178,9 @@ impl Renderer {
                     stride: usize,
                     attrs: &[wgpu::VertexAttribute],
                     topology: wgpu::PrimitiveTopology,
-                    blend: bool| {
+                    layer: Layer| {
+            let blend = layer != Layer::Opaque;
+            let overlay = layer == Layer::Overlay;
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(&pipeline_layout),
@@ -181,15 +196,21 @@ impl Renderer {
                 },
                 primitive: wgpu::PrimitiveState {
                     topology,
-                    cull_mode: None,
+                    // Overlay solids are convex and drawn without a depth test: only their
+                    // front faces, so that their far sides do not show through.
+                    cull_mode: overlay.then_some(wgpu::Face::Back),
                     ..Default::default()
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
                     // Translucent surfaces are tested against the opaque depth but do not hide
-                    // each other.
+                    // each other; the overlay is drawn over everything.
                     depth_write_enabled: Some(!blend),
-                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                    depth_compare: Some(if overlay {
+                        wgpu::CompareFunction::Always
+                    } else {
+                        wgpu::CompareFunction::LessEqual
+                    }),
                     stencil: Default::default(),
                     bias: Default::default(),
                 }),
@@ -216,33 +237,27 @@ impl Renderer {
             })
         };
         let tri = wgpu::PrimitiveTopology::TriangleList;
+        let seg = wgpu::PrimitiveTopology::LineList;
         let mesh_stride = std::mem::size_of::<MeshVertex>();
+        let line_stride = std::mem::size_of::<LineVertex>();
+        let mesh_pipeline = |label, layer| make(label, &mesh, mesh_stride, &MESH_ATTRS, tri, layer);
+        let line_pipeline = |label, layer| make(label, &line, line_stride, &LINE_ATTRS, seg, layer);
         Renderer {
             format,
             samples,
-            mesh_opaque: make("mesh opaque", &mesh, mesh_stride, &MESH_ATTRS, tri, false),
-            mesh_blend: make(
-                "mesh translucent",
-                &mesh,
-                mesh_stride,
-                &MESH_ATTRS,
-                tri,
-                true,
-            ),
-            lines: make(
-                "lines",
-                &line,
-                std::mem::size_of::<LineVertex>(),
-                &LINE_ATTRS,
-                wgpu::PrimitiveTopology::LineList,
-                false,
-            ),
+            mesh_opaque: mesh_pipeline("mesh opaque", Layer::Opaque),
+            mesh_blend: mesh_pipeline("mesh translucent", Layer::Translucent),
+            lines: line_pipeline("lines", Layer::Opaque),
+            mesh_overlay: mesh_pipeline("mesh overlay", Layer::Overlay),
+            lines_overlay: line_pipeline("lines overlay", Layer::Overlay),
             uniform,
             bind_group,
             last_uniform: None,
             opaque: GrowableBuffer::new("opaque triangles"),
             translucent: GrowableBuffer::new("translucent triangles"),
             line_buf: GrowableBuffer::new("lines"),
+            overlay: GrowableBuffer::new("overlay triangles"),
+            overlay_lines: GrowableBuffer::new("overlay lines"),
             targets: None,
             stats: UploadStats::default(),
         }
@@ -308,6 +323,11 @@ impl Renderer {
                 &mut self.line_buf,
                 bytemuck::cast_slice::<LineVertex, u8>(&scene.lines),
             ),
+            (&mut self.overlay, bytemuck::cast_slice(&scene.overlay)),
+            (
+                &mut self.overlay_lines,
+                bytemuck::cast_slice(&scene.overlay_lines),
+            ),
         ] {
             if buf.upload(ctx, bytes) {
                 self.stats.buffer_allocations += 1;
@@ -342,10 +362,16 @@ impl Renderer {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &self.bind_group, &[]);
-        let draws: [(&wgpu::RenderPipeline, &GrowableBuffer, usize); 3] = [
+        let draws: [(&wgpu::RenderPipeline, &GrowableBuffer, usize); 5] = [
             (&self.mesh_opaque, &self.opaque, scene.opaque.len()),
             (&self.lines, &self.line_buf, scene.lines.len()),
             (&self.mesh_blend, &self.translucent, scene.translucent.len()),
+            (&self.mesh_overlay, &self.overlay, scene.overlay.len()),
+            (
+                &self.lines_overlay,
+                &self.overlay_lines,
+                scene.overlay_lines.len(),
+            ),
         ];
         for (pipeline, buf, count) in draws {
             if let (Some(b), true) = (&buf.buffer, count > 0) {

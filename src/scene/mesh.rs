@@ -67,6 +67,11 @@ pub struct SceneData {
     pub translucent: Vec<MeshVertex>,
     /// Line segments (creases, grid, scale bar, trace).
     pub lines: Vec<LineVertex>,
+    /// Triangles drawn last, over everything else (no depth test, back faces culled, alpha
+    /// blended): the link chain's rods and joints.
+    pub overlay: Vec<MeshVertex>,
+    /// Line segments drawn over everything else: the link chain's centre lines and angle marks.
+    pub overlay_lines: Vec<LineVertex>,
     /// Bounds of the robot (and its ghost), for framing the camera.
     pub robot_bounds: Option<Bounds>,
 }
@@ -85,6 +90,8 @@ impl SceneData {
         self.opaque.clear();
         self.translucent.clear();
         self.lines.clear();
+        self.overlay.clear();
+        self.overlay_lines.clear();
         self.robot_bounds = None;
     }
 }
@@ -98,8 +105,14 @@ pub struct TriangleSink<'a> {
 impl TriangleSink<'_> {
     /// One triangle with its face normal.
     pub fn triangle(&mut self, a: Vec3, b: Vec3, c: Vec3, color: [f32; 4]) {
+        self.shaded_triangle([a, b, c], [color; 3]);
+    }
+
+    /// One triangle with its face normal and a colour at each corner (interpolated between).
+    pub fn shaded_triangle(&mut self, p: [Vec3; 3], colors: [[f32; 4]; 3]) {
+        let [a, b, c] = p;
         let n = (b - a).cross(c - a).normalize_or_zero();
-        for p in [a, b, c] {
+        for (p, color) in p.into_iter().zip(colors) {
             self.bounds.add(p);
             self.out.push(MeshVertex {
                 position: p.to_array(),
