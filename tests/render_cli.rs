@@ -56,6 +56,43 @@ fn render_writes_a_png_of_the_requested_size() {
 }
 
 #[test]
+fn render_links_draws_the_link_chain_over_the_towers() {
+    let d = tmpdir("links");
+    let (plain, links) = (d.join("plain.png"), d.join("links.png"));
+    for (out, extra) in [(&plain, None), (&links, Some("--links"))] {
+        peri()
+            .args([
+                "render", "--preset", "left", "--step", "4", "--camera", "top", "--size",
+                "640x400", "--out",
+            ])
+            .arg(out)
+            .args(extra)
+            .assert()
+            .success();
+    }
+    // The rods are yellow, a colour nothing else in the scene has.
+    let yellow = |path: &Path| {
+        image::open(path)
+            .unwrap()
+            .to_rgba8()
+            .pixels()
+            .filter(|p| p[0] > 180 && p[1] > 140 && p[2] < 40)
+            .count()
+    };
+    assert!(
+        yellow(&plain) < 10,
+        "{} yellow pixels without --links",
+        yellow(&plain)
+    );
+    assert!(
+        yellow(&links) > 200,
+        "{} yellow pixels with --links",
+        yellow(&links)
+    );
+    assert!(leftovers(&d).is_empty());
+}
+
+#[test]
 fn render_rejects_bad_input_with_exit_2_and_writes_nothing() {
     let d = tmpdir("bad");
     let out = d.join("x.png");

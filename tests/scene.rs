@@ -7,7 +7,9 @@ use peri::model::robot::{FloorPose, Gait, Robot};
 use peri::scene::build::colors;
 use peri::scene::camera::{Camera, CameraPreset};
 use peri::scene::compose::gait_scene;
-use peri::scene::{CellPhase, CellShape, RobotShape, SceneData, SceneState, build};
+use peri::scene::{
+    CellPhase, CellShape, RobotShape, SceneData, SceneOptions, SceneState, build, build_with,
+};
 
 fn robot() -> Robot {
     Robot::new(&Params::defaults())
@@ -474,5 +476,236 @@ fn crawl_frames_advance_the_body_cycle_by_cycle() {
     let b = crawl.view_bounds();
     for f in &frames {
         assert!(f.front_mm[1] as f32 <= b.max.y && f.front_mm[1] as f32 >= b.min.y);
+    }
+}
+
+fn built_with(state: &SceneState, options: SceneOptions) -> SceneData {
+    let mut d = SceneData::default();
+    build_with(state, &options, &mut d);
+    d
+}
+
+const LINKS: SceneOptions = SceneOptions {
+    creases: true,
+    bellows: true,
+    links: true,
+};
+
+#[test]
+fn options_leave_out_what_they_turn_off() {
+    let s = gait_scene(&robot(), Gait::Left, 3, true).unwrap();
+    let all = built(&s);
+    assert_eq!(
+        built_with(&s, SceneOptions::default()),
+        all,
+        "build = defaults"
+    );
+    assert!(
+        all.overlay.is_empty() && all.overlay_lines.is_empty(),
+        "no links by default"
+    );
+    let crease_colors = [colors::MOUNTAIN, colors::VALLEY, colors::EDGE];
+    let no_creases = built_with(
+        &s,
+        SceneOptions {
+            creases: false,
+            ..SceneOptions::default()
+        },
+    );
+    assert!(all.lines.iter().any(|v| crease_colors.contains(&v.color)));
+    assert!(
+        !no_creases
+            .lines
+            .iter()
+            .any(|v| crease_colors.contains(&v.color))
+    );
+    assert_eq!(no_creases.opaque, all.opaque);
+    assert_eq!(no_creases.translucent, all.translucent);
+    let no_bellows = built_with(
+        &s,
+        SceneOptions {
+            bellows: false,
+            ..SceneOptions::default()
+        },
+    );
+    let bellows = |d: &SceneData| {
+        d.translucent
+            .iter()
+            .filter(|v| v.color == colors::BELLOWS)
+            .count()
+    };
+    assert_eq!(bellows(&all), 3 * 48 * 24 * 2);
+    assert_eq!(bellows(&no_bellows), 0);
+    assert_eq!(no_bellows.opaque, all.opaque);
+    assert_eq!(no_bellows.lines, all.lines);
+    // Links are drawn on top and change nothing else.
+    let links = built_with(&s, LINKS);
+    assert!(!links.overlay.is_empty() && !links.overlay_lines.is_empty());
+    assert_eq!(
+        (&links.opaque, &links.translucent, &links.lines),
+        (&all.opaque, &all.translucent, &all.lines)
+    );
+    assert_eq!(links.robot_bounds, all.robot_bounds, "the framing stays");
+}
+
+/// Heading γ of a floor-plane direction d = |d| u(γ), u(γ) = (−sin γ, cos γ).
+fn heading(d: glam::Vec2) -> f64 {
+    (-d.x as f64).atan2(d.y as f64)
+}
+
+#[test]
+fn the_link_chain_is_the_models_vector_loop() {
+    use glam::Vec2;
+    use peri::model::linkage::{pose_from_angles, u};
+    let r = robot();
+    let mut cases = Vec::new();
+    for (gait, step) in [
+        (Gait::Left, 4),
+        (Gait::Right, 2),
+        (Gait::Forward, 4),
+        (Gait::Left, 1),
+    ] {
+        let pose = r.gait_prefix(gait, step).unwrap()[step].dynamic;
+        cases.push((
+            format!("{gait:?} {step}"),
+            gait_scene(&r, gait, step, false).unwrap(),
+            pose,
+        ));
+    }
+    let (pl, pr) = (0.8, 1.4);
+    let pose = r.pose_pair(pl, pr).unwrap().dynamic;
+    cases.push((
+        "pose".into(),
+        peri::scene::compose::pose_scene(&r, pl, pr, false).unwrap(),
+        pose,
+    ));
+    for (name, s, pose) in cases {
+        let shape = &s.robot;
+        let links = |cells: &[CellShape; 6]| {
+            [0, 1, 2].map(|k| cells[2 * k].height_mm + cells[2 * k + 1].height_mm)
+        };
+        let (beta, psi) = (shape.beta_rad, shape.psi_rad);
+        assert_eq!((beta, psi), (pose.beta_rad, pose.heading_rad), "{name}");
+        let lp = pose_from_angles(
+            shape.spacing_mm,
+            links(&shape.left),
+            links(&shape.right),
+            beta,
+            psi,
+        );
+        // The scene's link lengths are the model's: it gives the same front ends.
+        for (a, b) in [
+            (lp.left_mm, pose.solved.left_mm),
+            (lp.right_mm, pose.solved.right_mm),
+        ] {
+            assert!(
+                (a[0] - b[0]).hypot(a[1] - b[1]) < 1e-9,
+                "{name}: {a:?} vs {b:?}"
+            );
+        }
+        let d = built_with(&s, LINKS);
+        let segs: Vec<[Vec3; 2]> = d
+            .overlay_lines
+            .chunks_exact(2)
+            .filter(|v| v[0].color == colors::LINK)
+            .map(|v| [Vec3::from(v[0].position), Vec3::from(v[1].position)])
+            .collect();
+        assert_eq!(segs.len(), 6, "{name}: three links per tower");
+        let l = shape.spacing_mm as f32;
+        let ends = [lp.left_mm, lp.right_mm];
+        let lengths = [links(&shape.left), links(&shape.right)];
+        let z = peri::scene::build::axis_height(shape);
+        for (t, tower) in segs.chunks_exact(3).enumerate() {
+            let base = Vec2::new(if t == 0 { -l / 2.0 } else { l / 2.0 }, 0.0);
+            assert!(
+                (tower[0][0].truncate() - base).length() < 1e-3,
+                "{name}: base"
+            );
+            for (k, (seg, gamma)) in tower.iter().zip([0.0, beta, psi]).enumerate() {
+                if k > 0 {
+                    assert_eq!(seg[0], tower[k - 1][1], "{name}: a chain");
+                }
+                assert!(
+                    seg.iter().all(|p| (p.z - z).abs() < 1e-4),
+                    "{name}: on the axes"
+                );
+                let dir = (seg[1] - seg[0]).truncate();
+                let want = u(gamma);
+                let along = dir.x as f64 * want[0] + dir.y as f64 * want[1];
+                let off = dir.x as f64 * want[1] - dir.y as f64 * want[0];
+                assert!(
+                    along > 0.0 && off.abs() < 1e-4,
+                    "{name}: link {k} of tower {t} along u({gamma}): {dir}, {off} off"
+                );
+                assert!(
+                    (dir.length() as f64 - lengths[t][k]).abs() < 1e-3,
+                    "{name}: link {k} length"
+                );
+            }
+            let front = tower[2][1].truncate();
+            let want = Vec2::new(ends[t][0] as f32, ends[t][1] as f32);
+            assert!(
+                (front - want).length() < 1e-3,
+                "{name}: tower {t} ends at {front}, the model at {want}"
+            );
+        }
+        // A joint marker at every link end.
+        let joint_vertices: Vec<_> = d
+            .overlay
+            .iter()
+            .filter(|v| v.color == colors::JOINT)
+            .collect();
+        let joints: Vec<Vec3> = joint_vertices
+            .chunks_exact(36)
+            .map(|c| c.iter().map(|v| Vec3::from(v.position)).sum::<Vec3>() / 36.0)
+            .collect();
+        assert_eq!(joints.len(), 8, "{name}");
+        for seg in &segs {
+            for p in seg {
+                assert!(
+                    joints.iter().any(|j| (*j - *p).length() < 1e-3),
+                    "{name}: joint"
+                );
+            }
+        }
+        // The arcs of β (at the first relief cuts) and ψ (at the second) span 0..β and 0..ψ.
+        for (color, joint, angle) in [(colors::ANGLE_BETA, 0, beta), (colors::ANGLE_PSI, 1, psi)] {
+            for tower in segs.chunks_exact(3) {
+                let at = tower[joint][1].truncate();
+                let near: Vec<f64> = d
+                    .overlay_lines
+                    .iter()
+                    .filter(|v| v.color == color)
+                    .map(|v| Vec3::from(v.position).truncate() - at)
+                    .filter(|p| p.length() < 40.0 && p.length() > 10.0)
+                    .map(heading)
+                    .collect();
+                assert!(!near.is_empty(), "{name}");
+                let lo = near.iter().cloned().fold(f64::INFINITY, f64::min);
+                let hi = near.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                assert!(
+                    (lo - angle.min(0.0)).abs() < 1e-4 && (hi - angle.max(0.0)).abs() < 1e-4,
+                    "{name}: arc from {lo} to {hi}, angle {angle}"
+                );
+            }
+        }
+    }
+    // It follows the back plate on the floor.
+    let s = gait_scene(&r, Gait::Left, 4, false).unwrap();
+    let back = FloorPose {
+        x_mm: 30.0,
+        y_mm: -12.0,
+        heading_rad: 0.4,
+    };
+    let moved = plain(s.robot.clone().placed(back, true));
+    let (a, b) = (
+        built_with(&plain(s.robot.clone()), LINKS),
+        built_with(&moved, LINKS),
+    );
+    let (c, sn) = (0.4f32.cos(), 0.4f32.sin());
+    for (p, q) in a.overlay_lines.iter().zip(&b.overlay_lines) {
+        let [x, y, z] = p.position;
+        let want = Vec3::new(c * x - sn * y + 30.0, sn * x + c * y - 12.0, z);
+        assert!((Vec3::from(q.position) - want).length() < 1e-3);
     }
 }

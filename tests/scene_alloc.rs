@@ -5,7 +5,7 @@
 use peri::model::params::Params;
 use peri::model::robot::{Gait, Robot};
 use peri::scene::compose::{gait_scene, pose_scene};
-use peri::scene::{SceneData, SceneState, build};
+use peri::scene::{SceneData, SceneOptions, SceneState, build, build_with};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -108,6 +108,43 @@ fn steady_frames_do_not_allocate() {
             }
         });
         assert_eq!(n, 0, "{name}: {n} allocations over three frames");
+    }
+    // With other options, too: the link chain on, bellows or creases off.
+    let links = SceneOptions {
+        links: true,
+        ..SceneOptions::default()
+    };
+    let bare = SceneOptions {
+        creases: false,
+        bellows: false,
+        links: false,
+    };
+    let everything_off_but_links = SceneOptions {
+        creases: false,
+        bellows: false,
+        links: true,
+    };
+    for (name, state, options) in [
+        ("links, left step 4", &step4, links),
+        ("links, pose with ghost and trace", &posed, links),
+        ("links, contracting", &contracting, links),
+        ("links, five sides", &pentagon, links),
+        ("no bellows or creases", &ghost, bare),
+        ("links only", &sliding, everything_off_but_links),
+    ] {
+        let mut data = SceneData::default();
+        build_with(state, &options, &mut data);
+        let first = data.clone();
+        let n = allocations(|| {
+            for _ in 0..3 {
+                build_with(state, &options, &mut data);
+            }
+        });
+        assert_eq!(n, 0, "{name}: {n} allocations over three frames");
+        assert_eq!(data, first, "{name}: same frame");
+        if options.links {
+            assert!(!data.overlay.is_empty() && !data.overlay_lines.is_empty());
+        }
     }
     // Sanity: the scenes do draw something, and chevrons are among the lines when sliding.
     let mut data = SceneData::default();

@@ -12,7 +12,7 @@ use peri::record::png;
 use peri::render::Headless;
 use peri::scene::camera::{Camera, CameraPreset};
 use peri::scene::compose::gait_scene;
-use peri::scene::{SceneData, SceneState, build};
+use peri::scene::{SceneData, SceneOptions, SceneState, build_with};
 use std::path::PathBuf;
 
 const W: u32 = 640;
@@ -28,8 +28,17 @@ fn dir() -> PathBuf {
 }
 
 fn frame(gpu: &mut Headless, state: &SceneState, preset: CameraPreset) -> Vec<u8> {
+    frame_with(gpu, state, &SceneOptions::default(), preset)
+}
+
+fn frame_with(
+    gpu: &mut Headless,
+    state: &SceneState,
+    options: &SceneOptions,
+    preset: CameraPreset,
+) -> Vec<u8> {
     let mut data = SceneData::default();
-    build(state, &mut data);
+    build_with(state, options, &mut data);
     let cam = Camera::framing(preset, &data.view_bounds(state), W as f32 / H as f32);
     gpu.render(&data, &cam).expect("frame renders")
 }
@@ -52,7 +61,7 @@ fn compare(a: &[u8], b: &[u8]) -> (usize, Vec<u8>) {
     (count, diff)
 }
 
-fn scenes() -> Vec<(String, SceneState, CameraPreset)> {
+fn scenes() -> Vec<(String, SceneState, SceneOptions, CameraPreset)> {
     let r = Robot::new(&Params::defaults());
     let mut out = Vec::new();
     for (name, gait, step) in [
@@ -63,9 +72,17 @@ fn scenes() -> Vec<(String, SceneState, CameraPreset)> {
     ] {
         let s = gait_scene(&r, gait, step, false).unwrap();
         for cam in [CameraPreset::Top, CameraPreset::Iso] {
-            out.push((format!("{name}_{}", cam.name()), s.clone(), cam));
+            let name = format!("{name}_{}", cam.name());
+            out.push((name, s.clone(), SceneOptions::default(), cam));
         }
     }
+    // The link chain over the towers (`peri render --links`).
+    let links = SceneOptions {
+        links: true,
+        ..SceneOptions::default()
+    };
+    let s = gait_scene(&r, Gait::Left, 4, false).unwrap();
+    out.push(("left4_links_top".into(), s, links, CameraPreset::Top));
     out
 }
 
@@ -75,8 +92,8 @@ fn frames_match_the_reference_images() {
     eprintln!("adapter: {}", gpu.ctx.describe());
     let update = std::env::var("UPDATE_SNAPSHOTS").is_ok_and(|v| v == "1");
     let mut failures = Vec::new();
-    for (name, state, cam) in scenes() {
-        let got = frame(&mut gpu, &state, cam);
+    for (name, state, options, cam) in scenes() {
+        let got = frame_with(&mut gpu, &state, &options, cam);
         let reference = dir().join(format!("{name}.png"));
         if update {
             png::save(&reference, W, H, &got).unwrap();
@@ -144,7 +161,12 @@ fn steady_frames_upload_nothing_new() {
     let mut gpu = Headless::new(320, 200).unwrap();
     let s = gait_scene(&Robot::new(&Params::defaults()), Gait::Forward, 2, false).unwrap();
     let mut data = SceneData::default();
-    build(&s, &mut data);
+    // With the link chain, so that the overlay's buffers are checked too.
+    let links = SceneOptions {
+        links: true,
+        ..SceneOptions::default()
+    };
+    build_with(&s, &links, &mut data);
     let cam = Camera::framing(CameraPreset::Iso, &data.robot_bounds.unwrap(), 1.6);
     gpu.render(&data, &cam).unwrap();
     let after_first = gpu.renderer.stats;

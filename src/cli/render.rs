@@ -9,7 +9,7 @@ use crate::record::atomic::{Target, check_target};
 use crate::render::{Headless, RenderError};
 use crate::scene::camera::{Camera, CameraPreset};
 use crate::scene::compose::{gait_scene, pose_scene};
-use crate::scene::{SceneData, SceneState};
+use crate::scene::{SceneData, SceneOptions, SceneState, build_with};
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
@@ -29,6 +29,10 @@ pub struct Args {
     /// Also draw the kinematic model's pose as a translucent ghost.
     #[arg(long)]
     pub ghost: bool,
+    /// Draw the vector loop over the towers: the three links of each tower, their joints and
+    /// the angles β (middle links) and ψ (front plate) against the back-plate normal.
+    #[arg(long)]
+    pub links: bool,
     /// Output PNG file.
     #[arg(long, value_name = "FILE.png")]
     pub out: PathBuf,
@@ -116,7 +120,11 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
     let robot = Robot::new(p);
     let state = scene(a, p, &robot)?;
     let mut data = SceneData::default();
-    crate::scene::build(&state, &mut data);
+    let options = SceneOptions {
+        links: a.links,
+        ..SceneOptions::default()
+    };
+    build_with(&state, &options, &mut data);
     let camera = Camera::framing(a.camera, &data.view_bounds(&state), w as f32 / h as f32);
     let mut gpu = Headless::new(w, h)?;
     err_line(format_args!("adapter: {}", gpu.ctx.describe()));

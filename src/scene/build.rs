@@ -44,6 +44,36 @@ pub mod colors {
     pub const TRACE: [f32; 4] = [0.85, 0.10, 0.75, 1.0];
     /// Motion marks ahead of a sliding foot.
     pub const SLIDING: [f32; 4] = [0.95, 0.45, 0.0, 1.0];
+    /// The link chain: rods and their centre lines, joints, the reference rays along the
+    /// back-plate normal, and the arcs of β and ψ.
+    pub const LINK: [f32; 4] = [1.0, 0.80, 0.0, 0.92];
+    pub const JOINT: [f32; 4] = [0.10, 0.10, 0.12, 1.0];
+    pub const LINK_REFERENCE: [f32; 4] = [0.20, 0.20, 0.22, 1.0];
+    pub const ANGLE_BETA: [f32; 4] = [0.0, 0.62, 0.70, 1.0];
+    pub const ANGLE_PSI: [f32; 4] = [0.55, 0.10, 0.90, 1.0];
+}
+
+/// What a frame draws besides the robot's cells and plates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SceneOptions {
+    /// Mountain and valley creases and polygon edges on the cells.
+    pub creases: bool,
+    /// The translucent bellows between the plates.
+    pub bellows: bool,
+    /// The vector loop the model solves (docs/model.md §6), drawn over the towers: its links,
+    /// joints and the angles β and ψ.
+    pub links: bool,
+}
+
+impl Default for SceneOptions {
+    /// Creases and bellows, no link chain.
+    fn default() -> Self {
+        SceneOptions {
+            creases: true,
+            bellows: true,
+            links: false,
+        }
+    }
 }
 
 /// The model's unit vector u(γ) (docs/model.md §6) in the floor plane.
@@ -80,18 +110,37 @@ pub fn axis_height(r: &RobotShape) -> f32 {
     dims::FOOT_H + r.radius_mm as f32 + dims::PLATE_MARGIN
 }
 
-/// Front ends of the left and right towers in the robot frame, from walking their cells.
-pub fn tower_ends(r: &RobotShape) -> [Vec2; 2] {
-    let headings = [0.0, r.beta_rad as f32, r.psi_rad as f32];
+/// Links per tower: r1 = cells 1+2, r2 = cells 3+4, r3 = cells 5+6.
+const LINKS: usize = 3;
+
+/// Headings of the three links of a tower (docs/model.md §6): 0, β and ψ.
+fn link_headings(r: &RobotShape) -> [f32; LINKS] {
+    [0.0, r.beta_rad as f32, r.psi_rad as f32]
+}
+
+/// Joints of the left and right towers in the robot frame, from walking their cells: the base,
+/// the two relief cuts and the front end (the links run between consecutive joints).
+pub fn tower_joints(r: &RobotShape) -> [[Vec2; LINKS + 1]; 2] {
+    let headings = link_headings(r);
     let walk = |x0: f32, cells: &[super::state::CellShape; CELLS_PER_TOWER]| {
-        let mut p = Vec2::new(x0, 0.0);
+        let mut joints = [Vec2::new(x0, 0.0); LINKS + 1];
+        let mut p = joints[0];
         for (k, c) in cells.iter().enumerate() {
             p += u(headings[k / 2]) * c.height_mm as f32;
+            if k % 2 == 1 {
+                joints[k / 2 + 1] = p;
+            }
         }
-        p
+        joints
     };
     let l = r.spacing_mm as f32;
     [walk(-l / 2.0, &r.left), walk(l / 2.0, &r.right)]
+}
+
+/// Front ends of the left and right towers in the robot frame, from walking their cells.
+pub fn tower_ends(r: &RobotShape) -> [Vec2; 2] {
+    let [left, right] = tower_joints(r);
+    [left[LINKS], right[LINKS]]
 }
 
 fn cell_color(phase: CellPhase) -> [f32; 4] {
@@ -109,6 +158,7 @@ fn tower(
     side: f32,
     pl: &Placement,
     ghost: bool,
+    creases: bool,
     tri: &mut TriangleSink,
     lines: &mut Vec<LineVertex>,
 ) {
@@ -151,7 +201,7 @@ fn tower(
             // Panels between the short diagonal a = B_i T_i and the long one b = B_i T_{i+1}.
             tri.triangle(bottom_i, bottom_j, top_j, color);
             tri.triangle(bottom_i, top_j, top_i, color);
-            if !ghost {
+            if creases {
                 line(lines, bottom_i, top_i, colors::MOUNTAIN);
                 line(lines, bottom_i, top_j, colors::VALLEY);
                 line(lines, bottom_i, bottom_j, colors::EDGE);
@@ -299,8 +349,143 @@ fn bellows(r: &RobotShape, front: Vec2, pl: &Placement, tri: &mut TriangleSink) 
     }
 }
 
+/// Sizes of the link-chain overlay, mm.
+mod chain {
+    /// Half the thickness of a link rod.
+    pub const ROD: f32 = 0.8;
+    /// Half the size of a joint marker.
+    pub const JOINT: f32 = 1.7;
+    /// How far an angle's arc lies beyond the end of the link it measures, and its reference
+    /// ray beyond the arc.
+    pub const ARC_BEYOND: f32 = 5.0;
+    pub const RAY_BEYOND: f32 = 4.0;
+    /// Dashes of the reference rays: length and pitch.
+    pub const DASH: f32 = 2.0;
+    pub const DASH_PITCH: f32 = 3.5;
+    /// Segments of an arc, and the pitch of its ticks (5°).
+    pub const ARC_SEGMENTS: usize = 12;
+    pub const TICK_RAD: f32 = 5.0 * std::f32::consts::PI / 180.0;
+    /// Ticks drawn at most on one arc (a half turn).
+    pub const MAX_TICKS: usize = 36;
+    /// Opacity of the filled sector between the reference ray and the link.
+    pub const SECTOR_ALPHA: f32 = 0.5;
+}
+
+/// The mark of a link's heading `angle` at the joint `at` it starts from, in the plane of the
+/// loop: a dashed reference ray along heading 0 (the back-plate normal), a translucent sector
+/// from heading 0 to `angle` reaching just beyond the link's other end (`length` away), its
+/// edges and arc, a tick on the arc every 5° and longer ones at its ends. Small angles read
+/// as the gap between the ray and the link along the link's whole length.
+fn angle_mark(
+    at: Vec3,
+    angle: f32,
+    length: f32,
+    color: [f32; 4],
+    pl: &Placement,
+    tri: &mut TriangleSink,
+    lines: &mut Vec<LineVertex>,
+) {
+    use chain::*;
+    let radius = length + ARC_BEYOND;
+    let ray = radius + RAY_BEYOND;
+    let on = |gamma: f32, r: f32| pl.point(at + (u(gamma) * r).extend(0.0));
+    let mut d = 0.0;
+    while d < ray {
+        let end = (d + DASH).min(ray);
+        line(lines, on(0.0, d), on(0.0, end), colors::LINK_REFERENCE);
+        d += DASH_PITCH;
+    }
+    let fill = [color[0], color[1], color[2], SECTOR_ALPHA];
+    let center = pl.point(at);
+    line(lines, center, on(angle, radius), color);
+    let mut prev = on(0.0, radius);
+    for i in 1..=ARC_SEGMENTS {
+        let next = on(angle * i as f32 / ARC_SEGMENTS as f32, radius);
+        line(lines, prev, next, color);
+        // Counter-clockwise seen from above, so that the sector faces up.
+        let (a, b) = if angle >= 0.0 {
+            (prev, next)
+        } else {
+            (next, prev)
+        };
+        tri.triangle(center, a, b, fill);
+        prev = next;
+    }
+    let ticks = ((angle.abs() / TICK_RAD).floor() as usize).min(MAX_TICKS);
+    for k in 1..=ticks {
+        let gamma = angle.signum() * k as f32 * TICK_RAD;
+        line(lines, on(gamma, radius), on(gamma, radius + 1.5), color);
+    }
+    for gamma in [0.0, angle] {
+        line(
+            lines,
+            on(gamma, radius - 2.0),
+            on(gamma, radius + 2.5),
+            color,
+        );
+    }
+}
+
+/// The vector loop over the towers (docs/model.md §6): per tower its three links as rods along
+/// u(0), u(β), u(ψ) with centre lines, its four joints, and the angles β (at the first relief
+/// cut, middle link against the back-plate normal) and ψ (at the second, last link against it).
+fn link_chain(r: &RobotShape, pl: &Placement, out: &mut SceneData) {
+    use chain::*;
+    let z = axis_height(r);
+    let headings = link_headings(r);
+    let mut bounds = Bounds::EMPTY;
+    let mut tri = TriangleSink {
+        out: &mut out.overlay,
+        bounds: &mut bounds,
+    };
+    let joints = tower_joints(r);
+    // Sectors first, so that the rods and joints are drawn over them.
+    for tower in &joints {
+        for (k, color) in [(1, colors::ANGLE_BETA), (2, colors::ANGLE_PSI)] {
+            let (at, length) = (tower[k].extend(z), (tower[k + 1] - tower[k]).length());
+            let lines = &mut out.overlay_lines;
+            angle_mark(at, headings[k], length, color, pl, &mut tri, lines);
+        }
+    }
+    for tower in &joints {
+        for (k, &gamma) in headings.iter().enumerate() {
+            let (a, b) = (tower[k].extend(z), tower[k + 1].extend(z));
+            let axes = [
+                pl.dir(Vec3::new(gamma.cos(), gamma.sin(), 0.0)),
+                pl.dir(u(gamma).extend(0.0)),
+                Vec3::Z,
+            ];
+            let half = 0.5 * (b - a).length();
+            tri.cuboid(
+                pl.point(0.5 * (a + b)),
+                axes,
+                [ROD, half, ROD],
+                colors::LINK,
+            );
+            line(
+                &mut out.overlay_lines,
+                pl.point(a),
+                pl.point(b),
+                colors::LINK,
+            );
+        }
+    }
+    let axes = [pl.dir(Vec3::X), pl.dir(Vec3::Y), Vec3::Z];
+    for tower in &joints {
+        for j in tower {
+            tri.cuboid(pl.point(j.extend(z)), axes, [JOINT; 3], colors::JOINT);
+        }
+    }
+}
+
 /// Appends one robot. A ghost is drawn translucent, without creases, feet or bellows.
-fn robot(r: &RobotShape, ghost: bool, out: &mut SceneData, bounds: &mut Bounds) {
+fn robot(
+    r: &RobotShape,
+    ghost: bool,
+    options: &SceneOptions,
+    out: &mut SceneData,
+    bounds: &mut Bounds,
+) {
     let pl = Placement::new(r);
     let [pl_end, pr_end] = tower_ends(r);
     let front = 0.5 * (pl_end + pr_end);
@@ -314,8 +499,9 @@ fn robot(r: &RobotShape, ghost: bool, out: &mut SceneData, bounds: &mut Bounds) 
             out: target,
             bounds,
         };
-        tower(r, -1.0, &pl, ghost, &mut tri, &mut out.lines);
-        tower(r, 1.0, &pl, ghost, &mut tri, &mut out.lines);
+        let creases = options.creases && !ghost;
+        tower(r, -1.0, &pl, ghost, creases, &mut tri, &mut out.lines);
+        tower(r, 1.0, &pl, ghost, creases, &mut tri, &mut out.lines);
         if !ghost {
             let back = PlateAt {
                 center: Vec2::ZERO,
@@ -331,7 +517,10 @@ fn robot(r: &RobotShape, ghost: bool, out: &mut SceneData, bounds: &mut Bounds) 
         };
         plate(r, at, &pl, ghost, &mut tri, &mut out.lines);
     }
-    if !ghost {
+    if !ghost && options.links {
+        link_chain(r, &pl, out);
+    }
+    if !ghost && options.bellows {
         let mut glass = Bounds::EMPTY;
         bellows(
             r,
@@ -391,14 +580,20 @@ fn grid(area: &Bounds, lines: &mut Vec<LineVertex>) {
     }
 }
 
-/// Fills `out` with the frame for `state`. Buffers are reused and nothing else is allocated,
-/// so rebuilding a scene of the same shape into the same `out` allocates nothing.
+/// Fills `out` with the frame for `state` as `SceneOptions::default()` draws it.
 pub fn build(state: &SceneState, out: &mut SceneData) {
+    build_with(state, &SceneOptions::default(), out);
+}
+
+/// Fills `out` with the frame for `state`, drawing what `options` ask for. Buffers are reused
+/// and nothing else is allocated, so rebuilding a scene of the same shape with the same options
+/// into the same `out` allocates nothing.
+pub fn build_with(state: &SceneState, options: &SceneOptions, out: &mut SceneData) {
     out.clear();
     let mut bounds = Bounds::EMPTY;
-    robot(&state.robot, false, out, &mut bounds);
+    robot(&state.robot, false, options, out, &mut bounds);
     if let Some(g) = &state.ghost {
-        robot(g, true, out, &mut bounds);
+        robot(g, true, options, out, &mut bounds);
     }
     let mut area = bounds;
     for p in &state.trace_mm {

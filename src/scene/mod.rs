@@ -7,6 +7,6 @@ pub mod compose;
 pub mod mesh;
 pub mod state;
 
-pub use build::build;
+pub use build::{SceneOptions, build, build_with};
 pub use mesh::{Bounds, LineVertex, MeshVertex, SceneData};
 pub use state::{CellPhase, CellShape, RobotShape, SceneState};
