@@ -69,8 +69,9 @@ fn vertex_counts() {
     let rest = built(&gait_scene(&robot(), Gait::Forward, 0, false).unwrap());
     // 12 cells × 2n triangles (n = 6) + 10 boxes (2 plates, 4 markers, 4 feet) × 12 triangles.
     assert_eq!(rest.opaque.len(), 3 * (12 * 12 + 10 * 12));
-    // Bellows: 48 rings × 24 quads × 2 triangles.
-    assert_eq!(rest.translucent.len(), 3 * 48 * 24 * 2);
+    // Bellows: 48 rings × 24 quads × 2 triangles; shadows: 10 triangles under each plate
+    // and foot.
+    assert_eq!(rest.translucent.len(), 3 * (48 * 24 * 2 + 6 * 10));
     // Creases: 4 segments per polygon side per cell.
     assert_eq!(segments(&rest, colors::MOUNTAIN).len(), 72);
     assert_eq!(segments(&rest, colors::VALLEY).len(), 72);
@@ -708,4 +709,71 @@ fn the_link_chain_is_the_models_vector_loop() {
         let want = Vec3::new(c * x - sn * y + 30.0, sn * x + c * y - 12.0, z);
         assert!((Vec3::from(q.position) - want).length() < 1e-3);
     }
+}
+
+/// The dark, translucent shadow vertices on the floor.
+fn shadows(d: &SceneData) -> Vec<&peri::scene::MeshVertex> {
+    d.translucent
+        .iter()
+        .filter(|v| v.color[..3] == [0.0; 3])
+        .collect()
+}
+
+#[test]
+fn plates_and_feet_cast_soft_shadows() {
+    let r = robot();
+    let s = gait_scene(&r, Gait::Left, 4, true).unwrap();
+    let d = built(&s);
+    let sh = shadows(&d);
+    // Ten triangles under each plate and each foot, none for the ghost.
+    assert_eq!(sh.len(), 3 * 10 * 6);
+    for v in &sh {
+        assert!(
+            v.position[2] > 0.0 && v.position[2] < 0.2,
+            "just above the floor"
+        );
+        assert!((0.0..0.5).contains(&v.color[3]), "translucent");
+        assert!(v.normal[2] > 0.9999, "facing up");
+    }
+    // Fading out: some corners clear, the darkest ones at each foot's footprint.
+    assert!(sh.iter().any(|v| v.color[3] == 0.0));
+    let feet: Vec<Vec3> = d
+        .opaque
+        .chunks_exact(36)
+        .filter(|c| [colors::FOOT_GRIP, colors::FOOT_SLIDE].contains(&c[0].color))
+        .map(|c| c.iter().map(|v| Vec3::from(v.position)).sum::<Vec3>() / 36.0)
+        .collect();
+    assert_eq!(feet.len(), 4);
+    let darkest = sh.iter().map(|v| v.color[3]).fold(0.0, f32::max);
+    for f in feet {
+        let under = sh.iter().filter(|v| {
+            v.color[3] == darkest
+                && (Vec3::from(v.position).truncate() - f.truncate()).length() < 6.5
+        });
+        // The footprint's two triangles and the dark edges of its four fading borders.
+        assert_eq!(under.count(), 2 * 3 + 4 * 3, "a dark footprint under {f}");
+    }
+    // They follow the robot across the floor, and are not part of what the camera frames.
+    let moved = SceneState {
+        robot: s.robot.clone().placed(
+            FloorPose {
+                x_mm: -40.0,
+                y_mm: 25.0,
+                heading_rad: 0.0,
+            },
+            true,
+        ),
+        ..s.clone()
+    };
+    let m = built(&moved);
+    for (p, q) in sh.iter().zip(shadows(&m)) {
+        assert!((q.position[0] - p.position[0] + 40.0).abs() < 1e-3);
+        assert!((q.position[1] - p.position[1] - 25.0).abs() < 1e-3);
+    }
+    let b = d.robot_bounds.unwrap();
+    let reach = sh
+        .iter()
+        .map(|v| v.position[0])
+        .fold(f32::INFINITY, f32::min);
+    assert!(reach < b.min.x - 5.0, "shadows {reach}, bounds {}", b.min.x);
 }

@@ -221,13 +221,54 @@ struct PlateAt {
     front: bool,
 }
 
-/// A plate: slab across both towers with two marker dots on top and two feet below.
+/// Soft contact shadows on the floor: height, opacity at the centre, and width of the fade.
+mod shadow {
+    pub const Z: f32 = 0.08;
+    pub const PLATE_ALPHA: f32 = 0.20;
+    pub const PLATE_FADE: f32 = 9.0;
+    pub const FOOT_ALPHA: f32 = 0.45;
+    pub const FOOT_FADE: f32 = 3.5;
+}
+
+/// A soft shadow on the floor: a rectangle (robot frame: centre, unit axes, half extents)
+/// darkened by `alpha`, fading to nothing over `fade` mm around it (vertex alpha, ten
+/// triangles).
+fn soft_shadow(
+    c: Vec2,
+    axes: [Vec2; 2],
+    half: [f32; 2],
+    fade: f32,
+    alpha: f32,
+    pl: &Placement,
+    tri: &mut TriangleSink,
+) {
+    let dark = [0.0, 0.0, 0.0, alpha];
+    let clear = [0.0; 4];
+    let corner = |sx: f32, sy: f32, grow: f32| {
+        let p = c + axes[0] * (sx * (half[0] + grow)) + axes[1] * (sy * (half[1] + grow));
+        pl.point(p.extend(shadow::Z))
+    };
+    let signs = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)];
+    let inner = signs.map(|(sx, sy)| corner(sx, sy, 0.0));
+    let outer = signs.map(|(sx, sy)| corner(sx, sy, fade));
+    tri.shaded_triangle([inner[0], inner[1], inner[2]], [dark; 3]);
+    tri.shaded_triangle([inner[0], inner[2], inner[3]], [dark; 3]);
+    for a in 0..4 {
+        let b = (a + 1) % 4;
+        tri.shaded_triangle([inner[a], outer[a], outer[b]], [dark, clear, clear]);
+        tri.shaded_triangle([inner[a], outer[b], inner[b]], [dark, clear, dark]);
+    }
+}
+
+/// A plate: slab across both towers with two marker dots on top and two feet below, and
+/// (unless a ghost) soft shadows under the plate and its feet into `shade`.
 fn plate(
     r: &RobotShape,
     at: PlateAt,
     pl: &Placement,
     ghost: bool,
     tri: &mut TriangleSink,
+    shade: &mut TriangleSink,
     lines: &mut Vec<LineVertex>,
 ) {
     let PlateAt {
@@ -260,11 +301,22 @@ fn plate(
     if ghost {
         return;
     }
+    let floor_axes = [lateral, normal];
+    soft_shadow(
+        center + normal * offset,
+        floor_axes,
+        [half_w, dims::PLATE_T / 2.0],
+        shadow::PLATE_FADE,
+        shadow::PLATE_ALPHA,
+        pl,
+        shade,
+    );
     let marker = if front {
         colors::MARKER_FRONT
     } else {
         colors::MARKER_BACK
     };
+    const FOOT_HALF: [f32; 2] = [4.0, 5.0];
     let grips = front != r.expanding;
     let foot = if grips {
         colors::FOOT_GRIP
@@ -282,8 +334,17 @@ fn plate(
         tri.cuboid(
             pl.point(at.extend(dims::FOOT_H / 2.0)),
             axes,
-            [4.0, 5.0, dims::FOOT_H / 2.0],
+            [FOOT_HALF[0], FOOT_HALF[1], dims::FOOT_H / 2.0],
             foot,
+        );
+        soft_shadow(
+            at,
+            floor_axes,
+            FOOT_HALF,
+            shadow::FOOT_FADE,
+            shadow::FOOT_ALPHA,
+            pl,
+            shade,
         );
         // The moving plate's sliding halves get chevrons on the floor ahead of their feet.
         let moving = front == r.expanding;
@@ -490,14 +551,21 @@ fn robot(
     let [pl_end, pr_end] = tower_ends(r);
     let front = 0.5 * (pl_end + pr_end);
     {
-        let target = if ghost {
-            &mut out.translucent
+        // The ghost is translucent throughout and casts no shadows; the robot's shadows go
+        // with the translucent triangles, before its bellows, and stay out of its bounds.
+        let (target, shadows) = if ghost {
+            (&mut out.translucent, &mut out.opaque)
         } else {
-            &mut out.opaque
+            (&mut out.opaque, &mut out.translucent)
         };
         let mut tri = TriangleSink {
             out: target,
             bounds,
+        };
+        let mut floor = Bounds::EMPTY;
+        let mut shade = TriangleSink {
+            out: shadows,
+            bounds: &mut floor,
         };
         let creases = options.creases && !ghost;
         tower(r, -1.0, &pl, ghost, creases, &mut tri, &mut out.lines);
@@ -508,14 +576,14 @@ fn robot(
                 heading: 0.0,
                 front: false,
             };
-            plate(r, back, &pl, ghost, &mut tri, &mut out.lines);
+            plate(r, back, &pl, ghost, &mut tri, &mut shade, &mut out.lines);
         }
         let at = PlateAt {
             center: front,
             heading: r.psi_rad as f32,
             front: true,
         };
-        plate(r, at, &pl, ghost, &mut tri, &mut out.lines);
+        plate(r, at, &pl, ghost, &mut tri, &mut shade, &mut out.lines);
     }
     if !ghost && options.links {
         link_chain(r, &pl, out);
