@@ -777,3 +777,69 @@ fn plates_and_feet_cast_soft_shadows() {
         .fold(f32::INFINITY, f32::min);
     assert!(reach < b.min.x - 5.0, "shadows {reach}, bounds {}", b.min.x);
 }
+
+/// Clip-space positions of the scale bar's vertices.
+fn scale_bar_ndc(d: &SceneData, cam: &Camera) -> Vec<Vec3> {
+    let vp = cam.view_proj();
+    d.lines
+        .iter()
+        .filter(|v| v.color == colors::SCALE)
+        .map(|v| {
+            let c = vp * Vec3::from(v.position).extend(1.0);
+            c.xyz() / c.w
+        })
+        .collect()
+}
+
+#[test]
+fn the_scale_bar_is_whole_in_every_render_frame() {
+    let r = robot();
+    let mut scenes = Vec::new();
+    for gait in [Gait::Forward, Gait::Left, Gait::Right] {
+        for step in 0..=4 {
+            scenes.push((
+                format!("{gait:?} {step}"),
+                gait_scene(&r, gait, step, step == 3).unwrap(),
+            ));
+        }
+    }
+    for (l, rr) in [(0.8, 1.4), (2.0, 0.3), (3.5, 3.5)] {
+        scenes.push((
+            format!("pose {l} {rr}"),
+            peri::scene::compose::pose_scene(&r, l, rr, true).unwrap(),
+        ));
+    }
+    // A small robot: the bar does not fit beside it and the framing takes it in.
+    let mut small = Params::defaults();
+    small.cell.radius_mm = 4.0;
+    small.cell.folded_height_mm = 3.0;
+    small.plate.spacing_mm = 12.0;
+    let tiny = Robot::new(&small);
+    scenes.push((
+        "small robot".into(),
+        gait_scene(&tiny, Gait::Left, 2, false).unwrap(),
+    ));
+    for (name, s) in &scenes {
+        for options in [SceneOptions::default(), LINKS] {
+            let d = built_with(s, options);
+            let strokes = segments(&d, colors::SCALE);
+            assert_eq!(strokes.len(), 11, "{name}: nine strokes and two ticks");
+            assert_eq!(
+                strokes.iter().filter(|l| (**l - 50.0).abs() < 1e-3).count(),
+                9,
+                "{name}: 50 mm long"
+            );
+            for preset in CameraPreset::ALL {
+                for size in [(640, 400), (1280, 720), (1920, 1080)] {
+                    let cam = peri::cli::render::camera(preset, &d, s, size);
+                    for p in scale_bar_ndc(&d, &cam) {
+                        assert!(
+                            p.x.abs() <= 0.95 && p.y.abs() <= 0.95 && (0.0..=1.0).contains(&p.z),
+                            "{name}, {preset:?} at {size:?}: a scale bar vertex at {p}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}

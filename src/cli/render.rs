@@ -96,6 +96,21 @@ impl From<RenderError> for CliError {
     }
 }
 
+/// The camera `peri render` draws a built scene with: `preset`, framing the robot and its path
+/// in an image of `size` pixels.
+pub fn camera(
+    preset: CameraPreset,
+    data: &SceneData,
+    state: &SceneState,
+    size: (u32, u32),
+) -> Camera {
+    Camera::framing(
+        preset,
+        &data.view_bounds(state),
+        size.0 as f32 / size.1 as f32,
+    )
+}
+
 /// The scene the arguments describe.
 fn scene(a: &Args, p: &Params, robot: &Robot) -> Result<SceneState, CliError> {
     Ok(match (a.motion.preset, a.motion.angles(p)?) {
@@ -125,7 +140,7 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
         ..SceneOptions::default()
     };
     build_with(&state, &options, &mut data);
-    let camera = Camera::framing(a.camera, &data.view_bounds(&state), w as f32 / h as f32);
+    let camera = camera(a.camera, &data, &state, (w, h));
     let mut gpu = Headless::new(w, h)?;
     err_line(format_args!("adapter: {}", gpu.ctx.describe()));
     let rgba = gpu.render(&data, &camera)?;

@@ -602,7 +602,7 @@ fn robot(
     }
 }
 
-/// A floor grid (10 mm, darker every 50 mm) under `area`, with a 50 mm scale bar.
+/// A floor grid (10 mm, darker every 50 mm) under `area`.
 fn grid(area: &Bounds, lines: &mut Vec<LineVertex>) {
     let g = dims::GRID_COARSE_MM;
     let x0 = ((area.min.x - 20.0) / g).floor() * g;
@@ -627,24 +627,101 @@ fn grid(area: &Bounds, lines: &mut Vec<LineVertex>) {
             line(lines, a, b, c);
         }
     }
-    // Scale bar along the front edge of the grid, drawn as a few parallel strokes with ticks.
-    let (bx, by, z) = (x0 + 5.0, y0 + 5.0, 0.2);
-    for k in 0..4 {
-        let dy = k as f32 * 0.4;
-        line(
-            lines,
-            Vec3::new(bx, by + dy, z),
-            Vec3::new(bx + dims::SCALE_BAR_MM, by + dy, z),
-            colors::SCALE,
-        );
+}
+
+/// Height of the scale bar above the floor, mm.
+const SCALE_Z: f32 = 0.2;
+
+/// Parallel strokes of the scale bar, and their spacing (mm): close enough to read as one
+/// solid bar 1.2 mm wide at any image size.
+const SCALE_STROKES: usize = 9;
+const SCALE_STROKE_PITCH: f32 = 0.15;
+
+/// The scale bar's segments on the floor: `SCALE_STROKES` strokes `SCALE_BAR_MM` long from `o`
+/// along `along`, side by side `across`, and a tick across each end.
+fn scale_bar_segments(o: Vec2, along: Vec2, across: Vec2) -> [[Vec2; 2]; SCALE_STROKES + 2] {
+    let l = dims::SCALE_BAR_MM;
+    let tick = |x: f32| [o + along * x - across * 2.0, o + along * x + across * 3.5];
+    std::array::from_fn(|k| match k {
+        k if k < SCALE_STROKES => {
+            let side = across * (SCALE_STROKE_PITCH * k as f32);
+            [o + side, o + along * l + side]
+        }
+        k if k == SCALE_STROKES => tick(0.0),
+        _ => tick(l),
+    })
+}
+
+/// Where a scale bar starts along a side of the framed area: as near `lo` as it can, ending
+/// within `m` of the centre `c` (on a 10 mm grid line where that fits too); None if it is
+/// longer than the room there.
+fn along_side(lo: f32, c: f32, m: f32) -> Option<f32> {
+    let l = dims::SCALE_BAR_MM;
+    let start = lo.max(c - m);
+    if m.is_nan() || start + l > c + m {
+        return None;
     }
-    for x in [bx, bx + dims::SCALE_BAR_MM] {
-        line(
-            lines,
-            Vec3::new(x, by - 2.0, z),
-            Vec3::new(x, by + 3.5, z),
-            colors::SCALE,
-        );
+    let snapped = (start / dims::GRID_MM).ceil() * dims::GRID_MM;
+    Some(if snapped + l <= c + m { snapped } else { start })
+}
+
+/// A 50 mm scale bar placed where every camera framing `area` (`Camera::frame`: its bounding
+/// sphere fits the view with a margin) shows it whole: on the floor inside that sphere, just
+/// behind the area (else left of it, else further in). Where the area is too small for that,
+/// the bar goes behind it and is added to `frame`, the bounds the camera frames.
+fn scale_bar(area: &Bounds, frame: &mut Bounds, lines: &mut Vec<LineVertex>) {
+    // Inside this share of the sphere's radius, a point projects at most ~0.92 of the way
+    // from the centre of the view to its edge (`Camera::frame` adds 8% to the distance).
+    const INSIDE: f32 = 0.98;
+    let c = area.center();
+    let reach = INSIDE * area.radius();
+    let fits = |segs: &[[Vec2; 2]; SCALE_STROKES + 2]| {
+        segs.iter()
+            .flatten()
+            .all(|p| (p.extend(SCALE_Z) - c).length() <= reach)
+    };
+    // Room along a line `d` from the centre across the floor (NaN where there is none).
+    let room = |d: f32| (reach * reach - (SCALE_Z - c.z).powi(2) - d * d).sqrt();
+    // A line 10 n + 5 mm (between grid lines), else at least 4.5 mm, outside an edge at `lo`.
+    let outside = |lo: f32| {
+        let edge = lo - 4.5;
+        [
+            ((edge - 5.0) / dims::GRID_MM).floor() * dims::GRID_MM + 5.0,
+            edge,
+        ]
+    };
+    let mut candidates = [None; 5];
+    for (i, by) in outside(area.min.y).into_iter().enumerate() {
+        // Behind the area, along x; its far side (the ticks' ends) is 2 mm further out.
+        candidates[i] = along_side(area.min.x, c.x, room(c.y - (by - 2.0)))
+            .map(|bx| scale_bar_segments(Vec2::new(bx, by), Vec2::X, Vec2::Y));
+    }
+    for (i, bx) in outside(area.min.x).into_iter().enumerate() {
+        // Left of the area, along y.
+        candidates[2 + i] = along_side(area.min.y, c.y, room(c.x - (bx - 2.0)))
+            .map(|by| scale_bar_segments(Vec2::new(bx, by), Vec2::Y, Vec2::X));
+    }
+    // Further in, behind the centre, as far back as the sphere allows.
+    let half = 0.5 * dims::SCALE_BAR_MM;
+    let back = c.y + 2.0 - 0.999 * room(half);
+    if back.is_finite() {
+        let o = Vec2::new(c.x - half, back);
+        candidates[4] = Some(scale_bar_segments(o, Vec2::X, Vec2::Y));
+    }
+    let segs = candidates
+        .into_iter()
+        .flatten()
+        .find(fits)
+        .unwrap_or_else(|| {
+            let o = Vec2::new(c.x - half, area.min.y - 8.0);
+            let segs = scale_bar_segments(o, Vec2::X, Vec2::Y);
+            for p in segs.iter().flatten() {
+                frame.add(p.extend(SCALE_Z));
+            }
+            segs
+        });
+    for [a, b] in segs {
+        line(lines, a.extend(SCALE_Z), b.extend(SCALE_Z), colors::SCALE);
     }
 }
 
@@ -668,6 +745,7 @@ pub fn build_with(state: &SceneState, options: &SceneOptions, out: &mut SceneDat
         area.add(Vec3::new(p[0] as f32, p[1] as f32, 0.0));
     }
     grid(&area, &mut out.lines);
+    scale_bar(&area, &mut bounds, &mut out.lines);
     for w in state.trace_mm.windows(2) {
         let a = Vec3::new(w[0][0] as f32, w[0][1] as f32, 0.3);
         let b = Vec3::new(w[1][0] as f32, w[1][1] as f32, 0.3);
