@@ -44,6 +44,36 @@ pub mod colors {
     pub const TRACE: [f32; 4] = [0.85, 0.10, 0.75, 1.0];
     /// Motion marks ahead of a sliding foot.
     pub const SLIDING: [f32; 4] = [0.95, 0.45, 0.0, 1.0];
+    /// The link chain: rods and their centre lines, joints, the reference rays along the
+    /// back-plate normal, and the arcs of β and ψ.
+    pub const LINK: [f32; 4] = [1.0, 0.80, 0.0, 0.92];
+    pub const JOINT: [f32; 4] = [0.10, 0.10, 0.12, 1.0];
+    pub const LINK_REFERENCE: [f32; 4] = [0.20, 0.20, 0.22, 1.0];
+    pub const ANGLE_BETA: [f32; 4] = [0.0, 0.62, 0.70, 1.0];
+    pub const ANGLE_PSI: [f32; 4] = [0.55, 0.10, 0.90, 1.0];
+}
+
+/// What a frame draws besides the robot's cells and plates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SceneOptions {
+    /// Mountain and valley creases and polygon edges on the cells.
+    pub creases: bool,
+    /// The translucent bellows between the plates.
+    pub bellows: bool,
+    /// The vector loop the model solves (docs/model.md §6), drawn over the towers: its links,
+    /// joints and the angles β and ψ.
+    pub links: bool,
+}
+
+impl Default for SceneOptions {
+    /// Creases and bellows, no link chain.
+    fn default() -> Self {
+        SceneOptions {
+            creases: true,
+            bellows: true,
+            links: false,
+        }
+    }
 }
 
 /// The model's unit vector u(γ) (docs/model.md §6) in the floor plane.
@@ -80,18 +110,37 @@ pub fn axis_height(r: &RobotShape) -> f32 {
     dims::FOOT_H + r.radius_mm as f32 + dims::PLATE_MARGIN
 }
 
-/// Front ends of the left and right towers in the robot frame, from walking their cells.
-pub fn tower_ends(r: &RobotShape) -> [Vec2; 2] {
-    let headings = [0.0, r.beta_rad as f32, r.psi_rad as f32];
+/// Links per tower: r1 = cells 1+2, r2 = cells 3+4, r3 = cells 5+6.
+const LINKS: usize = 3;
+
+/// Headings of the three links of a tower (docs/model.md §6): 0, β and ψ.
+fn link_headings(r: &RobotShape) -> [f32; LINKS] {
+    [0.0, r.beta_rad as f32, r.psi_rad as f32]
+}
+
+/// Joints of the left and right towers in the robot frame, from walking their cells: the base,
+/// the two relief cuts and the front end (the links run between consecutive joints).
+pub fn tower_joints(r: &RobotShape) -> [[Vec2; LINKS + 1]; 2] {
+    let headings = link_headings(r);
     let walk = |x0: f32, cells: &[super::state::CellShape; CELLS_PER_TOWER]| {
-        let mut p = Vec2::new(x0, 0.0);
+        let mut joints = [Vec2::new(x0, 0.0); LINKS + 1];
+        let mut p = joints[0];
         for (k, c) in cells.iter().enumerate() {
             p += u(headings[k / 2]) * c.height_mm as f32;
+            if k % 2 == 1 {
+                joints[k / 2 + 1] = p;
+            }
         }
-        p
+        joints
     };
     let l = r.spacing_mm as f32;
     [walk(-l / 2.0, &r.left), walk(l / 2.0, &r.right)]
+}
+
+/// Front ends of the left and right towers in the robot frame, from walking their cells.
+pub fn tower_ends(r: &RobotShape) -> [Vec2; 2] {
+    let [left, right] = tower_joints(r);
+    [left[LINKS], right[LINKS]]
 }
 
 fn cell_color(phase: CellPhase) -> [f32; 4] {
@@ -109,6 +158,7 @@ fn tower(
     side: f32,
     pl: &Placement,
     ghost: bool,
+    creases: bool,
     tri: &mut TriangleSink,
     lines: &mut Vec<LineVertex>,
 ) {
@@ -151,7 +201,7 @@ fn tower(
             // Panels between the short diagonal a = B_i T_i and the long one b = B_i T_{i+1}.
             tri.triangle(bottom_i, bottom_j, top_j, color);
             tri.triangle(bottom_i, top_j, top_i, color);
-            if !ghost {
+            if creases {
                 line(lines, bottom_i, top_i, colors::MOUNTAIN);
                 line(lines, bottom_i, top_j, colors::VALLEY);
                 line(lines, bottom_i, bottom_j, colors::EDGE);
@@ -171,13 +221,54 @@ struct PlateAt {
     front: bool,
 }
 
-/// A plate: slab across both towers with two marker dots on top and two feet below.
+/// Soft contact shadows on the floor: height, opacity at the centre, and width of the fade.
+mod shadow {
+    pub const Z: f32 = 0.08;
+    pub const PLATE_ALPHA: f32 = 0.20;
+    pub const PLATE_FADE: f32 = 9.0;
+    pub const FOOT_ALPHA: f32 = 0.45;
+    pub const FOOT_FADE: f32 = 3.5;
+}
+
+/// A soft shadow on the floor: a rectangle (robot frame: centre, unit axes, half extents)
+/// darkened by `alpha`, fading to nothing over `fade` mm around it (vertex alpha, ten
+/// triangles).
+fn soft_shadow(
+    c: Vec2,
+    axes: [Vec2; 2],
+    half: [f32; 2],
+    fade: f32,
+    alpha: f32,
+    pl: &Placement,
+    tri: &mut TriangleSink,
+) {
+    let dark = [0.0, 0.0, 0.0, alpha];
+    let clear = [0.0; 4];
+    let corner = |sx: f32, sy: f32, grow: f32| {
+        let p = c + axes[0] * (sx * (half[0] + grow)) + axes[1] * (sy * (half[1] + grow));
+        pl.point(p.extend(shadow::Z))
+    };
+    let signs = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)];
+    let inner = signs.map(|(sx, sy)| corner(sx, sy, 0.0));
+    let outer = signs.map(|(sx, sy)| corner(sx, sy, fade));
+    tri.shaded_triangle([inner[0], inner[1], inner[2]], [dark; 3]);
+    tri.shaded_triangle([inner[0], inner[2], inner[3]], [dark; 3]);
+    for a in 0..4 {
+        let b = (a + 1) % 4;
+        tri.shaded_triangle([inner[a], outer[a], outer[b]], [dark, clear, clear]);
+        tri.shaded_triangle([inner[a], outer[b], inner[b]], [dark, clear, dark]);
+    }
+}
+
+/// A plate: slab across both towers with two marker dots on top and two feet below, and
+/// (unless a ghost) soft shadows under the plate and its feet into `shade`.
 fn plate(
     r: &RobotShape,
     at: PlateAt,
     pl: &Placement,
     ghost: bool,
     tri: &mut TriangleSink,
+    shade: &mut TriangleSink,
     lines: &mut Vec<LineVertex>,
 ) {
     let PlateAt {
@@ -210,11 +301,22 @@ fn plate(
     if ghost {
         return;
     }
+    let floor_axes = [lateral, normal];
+    soft_shadow(
+        center + normal * offset,
+        floor_axes,
+        [half_w, dims::PLATE_T / 2.0],
+        shadow::PLATE_FADE,
+        shadow::PLATE_ALPHA,
+        pl,
+        shade,
+    );
     let marker = if front {
         colors::MARKER_FRONT
     } else {
         colors::MARKER_BACK
     };
+    const FOOT_HALF: [f32; 2] = [4.0, 5.0];
     let grips = front != r.expanding;
     let foot = if grips {
         colors::FOOT_GRIP
@@ -232,8 +334,17 @@ fn plate(
         tri.cuboid(
             pl.point(at.extend(dims::FOOT_H / 2.0)),
             axes,
-            [4.0, 5.0, dims::FOOT_H / 2.0],
+            [FOOT_HALF[0], FOOT_HALF[1], dims::FOOT_H / 2.0],
             foot,
+        );
+        soft_shadow(
+            at,
+            floor_axes,
+            FOOT_HALF,
+            shadow::FOOT_FADE,
+            shadow::FOOT_ALPHA,
+            pl,
+            shade,
         );
         // The moving plate's sliding halves get chevrons on the floor ahead of their feet.
         let moving = front == r.expanding;
@@ -299,39 +410,185 @@ fn bellows(r: &RobotShape, front: Vec2, pl: &Placement, tri: &mut TriangleSink) 
     }
 }
 
+/// Sizes of the link-chain overlay, mm.
+mod chain {
+    /// Half the thickness of a link rod.
+    pub const ROD: f32 = 0.8;
+    /// Half the size of a joint marker.
+    pub const JOINT: f32 = 1.7;
+    /// How far an angle's arc lies beyond the end of the link it measures, and its reference
+    /// ray beyond the arc.
+    pub const ARC_BEYOND: f32 = 5.0;
+    pub const RAY_BEYOND: f32 = 4.0;
+    /// Dashes of the reference rays: length and pitch.
+    pub const DASH: f32 = 2.0;
+    pub const DASH_PITCH: f32 = 3.5;
+    /// Segments of an arc, and the pitch of its ticks (5°).
+    pub const ARC_SEGMENTS: usize = 12;
+    pub const TICK_RAD: f32 = 5.0 * std::f32::consts::PI / 180.0;
+    /// Ticks drawn at most on one arc (a half turn).
+    pub const MAX_TICKS: usize = 36;
+    /// Opacity of the filled sector between the reference ray and the link.
+    pub const SECTOR_ALPHA: f32 = 0.5;
+}
+
+/// The mark of a link's heading `angle` at the joint `at` it starts from, in the plane of the
+/// loop: a dashed reference ray along heading 0 (the back-plate normal), a translucent sector
+/// from heading 0 to `angle` reaching just beyond the link's other end (`length` away), its
+/// edges and arc, a tick on the arc every 5° and longer ones at its ends. Small angles read
+/// as the gap between the ray and the link along the link's whole length.
+fn angle_mark(
+    at: Vec3,
+    angle: f32,
+    length: f32,
+    color: [f32; 4],
+    pl: &Placement,
+    tri: &mut TriangleSink,
+    lines: &mut Vec<LineVertex>,
+) {
+    use chain::*;
+    let radius = length + ARC_BEYOND;
+    let ray = radius + RAY_BEYOND;
+    let on = |gamma: f32, r: f32| pl.point(at + (u(gamma) * r).extend(0.0));
+    let mut d = 0.0;
+    while d < ray {
+        let end = (d + DASH).min(ray);
+        line(lines, on(0.0, d), on(0.0, end), colors::LINK_REFERENCE);
+        d += DASH_PITCH;
+    }
+    let fill = [color[0], color[1], color[2], SECTOR_ALPHA];
+    let center = pl.point(at);
+    line(lines, center, on(angle, radius), color);
+    let mut prev = on(0.0, radius);
+    for i in 1..=ARC_SEGMENTS {
+        let next = on(angle * i as f32 / ARC_SEGMENTS as f32, radius);
+        line(lines, prev, next, color);
+        // Counter-clockwise seen from above, so that the sector faces up.
+        let (a, b) = if angle >= 0.0 {
+            (prev, next)
+        } else {
+            (next, prev)
+        };
+        tri.triangle(center, a, b, fill);
+        prev = next;
+    }
+    let ticks = ((angle.abs() / TICK_RAD).floor() as usize).min(MAX_TICKS);
+    for k in 1..=ticks {
+        let gamma = angle.signum() * k as f32 * TICK_RAD;
+        line(lines, on(gamma, radius), on(gamma, radius + 1.5), color);
+    }
+    for gamma in [0.0, angle] {
+        line(
+            lines,
+            on(gamma, radius - 2.0),
+            on(gamma, radius + 2.5),
+            color,
+        );
+    }
+}
+
+/// The vector loop over the towers (docs/model.md §6): per tower its three links as rods along
+/// u(0), u(β), u(ψ) with centre lines, its four joints, and the angles β (at the first relief
+/// cut, middle link against the back-plate normal) and ψ (at the second, last link against it).
+fn link_chain(r: &RobotShape, pl: &Placement, out: &mut SceneData) {
+    use chain::*;
+    let z = axis_height(r);
+    let headings = link_headings(r);
+    let mut bounds = Bounds::EMPTY;
+    let mut tri = TriangleSink {
+        out: &mut out.overlay,
+        bounds: &mut bounds,
+    };
+    let joints = tower_joints(r);
+    // Sectors first, so that the rods and joints are drawn over them.
+    for tower in &joints {
+        for (k, color) in [(1, colors::ANGLE_BETA), (2, colors::ANGLE_PSI)] {
+            let (at, length) = (tower[k].extend(z), (tower[k + 1] - tower[k]).length());
+            let lines = &mut out.overlay_lines;
+            angle_mark(at, headings[k], length, color, pl, &mut tri, lines);
+        }
+    }
+    for tower in &joints {
+        for (k, &gamma) in headings.iter().enumerate() {
+            let (a, b) = (tower[k].extend(z), tower[k + 1].extend(z));
+            let axes = [
+                pl.dir(Vec3::new(gamma.cos(), gamma.sin(), 0.0)),
+                pl.dir(u(gamma).extend(0.0)),
+                Vec3::Z,
+            ];
+            let half = 0.5 * (b - a).length();
+            tri.cuboid(
+                pl.point(0.5 * (a + b)),
+                axes,
+                [ROD, half, ROD],
+                colors::LINK,
+            );
+            line(
+                &mut out.overlay_lines,
+                pl.point(a),
+                pl.point(b),
+                colors::LINK,
+            );
+        }
+    }
+    let axes = [pl.dir(Vec3::X), pl.dir(Vec3::Y), Vec3::Z];
+    for tower in &joints {
+        for j in tower {
+            tri.cuboid(pl.point(j.extend(z)), axes, [JOINT; 3], colors::JOINT);
+        }
+    }
+}
+
 /// Appends one robot. A ghost is drawn translucent, without creases, feet or bellows.
-fn robot(r: &RobotShape, ghost: bool, out: &mut SceneData, bounds: &mut Bounds) {
+fn robot(
+    r: &RobotShape,
+    ghost: bool,
+    options: &SceneOptions,
+    out: &mut SceneData,
+    bounds: &mut Bounds,
+) {
     let pl = Placement::new(r);
     let [pl_end, pr_end] = tower_ends(r);
     let front = 0.5 * (pl_end + pr_end);
     {
-        let target = if ghost {
-            &mut out.translucent
+        // The ghost is translucent throughout and casts no shadows; the robot's shadows go
+        // with the translucent triangles, before its bellows, and stay out of its bounds.
+        let (target, shadows) = if ghost {
+            (&mut out.translucent, &mut out.opaque)
         } else {
-            &mut out.opaque
+            (&mut out.opaque, &mut out.translucent)
         };
         let mut tri = TriangleSink {
             out: target,
             bounds,
         };
-        tower(r, -1.0, &pl, ghost, &mut tri, &mut out.lines);
-        tower(r, 1.0, &pl, ghost, &mut tri, &mut out.lines);
+        let mut floor = Bounds::EMPTY;
+        let mut shade = TriangleSink {
+            out: shadows,
+            bounds: &mut floor,
+        };
+        let creases = options.creases && !ghost;
+        tower(r, -1.0, &pl, ghost, creases, &mut tri, &mut out.lines);
+        tower(r, 1.0, &pl, ghost, creases, &mut tri, &mut out.lines);
         if !ghost {
             let back = PlateAt {
                 center: Vec2::ZERO,
                 heading: 0.0,
                 front: false,
             };
-            plate(r, back, &pl, ghost, &mut tri, &mut out.lines);
+            plate(r, back, &pl, ghost, &mut tri, &mut shade, &mut out.lines);
         }
         let at = PlateAt {
             center: front,
             heading: r.psi_rad as f32,
             front: true,
         };
-        plate(r, at, &pl, ghost, &mut tri, &mut out.lines);
+        plate(r, at, &pl, ghost, &mut tri, &mut shade, &mut out.lines);
     }
-    if !ghost {
+    if !ghost && options.links {
+        link_chain(r, &pl, out);
+    }
+    if !ghost && options.bellows {
         let mut glass = Bounds::EMPTY;
         bellows(
             r,
@@ -345,7 +602,7 @@ fn robot(r: &RobotShape, ghost: bool, out: &mut SceneData, bounds: &mut Bounds) 
     }
 }
 
-/// A floor grid (10 mm, darker every 50 mm) under `area`, with a 50 mm scale bar.
+/// A floor grid (10 mm, darker every 50 mm) under `area`.
 fn grid(area: &Bounds, lines: &mut Vec<LineVertex>) {
     let g = dims::GRID_COARSE_MM;
     let x0 = ((area.min.x - 20.0) / g).floor() * g;
@@ -370,41 +627,125 @@ fn grid(area: &Bounds, lines: &mut Vec<LineVertex>) {
             line(lines, a, b, c);
         }
     }
-    // Scale bar along the front edge of the grid, drawn as a few parallel strokes with ticks.
-    let (bx, by, z) = (x0 + 5.0, y0 + 5.0, 0.2);
-    for k in 0..4 {
-        let dy = k as f32 * 0.4;
-        line(
-            lines,
-            Vec3::new(bx, by + dy, z),
-            Vec3::new(bx + dims::SCALE_BAR_MM, by + dy, z),
-            colors::SCALE,
-        );
+}
+
+/// Height of the scale bar above the floor, mm.
+const SCALE_Z: f32 = 0.2;
+
+/// Parallel strokes of the scale bar, and their spacing (mm): close enough to read as one
+/// solid bar 1.2 mm wide at any image size.
+const SCALE_STROKES: usize = 9;
+const SCALE_STROKE_PITCH: f32 = 0.15;
+
+/// The scale bar's segments on the floor: `SCALE_STROKES` strokes `SCALE_BAR_MM` long from `o`
+/// along `along`, side by side `across`, and a tick across each end.
+fn scale_bar_segments(o: Vec2, along: Vec2, across: Vec2) -> [[Vec2; 2]; SCALE_STROKES + 2] {
+    let l = dims::SCALE_BAR_MM;
+    let tick = |x: f32| [o + along * x - across * 2.0, o + along * x + across * 3.5];
+    std::array::from_fn(|k| match k {
+        k if k < SCALE_STROKES => {
+            let side = across * (SCALE_STROKE_PITCH * k as f32);
+            [o + side, o + along * l + side]
+        }
+        k if k == SCALE_STROKES => tick(0.0),
+        _ => tick(l),
+    })
+}
+
+/// Where a scale bar starts along a side of the framed area: as near `lo` as it can, ending
+/// within `m` of the centre `c` (on a 10 mm grid line where that fits too); None if it is
+/// longer than the room there.
+fn along_side(lo: f32, c: f32, m: f32) -> Option<f32> {
+    let l = dims::SCALE_BAR_MM;
+    let start = lo.max(c - m);
+    if m.is_nan() || start + l > c + m {
+        return None;
     }
-    for x in [bx, bx + dims::SCALE_BAR_MM] {
-        line(
-            lines,
-            Vec3::new(x, by - 2.0, z),
-            Vec3::new(x, by + 3.5, z),
-            colors::SCALE,
-        );
+    let snapped = (start / dims::GRID_MM).ceil() * dims::GRID_MM;
+    Some(if snapped + l <= c + m { snapped } else { start })
+}
+
+/// A 50 mm scale bar placed where every camera framing `area` (`Camera::frame`: its bounding
+/// sphere fits the view with a margin) shows it whole: on the floor inside that sphere, just
+/// behind the area (else left of it, else further in). Where the area is too small for that,
+/// the bar goes behind it and is added to `frame`, the bounds the camera frames.
+fn scale_bar(area: &Bounds, frame: &mut Bounds, lines: &mut Vec<LineVertex>) {
+    // Inside this share of the sphere's radius, a point projects at most ~0.92 of the way
+    // from the centre of the view to its edge (`Camera::frame` adds 8% to the distance).
+    const INSIDE: f32 = 0.98;
+    let c = area.center();
+    let reach = INSIDE * area.radius();
+    let fits = |segs: &[[Vec2; 2]; SCALE_STROKES + 2]| {
+        segs.iter()
+            .flatten()
+            .all(|p| (p.extend(SCALE_Z) - c).length() <= reach)
+    };
+    // Room along a line `d` from the centre across the floor (NaN where there is none).
+    let room = |d: f32| (reach * reach - (SCALE_Z - c.z).powi(2) - d * d).sqrt();
+    // A line 10 n + 5 mm (between grid lines), else at least 4.5 mm, outside an edge at `lo`.
+    let outside = |lo: f32| {
+        let edge = lo - 4.5;
+        [
+            ((edge - 5.0) / dims::GRID_MM).floor() * dims::GRID_MM + 5.0,
+            edge,
+        ]
+    };
+    let mut candidates = [None; 5];
+    for (i, by) in outside(area.min.y).into_iter().enumerate() {
+        // Behind the area, along x; its far side (the ticks' ends) is 2 mm further out.
+        candidates[i] = along_side(area.min.x, c.x, room(c.y - (by - 2.0)))
+            .map(|bx| scale_bar_segments(Vec2::new(bx, by), Vec2::X, Vec2::Y));
+    }
+    for (i, bx) in outside(area.min.x).into_iter().enumerate() {
+        // Left of the area, along y.
+        candidates[2 + i] = along_side(area.min.y, c.y, room(c.x - (bx - 2.0)))
+            .map(|by| scale_bar_segments(Vec2::new(bx, by), Vec2::Y, Vec2::X));
+    }
+    // Further in, behind the centre, as far back as the sphere allows.
+    let half = 0.5 * dims::SCALE_BAR_MM;
+    let back = c.y + 2.0 - 0.999 * room(half);
+    if back.is_finite() {
+        let o = Vec2::new(c.x - half, back);
+        candidates[4] = Some(scale_bar_segments(o, Vec2::X, Vec2::Y));
+    }
+    let segs = candidates
+        .into_iter()
+        .flatten()
+        .find(fits)
+        .unwrap_or_else(|| {
+            let o = Vec2::new(c.x - half, area.min.y - 8.0);
+            let segs = scale_bar_segments(o, Vec2::X, Vec2::Y);
+            for p in segs.iter().flatten() {
+                frame.add(p.extend(SCALE_Z));
+            }
+            segs
+        });
+    for [a, b] in segs {
+        line(lines, a.extend(SCALE_Z), b.extend(SCALE_Z), colors::SCALE);
     }
 }
 
-/// Fills `out` with the frame for `state`. Buffers are reused and nothing else is allocated,
-/// so rebuilding a scene of the same shape into the same `out` allocates nothing.
+/// Fills `out` with the frame for `state` as `SceneOptions::default()` draws it.
 pub fn build(state: &SceneState, out: &mut SceneData) {
+    build_with(state, &SceneOptions::default(), out);
+}
+
+/// Fills `out` with the frame for `state`, drawing what `options` ask for. Buffers are reused
+/// and nothing else is allocated, so rebuilding a scene of the same shape with the same options
+/// into the same `out` allocates nothing.
+pub fn build_with(state: &SceneState, options: &SceneOptions, out: &mut SceneData) {
     out.clear();
     let mut bounds = Bounds::EMPTY;
-    robot(&state.robot, false, out, &mut bounds);
+    robot(&state.robot, false, options, out, &mut bounds);
     if let Some(g) = &state.ghost {
-        robot(g, true, out, &mut bounds);
+        robot(g, true, options, out, &mut bounds);
     }
     let mut area = bounds;
     for p in &state.trace_mm {
         area.add(Vec3::new(p[0] as f32, p[1] as f32, 0.0));
     }
     grid(&area, &mut out.lines);
+    scale_bar(&area, &mut bounds, &mut out.lines);
     for w in state.trace_mm.windows(2) {
         let a = Vec3::new(w[0][0] as f32, w[0][1] as f32, 0.3);
         let b = Vec3::new(w[1][0] as f32, w[1][1] as f32, 0.3);
