@@ -7,17 +7,60 @@
 //! advances by the cycle's rigid motion. The halves of the moving plate that slide (their
 //! tower is not held by friction in the trace) are marked.
 
+use super::camera::{Follow, FollowBuilder};
 use super::mesh::{Bounds, SceneData};
 use super::state::{RobotShape, SceneState};
-use crate::model::robot::{FloorPose, Gait, Robot, TraceSample};
+use crate::model::robot::{FloorPose, GAIT_STEPS, Gait, Robot, TraceSample};
 use crate::model::tower::TowerError;
 use glam::Vec3;
 
-/// One frame: the robot as drawn and where its front-plate centroid is on the floor.
+/// One frame: the robot as drawn, where its front-plate centroid is on the floor, and where
+/// the frame is in the crawl.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AnimFrame {
     pub robot: RobotShape,
     pub front_mm: [f64; 2],
+    /// Simulation time since the start of the crawl, s (each contraction lasts as long as its
+    /// expansion).
+    pub t_s: f64,
+    /// Servo angles (φL, φR), degrees.
+    pub phi_deg: [f64; 2],
+    /// Crawl cycle, 1-based.
+    pub cycle: usize,
+    /// The gait step under way, 0 (rest) to `GAIT_STEPS`: while expanding, the step whose
+    /// servo targets are being approached or held; while contracting, the same step played
+    /// backwards.
+    pub step: usize,
+}
+
+impl AnimFrame {
+    /// A one-line caption: "t = 0.412 s  φL = 50.0°  φR = 100.0°  cycle 1  step 2  expanding".
+    pub fn caption(&self) -> String {
+        format!(
+            "t = {:.3} s  φL = {:.1}°  φR = {:.1}°  cycle {}  step {}  {}",
+            self.t_s,
+            self.phi_deg[0],
+            self.phi_deg[1],
+            self.cycle,
+            self.step,
+            if self.robot.expanding {
+                "expanding"
+            } else {
+                "contracting"
+            }
+        )
+    }
+}
+
+/// The Table-1 step a pair of servo angles is at or moving to, given the angles at the end of
+/// the expansion (step `GAIT_STEPS`): every Table-1 gait moves each servo by equal increments.
+fn gait_step(phi: [f64; 2], end: [f64; 2]) -> usize {
+    let steps = GAIT_STEPS as f64;
+    let k = (0..2)
+        .filter(|&i| end[i].abs() > 1e-9)
+        .map(|i| (phi[i] / end[i] * steps - 1e-6).ceil())
+        .fold(0.0, f64::max);
+    (k.max(0.0) as usize).min(GAIT_STEPS)
 }
 
 /// The front plate's frame (centroid, heading) in the back plate's frame.
@@ -142,30 +185,81 @@ impl<'a> Crawl<'a> {
         if per == 0 {
             return None;
         }
-        let back = *self.backs.get(i / per)?;
+        let cycle = i / per;
+        let back = *self.backs.get(cycle)?;
         let (s, expanding) = self.sample(i % per);
         let shape = RobotShape::from_pose(self.robot, &s.pose, s.left.phi_rad, s.right.phi_rad)
             .with_sliding(!s.left.stuck, !s.right.stuck);
-        Some(if expanding {
-            AnimFrame {
-                robot: shape.placed(back, true),
-                front_mm: world_point(&back, s.pose.solved.centroid_mm),
-            }
+        let expansion_s = self.expansion_s();
+        let in_cycle_s = if expanding {
+            s.t_s
+        } else {
+            2.0 * expansion_s - s.t_s
+        };
+        let phi_deg = [s.left.phi_rad.to_degrees(), s.right.phi_rad.to_degrees()];
+        let end = self.rows.last().map_or([0.0; 2], |r| {
+            [r.left.phi_rad.to_degrees(), r.right.phi_rad.to_degrees()]
+        });
+        let (robot, front_mm) = if expanding {
+            (
+                shape.placed(back, true),
+                world_point(&back, s.pose.solved.centroid_mm),
+            )
         } else {
             // Contraction: the expansion played backwards with the front plate held where it
             // ended, so the back plate moves instead.
             let front_world = back.compose(&self.expanded_front);
             let b = front_world.compose(&front_pose(s).inverse());
-            AnimFrame {
-                robot: shape.placed(b, false),
-                front_mm: [front_world.x_mm, front_world.y_mm],
-            }
+            (shape.placed(b, false), [front_world.x_mm, front_world.y_mm])
+        };
+        Some(AnimFrame {
+            robot,
+            front_mm,
+            t_s: cycle as f64 * 2.0 * expansion_s + in_cycle_s,
+            phi_deg,
+            cycle: cycle + 1,
+            step: gait_step(phi_deg, end),
         })
+    }
+
+    /// Duration of one expansion (and of one contraction), s.
+    pub fn expansion_s(&self) -> f64 {
+        self.rows.last().map_or(0.0, |r| r.t_s)
     }
 
     /// Every frame in order.
     pub fn frames(&self) -> impl Iterator<Item = AnimFrame> + '_ {
         (0..self.len()).map_while(|i| self.frame(i))
+    }
+
+    /// A camera following the robot through the whole crawl (iso angles, close up), for
+    /// images of `aspect` = width / height. Builds every frame's robot once.
+    pub fn follow(&self, aspect: f32) -> Follow {
+        self.follow_with(Follow::builder(aspect))
+    }
+
+    /// As `follow`, from a builder with other angles or smoothing.
+    pub fn follow_with(&self, mut builder: FollowBuilder) -> Follow {
+        let mut data = SceneData::default();
+        let mut state: Option<SceneState> = None;
+        for f in self.frames() {
+            let s = state.get_or_insert_with(|| SceneState {
+                robot: f.robot.clone(),
+                ghost: None,
+                trace_mm: Vec::new(),
+            });
+            // The body's heading: halfway between the back and the front plate's.
+            let heading = f.robot.back.heading_rad + 0.5 * f.robot.psi_rad;
+            s.robot = f.robot;
+            super::build(s, &mut data);
+            let points = data
+                .opaque
+                .iter()
+                .chain(&data.translucent)
+                .map(|v| Vec3::from_array(v.position));
+            builder.add(f.t_s, heading, points);
+        }
+        builder.finish()
     }
 
     /// What a fixed camera must frame to show the whole crawl: the robot in every fourth
