@@ -674,3 +674,138 @@ fn a_full_stderr_does_not_stop_a_render() {
     assert_eq!(status.code(), Some(0));
     assert_eq!(image::open(&out).unwrap().width(), 16);
 }
+
+#[test]
+fn record_camera_names_add_follow_and_render_keeps_its_own() {
+    let a = peri()
+        .args(record_args(&["--camera", "front", "--out", "x.gif"]))
+        .assert()
+        .code(2);
+    assert!(
+        stderr_of(&a).contains("[possible values: top, iso, side, follow]"),
+        "{}",
+        stderr_of(&a)
+    );
+    let a = peri()
+        .args(["render", "--camera", "follow", "--out", "x.png"])
+        .assert()
+        .code(2);
+    assert!(
+        stderr_of(&a).contains("[possible values: top, iso, side]"),
+        "{}",
+        stderr_of(&a)
+    );
+}
+
+/// The frames of a PNG sequence, RGBA.
+fn png_frames(dir: &Path) -> Vec<Vec<u8>> {
+    let mut names: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    names.sort();
+    names
+        .iter()
+        .map(|p| image::open(p).unwrap().to_rgba8().into_raw())
+        .collect()
+}
+
+#[test]
+fn follow_recordings_keep_the_robot_large() {
+    let d = tmpdir("follow");
+    let (w, h) = (192u32, 108u32);
+    let record = |camera: &str, out: &str| {
+        peri()
+            .args([
+                "record", "--preset", "forward", "--cycles", "10", "--fps", "10", "--size",
+                "192x108", "--camera", camera, "--out",
+            ])
+            .arg(format!("{}/{out}/", d.display()))
+            .assert()
+            .success();
+        png_frames(&d.join(out))
+    };
+    // Rows with the robot's cells in them: the floor, the grid, the plates and the scale bar
+    // are white, grey or black, the cells blue, orange or green (the path is magenta).
+    let robot_rows = |f: &[u8]| -> f32 {
+        let rows: Vec<u32> = (0..h)
+            .filter(|&y| {
+                (0..w).any(|x| {
+                    let p = &f[((y * w + x) * 4) as usize..][..3];
+                    let (lo, hi) = (*p.iter().min().unwrap(), *p.iter().max().unwrap());
+                    let magenta = p[0] > 150 && p[2] > 150 && p[1] < 100;
+                    hi - lo > 60 && !magenta
+                })
+            })
+            .collect();
+        match (rows.first(), rows.last()) {
+            (Some(a), Some(b)) => (b - a + 1) as f32 / h as f32,
+            _ => 0.0,
+        }
+    };
+    let follow = record("follow", "follow");
+    let fixed = record("iso", "iso");
+    assert_eq!(follow.len(), fixed.len());
+    let least = follow.iter().map(|f| robot_rows(f)).fold(1.0, f32::min);
+    let most_fixed = fixed.iter().map(|f| robot_rows(f)).fold(0.0, f32::max);
+    eprintln!("follow ≥ {least:.3}, fixed iso ≤ {most_fixed:.3} of the height");
+    assert!(
+        least > 0.35 && least > 1.2 * most_fixed,
+        "the robot's cells and feet span ≥ {least} of the height with the follow camera, \
+         ≤ {most_fixed} with the fixed iso one over 10 cycles"
+    );
+    assert!(leftovers(&d).is_empty());
+}
+
+#[test]
+fn overlay_burns_a_caption_into_each_frame_and_nothing_else() {
+    let d = tmpdir("overlay");
+    let (w, h) = (320u32, 200u32);
+    for (out, extra) in [("plain", &[][..]), ("shown", &["--overlay"][..])] {
+        peri()
+            .args([
+                "record", "--preset", "left", "--fps", "10", "--size", "320x200",
+            ])
+            .args(extra)
+            .arg("--out")
+            .arg(format!("{}/{out}/", d.display()))
+            .assert()
+            .success();
+    }
+    let plain = png_frames(&d.join("plain"));
+    let shown = png_frames(&d.join("shown"));
+    assert_eq!(plain.len(), 9);
+    assert_eq!(plain.len(), shown.len());
+    let mut boxes = Vec::new();
+    for (i, (a, b)) in plain.iter().zip(&shown).enumerate() {
+        assert_ne!(a, b, "frame {i} has a caption");
+        // Every changed pixel lies in the top-left caption box.
+        let (mut x1, mut y1) = (0, 0);
+        let mut white = 0;
+        for (j, (p, q)) in a.chunks_exact(4).zip(b.chunks_exact(4)).enumerate() {
+            if p != q {
+                let (x, y) = (j as u32 % w, j as u32 / w);
+                (x1, y1) = (x1.max(x), y1.max(y));
+                if q[..3].iter().all(|&c| c >= 200) {
+                    white += 1;
+                }
+            }
+        }
+        assert!(
+            x1 < w && y1 < h / 4,
+            "frame {i}: changes up to ({x1}, {y1})"
+        );
+        assert!(white > 50, "frame {i}: {white} text pixels");
+        boxes.push((x1, y1));
+    }
+    // Each frame is the plain one with the library's caption of that frame burned in.
+    let r = peri::model::robot::Robot::new(&peri::model::params::Params::defaults());
+    let crawl = peri::scene::anim::Crawl::new(&r, peri::model::robot::Gait::Left, 1, 0.1).unwrap();
+    for (i, f) in crawl.frames().enumerate() {
+        let mut expect = plain[i].clone();
+        let rect = peri::record::overlay::caption(&mut expect, w, h, &f.caption());
+        assert_eq!(expect, shown[i], "frame {i}: {}", f.caption());
+        assert!(rect.contains(boxes[i].0, boxes[i].1));
+    }
+    assert!(leftovers(&d).is_empty());
+}

@@ -1,0 +1,350 @@
+//! Recording crawl cycles to a GIF, an MP4 or a PNG sequence: the work behind `peri record`,
+//! callable from any thread (a window records in the background with its own device).
+//!
+//! ```text
+//! let spec = RecordSpec { params, gait: Gait::Left, cycles: 2, fps: 25, width: 1280,
+//!     height: 720, camera: CameraChoice::Follow, slowdown: 1.0, overlay: true,
+//!     out: "crawl.mp4".into() };
+//! let plan = spec.check()?;                       // every input check, before any work
+//! let cancel = Arc::new(AtomicBool::new(false));  // set it to stop: no file is left
+//! std::thread::spawn(move || record(&spec, None, &|done, total| { … }, &cancel));
+//! ```
+//!
+//! Frames are rendered a batch at a time and streamed to the output's sink, which writes an
+//! exclusive temporary beside the target and renames it into place only when the whole
+//! recording succeeded; an error or a cancel removes the temporary, and a SIGINT, SIGTERM or
+//! SIGHUP removes it too (see `record::atomic`).
+
+use super::atomic::{Target, check_target};
+use super::encode::{
+    FrameSink, GIF_FPS, GifSink, Mp4Sink, OutputKind, PngDirSink, ffmpeg_available,
+};
+use crate::model::params::Params;
+use crate::model::robot::{Gait, Robot};
+use crate::render::{GpuContext, Headless, RenderError};
+use crate::scene::anim::{Crawl, expansion_s, frame_count};
+use crate::scene::camera::{Camera, CameraChoice, Follow};
+use crate::scene::{SceneData, SceneState, build};
+use rayon::prelude::*;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Most frames one recording may have.
+pub const MAX_FRAMES: usize = 20_000;
+/// Most frames rendered before each encoding batch (encoded in parallel).
+const BATCH: usize = 16;
+/// Most bytes of RGBA frames held at once (one frame at least, whatever its size).
+const MAX_BATCH_BYTES: usize = 256 << 20;
+
+/// Frames per batch for frames of `frame_bytes` bytes: at most 16 and 256 MiB.
+pub fn batch_frames(frame_bytes: usize) -> usize {
+    (MAX_BATCH_BYTES / frame_bytes.max(1)).clamp(1, BATCH)
+}
+
+/// What to record. Owned values only, so it can be sent to another thread.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordSpec {
+    pub params: Params,
+    /// The Table-1 gait to crawl with.
+    pub gait: Gait,
+    /// Crawl cycles (expansion + contraction), 1..=1000.
+    pub cycles: usize,
+    /// Frames per second of the output, 1..=120; for a GIF one of `GIF_FPS`.
+    pub fps: u32,
+    /// Image size, pixels (each side 1..=8192).
+    pub width: u32,
+    pub height: u32,
+    pub camera: CameraChoice,
+    /// Play this many times slower than real time, (0, 1000].
+    pub slowdown: f64,
+    /// Burn a caption (time, servo angles, cycle and step) into each frame.
+    pub overlay: bool,
+    /// FILE.gif, FILE.mp4 or DIR/ (with the trailing `/`) for numbered PNG files.
+    pub out: PathBuf,
+}
+
+/// What a checked spec will make.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecordPlan {
+    pub kind: OutputKind,
+    /// Frames of the recording (known before anything is rendered).
+    pub frames: usize,
+    /// Simulation time between frames, s.
+    pub dt_s: f64,
+}
+
+/// What a finished recording wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordSummary {
+    pub out: PathBuf,
+    pub kind: OutputKind,
+    pub frames: usize,
+    pub width: u32,
+    pub height: u32,
+    pub fps: u32,
+    /// Playing time of the output, s.
+    pub seconds: f64,
+    /// The graphics adapter, "name (backend, device type)".
+    pub adapter: String,
+}
+
+/// Why a recording was refused, failed or stopped. No output file is left in any case.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RecordError {
+    /// Bad input (`peri record` exits with 2): names the flag, the value and what is allowed.
+    #[error("{0}")]
+    Input(String),
+    /// The recording failed (exit 1).
+    #[error("{0}")]
+    Failure(String),
+    /// `cancel` was set.
+    #[error("the recording was cancelled: no output written")]
+    Cancelled,
+}
+
+impl From<RenderError> for RecordError {
+    fn from(e: RenderError) -> Self {
+        match e {
+            RenderError::NoAdapter(_) | RenderError::Size(_) | RenderError::Backend(_) => {
+                RecordError::Input(e.to_string())
+            }
+            other => RecordError::Failure(other.to_string()),
+        }
+    }
+}
+
+impl From<crate::model::tower::TowerError> for RecordError {
+    /// The parameters were valid, but the move they describe failed: about the input.
+    fn from(e: crate::model::tower::TowerError) -> Self {
+        RecordError::Input(e.to_string())
+    }
+}
+
+impl RecordSpec {
+    /// Checks everything before any work, in this order, with `peri record`'s messages: the
+    /// parameters, size, fps, cycles, slowdown, the output kind, the GIF frame rates, ffmpeg
+    /// for MP4, the target, `WGPU_BACKEND`, then the frame count (from the gait's duration,
+    /// before the crawl is sampled).
+    pub fn check(&self) -> Result<RecordPlan, RecordError> {
+        self.params
+            .validate()
+            .map_err(|e| RecordError::Input(e.to_string()))?;
+        let (w, h) = (self.width, self.height);
+        crate::render::headless::check_size(w, h, crate::render::headless::MAX_SIDE).map_err(
+            |e| {
+                RecordError::Input(format!(
+                    "--size = {w}x{h}: {e}; expected WIDTHxHEIGHT, each side 1..=8192"
+                ))
+            },
+        )?;
+        if !(1..=120).contains(&self.fps) {
+            return Err(RecordError::Input(format!(
+                "--fps = {}: allowed 1..=120",
+                self.fps
+            )));
+        }
+        if !(1..=1000).contains(&self.cycles) {
+            return Err(RecordError::Input(format!(
+                "--cycles = {}: allowed 1..=1000",
+                self.cycles
+            )));
+        }
+        let slowdown = self.slowdown;
+        if !slowdown.is_finite() {
+            return Err(RecordError::Input(format!(
+                "--slowdown = {slowdown}: expected a finite number"
+            )));
+        }
+        if !(slowdown > 0.0 && slowdown <= 1000.0) {
+            return Err(RecordError::Input(format!(
+                "--slowdown = {slowdown}: allowed (0, 1000]"
+            )));
+        }
+        let out = &self.out;
+        let kind = OutputKind::from_path(out).ok_or_else(|| {
+            let hint = if out.is_dir() {
+                format!(" (for a PNG sequence in this directory write {}/)", out.display())
+            } else {
+                String::new()
+            };
+            RecordError::Input(format!(
+                "--out = {}: expected FILE.gif, FILE.mp4 or a directory DIR/ (with the trailing /){hint}",
+                out.display()
+            ))
+        })?;
+        if kind == OutputKind::Gif && !GIF_FPS.contains(&self.fps) {
+            let allowed: Vec<String> = GIF_FPS.iter().map(u32::to_string).collect();
+            return Err(RecordError::Input(format!(
+                "--fps = {}: a GIF stores frame delays in whole hundredths of a second, so for \
+                 .gif --fps must be one of {} (MP4 and PNG sequences allow 1..=120)",
+                self.fps,
+                allowed.join(", ")
+            )));
+        }
+        if kind == OutputKind::Mp4 && !ffmpeg_available() {
+            return Err(RecordError::Input(
+                "--out ….mp4 needs ffmpeg on PATH (Debian/Ubuntu: apt-get install ffmpeg); or \
+                 record a .gif or a PNG directory"
+                    .into(),
+            ));
+        }
+        let target = match kind {
+            OutputKind::PngDir => Target::Dir,
+            OutputKind::Gif | OutputKind::Mp4 => Target::File,
+        };
+        if target == Target::File && out.is_dir() {
+            return Err(RecordError::Input(format!(
+                "--out = {0}: cannot write there: is a directory (a PNG sequence in it is asked \
+                 for with the trailing /: --out {0}/)",
+                out.display()
+            )));
+        }
+        check_target(out, target).map_err(|why| {
+            RecordError::Input(format!(
+                "--out = {}: cannot write there: {why}",
+                out.display()
+            ))
+        })?;
+        crate::render::context::backends_from_env()?;
+        let dt_s = 1.0 / (self.fps as f64 * slowdown);
+        let robot = Robot::new(&self.params);
+        let frames = frame_count(expansion_s(&robot, self.gait)?, self.cycles, dt_s);
+        if frames > MAX_FRAMES {
+            return Err(RecordError::Input(format!(
+                "--cycles {} --fps {} --slowdown {slowdown} make {frames} frames, more than the \
+                 {MAX_FRAMES} one recording may have: lower --cycles, --fps or --slowdown",
+                self.cycles, self.fps
+            )));
+        }
+        Ok(RecordPlan { kind, frames, dt_s })
+    }
+}
+
+/// The camera of each frame: one for the whole crawl, or one following the robot.
+enum Cameras {
+    Fixed(Camera),
+    Follow(Follow),
+}
+
+impl Cameras {
+    fn at(&self, i: usize) -> Camera {
+        match self {
+            Cameras::Fixed(c) => *c,
+            Cameras::Follow(f) => f.camera(i),
+        }
+    }
+}
+
+/// Records `spec`: checks it (`RecordSpec::check`), samples the crawl, renders each frame on
+/// `gpu` (a device of the caller's, or `None` to open a headless one), burns in the caption if
+/// asked, and streams the frames to the output. `progress(done, total)` is called with
+/// (0, total) once the device is ready and after each batch of frames; `cancel` is looked at
+/// before every frame: once set, the temporary output is removed and `Cancelled` returned.
+/// On any error or cancel no file is left at the target path, nor a temporary.
+pub fn record(
+    spec: &RecordSpec,
+    gpu: Option<GpuContext>,
+    progress: &dyn Fn(usize, usize),
+    cancel: &AtomicBool,
+) -> Result<RecordSummary, RecordError> {
+    let plan = spec.check()?;
+    let (w, h) = (spec.width, spec.height);
+    let cancelled = || cancel.load(Ordering::Relaxed);
+    let robot = Robot::new(&spec.params);
+    let crawl = Crawl::new(&robot, spec.gait, spec.cycles, plan.dt_s)?;
+    let frames = crawl.len();
+    if frames == 0 || frames > MAX_FRAMES {
+        return Err(RecordError::Failure(format!(
+            "the crawl has {frames} frames (expected 1..={MAX_FRAMES})"
+        )));
+    }
+    if cancelled() {
+        return Err(RecordError::Cancelled);
+    }
+    let aspect = w as f32 / h as f32;
+    let cameras = match spec.camera.preset() {
+        // One camera for the whole recording, framing every frame and the path.
+        Some(p) => Cameras::Fixed(Camera::framing(p, &crawl.view_bounds(), aspect)),
+        None => Cameras::Follow(crawl.follow(aspect)),
+    };
+    if cancelled() {
+        return Err(RecordError::Cancelled);
+    }
+
+    // The device first: without one, no output is started.
+    let ctx = match gpu {
+        Some(ctx) => ctx,
+        None => GpuContext::headless()?,
+    };
+    let mut gpu = Headless::with_context(ctx, w, h)?;
+    let adapter = gpu.ctx.describe();
+    let out = &spec.out;
+    let io_err = |e: std::io::Error| RecordError::Input(format!("--out = {}: {e}", out.display()));
+    let mut sink: Box<dyn FrameSink> = match plan.kind {
+        OutputKind::Gif => Box::new(GifSink::create(out, w, h, spec.fps).map_err(io_err)?),
+        OutputKind::Mp4 => Box::new(Mp4Sink::create(out, w, h, spec.fps).map_err(io_err)?),
+        OutputKind::PngDir => Box::new(PngDirSink::create(out, w, h).map_err(io_err)?),
+    };
+    progress(0, frames);
+    let frame_bytes = w as usize * h as usize * 4;
+    let per_batch = batch_frames(frame_bytes);
+    let mut state: Option<SceneState> = None;
+    let mut data = SceneData::default();
+    // Frame buffers and their captions, reused from batch to batch.
+    let mut batch: Vec<Vec<u8>> = Vec::with_capacity(per_batch);
+    let mut captions: Vec<String> = vec![String::new(); per_batch];
+    let mut filled = 0;
+    for (i, f) in crawl.frames().enumerate() {
+        if cancelled() {
+            // Dropping the sink removes its temporary (and stops ffmpeg).
+            drop(sink);
+            return Err(RecordError::Cancelled);
+        }
+        if spec.overlay {
+            captions[filled] = f.caption();
+        }
+        let s = state.get_or_insert_with(|| SceneState {
+            robot: f.robot.clone(),
+            ghost: None,
+            trace_mm: Vec::with_capacity(frames),
+        });
+        s.robot = f.robot;
+        s.trace_mm.push(f.front_mm);
+        build(s, &mut data);
+        if batch.len() == filled {
+            batch.push(vec![0; frame_bytes]);
+        }
+        gpu.render_into(&data, &cameras.at(i), &mut batch[filled])?;
+        filled += 1;
+        if filled == per_batch || i + 1 == frames {
+            if spec.overlay {
+                batch[..filled]
+                    .par_iter_mut()
+                    .zip(&captions[..filled])
+                    .for_each(|(rgba, text)| {
+                        super::overlay::caption(rgba, w, h, text);
+                    });
+            }
+            sink.write_batch(&mut batch[..filled])
+                .map_err(|e| RecordError::Failure(format!("encoding failed: {e}")))?;
+            progress(i + 1, frames);
+            filled = 0;
+        }
+    }
+    if cancelled() {
+        drop(sink);
+        return Err(RecordError::Cancelled);
+    }
+    sink.finish()
+        .map_err(|e| RecordError::Failure(format!("cannot finish {}: {e}", out.display())))?;
+    Ok(RecordSummary {
+        out: out.clone(),
+        kind: plan.kind,
+        frames,
+        width: w,
+        height: h,
+        fps: spec.fps,
+        seconds: frames as f64 / spec.fps as f64,
+        adapter,
+    })
+}

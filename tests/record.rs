@@ -1,0 +1,416 @@
+//! The recording library: the follow camera and the captions (CPU only), the spec's checks,
+//! and `record` itself on the real adapter (from a thread, with progress and cancel).
+
+use glam::{Vec3, Vec4Swizzles};
+use peri::model::params::Params;
+use peri::model::robot::{Gait, Robot};
+use peri::record::animation::{RecordError, RecordSpec, record};
+use peri::record::encode::OutputKind;
+use peri::record::overlay;
+use peri::scene::anim::Crawl;
+use peri::scene::camera::{Camera, CameraChoice, CameraPreset};
+use peri::scene::{SceneData, SceneState, build};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("peri-record-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn entries(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect()
+}
+
+fn spec(out: PathBuf) -> RecordSpec {
+    RecordSpec {
+        params: Params::defaults(),
+        gait: Gait::Left,
+        cycles: 1,
+        fps: 10,
+        width: 80,
+        height: 50,
+        camera: CameraChoice::Iso,
+        slowdown: 1.0,
+        overlay: false,
+        out,
+    }
+}
+
+/// The fraction of the image height and width the robot's triangles cover, seen by `cam`.
+fn coverage(data: &SceneData, cam: &Camera) -> (f32, f32) {
+    let vp = cam.view_proj();
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for v in data.opaque.iter().chain(&data.translucent) {
+        let c = vp * Vec3::from_array(v.position).extend(1.0);
+        let ndc = c.xyz() / c.w;
+        lo = lo.min(ndc);
+        hi = hi.max(ndc);
+    }
+    ((hi.y - lo.y) / 2.0, (hi.x - lo.x) / 2.0)
+}
+
+/// Per frame of a crawl: the robot's share of the image height, and whether it is wholly in
+/// the image, with a fixed camera or the follow camera.
+fn shares(gait: Gait, cycles: usize, choice: CameraChoice, aspect: f32) -> Vec<(f32, bool)> {
+    let r = Robot::new(&Params::defaults());
+    let crawl = Crawl::new(&r, gait, cycles, 0.04).unwrap();
+    let follow = crawl.follow(aspect);
+    let fixed = choice
+        .preset()
+        .map(|p| Camera::framing(p, &crawl.view_bounds(), aspect));
+    let mut data = SceneData::default();
+    crawl
+        .frames()
+        .enumerate()
+        .map(|(i, f)| {
+            build(
+                &SceneState {
+                    robot: f.robot,
+                    ghost: None,
+                    trace_mm: Vec::new(),
+                },
+                &mut data,
+            );
+            let cam = fixed.unwrap_or_else(|| follow.camera(i));
+            let vp = cam.view_proj();
+            let inside = data.opaque.iter().chain(&data.translucent).all(|v| {
+                let c = vp * Vec3::from_array(v.position).extend(1.0);
+                let n = c.xyz() / c.w;
+                c.w > 0.0 && n.x.abs() <= 1.0 && n.y.abs() <= 1.0
+            });
+            (coverage(&data, &cam).0, inside)
+        })
+        .collect()
+}
+
+#[test]
+fn the_follow_camera_keeps_the_robot_large_and_in_the_frame() {
+    let aspect = 1920.0 / 1080.0;
+    for gait in Gait::ALL {
+        let follow = shares(gait, 10, CameraChoice::Follow, aspect);
+        let fixed = shares(gait, 10, CameraChoice::Iso, aspect);
+        assert_eq!(follow.len(), fixed.len());
+        let min_follow = follow.iter().map(|s| s.0).fold(1.0, f32::min);
+        let min_fixed = fixed.iter().map(|s| s.0).fold(1.0, f32::min);
+        let max_fixed = fixed.iter().map(|s| s.0).fold(0.0, f32::max);
+        eprintln!(
+            "{gait:?}: follow ≥ {min_follow:.3}, fixed iso {min_fixed:.3}..={max_fixed:.3} of \
+             the height"
+        );
+        assert!(
+            follow.iter().all(|s| s.0 > 0.35 && s.1),
+            "{gait:?}: the robot fills > 35 % of the height and is wholly inside, every frame \
+             (least {min_follow})"
+        );
+        assert!(
+            fixed.iter().all(|s| s.1),
+            "the fixed camera shows the robot too"
+        );
+        assert!(
+            min_fixed < 0.35,
+            "{gait:?}: over 10 cycles the fixed iso camera shows the robot small ({min_fixed})"
+        );
+        assert!(
+            min_follow > 1.2 * max_fixed,
+            "{gait:?}: larger in every frame"
+        );
+    }
+}
+
+#[test]
+fn the_follow_camera_moves_smoothly_at_one_distance() {
+    let r = Robot::new(&Params::defaults());
+    let crawl = Crawl::new(&r, Gait::Forward, 10, 0.02).unwrap();
+    let follow = crawl.follow(16.0 / 9.0);
+    assert_eq!(follow.len(), crawl.len());
+    let cams: Vec<Camera> = (0..crawl.len()).map(|i| follow.camera(i)).collect();
+    let iso = Camera::framing(CameraPreset::Iso, &crawl.view_bounds(), 16.0 / 9.0);
+    assert!(cams.iter().all(|c| c.distance == follow.distance()));
+    // The forward gait does not turn: the iso angles throughout.
+    assert!(
+        cams.iter()
+            .all(|c| (c.yaw - iso.yaw).abs() < 1e-5 && c.pitch == iso.pitch)
+    );
+    assert!(
+        follow.distance() < 0.8 * iso.distance,
+        "closer than the fixed view: {} vs {}",
+        follow.distance(),
+        iso.distance
+    );
+    // The target advances with the robot, without jumps: no step between frames much larger
+    // than the typical one.
+    let steps: Vec<f32> = cams
+        .windows(2)
+        .map(|w| (w[1].target - w[0].target).length())
+        .collect();
+    let mean = steps.iter().sum::<f32>() / steps.len() as f32;
+    let max = steps.iter().copied().fold(0.0, f32::max);
+    assert!(max < 4.0 * mean, "max step {max} mm, mean {mean} mm");
+    let (first, last) = (cams[0].target, cams[cams.len() - 1].target);
+    assert!(
+        last.y - first.y > 20.0,
+        "follows the crawl forward: {first} → {last}"
+    );
+    // Past the end: the last camera.
+    assert_eq!(follow.camera(usize::MAX), cams[cams.len() - 1]);
+}
+
+#[test]
+fn frames_carry_time_angles_cycle_and_step() {
+    let r = Robot::new(&Params::defaults());
+    let dt = 0.01;
+    let crawl = Crawl::new(&r, Gait::Left, 2, dt).unwrap();
+    let t_exp = crawl.expansion_s();
+    let per = crawl.frames_per_cycle();
+    let frames: Vec<_> = crawl.frames().collect();
+    assert_eq!(frames[0].t_s, 0.0);
+    assert_eq!((frames[0].cycle, frames[0].step), (1, 0));
+    // Time increases, within a cycle strictly (a cycle's last frame, at rest, and the next
+    // one's first show the same instant).
+    assert!(frames.windows(2).all(|w| w[1].t_s >= w[0].t_s));
+    assert!(frames[..per].windows(2).all(|w| w[1].t_s > w[0].t_s));
+    let last = frames.last().unwrap();
+    assert!(
+        (last.t_s - 4.0 * t_exp).abs() < 1e-9,
+        "two cycles of 2 × {t_exp} s"
+    );
+    assert_eq!((frames[per].cycle, last.cycle), (2, 2));
+    // The turning point of each cycle: both servos at step 4 (left gait: 100°, 200°).
+    let turn = &frames[per / 2];
+    assert!(turn.robot.expanding);
+    assert_eq!(turn.step, 4);
+    assert!((turn.phi_deg[0] - 100.0).abs() < 1e-6 && (turn.phi_deg[1] - 200.0).abs() < 1e-6);
+    // Steps rise through 0..=4 while expanding and fall back while contracting.
+    let steps: Vec<usize> = frames[..per].iter().map(|f| f.step).collect();
+    for k in 0..=4 {
+        assert!(steps.contains(&k), "step {k} shown: {steps:?}");
+    }
+    assert!(steps[..=per / 2].windows(2).all(|w| w[1] >= w[0]));
+    assert!(steps[per / 2..].windows(2).all(|w| w[1] <= w[0]));
+    let c = turn.caption();
+    assert!(
+        c.starts_with(&format!(
+            "t = {:.3} s  φL = 100.0°  φR = 200.0°  cycle 1  step 4",
+            turn.t_s
+        )),
+        "{c}"
+    );
+    assert!(
+        overlay::can_show(&c),
+        "every character of the caption has a glyph"
+    );
+}
+
+/// A frame with something on every pixel: a gradient.
+fn gradient(w: u32, h: u32) -> Vec<u8> {
+    let mut v = Vec::with_capacity((w * h * 4) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            v.extend_from_slice(&[(x * 255 / w) as u8, (y * 255 / h) as u8, 200, 255]);
+        }
+    }
+    v
+}
+
+/// Checks a captioned frame against the plain one: changes only inside the box, the box
+/// darkened, and text-coloured (near-white) pixels in it.
+fn check_caption(plain: &[u8], shown: &[u8], w: u32, rect: overlay::PixelRect, legible: bool) {
+    assert!(!rect.is_empty());
+    assert!(rect.x + rect.width <= w);
+    let (mut inside, mut text) = (0, 0);
+    for (i, (a, b)) in plain.chunks_exact(4).zip(shown.chunks_exact(4)).enumerate() {
+        let (x, y) = (i as u32 % w, i as u32 / w);
+        if rect.contains(x, y) {
+            inside += 1;
+            assert_eq!(a[3], b[3], "alpha kept");
+            if b[..3].iter().all(|&c| c >= 200) {
+                text += 1;
+            }
+        } else {
+            assert_eq!(a, b, "pixel ({x}, {y}) outside the box {rect:?} unchanged");
+        }
+    }
+    let share = text as f64 / inside as f64;
+    assert!(
+        !legible || (share > 0.01 && share < 0.5),
+        "text pixels: {text} of {inside} in the box"
+    );
+}
+
+#[test]
+fn a_caption_changes_only_its_box_and_draws_text() {
+    let text = "t = 0.412 s  φL = 50.0°  φR = 100.0°  cycle 1  step 2  expanding";
+    for (w, h) in [(1920, 1080), (640, 400), (400, 300), (160, 100), (7, 5)] {
+        let plain = gradient(w, h);
+        let mut shown = plain.clone();
+        let rect = overlay::caption(&mut shown, w, h, text);
+        assert_eq!(rect, overlay::caption_rect(text, w, h));
+        assert!(rect.x + rect.width <= w && rect.y + rect.height <= h);
+        if w < 320 {
+            // Too small to read, but nothing outside the box is touched.
+            check_caption(&plain, &shown, w, rect, false);
+            continue;
+        }
+        check_caption(&plain, &shown, w, rect, true);
+        // Top-left, a small part of the frame (two lines where one would not fit).
+        assert!(rect.x < w / 20 && rect.y < h / 10, "{rect:?}");
+        assert!(rect.height < h / 6 && rect.width < w, "{rect:?}");
+        // Darkened under the text: a pixel of the box's corner.
+        let i = ((rect.y + 1) * w + rect.x + 1) as usize * 4;
+        assert!(shown[i + 2] < plain[i + 2], "the box is dark");
+        // The same frame twice: the same pixels (a pure function).
+        let mut again = plain.clone();
+        overlay::caption(&mut again, w, h, text);
+        assert_eq!(again, shown);
+    }
+    // Wrong buffer sizes and empty texts are left alone.
+    let mut small = vec![7u8; 10];
+    assert!(overlay::caption(&mut small, 100, 100, text).is_empty());
+    assert_eq!(small, vec![7u8; 10]);
+    let mut g = gradient(64, 64);
+    assert!(overlay::caption(&mut g, 64, 64, "").is_empty());
+    assert_eq!(g, gradient(64, 64));
+}
+
+#[test]
+fn the_spec_is_checked_before_any_work() {
+    let d = tmpdir("check");
+    let base = spec(d.join("x.gif"));
+    let plan = base.check().unwrap();
+    assert_eq!((plan.kind, plan.frames), (OutputKind::Gif, 9));
+    assert!((plan.dt_s - 0.1).abs() < 1e-12);
+    for (change, needle) in [
+        (
+            (|s: &mut RecordSpec| s.width = 0) as fn(&mut RecordSpec),
+            "--size = 0x50",
+        ),
+        (|s| s.height = 9000, "each side must be 1..=8192"),
+        (|s| s.fps = 0, "--fps = 0: allowed 1..=120"),
+        (|s| s.fps = 30, "--fps = 30: a GIF stores frame delays"),
+        (|s| s.cycles = 0, "--cycles = 0: allowed 1..=1000"),
+        (|s| s.cycles = 1001, "--cycles = 1001: allowed 1..=1000"),
+        (
+            |s| s.slowdown = f64::NAN,
+            "--slowdown = NaN: expected a finite number",
+        ),
+        (|s| s.slowdown = -1.0, "--slowdown = -1: allowed (0, 1000]"),
+        (
+            |s| s.out = "x.avi".into(),
+            "expected FILE.gif, FILE.mp4 or a directory",
+        ),
+        (
+            |s| s.out = "/nonexistent-dir/x.gif".into(),
+            "cannot write there: the directory /nonexistent-dir does not exist",
+        ),
+        (
+            |s| {
+                s.cycles = 1000;
+                s.fps = 120;
+                s.slowdown = 1000.0;
+                s.out = std::env::temp_dir().join("x.mp4");
+            },
+            "frames, more than the 20000 one recording may have",
+        ),
+        (|s| s.params.feet.mu = -1.0, "mu"),
+    ] {
+        let mut s = base.clone();
+        change(&mut s);
+        let e = s.check().unwrap_err();
+        assert!(
+            matches!(&e, RecordError::Input(m) if m.contains(needle)),
+            "{needle}: {e}"
+        );
+        // `record` refuses it the same way, before any output exists.
+        let cancel = AtomicBool::new(false);
+        assert_eq!(record(&s, None, &|_, _| {}, &cancel).unwrap_err(), e);
+    }
+    assert!(entries(&d).is_empty());
+}
+
+#[test]
+fn record_runs_on_a_thread_with_progress_and_can_be_cancelled() {
+    let d = tmpdir("thread");
+    // A whole recording from a background thread, reporting its progress.
+    let mut s = spec(d.join("follow.gif"));
+    s.camera = CameraChoice::Follow;
+    s.overlay = true;
+    let calls = Arc::new(AtomicUsize::new(0));
+    let seen = calls.clone();
+    let cancel = Arc::new(AtomicBool::new(false));
+    let flag = cancel.clone();
+    let handle = std::thread::spawn(move || {
+        let last = AtomicUsize::new(0);
+        record(
+            &s,
+            None,
+            &|done, total| {
+                assert_eq!(total, 9);
+                assert!(done >= last.swap(done, Ordering::Relaxed) && done <= total);
+                seen.fetch_add(1, Ordering::Relaxed);
+            },
+            &flag,
+        )
+    });
+    let summary = handle.join().unwrap().unwrap();
+    assert_eq!((summary.frames, summary.width, summary.height), (9, 80, 50));
+    assert_eq!(summary.kind, OutputKind::Gif);
+    assert!(!summary.adapter.is_empty());
+    assert!(
+        calls.load(Ordering::Relaxed) >= 2,
+        "(0, 9) and after the batch"
+    );
+    assert_eq!(entries(&d), ["follow.gif"]);
+
+    // Cancelled part-way, from the progress callback: no file, no temporary (and ffmpeg
+    // stopped).
+    let outs: &[&str] = if peri::record::encode::ffmpeg_available() {
+        &["long.gif", "long/", "long.mp4"]
+    } else {
+        &["long.gif", "long/"]
+    };
+    for &out in outs {
+        let mut s = spec(d.join(out));
+        s.cycles = 20;
+        s.slowdown = 4.0;
+        s.fps = 25;
+        let cancel = Arc::new(AtomicBool::new(false));
+        let flag = cancel.clone();
+        let started = Arc::new(AtomicUsize::new(0));
+        let st = started.clone();
+        let handle = std::thread::spawn(move || {
+            record(
+                &s,
+                None,
+                &|done, _| {
+                    st.store(done, Ordering::Relaxed);
+                    if done >= 32 {
+                        flag.store(true, Ordering::Relaxed);
+                    }
+                },
+                &cancel,
+            )
+        });
+        let r = handle.join().unwrap();
+        assert_eq!(r.unwrap_err(), RecordError::Cancelled, "{out}");
+        assert!(started.load(Ordering::Relaxed) >= 32, "it had started");
+        assert_eq!(entries(&d), ["follow.gif"], "{out}: nothing left");
+    }
+    assert!(peri::record::atomic::live_paths().is_empty());
+    let _ = cancel;
+}
+
+#[test]
+fn what_a_background_recording_needs_can_be_sent_to_a_thread() {
+    fn send<T: Send + 'static>() {}
+    send::<RecordSpec>();
+    send::<peri::render::GpuContext>();
+    send::<Result<peri::record::animation::RecordSummary, RecordError>>();
+    send::<peri::scene::camera::Follow>();
+}
