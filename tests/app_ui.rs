@@ -212,3 +212,44 @@ fn f1_lists_every_shortcut_and_the_adapter() {
     }
     h.get_by_label("graphics adapter: test adapter");
 }
+
+#[test]
+fn record_writes_the_current_gait_and_reports_progress_and_errors() {
+    let dir = std::env::temp_dir().join(format!("peri-app-rec-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("crawl.gif");
+    let mut h = harness();
+    {
+        let st = h.state_mut();
+        st.record_form.out = out.display().to_string();
+        st.record_form.width = 160;
+        st.record_form.height = 100;
+        st.record_form.fps = 10;
+        st.record_form.slowdown = 1.0;
+        st.cycles = 1;
+    }
+    // A target in a missing directory is refused at once, with `peri record`'s message.
+    h.state_mut().record_form.out = dir.join("missing/x.gif").display().to_string();
+    h.get_by_label_contains("Record left gait").click();
+    h.step();
+    h.step();
+    assert!(h.state().recording.is_none());
+    h.get_by_label_contains("cannot record");
+    h.state_mut().record_form.out = out.display().to_string();
+    h.get_by_label_contains("Record left gait").click();
+    h.step();
+    assert!(h.state().recording.is_some());
+    step_until(&mut h, "the recording to finish", |s| s.recording.is_none());
+    h.step();
+    let (text, ok) = h.state().status.clone().unwrap();
+    assert!(!ok && text.starts_with("recorded "), "{text}");
+    let bytes = std::fs::read(&out).unwrap();
+    assert_eq!(&bytes[..6], b"GIF89a");
+    // Only the target is left in the directory (no temporaries).
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["crawl.gif"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -50,8 +50,117 @@ pub fn ui(st: &mut Studio, ui: &mut Ui, duration_s: f64) {
     ui.heading("Gait and playback");
     gait(st, ui, duration_s);
     ui.separator();
+    ui.heading("Record");
+    record(st, ui);
+    ui.separator();
     ui.heading("Parameter file");
     file(st, ui);
+}
+
+/// The recording form: the current gait and N cycles through `peri record`'s own code.
+fn record(st: &mut Studio, ui: &mut Ui) {
+    use crate::scene::camera::CameraChoice;
+    let f = &mut st.record_form;
+    ui.horizontal(|ui| {
+        let label = ui.label("file");
+        ui.add(egui::TextEdit::singleline(&mut f.out).desired_width(170.0))
+            .labelled_by(label.id)
+            .on_hover_text("FILE.gif, FILE.mp4 (needs ffmpeg) or DIR/ for numbered PNG files");
+    });
+    ui.horizontal(|ui| {
+        ui.add(
+            egui::DragValue::new(&mut f.width)
+                .range(16..=8192)
+                .suffix(" px"),
+        )
+        .on_hover_text("width");
+        ui.label("×");
+        ui.add(
+            egui::DragValue::new(&mut f.height)
+                .range(16..=8192)
+                .suffix(" px"),
+        )
+        .on_hover_text("height");
+        ui.add(
+            egui::DragValue::new(&mut f.fps)
+                .range(1..=120)
+                .suffix(" fps"),
+        )
+        .on_hover_text("frames per second (a GIF takes 1, 2, 4, 5, 10, 20, 25 or 50)");
+    });
+    ui.horizontal(|ui| {
+        egui::ComboBox::from_label("camera")
+            .selected_text(f.camera.name())
+            .show_ui(ui, |ui| {
+                for c in CameraChoice::ALL {
+                    ui.selectable_value(&mut f.camera, c, c.name());
+                }
+            });
+        ui.add(
+            egui::DragValue::new(&mut f.slowdown)
+                .range(0.01..=1000.0)
+                .speed(0.1)
+                .prefix("slowdown ")
+                .suffix("×"),
+        )
+        .on_hover_text("play this many times slower than real time");
+    });
+    ui.checkbox(&mut f.overlay, "caption (time, φL, φR, cycle, step)");
+    match &st.recording {
+        Some(r) => {
+            let (done, total) = r.progress();
+            let frac = if total > 0 {
+                done as f32 / total as f32
+            } else {
+                0.0
+            };
+            ui.add(
+                egui::ProgressBar::new(frac)
+                    .text(format!("{done}/{total} frames to {}", r.out.display())),
+            );
+            if ui.button("Cancel recording").clicked() {
+                r.cancel();
+            }
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(100));
+        }
+        None => {
+            if ui
+                .button(format!(
+                    "Record {} gait, {} cycles",
+                    st.gait.name(),
+                    st.cycles
+                ))
+                .clicked()
+            {
+                start_recording(st);
+            }
+        }
+    }
+}
+
+/// Starts a recording of the current gait and cycles with the form's settings.
+pub fn start_recording(st: &mut Studio) {
+    let f = &st.record_form;
+    let spec = crate::record::animation::RecordSpec {
+        params: st.params.clone(),
+        gait: st.gait,
+        cycles: st.cycles,
+        fps: f.fps,
+        width: f.width,
+        height: f.height,
+        camera: f.camera,
+        slowdown: f.slowdown,
+        overlay: f.overlay,
+        out: std::path::PathBuf::from(f.out.trim()),
+    };
+    match super::recorder::Recording::start(spec, std::sync::Arc::clone(&st.wake)) {
+        Ok(r) => {
+            st.say(format!("recording {}…", r.out.display()), false);
+            st.recording = Some(r);
+        }
+        Err(e) => st.say(format!("cannot record: {e}"), true),
+    }
 }
 
 /// Shows a refused value's message (or the model's error for this control) under it.

@@ -6,6 +6,7 @@ pub mod controls;
 pub mod diag;
 pub mod playback;
 pub mod readouts;
+pub mod recorder;
 pub mod studio;
 pub mod view;
 pub mod window;

@@ -7,6 +7,7 @@ use super::controls;
 use super::diag::Diagnostics;
 use super::playback::{Playback, Showing};
 use super::readouts;
+use super::recorder::{RecordForm, Recording};
 use super::view::{self, ViewOptions};
 use crate::model::params::Params;
 use crate::model::robot::Gait;
@@ -85,6 +86,11 @@ pub struct Studio {
     pub diag: Diagnostics,
     /// Actions for the window to carry out after this frame.
     pub actions: Vec<Action>,
+    /// The recording form and the recording in progress, if any.
+    pub record_form: RecordForm,
+    pub recording: Option<Recording>,
+    /// Asks the window for a frame (from other threads).
+    pub wake: Arc<dyn Fn() + Send + Sync>,
     /// Newest snapshot seen (to notice new ones).
     pub shown_version: u64,
     /// Panics of the simulation thread already reported.
@@ -99,7 +105,9 @@ impl Studio {
             ..Inputs::default()
         };
         let (gait, cycles) = (inputs.gait, inputs.cycles);
-        let sim = Sim::spawn(inputs, wake);
+        let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(wake);
+        let w = Arc::clone(&wake);
+        let sim = Sim::spawn(inputs, move || w());
         Studio {
             sim,
             params,
@@ -125,6 +133,9 @@ impl Studio {
             scene: SceneData::default(),
             diag: Diagnostics::default(),
             actions: Vec::new(),
+            record_form: RecordForm::default(),
+            recording: None,
+            wake,
             shown_version: 0,
             panics_seen: 0,
         }
@@ -183,6 +194,15 @@ impl Studio {
                 ),
                 true,
             );
+        }
+        if let Some(r) = &mut self.recording
+            && let Some(outcome) = r.finished()
+        {
+            self.recording = None;
+            match outcome {
+                Ok(m) => self.say(m, false),
+                Err(m) => self.say(m, true),
+            }
         }
         let duration = snapshot.as_ref().map_or(0.0, |s| view::crawl_duration_s(s));
         self.keys(ui, duration);

@@ -6,7 +6,7 @@ use super::studio::Studio;
 use crate::model::robot::FloorPose;
 use crate::scene::anim::Crawl;
 use crate::scene::camera::{Camera, CameraPreset};
-use crate::scene::{RobotShape, SceneState, build};
+use crate::scene::{RobotShape, SceneOptions, SceneState, build_with};
 use crate::sim::{Snapshot, TIMELINE_DT_S};
 use egui::Ui;
 
@@ -22,6 +22,10 @@ pub struct ViewOptions {
     pub front_path: bool,
     /// The floor path of the crawl cycles.
     pub floor_path: bool,
+    /// Creases, bellows and the link chain (the vector loop).
+    pub scene: SceneOptions,
+    /// Keep the camera on the robot as it crawls.
+    pub follow: bool,
 }
 
 impl Default for ViewOptions {
@@ -30,6 +34,8 @@ impl Default for ViewOptions {
             ghost: true,
             front_path: true,
             floor_path: true,
+            scene: SceneOptions::default(),
+            follow: true,
         }
     }
 }
@@ -131,7 +137,14 @@ pub fn ui(st: &mut Studio, ui: &mut Ui, snap: Option<&Snapshot>) {
     st.camera.aspect = px.0 as f32 / px.1 as f32;
     if let Some(s) = snap {
         let state = scene_state(st, s);
-        build(&state, &mut st.scene);
+        build_with(&state, &st.view.scene, &mut st.scene);
+        if st.view.follow
+            && st.playback.showing == Showing::Crawl
+            && let Some(b) = st.scene.robot_bounds
+        {
+            // Follow: the camera keeps its angles and distance and aims at the robot.
+            st.camera.target = b.center();
+        }
         if st.reframe {
             st.camera = Camera::framing(
                 st.camera_preset,
@@ -184,6 +197,12 @@ fn toolbar(st: &mut Studio, ui: &mut Ui) {
         ui.checkbox(&mut st.view.ghost, "kinematic ghost");
         ui.checkbox(&mut st.view.front_path, "front-plate path");
         ui.checkbox(&mut st.view.floor_path, "floor path (N cycles)");
+        ui.checkbox(&mut st.view.scene.links, "link chain")
+            .on_hover_text("the vector loop: three links per tower, joints, β and ψ");
+        ui.checkbox(&mut st.view.scene.creases, "creases");
+        ui.checkbox(&mut st.view.scene.bellows, "bellows");
+        ui.checkbox(&mut st.view.follow, "follow")
+            .on_hover_text("during playback the camera follows the robot");
     });
 }
 

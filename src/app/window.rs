@@ -305,7 +305,10 @@ impl App {
             gfx.window.pre_present_notify();
             ctx.queue.present(frame);
         }
-        studio.diag.draw.push(Instant::now(), start.elapsed().as_secs_f64());
+        studio
+            .diag
+            .draw
+            .push(Instant::now(), start.elapsed().as_secs_f64());
 
         for action in std::mem::take(&mut studio.actions) {
             match action {

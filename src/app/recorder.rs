@@ -1,0 +1,132 @@
+//! Recording from the window: the current gait and cycle count through the same function as
+//! `peri record`, on a background thread with its own headless device, with progress shown in
+//! the window and a cancel button. A failed or cancelled recording leaves no file.
+
+use crate::record::animation::{RecordError, RecordSpec, record};
+use crate::scene::camera::CameraChoice;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+
+/// The recording form's fields (what the user chose), kept between recordings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordForm {
+    pub out: String,
+    pub fps: u32,
+    pub width: u32,
+    pub height: u32,
+    pub camera: CameraChoice,
+    pub slowdown: f64,
+    pub overlay: bool,
+}
+
+impl Default for RecordForm {
+    fn default() -> Self {
+        RecordForm {
+            out: "peri-crawl.gif".into(),
+            fps: 25,
+            width: 960,
+            height: 540,
+            camera: CameraChoice::Follow,
+            slowdown: 3.0,
+            overlay: true,
+        }
+    }
+}
+
+/// Progress shared with the recording thread.
+#[derive(Debug, Default)]
+struct Progress {
+    done: usize,
+    total: usize,
+}
+
+/// A recording in progress.
+pub struct Recording {
+    progress: Arc<Mutex<Progress>>,
+    cancel: Arc<AtomicBool>,
+    thread: Option<JoinHandle<Result<String, String>>>,
+    pub out: PathBuf,
+}
+
+impl Recording {
+    /// Checks the spec (the same messages as `peri record`) and starts the thread; `wake` asks
+    /// the window for a frame when there is progress to show.
+    pub fn start(spec: RecordSpec, wake: Arc<dyn Fn() + Send + Sync>) -> Result<Recording, String> {
+        spec.check().map_err(|e| e.to_string())?;
+        let progress = Arc::new(Mutex::new(Progress::default()));
+        let cancel = Arc::new(AtomicBool::new(false));
+        let (p, c) = (Arc::clone(&progress), Arc::clone(&cancel));
+        let out = spec.out.clone();
+        let thread = std::thread::Builder::new()
+            .name("peri-record".into())
+            .spawn(move || {
+                let report = |done: usize, total: usize| {
+                    if let Ok(mut g) = p.lock() {
+                        (g.done, g.total) = (done, total);
+                    }
+                    wake();
+                };
+                let result = match record(&spec, None, &report, &c) {
+                    Ok(s) => Ok(format!(
+                        "recorded {} ({} frames, {}x{}, {:.2} s at {} fps)",
+                        s.out.display(),
+                        s.frames,
+                        s.width,
+                        s.height,
+                        s.seconds,
+                        s.fps
+                    )),
+                    Err(RecordError::Cancelled) => {
+                        Err("recording cancelled; no file written".into())
+                    }
+                    Err(e) => Err(format!("recording failed: {e}")),
+                };
+                wake();
+                result
+            })
+            .map_err(|e| format!("cannot start the recording: {e}"))?;
+        Ok(Recording {
+            progress,
+            cancel,
+            thread: Some(thread),
+            out,
+        })
+    }
+
+    /// Frames done and in all (0, 0 until the device is open).
+    pub fn progress(&self) -> (usize, usize) {
+        self.progress
+            .lock()
+            .map(|g| (g.done, g.total))
+            .unwrap_or((0, 0))
+    }
+
+    /// Asks the thread to stop; it removes its temporary file.
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    /// The outcome once the thread has finished (`None` while it runs).
+    pub fn finished(&mut self) -> Option<Result<String, String>> {
+        if !self.thread.as_ref().is_some_and(|t| t.is_finished()) {
+            return None;
+        }
+        let t = self.thread.take()?;
+        Some(
+            t.join()
+                .unwrap_or_else(|_| Err("the recording thread failed".into())),
+        )
+    }
+}
+
+impl Drop for Recording {
+    fn drop(&mut self) {
+        // Closing the window mid-recording: stop and wait, so the temporary is removed.
+        self.cancel();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
