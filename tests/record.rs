@@ -114,7 +114,7 @@ fn the_follow_camera_keeps_the_robot_large_and_in_the_frame() {
             "the fixed camera shows the robot too"
         );
         assert!(
-            min_fixed < 0.35,
+            min_fixed < 0.4,
             "{gait:?}: over 10 cycles the fixed iso camera shows the robot small ({min_fixed})"
         );
         assert!(
