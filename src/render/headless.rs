@@ -149,21 +149,27 @@ impl Headless {
 
     /// Renders one frame into the colour target without reading it back (a window shows it).
     pub fn draw(&mut self, scene: &SceneData, camera: &Camera) {
-        let ctx = &self.ctx;
-        let mut encoder = ctx
+        let encoder = self.encode(scene, camera);
+        self.ctx.queue.submit([encoder.finish()]);
+    }
+
+    /// Records the draw of one frame into the colour target.
+    fn encode(&mut self, scene: &SceneData, camera: &Camera) -> wgpu::CommandEncoder {
+        let mut encoder = self
+            .ctx
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
         self.renderer.render(
-            ctx,
+            &self.ctx,
             &mut encoder,
             &self.view,
             (self.width, self.height),
             scene,
             camera,
         );
-        ctx.queue.submit([encoder.finish()]);
+        encoder
     }
 
     pub fn size(&self) -> (u32, u32) {
@@ -184,20 +190,8 @@ impl Headless {
         camera: &Camera,
         out: &mut [u8],
     ) -> Result<(), RenderError> {
+        let mut encoder = self.encode(scene, camera);
         let ctx = &self.ctx;
-        let mut encoder = ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("frame"),
-            });
-        self.renderer.render(
-            ctx,
-            &mut encoder,
-            &self.view,
-            (self.width, self.height),
-            scene,
-            camera,
-        );
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.texture,
