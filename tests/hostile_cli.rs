@@ -2,6 +2,8 @@
 //! range, garbage, random combinations. Never a panic, never an exit code other than 0 or 2,
 //! never a hang, never NaN or null in a successful output.
 
+mod common;
+
 use assert_cmd::Command;
 use peri::model::params::{PARAMS, ParamSpec};
 use proptest::prelude::*;
@@ -52,8 +54,23 @@ fn command(which: u8) -> Vec<&'static str> {
     }
 }
 
+/// The one null a successful output may hold: the turning radius of a design that does not turn
+/// (an infinite radius, documented in `peri sweep --help`), and then its curvature is 0.
+fn nulls_are_straight_lines(v: &serde_json::Value) -> bool {
+    use serde_json::Value;
+    match v {
+        Value::Null => false,
+        Value::Array(a) => a.iter().all(nulls_are_straight_lines),
+        Value::Object(o) => o.iter().all(|(k, x)| match x {
+            Value::Null => k == "radius_mm" && o.get("curvature_per_m") == Some(&Value::from(0.0)),
+            _ => nulls_are_straight_lines(x),
+        }),
+        _ => true,
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(40))]
+    #![proptest_config(common::fixed(40))]
 
     #[test]
     fn random_tables_exit_cleanly(
@@ -77,8 +94,13 @@ proptest! {
             "{args:?}: exit {code:?}\n{stderr}"
         );
         if code == Some(0) {
-            for bad in ["NaN", "null", "inf"] {
+            for bad in ["NaN", "inf"] {
                 prop_assert!(!stdout.contains(bad), "{args:?}: {bad} in\n{stdout}");
+            }
+            if let Ok(json) = serde_json::from_str::<serde_json::Value>(&stdout) {
+                prop_assert!(nulls_are_straight_lines(&json), "{args:?}: null in\n{stdout}");
+            } else {
+                prop_assert!(!stdout.contains("null"), "{args:?}: null in\n{stdout}");
             }
         } else {
             prop_assert!(stderr.starts_with("error: ") && stderr.len() > 20, "{args:?}: {stderr}");

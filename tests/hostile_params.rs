@@ -1,6 +1,8 @@
 //! Random parameter tables, inside and outside every range: the gate refuses what is outside,
 //! and everything it accepts runs every gait to a finite result within the work budget.
 
+mod common;
+
 use peri::model::params::{Field, PARAMS, Params};
 use peri::model::robot::{GAIT_STEPS, Gait, Robot};
 use proptest::prelude::*;
@@ -139,7 +141,7 @@ fn corners_of_the_ranges_finish() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(common::fixed(48))]
 
     #[test]
     fn every_accepted_design_runs_every_gait(f in proptest::collection::vec(0.0f64..=1.0, 14)) {

@@ -1,5 +1,7 @@
 //! The vector loop (docs/model.md §6): closure, symmetry and the degenerate tie-break.
 
+mod common;
+
 use peri::model::linkage::{pose_from_angles, residual, solve_loop};
 use peri::model::params::Params;
 use peri::model::robot::{Gait, Robot};
@@ -92,6 +94,7 @@ fn continuation_follows_the_previous_pose() {
 }
 
 proptest! {
+    #![proptest_config(common::fixed(256))]
     /// Build a closable loop from chosen angles, then solve it back.
     #[test]
     fn closure_is_exact_for_closable_links(

@@ -1,5 +1,7 @@
 //! Parameter parsing and validation at the boundary, including garbage input.
 
+mod common;
+
 use peri::cli::validate::parse_measurements;
 use peri::model::params::{DEFAULT_TOML, PARAMS, ParamError, ParamSpec, Params, markdown_table};
 use proptest::prelude::*;
@@ -416,6 +418,7 @@ fn measurement_errors_count_a_million_blank_lines() {
 }
 
 proptest! {
+    #![proptest_config(common::fixed(256))]
     #[test]
     fn random_toml_text_never_panics(text in "\\PC{0,200}") {
         let _ = Params::from_toml_str(&text);

@@ -1,11 +1,13 @@
 //! Random valid designs never make the model panic or return non-finite numbers.
 
+mod common;
+
 use peri::model::params::Params;
 use peri::model::robot::{Gait, Robot};
 use proptest::prelude::*;
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(common::fixed(48))]
     #[test]
     fn random_designs_give_finite_gaits(
         kt in 2.0f64..200.0,

@@ -132,6 +132,9 @@ pub enum Command {
     /// Solve the vector loop for given link lengths.
     Loop(loop_cmd::Args),
     /// Sweep one parameter: forward locomotion, turning curvature, Pareto front.
+    ///
+    /// A design whose left gait does not turn has no finite turning radius: its `radius_mm` is
+    /// null (JSON) or empty (CSV), and its curvature 0.
     Sweep(sweep::Args),
     /// Compare both models with measured front-plate positions.
     Validate(validate::Args),
