@@ -53,6 +53,17 @@ pub struct Diagnostics {
     pub frame: Series,
     /// Wall time the window spends drawing one frame (UI, 3D view, egui pass, present).
     pub draw: Series,
+    /// Of which: laying out the UI.
+    pub layout: Series,
+    /// Of which: recording and submitting the 3D view.
+    pub view3d: Series,
+    /// Of which: tessellating and recording the UI pass, and waiting for the window's next
+    /// image (on a CPU adapter the previous frame's rasterising can show here).
+    pub acquire: Series,
+    /// Of which: submit and present (on a CPU adapter, rasterising shows here).
+    pub present: Series,
+    /// Share of the window's UI drawn again (the rest is kept from the last frame), 0..=1.
+    pub redrawn: Series,
     /// Model time per computed request.
     pub compute: Series,
     /// Request → first frame showing its snapshot.
@@ -92,6 +103,10 @@ impl Diagnostics {
         [
             ("frame interval", &self.frame),
             ("draw time per frame", &self.draw),
+            ("  UI layout", &self.layout),
+            ("  3D view", &self.view3d),
+            ("  UI drawing, wait for image", &self.acquire),
+            ("  submit, present", &self.present),
             ("model time per request", &self.compute),
             ("request → frame latency", &self.latency),
         ]
@@ -104,6 +119,13 @@ impl Diagnostics {
                 s.len()
             )
         })
+        .chain(self.redrawn.quantile(0.5).map(|v| {
+            format!(
+                "UI drawn again: p50 {:.0} % of the window, p99 {:.0} %",
+                v * 100.0,
+                self.redrawn.quantile(0.99).unwrap_or(v) * 100.0
+            )
+        }))
         .collect()
     }
 

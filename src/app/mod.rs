@@ -2,6 +2,7 @@
 //! renderer draws the 3D view into a texture the UI shows, and the simulation thread
 //! (`crate::sim`) computes what is shown.
 
+pub mod compositor;
 pub mod controls;
 pub mod diag;
 pub mod playback;

@@ -78,8 +78,10 @@ pub struct Studio {
     pub show_readouts: bool,
     /// The graphics adapter, for the status bar and F1.
     pub adapter: String,
-    /// Texture of the 3D view and the size (physical pixels) the view wants next frame.
-    pub scene_texture: Option<egui::TextureId>,
+    /// The window draws the 3D view itself, under the UI (otherwise the UI shows a
+    /// placeholder there); where it goes (points) and its size (physical pixels).
+    pub window_draws_view: bool,
+    pub scene_rect: Option<egui::Rect>,
     pub scene_px: Option<(u32, u32)>,
     /// The scene of the current frame, rebuilt in place.
     pub scene: SceneData,
@@ -128,7 +130,8 @@ impl Studio {
             show_controls: true,
             show_readouts: true,
             adapter: String::new(),
-            scene_texture: None,
+            window_draws_view: false,
+            scene_rect: None,
             scene_px: None,
             scene: SceneData::default(),
             diag: Diagnostics::default(),

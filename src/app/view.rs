@@ -156,22 +156,20 @@ pub fn ui(st: &mut Studio, ui: &mut Ui, snap: Option<&Snapshot>) {
             st.reframe = false;
         }
     }
-    let response = match st.scene_texture {
-        Some(id) => ui.add(
-            egui::Image::new(egui::load::SizedTexture::new(id, rect.size()))
-                .sense(egui::Sense::click_and_drag()),
-        ),
-        None => {
-            let r = ui.allocate_rect(rect, egui::Sense::click_and_drag());
-            ui.painter().text(
-                rect.center(),
-                egui::Align2::CENTER_CENTER,
-                "3D view",
-                egui::FontId::proportional(16.0),
-                ui.visuals().weak_text_color(),
-            );
-            r
-        }
+    let response = if st.window_draws_view {
+        // The window puts the 3D view here, under the UI: nothing is painted.
+        st.scene_rect = Some(rect);
+        ui.allocate_rect(rect, egui::Sense::click_and_drag())
+    } else {
+        let r = ui.allocate_rect(rect, egui::Sense::click_and_drag());
+        ui.painter().text(
+            rect.center(),
+            egui::Align2::CENTER_CENTER,
+            "3D view",
+            egui::FontId::proportional(16.0),
+            ui.visuals().weak_text_color(),
+        );
+        r
     };
     camera_input(st, ui, &response, rect);
 }

@@ -1,11 +1,13 @@
 //! The winit event loop, the window surface and the egui pass. The 3D view is the headless
-//! renderer's target (same code path as `peri render`), shown by egui as a texture.
+//! renderer's target (same code path as `peri render`), shown by egui as a texture. The UI is
+//! drawn into a texture of its own, and only where it changed (`compositor`).
 //!
 //! Frames are drawn only when something changed: an input event egui wants repainted, a new
 //! snapshot from the simulation thread, playback, or egui's own `repaint_delay`. The redraw
 //! event itself is not fed to egui-winit, which would report it as a reason to repaint and
 //! spin the loop at full CPU.
 
+use super::compositor::Compositor;
 use super::studio::{Action, Studio};
 use crate::render::{GpuContext, Headless};
 use std::sync::{Arc, Mutex};
@@ -39,8 +41,26 @@ struct Gfx {
     /// The 3D view: a headless target on the window's device.
     view3d: Headless,
     egui_renderer: egui_wgpu::Renderer,
-    scene_texture: Option<egui::TextureId>,
+    compositor: Compositor,
+    /// What the 3D target holds, to skip drawing it again.
+    drawn: Drawn,
+    /// A CPU adapter: while the scene moves the 3D view is drawn without multisampling, and
+    /// once it has been still for [`SETTLE`] once more with it.
+    cpu: bool,
 }
+
+/// The scene, camera and size the 3D target was last drawn with, and how.
+#[derive(Default)]
+struct Drawn {
+    scene: crate::scene::SceneData,
+    camera: Option<crate::scene::camera::Camera>,
+    size: (u32, u32),
+    /// Drawn without multisampling, at this time.
+    fast_at: Option<Instant>,
+}
+
+/// How long the scene stays still before a CPU adapter draws it again with multisampling.
+const SETTLE: Duration = Duration::from_millis(150);
 
 struct App {
     studio: Option<Studio>,
@@ -130,8 +150,11 @@ impl App {
         let caps = surface.get_capabilities(&ctx.adapter);
         let format = egui_wgpu::preferred_framebuffer_format(&caps.formats)
             .map_err(|e| WindowError::Gpu(format!("no usable surface format: {e}")))?;
+        // The window's image is written through a view without sRGB encoding: the compositor
+        // copies bytes that are already gamma-encoded.
         let config = wgpu::SurfaceConfiguration {
             format,
+            view_formats: vec![format.remove_srgb_suffix()],
             present_mode: wgpu::PresentMode::AutoVsync,
             ..surface
                 .get_default_config(&ctx.adapter, size.width.max(1), size.height.max(1))
@@ -144,8 +167,11 @@ impl App {
             dithering: false,
             ..Default::default()
         };
-        let egui_renderer = egui_wgpu::Renderer::new(&ctx.device, format, options);
+        let egui_renderer =
+            egui_wgpu::Renderer::new(&ctx.device, super::compositor::UI_FORMAT, options);
+        let compositor = Compositor::new(&ctx.device, format.remove_srgb_suffix());
         let max_side = ctx.max_texture_side() as usize;
+        let cpu = ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
         let adapter_name = ctx.describe();
         let view3d =
             Headless::with_context(ctx, 64, 64).map_err(|e| WindowError::Gpu(e.to_string()))?;
@@ -170,7 +196,9 @@ impl App {
             config,
             view3d,
             egui_renderer,
-            scene_texture: None,
+            compositor,
+            drawn: Drawn::default(),
+            cpu,
         });
         Ok(())
     }
@@ -185,7 +213,9 @@ impl App {
             return;
         };
         let raw_input = state.take_egui_input(&gfx.window);
-        studio.scene_texture = gfx.scene_texture;
+        let mut lap = Lap(start);
+        studio.window_draws_view = true;
+        studio.scene_rect = None;
         let mut out = self.egui_ctx.run_ui(raw_input, |ui| studio.ui(ui));
         state.handle_platform_output(&gfx.window, std::mem::take(&mut out.platform_output));
         let root = out.viewport_output.get(&egui::ViewportId::ROOT);
@@ -202,47 +232,66 @@ impl App {
             Instant::now().checked_add(delay)
         };
 
+        studio.diag.layout.push(start, lap.next());
+
         // The 3D view at the size the UI laid out, drawn before egui samples it.
-        if let Some((w, h)) = studio.scene_px {
+        let mut scene = None;
+        if let (Some((w, h)), Some(rect)) = (studio.scene_px, studio.scene_rect) {
             let max = gfx
                 .view3d
                 .ctx
                 .max_texture_side()
                 .min(crate::render::headless::MAX_SIDE);
             let (w, h) = (w.clamp(1, max), h.clamp(1, max));
-            if (gfx.view3d.size() != (w, h) || gfx.scene_texture.is_none())
-                && gfx.view3d.resize(w, h).is_ok()
-            {
-                let device = &gfx.view3d.ctx.device;
-                let view = gfx.view3d.display_view();
-                match gfx.scene_texture {
-                    Some(id) => gfx.egui_renderer.update_egui_texture_from_wgpu_texture(
-                        device,
-                        view,
-                        wgpu::FilterMode::Linear,
-                        id,
-                    ),
-                    None => {
-                        gfx.scene_texture = Some(gfx.egui_renderer.register_native_texture(
-                            device,
-                            view,
-                            wgpu::FilterMode::Linear,
-                        ))
-                    }
-                }
-                // The UI laid out this frame before the texture existed: draw again.
+            if gfx.view3d.size() != (w, h) && gfx.view3d.resize(w, h).is_ok() {
+                // The UI laid out this frame for the old size: draw again.
                 gfx.window.request_redraw();
             }
-            gfx.view3d.draw(&studio.scene, &studio.camera);
+            let now = Instant::now();
+            let d = &mut gfx.drawn;
+            let same = d.size == gfx.view3d.size()
+                && d.camera == Some(studio.camera)
+                && d.scene == studio.scene;
+            if !same && gfx.cpu {
+                gfx.view3d.draw_fast(&studio.scene, &studio.camera);
+                d.fast_at = Some(now);
+            } else if !same || d.fast_at.is_some_and(|t| now >= t + SETTLE) {
+                gfx.view3d.draw(&studio.scene, &studio.camera);
+                d.fast_at = None;
+            }
+            if !same {
+                d.scene.clone_from(&studio.scene);
+                d.camera = Some(studio.camera);
+                d.size = gfx.view3d.size();
+            }
+            if let Some(t) = d.fast_at {
+                // Wake to draw the still scene with multisampling.
+                let at = t + SETTLE;
+                self.next_repaint = Some(self.next_repaint.map_or(at, |n| n.min(at)));
+            }
+            let ppp = out.pixels_per_point;
+            let (w, h) = gfx.view3d.size();
+            let at = |v: f32| (v * ppp).round().max(0.0) as u32;
+            scene = Some([at(rect.min.x), at(rect.min.y), w, h]);
         }
+        studio.diag.view3d.push(start, lap.next());
 
         let ctx = &gfx.view3d.ctx;
         let ppp = out.pixels_per_point;
+        let size = [gfx.config.width, gfx.config.height];
+        let mut ui = gfx.compositor.frame(
+            &ctx.device,
+            std::mem::take(&mut out.shapes),
+            ppp,
+            size,
+            !out.textures_delta.set.is_empty(),
+            &[],
+        );
         let jobs = self
             .egui_ctx
-            .tessellate(std::mem::take(&mut out.shapes), ppp);
+            .tessellate(std::mem::take(&mut ui.shapes), ppp);
         let screen = egui_wgpu::ScreenDescriptor {
-            size_in_pixels: [gfx.config.width, gfx.config.height],
+            size_in_pixels: size,
             pixels_per_point: ppp,
         };
         for (id, deltas) in out.textures_delta.set.drain() {
@@ -259,6 +308,32 @@ impl App {
         let user =
             gfx.egui_renderer
                 .update_buffers(&ctx.device, &ctx.queue, &mut encoder, &jobs, &screen);
+        if let Some(view) = gfx.compositor.view() {
+            let mut pass = encoder
+                .begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("egui"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view,
+                        resolve_target: None,
+                        depth_slice: None,
+                        ops: wgpu::Operations {
+                            load: if ui.full {
+                                wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)
+                            } else {
+                                wgpu::LoadOp::Load
+                            },
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    ..Default::default()
+                })
+                .forget_lifetime();
+            if !ui.full {
+                gfx.compositor.clear_damage(&mut pass, &ui);
+            }
+            gfx.egui_renderer.render(&mut pass, &jobs, &screen);
+        }
+        studio.diag.redrawn.push(start, ui.share);
         let frame = match gfx.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(f)
             | wgpu::CurrentSurfaceTexture::Suboptimal(f) => Some(f),
@@ -278,24 +353,18 @@ impl App {
             }
             _ => None,
         };
+        studio.diag.acquire.push(start, lap.next());
         if let Some(frame) = &frame {
-            let view = frame.texture.create_view(&Default::default());
-            let mut pass = encoder
-                .begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("egui"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &view,
-                        resolve_target: None,
-                        depth_slice: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    })],
-                    ..Default::default()
-                })
-                .forget_lifetime();
-            gfx.egui_renderer.render(&mut pass, &jobs, &screen);
+            let view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
+                format: Some(gfx.config.format.remove_srgb_suffix()),
+                ..Default::default()
+            });
+            gfx.compositor.compose(
+                &ctx.device,
+                &mut encoder,
+                &view,
+                scene.map(|r| (gfx.view3d.display_view(), r)),
+            );
         }
         ctx.queue.submit(user.into_iter().chain([encoder.finish()]));
         for id in out.textures_delta.free.drain() {
@@ -305,6 +374,7 @@ impl App {
             gfx.window.pre_present_notify();
             ctx.queue.present(frame);
         }
+        studio.diag.present.push(start, lap.next());
         studio
             .diag
             .draw
@@ -312,7 +382,15 @@ impl App {
 
         for action in std::mem::take(&mut studio.actions) {
             match action {
-                Action::Quit => event_loop.exit(),
+                Action::Quit => {
+                    if std::env::var_os("PERI_DIAG").is_some() {
+                        // For scripted measurements: the F3 numbers at the moment of closing.
+                        for line in studio.diag.lines() {
+                            eprintln!("{line}");
+                        }
+                    }
+                    event_loop.exit()
+                }
                 Action::Screenshot(path) => {
                     let (w, h) = gfx.view3d.size();
                     let mut rgba = vec![0u8; (w * h * 4) as usize];
@@ -397,5 +475,17 @@ impl ApplicationHandler<UserEvent> for App {
             Some(t) => ControlFlow::WaitUntil(t),
             None => ControlFlow::Wait,
         });
+    }
+}
+
+/// Successive laps of one frame, s.
+struct Lap(Instant);
+
+impl Lap {
+    fn next(&mut self) -> f64 {
+        let now = Instant::now();
+        let s = now.duration_since(self.0).as_secs_f64();
+        self.0 = now;
+        s
     }
 }

@@ -20,6 +20,9 @@ pub const MAX_SIDE: u32 = 8192;
 pub struct Headless {
     pub ctx: GpuContext,
     pub renderer: Renderer,
+    /// The same pipelines without multisampling, made on first use: a window's frames while
+    /// the scene moves, on an adapter where 4× MSAA costs (a CPU rasteriser).
+    fast: Option<Renderer>,
     width: u32,
     height: u32,
     texture: wgpu::Texture,
@@ -59,6 +62,7 @@ impl Headless {
         Ok(Headless {
             ctx,
             renderer,
+            fast: None,
             width,
             height,
             texture,
@@ -149,19 +153,31 @@ impl Headless {
 
     /// Renders one frame into the colour target without reading it back (a window shows it).
     pub fn draw(&mut self, scene: &SceneData, camera: &Camera) {
-        let encoder = self.encode(scene, camera);
+        let encoder = self.encode(scene, camera, false);
+        self.ctx.queue.submit([encoder.finish()]);
+    }
+
+    /// As `draw`, without multisampling (about half the time on a CPU rasteriser).
+    pub fn draw_fast(&mut self, scene: &SceneData, camera: &Camera) {
+        let encoder = self.encode(scene, camera, true);
         self.ctx.queue.submit([encoder.finish()]);
     }
 
     /// Records the draw of one frame into the colour target.
-    fn encode(&mut self, scene: &SceneData, camera: &Camera) -> wgpu::CommandEncoder {
+    fn encode(&mut self, scene: &SceneData, camera: &Camera, fast: bool) -> wgpu::CommandEncoder {
         let mut encoder = self
             .ctx
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
-        self.renderer.render(
+        let renderer = if fast {
+            self.fast
+                .get_or_insert_with(|| Renderer::new(&self.ctx, OFFSCREEN_FORMAT, 1))
+        } else {
+            &mut self.renderer
+        };
+        renderer.render(
             &self.ctx,
             &mut encoder,
             &self.view,
@@ -190,7 +206,7 @@ impl Headless {
         camera: &Camera,
         out: &mut [u8],
     ) -> Result<(), RenderError> {
-        let mut encoder = self.encode(scene, camera);
+        let mut encoder = self.encode(scene, camera, false);
         let ctx = &self.ctx;
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
