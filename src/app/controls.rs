@@ -471,16 +471,123 @@ fn file(st: &mut Studio, ui: &mut Ui) {
             .labelled_by(label.id);
     });
     ui.horizontal(|ui| {
-        if ui.button("Open").on_hover_text("Ctrl+O").clicked() {
+        if ui
+            .button("Open")
+            .on_hover_text("open the path above (Ctrl+O)")
+            .clicked()
+        {
             open(st);
         }
-        if ui.button("Save").on_hover_text("Ctrl+S").clicked() {
+        if ui
+            .button("Save")
+            .on_hover_text("save to the path above (Ctrl+S)")
+            .clicked()
+        {
             save(st);
         }
         if ui.button("Reload").on_hover_text("Ctrl+L").clicked() {
             open(st);
         }
     });
+    ui.horizontal(|ui| {
+        let idle = st.dialog.is_none();
+        if ui
+            .add_enabled(idle, egui::Button::new("Open…"))
+            .on_hover_text("choose a file in the desktop's file dialog")
+            .clicked()
+        {
+            st.dialog = Some(Dialog::start(
+                DialogKind::Open,
+                &st.file_path,
+                st.wake.clone(),
+            ));
+        }
+        if ui
+            .add_enabled(idle, egui::Button::new("Save as…"))
+            .on_hover_text("choose where to save in the desktop's file dialog")
+            .clicked()
+        {
+            st.dialog = Some(Dialog::start(
+                DialogKind::Save,
+                &st.file_path,
+                st.wake.clone(),
+            ));
+        }
+        if !idle {
+            ui.spinner();
+        }
+    });
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DialogKind {
+    Open,
+    Save,
+}
+
+/// A native file dialog (the `rfd` crate: the XDG desktop portal) on its own thread, so the
+/// window keeps drawing while it is open. Where no portal answers, it returns nothing and the
+/// path field stays the way to name a file.
+pub struct Dialog {
+    kind: DialogKind,
+    rx: std::sync::mpsc::Receiver<Option<std::path::PathBuf>>,
+}
+
+impl Dialog {
+    fn start(
+        kind: DialogKind,
+        current: &str,
+        wake: std::sync::Arc<dyn Fn() + Send + Sync>,
+    ) -> Dialog {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let current = std::path::PathBuf::from(current.trim());
+        std::thread::spawn(move || {
+            let mut d = rfd::FileDialog::new()
+                .set_title(match kind {
+                    DialogKind::Open => "Open Peri parameters",
+                    DialogKind::Save => "Save Peri parameters",
+                })
+                .add_filter("Peri parameters (TOML)", &["toml"]);
+            if let Some(dir) = current.parent().filter(|d| d.is_dir()) {
+                d = d.set_directory(dir);
+            }
+            if let Some(name) = current.file_name() {
+                d = d.set_file_name(name.to_string_lossy());
+            }
+            let chosen = match kind {
+                DialogKind::Open => d.pick_file(),
+                DialogKind::Save => d.save_file(),
+            };
+            let _ = tx.send(chosen);
+            wake();
+        });
+        Dialog { kind, rx }
+    }
+}
+
+/// Takes the answer of an open file dialog: opens or saves the chosen file.
+pub fn poll_dialog(st: &mut Studio) {
+    let Some(d) = &st.dialog else { return };
+    let answer = match d.rx.try_recv() {
+        Ok(a) => a,
+        Err(std::sync::mpsc::TryRecvError::Empty) => return,
+        Err(std::sync::mpsc::TryRecvError::Disconnected) => None,
+    };
+    let kind = d.kind;
+    st.dialog = None;
+    match answer {
+        Some(path) => {
+            st.file_path = path.display().to_string();
+            match kind {
+                DialogKind::Open => open(st),
+                DialogKind::Save => save(st),
+            }
+        }
+        None => st.say(
+            "no file chosen (where no file dialog can be shown, type the path and use Open / Save)",
+            false,
+        ),
+    }
 }
 
 /// Reads the parameter file over the defaults, as `peri --params` does.

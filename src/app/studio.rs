@@ -91,6 +91,8 @@ pub struct Studio {
     /// The recording form and the recording in progress, if any.
     pub record_form: RecordForm,
     pub recording: Option<Recording>,
+    /// A native file dialog open on its own thread, if any.
+    pub dialog: Option<controls::Dialog>,
     /// Asks the window for a frame (from other threads).
     pub wake: Arc<dyn Fn() + Send + Sync>,
     /// Newest snapshot seen (to notice new ones).
@@ -138,6 +140,7 @@ impl Studio {
             actions: Vec::new(),
             record_form: RecordForm::default(),
             recording: None,
+            dialog: None,
             wake,
             shown_version: 0,
             panics_seen: 0,
@@ -207,6 +210,7 @@ impl Studio {
                 Err(m) => self.say(m, true),
             }
         }
+        controls::poll_dialog(self);
         let duration = snapshot.as_ref().map_or(0.0, |s| view::crawl_duration_s(s));
         self.keys(ui, duration);
         if self.playback.tick(wall_s, duration) {
