@@ -491,27 +491,25 @@ fn file(st: &mut Studio, ui: &mut Ui) {
     });
     ui.horizontal(|ui| {
         let idle = st.dialog.is_none();
-        if ui
-            .add_enabled(idle, egui::Button::new("Open…"))
-            .on_hover_text("choose a file in the desktop's file dialog")
-            .clicked()
-        {
-            st.dialog = Some(Dialog::start(
+        for (kind, label, hover) in [
+            (
                 DialogKind::Open,
-                &st.file_path,
-                st.wake.clone(),
-            ));
-        }
-        if ui
-            .add_enabled(idle, egui::Button::new("Save as…"))
-            .on_hover_text("choose where to save in the desktop's file dialog")
-            .clicked()
-        {
-            st.dialog = Some(Dialog::start(
+                "Open…",
+                "choose a file in the desktop's file dialog",
+            ),
+            (
                 DialogKind::Save,
-                &st.file_path,
-                st.wake.clone(),
-            ));
+                "Save as…",
+                "choose where to save in the desktop's file dialog",
+            ),
+        ] {
+            if ui
+                .add_enabled(idle, egui::Button::new(label))
+                .on_hover_text(hover)
+                .clicked()
+            {
+                st.dialog = Some(Dialog::start(kind, &st.file_path, st.wake.clone()));
+            }
         }
         if !idle {
             ui.spinner();
