@@ -140,6 +140,82 @@ fn corners_of_the_ranges_finish() {
     eprintln!("slowest gait at a corner: {:.3} s for {}", worst.0, worst.1);
 }
 
+/// The right gait is the mirror image of the left one (x and headings change sign), and the
+/// pose `gait` gives after step k is where a trace of steps 1..=k ends. Both fail when the
+/// vector loop's continuation lands next to its root instead of on it.
+fn check_mirror_and_trace_ends(p: &Params) {
+    let robot = Robot::new(p);
+    let (left, right) = (
+        robot.gait(Gait::Left).unwrap(),
+        robot.gait(Gait::Right).unwrap(),
+    );
+    for (k, (a, b)) in left.iter().zip(&right).enumerate() {
+        for (m, n) in [(a.dynamic, b.dynamic), (a.kinematic, b.kinematic)] {
+            assert!(
+                (m.x_mm + n.x_mm).abs() < 1e-9
+                    && (m.y_mm - n.y_mm).abs() < 1e-9
+                    && (m.heading_rad + n.heading_rad).abs() < 1e-11,
+                "step {k}: left (x, y, ψ) = ({}, {}, {}), right ({}, {}, {})\n{p:?}",
+                m.x_mm,
+                m.y_mm,
+                m.heading_rad,
+                n.x_mm,
+                n.y_mm,
+                n.heading_rad
+            );
+        }
+    }
+    for gait in Gait::ALL {
+        let steps = robot.gait(gait).unwrap();
+        let schedule = gait.schedule_rad();
+        for k in 1..=GAIT_STEPS {
+            let end = robot
+                .trace(&schedule[..k], 5e-3)
+                .unwrap()
+                .last()
+                .unwrap()
+                .pose;
+            let g = steps[k].dynamic;
+            // The trace reads the integrator's dense output at the final instant, the gait its
+            // last state: they agree to the integration tolerance (~1e-9 mm), far below the
+            // one continuation step (2.5e-3 rad) that a root finder landing off its root gives.
+            assert!(
+                (g.x_mm - end.x_mm).abs() < 1e-6
+                    && (g.y_mm - end.y_mm).abs() < 1e-6
+                    && (g.heading_rad - end.heading_rad).abs() < 1e-8,
+                "{gait:?} step {k}: gait (x, y, ψ) = ({}, {}, {}), trace end ({}, {}, {})\n{p:?}",
+                g.x_mm,
+                g.y_mm,
+                g.heading_rad,
+                end.x_mm,
+                end.y_mm,
+                end.heading_rad
+            );
+        }
+    }
+}
+
+#[test]
+fn the_right_gait_mirrors_the_left_where_the_loop_starts_on_its_root() {
+    // A design where the continuation starts exactly on a root of the loop equation (found by a
+    // hostile pass: the right gait's step 4 was one continuation step off).
+    let p = Params::load(
+        None,
+        &[
+            "cell.sides=7",
+            "cell.radius_mm=108",
+            "cell.folded_height_mm=40",
+            "cell.folded_twist_deg=120",
+            "plate.spacing_mm=225",
+            "bellows.preload_mm=181",
+            "bellows.free_length_mm=1000",
+        ]
+        .map(String::from),
+    )
+    .unwrap();
+    check_mirror_and_trace_ends(&p);
+}
+
 proptest! {
     #![proptest_config(common::fixed(48))]
 
@@ -151,6 +227,14 @@ proptest! {
             if t > 0.25 {
                 eprintln!("slow gait: {t:.3} s for {p:?}");
             }
+        }
+    }
+
+    #[test]
+    fn every_gait_mirrors_and_ends_where_its_trace_ends(f in proptest::collection::vec(0.0f64..=1.0, 14)) {
+        let p = design(&f, None);
+        if p.validate().is_ok() {
+            check_mirror_and_trace_ends(&p);
         }
     }
 

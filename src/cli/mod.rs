@@ -1,9 +1,11 @@
 //! The `peri` command line: one file per subcommand, all on the same model.
 
 pub mod cell;
+pub mod figures;
 pub mod gait;
 pub mod input;
 pub mod loop_cmd;
+pub mod map;
 pub mod output;
 pub mod pose;
 pub mod record;
@@ -58,6 +60,10 @@ pub type CliResult = Result<(), CliError>;
 pub enum Format {
     Json,
     Csv,
+    /// Figures only (`peri figures`).
+    Svg,
+    /// Figures only (`peri figures`).
+    Png,
 }
 
 /// What to move: both servos from rest to fixed angles, or a Table-1 gait.
@@ -108,9 +114,10 @@ pub struct Cli {
     /// Override one parameter, e.g. --set feet.mu=0.4 (repeatable; applied after --params).
     #[arg(long = "set", global = true, value_name = "SECTION.KEY=VALUE")]
     pub sets: Vec<String>,
-    /// Output format.
-    #[arg(long, global = true, value_enum, default_value = "json")]
-    pub format: Format,
+    /// Output format: json (the default) or csv; `peri figures` writes svg (its default), png
+    /// or csv.
+    #[arg(long, global = true, value_enum)]
+    pub format: Option<Format>,
     /// Without a subcommand, opens the Peri Studio window (without a display: the overview of
     /// `peri summary`).
     #[command(subcommand)]
@@ -131,6 +138,13 @@ pub enum Command {
     Trace(trace::Args),
     /// Solve the vector loop for given link lengths.
     Loop(loop_cmd::Args),
+    /// Forward locomotion and turning over a grid of two parameters, Pareto-optimal designs
+    /// marked.
+    ///
+    /// A design whose left gait does not turn has a null (JSON) or empty (CSV) `radius_mm`.
+    Map(map::Args),
+    /// Write the figures of the design (the paper's and more) as SVG, PNG or CSV files.
+    Figures(figures::Args),
     /// Sweep one parameter: forward locomotion, turning curvature, Pareto front.
     ///
     /// A design whose left gait does not turn has no finite turning radius: its `radius_mm` is
@@ -196,15 +210,28 @@ fn run_command(cli: &Cli, params: &Params, out: &mut impl std::io::Write) -> Cli
     let Some(command) = &cli.command else {
         return window(params, out);
     };
+    let format = match (cli.format, command) {
+        (Some(f), Command::Figures(_)) => f,
+        (None, Command::Figures(_)) => Format::Svg,
+        (Some(f @ (Format::Svg | Format::Png)), _) => {
+            return Err(CliError::Input(format!(
+                "--format = {}: only `peri figures` writes images; this command writes json or csv",
+                if f == Format::Svg { "svg" } else { "png" }
+            )));
+        }
+        (f, _) => f.unwrap_or(Format::Json),
+    };
     match command {
         Command::Summary => summary::run(params, out),
-        Command::Cell(a) => cell::run(a, params, cli.format, out),
-        Command::Pose(a) => pose::run(a, params, cli.format, out),
-        Command::Gait(a) => gait::run(a, params, cli.format, out),
-        Command::Trace(a) => trace::run(a, params, cli.format, out),
-        Command::Loop(a) => loop_cmd::run(a, params, cli.format, out),
-        Command::Sweep(a) => sweep::run(a, params, cli.format, out),
-        Command::Validate(a) => validate::run(a, params, cli.format, out),
+        Command::Cell(a) => cell::run(a, params, format, out),
+        Command::Pose(a) => pose::run(a, params, format, out),
+        Command::Gait(a) => gait::run(a, params, format, out),
+        Command::Trace(a) => trace::run(a, params, format, out),
+        Command::Loop(a) => loop_cmd::run(a, params, format, out),
+        Command::Sweep(a) => sweep::run(a, params, format, out),
+        Command::Validate(a) => validate::run(a, params, format, out),
+        Command::Map(a) => map::run(a, params, format, out),
+        Command::Figures(a) => figures::run(a, params, format),
         Command::Render(a) => render::run(a, params),
         Command::Record(a) => record::run(a, params),
         Command::TimeGait(a) => gait::time(a, params, out),

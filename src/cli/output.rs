@@ -83,7 +83,13 @@ pub fn rows<T: Serialize>(
             }
             w.flush().map_err(io)
         }
+        Format::Svg | Format::Png => Err(images_only()),
     }
+}
+
+/// The error for an image format where a table is written (checked before any work, too).
+fn images_only() -> CliError {
+    CliError::Input("--format: only `peri figures` writes svg or png; use json or csv".into())
 }
 
 fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, String)>) {
@@ -121,5 +127,12 @@ pub fn object<T: Serialize>(format: Format, value: &T, out: &mut impl Write) -> 
             w.write_record(cells.iter().map(|(_, v)| v)).map_err(io)?;
             w.flush().map_err(io)
         }
+        Format::Svg | Format::Png => Err(images_only()),
     }
+}
+
+/// A user-given string as messages show it: quoted, with control characters escaped (an ESC
+/// in an argument must not colour the terminal).
+pub fn shown(s: &str) -> String {
+    format!("{s:?}")
 }

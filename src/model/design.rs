@@ -96,3 +96,125 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<bool> {
         })
         .collect()
 }
+
+/// Why a design map was not computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MapError {
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    #[error("at {x_key} = {x}, {y_key} = {y}: {source}")]
+    Model {
+        x_key: String,
+        x: f64,
+        y_key: String,
+        y: f64,
+        source: TowerError,
+    },
+    #[error("abandoned: the inputs changed")]
+    Cancelled,
+}
+
+/// D and κ over a grid of two parameters: `ys.len()` rows of `xs.len()` designs (row-major,
+/// row = y index), with the Pareto-optimal designs of the whole grid marked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignMap {
+    pub x_key: String,
+    pub y_key: String,
+    pub xs: Vec<f64>,
+    pub ys: Vec<f64>,
+    pub metrics: Vec<DesignMetrics>,
+    pub pareto: Vec<bool>,
+}
+
+/// Evaluates every design of the grid `xs` × `ys` of parameters `x_key`, `y_key`, in parallel,
+/// calling `done` per design and giving up (`MapError::Cancelled`) once `cancel` says so. Every
+/// design is validated before any is computed.
+pub fn design_map(
+    base: &Params,
+    (x_key, xs): (&str, &[f64]),
+    (y_key, ys): (&str, &[f64]),
+    done: &(dyn Fn() + Sync),
+    cancel: &(dyn Fn() -> bool + Sync),
+) -> Result<DesignMap, MapError> {
+    let designs: Vec<(f64, f64, Params)> = ys
+        .iter()
+        .flat_map(|&y| xs.iter().map(move |&x| (x, y)))
+        .map(|(x, y)| Ok((x, y, base.with_value(x_key, x)?.with_value(y_key, y)?)))
+        .collect::<Result<_, ParamError>>()?;
+    let metrics: Vec<DesignMetrics> = designs
+        .par_iter()
+        .map(|(x, y, p)| {
+            if cancel() {
+                return Err(MapError::Cancelled);
+            }
+            let m = Robot::new(p).metrics();
+            done();
+            m.map_err(|source| MapError::Model {
+                x_key: x_key.to_string(),
+                x: *x,
+                y_key: y_key.to_string(),
+                y: *y,
+                source,
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let pareto = pareto_front(
+        &metrics
+            .iter()
+            .map(|m| (m.forward_mm, m.curvature_per_m))
+            .collect::<Vec<_>>(),
+    );
+    Ok(DesignMap {
+        x_key: x_key.to_string(),
+        y_key: y_key.to_string(),
+        xs: xs.to_vec(),
+        ys: ys.to_vec(),
+        metrics,
+        pareto,
+    })
+}
+
+/// Heading ψ and loop residual of "both servos from rest to (φL, φR)" over a grid of servo
+/// angles (rad), row-major (row = φR index). Each tower's motion depends only on its own servo,
+/// so one run per angle serves a whole row and a whole column: n runs and n² loop solves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TurningMap {
+    pub angles_rad: Vec<f64>,
+    pub heading_rad: Vec<f64>,
+    pub residual_mm: Vec<f64>,
+}
+
+/// Computes the turning map of `robot` at `angles` (rad, each within the servo range).
+pub fn turning_map(
+    robot: &Robot,
+    angles: &[f64],
+    cancel: &(dyn Fn() -> bool + Sync),
+) -> Result<Option<TurningMap>, TowerError> {
+    let Some(cells) = angles
+        .par_iter()
+        .map(|&phi| {
+            if cancel() {
+                return Ok(None);
+            }
+            let s = robot.tower_run(&[phi])?;
+            Ok(Some(robot.tower.cells(&s[0])))
+        })
+        .collect::<Result<Option<Vec<_>>, TowerError>>()?
+    else {
+        return Ok(None);
+    };
+    let poses: Vec<(f64, f64)> = (0..angles.len() * angles.len())
+        .into_par_iter()
+        .map(|k| {
+            let (ir, il) = (k / angles.len(), k % angles.len());
+            let pose = robot.pose(&cells[il], &cells[ir], None);
+            (pose.heading_rad, pose.residual_mm)
+        })
+        .collect();
+    let (heading_rad, residual_mm) = poses.into_iter().unzip();
+    Ok(Some(TurningMap {
+        angles_rad: angles.to_vec(),
+        heading_rad,
+        residual_mm,
+    }))
+}

@@ -168,6 +168,10 @@ pub enum Field {
 pub struct ParamSpec {
     pub section: &'static str,
     pub key: &'static str,
+    /// Symbol, as in docs/model.md (`k_b`, `μ`).
+    pub symbol: &'static str,
+    /// A few words naming it, for labels ("bellows stiffness").
+    pub words: &'static str,
     /// Unit as printed next to values ("" for dimensionless).
     pub unit: &'static str,
     /// One-line meaning.
@@ -194,6 +198,8 @@ pub const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         section: "cell",
         key: "sides",
+        symbol: "n",
+        words: "sides",
         unit: "",
         doc: "number of sides n of the Kresling polygon",
         range_why: "Kresling towers are folded with 3 to 12 sides; beyond that the panels are too narrow to fold",
@@ -208,6 +214,8 @@ pub const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         section: "cell",
         key: "radius_mm",
+        symbol: "R",
+        words: "cell radius",
         unit: "mm",
         doc: "circumradius R of the polygon",
         range_why: "cells from a few millimetres to a few decimetres across can be printed or folded",
@@ -222,6 +230,8 @@ pub const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         section: "cell",
         key: "folded_height_mm",
+        symbol: "H1",
+        words: "folded height",
         unit: "mm",
         doc: "height H1 of the folded stable state",
         range_why: "from nearly flat-folded (0.5 mm) to twice the radius: taller cells barely extend",
@@ -236,6 +246,8 @@ pub const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         section: "cell",
         key: "folded_twist_deg",
+        symbol: "θ1",
+        words: "folded twist",
         unit: "°",
         doc: "twist θ1 of the folded stable state (deployed twist θ2 = 180° − 360°/n − θ1)",
         range_why: "θ2 must be at least 1° and six cells must turn the 200° the gaits ask for: (180° − 360°/n + 200°/6)/2 ≤ θ1 ≤ 179° − 360°/n",
@@ -250,6 +262,8 @@ pub const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         section: "cell",
         key: "bar_stiffness_n_per_mm",
+        symbol: "k",
+        words: "bar stiffness",
         unit: "N/mm",
         doc: "axial stiffness k of each crease bar (both diagonals)",
         range_why: "paper creases (about 0.1 N/mm) to stiff printed hinges (100 N/mm)",
@@ -264,6 +278,8 @@ pub const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         section: "drive",
         key: "stiffness_nmm_per_rad",
+        symbol: "k_t",
+        words: "drive stiffness",
         unit: "N·mm/rad",
         doc: "torsional compliance k_t between the servo horn and the active cell",
         range_why: "from a drive too soft to fold any cell to one that imposes the servo twist (the kinematic limit)",
@@ -278,6 +294,8 @@ pub const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         section: "drive",
         key: "speed_rpm",
+        symbol: "ω",
+        words: "servo speed",
         unit: "rpm",
         doc: "servo speed (120 rpm = 720°/s)",
         range_why: "hobby and robot servos turn at 5 to 600 rpm",
@@ -292,6 +310,8 @@ pub const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         section: "drive",
         key: "snap_order",
+        symbol: "order",
+        words: "snap order",
         unit: "",
         doc: "order in which cells 1 (back) … 6 (front) deploy",
         range_why: "each cell deploys exactly once",
@@ -304,6 +324,8 @@ pub const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         section: "plate",
         key: "mass_kg",
+        symbol: "m",
+        words: "plate mass",
         unit: "kg",
         doc: "mass m of the front plate (each tower drives half of it)",
         range_why: "a few grams (a paper plate) to 5 kg (a tower this size carries no more)",
@@ -318,6 +340,8 @@ pub const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         section: "plate",
         key: "spacing_mm",
+        symbol: "l",
+        words: "tower spacing",
         unit: "mm",
         doc: "distance l between the two towers at the plates",
         range_why: "the towers may not overlap (l ≥ 2R) and stay within a metre",
@@ -332,6 +356,8 @@ pub const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         section: "bellows",
         key: "stiffness_n_per_m",
+        symbol: "k_b",
+        words: "bellows stiffness",
         unit: "N/m",
         doc: "axial stiffness of the bellows (each tower sees half)",
         range_why: "no bellows (0) to a bellows a hundred times stiffer than Peri's",
@@ -346,6 +372,8 @@ pub const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         section: "bellows",
         key: "preload_mm",
+        symbol: "y0",
+        words: "bellows preload",
         unit: "mm",
         doc: "compression y0 of the bellows with the robot at rest",
         range_why: "a bellows cannot be compressed by more than its free length",
@@ -360,6 +388,8 @@ pub const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         section: "bellows",
         key: "free_length_mm",
+        symbol: "L0",
+        words: "bellows free length",
         unit: "mm",
         doc: "free (uncompressed) length of the bellows",
         range_why: "1 mm to a metre",
@@ -374,6 +404,8 @@ pub const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         section: "feet",
         key: "mu",
+        symbol: "μ",
+        words: "feet friction",
         unit: "",
         doc: "Coulomb friction coefficient of the low-friction feet (static = kinetic)",
         range_why: "frictionless (0) to rubber on rough ground (2)",
@@ -391,6 +423,20 @@ impl ParamSpec {
     /// `section.key`.
     pub fn name(&self) -> String {
         format!("{}.{}", self.section, self.key)
+    }
+
+    /// Symbol and words, e.g. "k_b  bellows stiffness" (a control's label).
+    pub fn label(&self) -> String {
+        format!("{}  {}", self.symbol, self.words)
+    }
+
+    /// Symbol, words and unit, e.g. "k_b bellows stiffness (N/m)" (an axis label).
+    pub fn axis_label(&self) -> String {
+        if self.unit.is_empty() {
+            format!("{} {}", self.symbol, self.words)
+        } else {
+            format!("{} {} ({})", self.symbol, self.words, self.unit)
+        }
     }
 
     /// Looks a parameter up by its `section.key` name.

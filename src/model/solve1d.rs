@@ -69,9 +69,17 @@ pub fn golden(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64) -> f64 {
     0.5 * (a + b)
 }
 
-/// A root of `f` in [a, b] (f(a) and f(b) of opposite sign) by bisection to full precision.
+/// A root of `f` in [a, b] (f(a) and f(b) of opposite sign, or one of them zero) by bisection
+/// to full precision. An end where f is exactly zero is the root: without that check, f(a) = 0
+/// counts as "not positive" and the bracket walks to the far end, which is no root at all.
 pub fn bisect(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64) -> f64 {
     let fa = f(a);
+    if fa == 0.0 {
+        return a;
+    }
+    if f(b) == 0.0 {
+        return b;
+    }
     for _ in 0..200 {
         let m = 0.5 * (a + b);
         if m <= a.min(b) || m >= a.max(b) {

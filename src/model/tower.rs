@@ -31,6 +31,28 @@ pub enum TowerError {
     },
 }
 
+/// The parameters a budget error names: what to change when a move takes too many steps.
+pub const BUDGET_FIELDS: [&str; 3] = [
+    "plate.mass_kg",
+    "cell.bar_stiffness_n_per_mm",
+    "drive.speed_rpm",
+];
+
+/// The parameters a no-rest error names: what keeps the drive just above friction.
+pub const SETTLE_FIELDS: [&str; 3] = ["feet.mu", "bellows.stiffness_n_per_m", "bellows.preload_mm"];
+
+impl TowerError {
+    /// The parameters (`section.key`) or servo angles (`phi_l`, `phi_r`) the error is about,
+    /// the controls a user changes to mend it.
+    pub fn fields(&self) -> &'static [&'static str] {
+        match self {
+            TowerError::Budget { .. } => &BUDGET_FIELDS,
+            TowerError::NoRest { .. } => &SETTLE_FIELDS,
+            TowerError::BadTarget { .. } => &["phi_l", "phi_r"],
+        }
+    }
+}
+
 /// The work one servo move may take: accepted and rejected steps of every kind, and how long
 /// the plate may keep moving after the servo stops. Derived from the parameters so that any
 /// valid design finishes in bounded time.
@@ -244,18 +266,21 @@ impl TowerModel {
     fn budget_hint(&self) -> String {
         format!(
             "the half plate ({:.4} kg) on its cells (bars of {} N/mm) rings with a period of \
-             {:.3} ms; raise plate.mass_kg or lower cell.bar_stiffness_n_per_mm, or change \
-             drive.speed_rpm",
+             {:.3} ms; raise {} or lower {}, or change {}",
             self.mass_kg,
             self.cell().ka_n_per_mm,
-            self.budget.period_s * 1e3
+            self.budget.period_s * 1e3,
+            BUDGET_FIELDS[0],
+            BUDGET_FIELDS[1],
+            BUDGET_FIELDS[2],
         )
     }
 
     fn settle_hint(&self) -> String {
-        "the drive stays just above friction; change feet.mu, bellows.stiffness_n_per_m or \
-         bellows.preload_mm"
-            .to_string()
+        format!(
+            "the drive stays just above friction; change {}, {} or {}",
+            SETTLE_FIELDS[0], SETTLE_FIELDS[1], SETTLE_FIELDS[2]
+        )
     }
 
     pub fn cell(&self) -> &Kresling {

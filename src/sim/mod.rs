@@ -99,11 +99,12 @@ impl SimError {
         }
     }
 
-    fn model(version: u64, e: &TowerError, fields: &[&str]) -> SimError {
+    /// A model failure, shown under the controls it names.
+    fn model(version: u64, e: &TowerError) -> SimError {
         SimError {
             version,
             message: e.to_string(),
-            fields: fields.iter().map(|s| s.to_string()).collect(),
+            fields: e.fields().iter().map(|s| s.to_string()).collect(),
         }
     }
 }
@@ -140,11 +141,10 @@ pub fn compute(
             fields: vec!["cycles".into()],
         });
     }
-    let servo_fields = ["phi_l", "phi_r"];
     // The pose first: it is what a dragged slider shows.
     let timeline_pose = robot
         .simulate(&[(l, r)])
-        .map_err(|e| SimError::model(version, &e, &servo_fields))?;
+        .map_err(|e| SimError::model(version, &e))?;
     let (sl, sr) = &timeline_pose.states[0];
     let pose = PosePair {
         dynamic: robot.pose(&robot.tower.cells(sl), &robot.tower.cells(sr), None),
@@ -165,13 +165,12 @@ pub fn compute(
     if superseded() {
         return Ok(None);
     }
-    let gait_fields = ["drive.speed_rpm", "plate.mass_kg"];
     let gait_table = robot
         .gait(inputs.gait)
-        .map_err(|e| SimError::model(version, &e, &gait_fields))?;
+        .map_err(|e| SimError::model(version, &e))?;
     let gait_timeline = robot
         .simulate(&inputs.gait.schedule_rad())
-        .map_err(|e| SimError::model(version, &e, &gait_fields))?;
+        .map_err(|e| SimError::model(version, &e))?;
     let mut timeline = Vec::with_capacity(gait_timeline.sample_count(TIMELINE_DT_S));
     robot.sample_timeline(
         &gait_timeline,
@@ -189,9 +188,7 @@ pub fn compute(
             back
         })
         .collect();
-    let metrics = robot
-        .metrics()
-        .map_err(|e| SimError::model(version, &e, &gait_fields))?;
+    let metrics = robot.metrics().map_err(|e| SimError::model(version, &e))?;
     Ok(Some(Snapshot {
         version,
         inputs: inputs.clone(),

@@ -1,0 +1,193 @@
+//! `peri figures`: every figure of the design (or those named by --only) as SVG, PNG or CSV
+//! files in a directory, one per figure, each written atomically.
+
+use super::input::read_text;
+use super::render::parse_size;
+use super::validate::parse_measurements;
+use super::{CliError, CliResult, Format};
+use crate::figures::{FigureError, FigureId, FigureInputs, build, csv, file};
+use crate::model::params::Params;
+use crate::model::robot::Gait;
+use crate::record::atomic::write_file;
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Directory for the files (created if missing; files of the same names are replaced).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Only these figures, comma-separated (default: all).
+    #[arg(long, value_name = "NAME,…", value_delimiter = ',')]
+    pub only: Vec<String>,
+    /// Measured front-plate positions for the validation figure (the CSV `peri validate` reads).
+    #[arg(long, value_name = "FILE.csv")]
+    pub measurements: Option<PathBuf>,
+    /// Gait of the expansion and torque figures.
+    #[arg(long, value_enum, default_value = "forward")]
+    pub gait: Gait,
+    /// Servo angles marked on the turning map, degrees.
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub phi_l: f64,
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub phi_r: f64,
+    /// Crawl cycles of the floor path, 1..=1000.
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    pub cycles: usize,
+    /// Image size in pixels, WIDTHxHEIGHT (default: 620 px per panel by 500 px).
+    #[arg(long, value_name = "WxH")]
+    pub size: Option<String>,
+}
+
+/// Most crawl cycles of the floor path (the limit of `peri record`).
+pub const MAX_CYCLES: usize = 1000;
+
+/// The figures named by `--only`, checked.
+pub fn selection(only: &[String]) -> Result<Vec<FigureId>, CliError> {
+    if only.is_empty() {
+        return Ok(FigureId::ALL.to_vec());
+    }
+    let names = || {
+        FigureId::ALL
+            .iter()
+            .map(|f| f.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut out: Vec<FigureId> = Vec::new();
+    for name in only {
+        let id = FigureId::from_name(name.trim()).ok_or_else(|| {
+            CliError::Input(format!(
+                "--only: {}: no such figure; the figures are {}",
+                super::output::shown(name),
+                names()
+            ))
+        })?;
+        if !out.contains(&id) {
+            out.push(id);
+        }
+    }
+    Ok(out)
+}
+
+/// Checks the output directory (an existing directory, or a new one in an existing one) and
+/// creates it if missing.
+fn prepare_dir(dir: &Path) -> Result<(), CliError> {
+    let bad = |why: String| CliError::Input(format!("--out = {}: {why}", dir.display()));
+    match std::fs::symlink_metadata(dir) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(m) if m.file_type().is_symlink() && dir.is_dir() => Ok(()),
+        Ok(_) => Err(bad("exists and is not a directory".into())),
+        Err(_) => {
+            let parent = match dir.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => Path::new("."),
+            };
+            if !parent.is_dir() {
+                return Err(bad(format!(
+                    "the directory {} does not exist",
+                    parent.display()
+                )));
+            }
+            std::fs::create_dir(dir).map_err(|e| bad(format!("cannot create it: {e}")))
+        }
+    }
+}
+
+pub fn run(a: &Args, p: &Params, format: Format) -> CliResult {
+    let ext = match format {
+        Format::Svg => "svg",
+        Format::Png => "png",
+        Format::Csv => "csv",
+        Format::Json => {
+            return Err(CliError::Input(
+                "--format = json: figures are written as svg, png or csv".into(),
+            ));
+        }
+    };
+    let ids = selection(&a.only)?;
+    if !(1..=MAX_CYCLES).contains(&a.cycles) {
+        return Err(CliError::Input(format!(
+            "--cycles = {}: allowed 1..={MAX_CYCLES}",
+            a.cycles
+        )));
+    }
+    let size = a.size.as_deref().map(parse_size).transpose()?;
+    if let Some((w, h)) = size
+        && (w.min(h) < file::MIN_SIZE || w.max(h) > file::MAX_SIZE)
+    {
+        return Err(CliError::Input(format!(
+            "--size = {w}x{h}: each side {}..={} pixels for a figure",
+            file::MIN_SIZE,
+            file::MAX_SIZE
+        )));
+    }
+    let mut inputs = FigureInputs::new(p.clone());
+    p.validate()?;
+    inputs.phi_l_deg = a.phi_l;
+    inputs.phi_r_deg = a.phi_r;
+    super::servo_angle("--phi-l", a.phi_l, p)?;
+    super::servo_angle("--phi-r", a.phi_r, p)?;
+    inputs.gait = a.gait;
+    inputs.cycles = a.cycles;
+    if let Some(path) = &a.measurements {
+        let text = read_text("--measurements", path)?;
+        inputs.measurements = Some(parse_measurements(&path.display().to_string(), &text)?);
+    }
+    prepare_dir(&a.out)?;
+    let bar = indicatif::ProgressBar::new(ids.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_prefix("figures");
+    let never = || false;
+    let results: Vec<Result<PathBuf, CliError>> = ids
+        .par_iter()
+        .map(|&id| {
+            let fig = build(id, &inputs, &never).map_err(|e| figure_error(id, e))?;
+            let body: Vec<u8> = match format {
+                Format::Svg => file::svg(&fig, size.unwrap_or_else(|| file::default_size(&fig)))
+                    .map_err(|e| CliError::Failure(format!("{}: cannot draw: {e}", id.name())))?
+                    .into_bytes(),
+                Format::Png => file::png(&fig, size.unwrap_or_else(|| file::default_size(&fig)))
+                    .map_err(|e| CliError::Failure(format!("{}: cannot draw: {e}", id.name())))?,
+                _ => csv::to_string(&fig).into_bytes(),
+            };
+            let target = a.out.join(format!("{}.{ext}", id.name()));
+            write_file(&target, |w| std::io::Write::write_all(w, &body)).map_err(|e| {
+                CliError::Failure(format!("cannot write {}: {e}", target.display()))
+            })?;
+            bar.inc(1);
+            bar.set_message(id.name());
+            Ok(target)
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut written = 0;
+    for r in results {
+        r?;
+        written += 1;
+    }
+    super::output::err_line(format_args!(
+        "wrote {written} figure{} ({ext}) to {}",
+        if written == 1 { "" } else { "s" },
+        a.out.display()
+    ));
+    Ok(())
+}
+
+/// A figure's error as the CLI says it: spec fields become flags.
+fn figure_error(id: FigureId, e: FigureError) -> CliError {
+    CliError::Input(format!("{}: {e}", id.name()))
+}
