@@ -59,7 +59,7 @@ fn gif_16_frames_640x400(b: divan::Bencher) {
     let _ = std::fs::remove_file(&path);
 }
 
-/// The window's whole UI (controls and readouts of the default design, 1280×800 points at
+/// The window's whole UI (controls, readouts and plot panel of the default design, 1280×800 points at
 /// scale 1) drawn by egui-wgpu into a 1280×800 target, waited for. The window draws this only
 /// on its first frame and after a resize; later frames draw the changed rectangles
 /// (`app::compositor`). ~42 ms on llvmpipe with 2 cores.
@@ -68,7 +68,9 @@ fn ui_pass_1280x800(b: divan::Bencher) {
     let gpu = Headless::new(64, 64).expect("a graphics adapter");
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
     let egui_ctx = egui::Context::default();
-    let mut studio = peri::app::Studio::new(Params::defaults(), || {});
+    let wake: std::sync::Arc<dyn Fn() + Send + Sync> = std::sync::Arc::new(|| {});
+    let platform = Box::new(peri::app::platform::Native::new(wake.clone()));
+    let mut studio = peri::app::Studio::new(Params::defaults(), platform, wake);
     let format = wgpu::TextureFormat::Bgra8Unorm;
     let options = egui_wgpu::RendererOptions {
         dithering: false,

@@ -24,13 +24,13 @@ start_app() {
   xdotool windowmove "$W" 0 0
   sleep 8 # first snapshot, fonts, shaders
 }
-# The φR slider: second slider of the left panel (window coordinates).
-SY=64
+# The φR slider: second slider of the left panel, under its label (window coordinates).
+SY=102
 drag() { # $1 = number of moves, $2 = seconds between moves
-  xdotool mousemove --window "$W" 14 $SY mousedown 1
+  xdotool mousemove --window "$W" 22 $SY mousedown 1
   local args=() i
   for ((i = 0; i < $1; i++)); do
-    args+=(mousemove --window "$W" $((20 + (i * 7) % 90)) $SY sleep "$2")
+    args+=(mousemove --window "$W" $((28 + (i * 7) % 110)) $SY sleep "$2")
     if ((${#args[@]} > 2000)); then xdotool "${args[@]}"; args=(); fi
   done
   ((${#args[@]})) && xdotool "${args[@]}"

@@ -1,8 +1,10 @@
 //! Peri Studio: the model of the Peri origami crawling robot and the tools built on it.
 
+pub mod analysis;
 pub mod app;
 pub mod cli;
 pub mod figures;
+pub mod io;
 pub mod model;
 pub mod record;
 pub mod render;

@@ -1,14 +1,25 @@
 //! The window's UI driven like a user with egui_kittest (no window or GPU for the 3D view; the
 //! UI itself is rendered for the snapshot images): sliders found by role and label, typed
-//! values, a file round trip, playback, and recovery from a panic in the simulation thread.
+//! values, a file round trip, playback, recovery from a panic in the simulation thread, the
+//! plot panel's tabs, click-to-load with undo, and keys that must not lose work.
 
 use egui::accesskit::Role;
 use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT, Queryable};
 use peri::app::Studio;
+use peri::app::command::WindowRequest;
+use peri::app::platform::Native;
 use peri::app::playback::Showing;
+use peri::figures::{FigureId, Item, MarkKind, Pick};
 use peri::model::params::Params;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+/// Labels of the servo controls.
+const PHI_L: &str = "φL  left servo";
+const PHI_R: &str = "φR  right servo";
+const MU: &str = "μ  feet friction";
+const K_B: &str = "k_b  bellows stiffness";
 
 /// UI snapshot images live with the other reference images; `UPDATE_SNAPSHOTS=1` rewrites
 /// them. Thresholds set on lavapipe (the CI adapter): a pixel differs beyond egui_kittest's
@@ -23,10 +34,70 @@ fn harness() -> Harness<'static, Studio> {
     Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
         .with_step_dt(1.0 / 60.0)
-        .build_ui_state(
-            |ui, st: &mut Studio| st.ui(ui),
-            Studio::new(Params::defaults(), || {}),
-        )
+        .build_ui_state(|ui, st: &mut Studio| st.ui(ui), studio())
+}
+
+fn studio() -> Studio {
+    let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(|| {});
+    Studio::new(
+        Params::defaults(),
+        Box::new(Native::new(wake.clone())),
+        wake,
+    )
+}
+
+/// Types `text` into the number box labelled `label` and presses Enter.
+fn type_into(h: &mut Harness<'_, Studio>, label: &str, text: &str) {
+    let node = h.get_by_role_and_label(Role::TextInput, label);
+    node.click();
+    h.step();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.step();
+    h.get_by_role_and_label(Role::TextInput, label)
+        .type_text(text);
+    h.step();
+    h.key_press(egui::Key::Enter);
+    h.step();
+    h.step();
+}
+
+/// Waits for the full figure of the tab shown.
+fn figure(h: &mut Harness<'_, Studio>, id: FigureId) -> Arc<peri::figures::Figure> {
+    step_until(h, &format!("the {} figure", id.name()), |s| {
+        s.sim
+            .figure()
+            .is_some_and(|f| f.id == id && !f.coarse && f.version >= s.sim.requested_version() - 1)
+    });
+    h.step();
+    h.sim_figure(id)
+}
+
+trait FigureOf {
+    fn sim_figure(&self, id: FigureId) -> Arc<peri::figures::Figure>;
+}
+
+impl FigureOf for Harness<'_, Studio> {
+    fn sim_figure(&self, id: FigureId) -> Arc<peri::figures::Figure> {
+        let f = self.state().sim.figure().unwrap();
+        assert_eq!(f.id, id);
+        f.figure.clone().unwrap()
+    }
+}
+
+/// Clicks the screen at `pos`.
+fn click_at(h: &mut Harness<'_, Studio>, pos: egui::Pos2) {
+    h.hover_at(pos);
+    h.step();
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+    }
+    h.step();
+    h.step();
 }
 
 /// Steps frames until `done` holds or 20 s pass (the simulation thread answers in the
@@ -61,13 +132,13 @@ fn dragging_phi_r_past_phi_l_turns_left() {
     let mut h = harness();
     step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
     assert_eq!(heading_deg(&h), 0.0);
-    h.get_by_role_and_label(Role::Slider, "φL left servo")
+    h.get_by_role_and_label(Role::Slider, PHI_L)
         .set_value_accesskit(100.0);
     h.step();
-    h.get_by_role_and_label(Role::Slider, "φR right servo")
+    h.get_by_role_and_label(Role::Slider, PHI_R)
         .set_value_accesskit(200.0);
     h.step();
-    assert_eq!(h.state().phi_deg, [100.0, 200.0]);
+    assert_eq!(h.state().design.phi_deg, [100.0, 200.0]);
     step_until(&mut h, "the snapshot for (100°, 200°)", |s| {
         s.snapshot()
             .is_some_and(|x| x.inputs.phi_l_deg == 100.0 && x.inputs.phi_r_deg == 200.0)
@@ -78,8 +149,22 @@ fn dragging_phi_r_past_phi_l_turns_left() {
     assert!((shown - snap.pose.dynamic.heading_rad.to_degrees()).abs() < 1e-3);
     assert!(shown > 0.0);
     // The slider shows the value it was given.
-    let slider = h.get_by_role_and_label(Role::Slider, "φR right servo");
+    let slider = h.get_by_role_and_label(Role::Slider, PHI_R);
     assert_eq!(slider.accesskit_node().numeric_value(), Some(200.0));
+    // The plot panel's turning map, full grid, marked at the servo angles now.
+    step_until(&mut h, "the turning map at (100°, 200°)", |s| {
+        s.sim.figure().is_some_and(|f| {
+            !f.coarse
+                && f.figure.as_ref().is_ok_and(|f| {
+                    f.panels[0]
+                        .marks
+                        .iter()
+                        .any(|m| m.kind == MarkKind::Current && m.at == [100.0, 200.0])
+                })
+        })
+    });
+    h.remove_cursor();
+    h.step();
     h.snapshot_options("app_turning_left", &snapshot_options());
 }
 
@@ -88,17 +173,14 @@ fn an_invalid_typed_value_is_refused_with_the_models_message() {
     let mut h = harness();
     step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
     let before = h.state().snapshot().unwrap();
-    h.get_by_role_and_label(Role::Slider, "mu")
-        .set_value_accesskit(5.0);
-    h.step();
-    h.step();
+    type_into(&mut h, MU, "5");
     let expected = Params::defaults()
         .with_value("feet.mu", 5.0)
         .unwrap_err()
         .to_string();
     h.get_by_label(&expected);
     assert_eq!(
-        h.state().params,
+        h.state().design.params,
         Params::defaults(),
         "the model is unchanged"
     );
@@ -106,20 +188,174 @@ fn an_invalid_typed_value_is_refused_with_the_models_message() {
     std::thread::sleep(Duration::from_millis(50));
     h.step();
     assert_eq!(h.state().snapshot().unwrap().version, before.version);
-    // A servo angle beyond six cells is refused the same way.
-    h.get_by_role_and_label(Role::Slider, "φL left servo")
-        .set_value_accesskit(400.0);
-    h.step();
+    // Typed text is applied whole, never per keystroke: "1,5" is not 1, "0x10" is not 0, and
+    // the message echoes exactly what was typed.
+    for (typed, shown) in [
+        ("1,5", "\"1,5\": not a number"),
+        ("0x10", "\"0x10\": not a number"),
+        ("NaN", "\"NaN\": not a finite number"),
+    ] {
+        type_into(&mut h, MU, typed);
+        h.get_by_label_contains(shown);
+        assert_eq!(h.state().design.params.feet.mu, 0.51, "{typed}");
+    }
+    // A servo angle beyond six cells is refused the same way, and reported as typed.
+    type_into(&mut h, PHI_L, "400");
     h.get_by_label_contains("phi_l = 400: allowed 0..=300.000 degrees");
-    assert_eq!(h.state().phi_deg[0], 0.0);
+    assert_eq!(h.state().design.phi_deg[0], 0.0);
+    type_into(&mut h, PHI_R, "1e308");
+    h.get_by_label_contains("phi_r = 1e308: allowed");
+    // Cycles: a whole number in range, else refused as typed.
+    for (typed, shown) in [
+        ("NaN", "cycles = \"NaN\": not a finite number"),
+        ("-1", "cycles = \"-1\": not a whole number"),
+        ("5000", "cycles = 5000: allowed 1..=1000"),
+    ] {
+        type_into(&mut h, "N  crawl cycles", typed);
+        h.get_by_label_contains(shown);
+        assert_eq!(h.state().design.cycles, 3, "{typed}");
+    }
     // A valid value clears the message and reaches the model.
-    h.get_by_role_and_label(Role::Slider, "mu")
-        .set_value_accesskit(0.3);
-    h.step();
+    type_into(&mut h, MU, "0.3");
     assert!(h.query_by_label(&expected).is_none());
     step_until(&mut h, "the snapshot with μ = 0.3", |s| {
         s.snapshot().is_some_and(|x| x.inputs.params.feet.mu == 0.3)
     });
+}
+
+#[test]
+fn a_long_typed_number_keeps_the_panels_on_screen() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    type_into(&mut h, MU, "1e308");
+    type_into(&mut h, K_B, &"9".repeat(309));
+    h.step();
+    // The 3D view's toolbar and the readouts are still there, inside the window.
+    let screen = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(1280.0, 800.0));
+    for label in ["controls", "readouts", "plots"] {
+        let r = h.get_by_label(label).rect();
+        assert!(screen.contains_rect(r), "{label} at {r:?}");
+    }
+    let heading = h.get_by_label_contains("heading ψ =").rect();
+    assert!(
+        heading.left() > 700.0 && screen.contains_rect(heading),
+        "{heading:?}"
+    );
+}
+
+#[test]
+fn esc_in_a_text_field_cancels_typing_and_never_closes() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    let node = h.get_by_role_and_label(Role::TextInput, MU);
+    node.click();
+    h.step();
+    h.get_by_role_and_label(Role::TextInput, MU).type_text("7");
+    h.step();
+    h.key_press(egui::Key::Escape);
+    h.step();
+    h.key_press(egui::Key::Escape);
+    h.step();
+    assert!(
+        h.state_mut().take_window_requests().is_empty(),
+        "Esc asks nothing of the window"
+    );
+    assert_eq!(
+        h.state().design.params.feet.mu,
+        0.51,
+        "the edit was cancelled"
+    );
+    // Ctrl+Q with unsaved changes asks first; Cancel keeps the window.
+    h.get_by_role_and_label(Role::Slider, MU)
+        .set_value_accesskit(0.3);
+    h.step();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Q);
+    h.step();
+    h.step();
+    h.get_by_label("Save changes?");
+    assert!(h.state_mut().take_window_requests().is_empty());
+    h.get_by_label("Cancel").click();
+    h.step();
+    h.step();
+    assert!(!h.state().view.confirm_close);
+    assert!(h.query_by_label("Save changes?").is_none());
+    // Discard closes.
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Q);
+    h.step();
+    h.step();
+    h.get_by_label("Discard and close").click();
+    h.step();
+    assert_eq!(h.state_mut().take_window_requests(), [WindowRequest::Quit]);
+}
+
+#[test]
+fn every_key_press_counts_even_within_one_frame() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    for _ in 0..5 {
+        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::P);
+    }
+    for _ in 0..4 {
+        h.key_press(egui::Key::F1);
+    }
+    h.step();
+    let shots = h.state_mut().take_window_requests();
+    assert_eq!(shots.len(), 5, "{shots:?}");
+    let mut names: Vec<String> = shots
+        .iter()
+        .map(|r| match r {
+            WindowRequest::Screenshot(p) => {
+                assert!(p.is_absolute());
+                p.file_name().unwrap().to_string_lossy().into_owned()
+            }
+            other => panic!("{other:?}"),
+        })
+        .collect();
+    names.dedup();
+    assert_eq!(names.len(), 5, "five different files: {names:?}");
+    assert!(names[0].starts_with("peri-screenshot-20"), "{}", names[0]);
+    assert!(!h.state().view.show_help, "F1 four times: closed again");
+}
+
+#[test]
+fn an_error_caused_by_mu_is_shown_under_mu() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    let e = peri::model::tower::TowerError::NoRest {
+        settle_s: 30.0,
+        hint: "the drive stays just above friction".into(),
+    };
+    let message = e.to_string();
+    h.state().sim.inject_error(e.into());
+    step_until(&mut h, "the error", |s| s.sim_error().is_some());
+    h.step();
+    // Under the μ slider and the other parameters the error names (the bellows), not under
+    // controls it does not name (the servo speed, the plate mass).
+    let mu = h.get_by_role_and_label(Role::Slider, MU).rect();
+    let k_b = h.get_by_role_and_label(Role::Slider, K_B).rect();
+    let under: Vec<egui::Rect> = h.get_all_by_label(&message).map(|n| n.rect()).collect();
+    assert!(
+        under
+            .iter()
+            .any(|m| m.top() > mu.bottom() && m.bottom() < k_b.top()),
+        "{under:?}: none between {mu:?} and {k_b:?}"
+    );
+    assert!(
+        under.iter().any(|m| m.top() > k_b.bottom()),
+        "and under k_b"
+    );
+    h.get_by_label("All parameters").click();
+    h.step();
+    let under: Vec<egui::Rect> = h.get_all_by_label(&message).map(|n| n.rect()).collect();
+    for quiet in ["ω  servo speed", "m  plate mass"] {
+        let r = h.get_by_role_and_label(Role::Slider, quiet).rect();
+        assert!(
+            !under
+                .iter()
+                .any(|m| m.top() >= r.bottom() - 1.0 && m.top() < r.bottom() + 30.0),
+            "the message is not under {quiet}"
+        );
+    }
 }
 
 #[test]
@@ -128,31 +364,54 @@ fn save_then_open_round_trips_the_parameters() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("design.toml");
     let mut h = harness();
-    h.state_mut().file_path = path.display().to_string();
-    h.get_by_role_and_label(Role::Slider, "stiffness_n_per_m")
+    h.state_mut().design.file_path = path.display().to_string();
+    h.get_by_role_and_label(Role::Slider, K_B)
         .set_value_accesskit(20.0);
     h.step();
-    assert_eq!(h.state().params.bellows.stiffness_n_per_m, 20.0);
+    assert_eq!(h.state().design.params.bellows.stiffness_n_per_m, 20.0);
+    assert!(h.state().design.unsaved());
     h.get_by_label("Save").click();
-    h.step();
+    step_until(&mut h, "the save", |s| !s.design.unsaved());
     let text = std::fs::read_to_string(&path).unwrap();
-    // The CLI reads the saved file.
+    // The file documents itself, and the CLI reads it.
+    assert!(text.starts_with("# Peri Studio design"), "{text}");
+    assert!(text.contains("assets/peri.toml"));
     let p = Params::load(Some(("design.toml", &text)), &[]).unwrap();
-    assert_eq!(p, h.state().params);
+    assert_eq!(p, h.state().design.params);
     // Back to the defaults, then open the file again.
     h.get_by_label("Reset to defaults").click();
     h.step();
-    assert_eq!(h.state().params, Params::defaults());
+    assert_eq!(h.state().design.params, Params::defaults());
     h.get_by_label("Open").click();
-    h.step();
-    assert_eq!(h.state().params.bellows.stiffness_n_per_m, 20.0);
+    step_until(&mut h, "the file to open", |s| {
+        s.design.params.bellows.stiffness_n_per_m == 20.0
+    });
     // A broken file is reported and changes nothing.
     std::fs::write(&path, "[feet]\nmu = 7\n").unwrap();
     h.get_by_label("Open").click();
+    step_until(&mut h, "the refusal", |s| {
+        s.status
+            .as_ref()
+            .is_some_and(|(m, _)| m.contains("cannot open"))
+    });
+    assert_eq!(h.state().design.params.bellows.stiffness_n_per_m, 20.0);
+    // A FIFO is refused without blocking the UI (nothing ever writes to it).
+    let fifo = dir.join("fifo");
+    let c = std::ffi::CString::new(fifo.display().to_string()).unwrap();
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    h.state_mut().design.file_path = fifo.display().to_string();
+    let t0 = Instant::now();
+    h.get_by_label("Open").click();
     h.step();
-    h.step();
-    assert_eq!(h.state().params.bellows.stiffness_n_per_m, 20.0);
-    h.get_by_label_contains("cannot open");
+    assert!(
+        t0.elapsed() < Duration::from_secs(2),
+        "the UI thread did not wait"
+    );
+    step_until(&mut h, "the FIFO refusal", |s| {
+        s.status
+            .as_ref()
+            .is_some_and(|(m, _)| m.contains("not a regular file"))
+    });
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -162,26 +421,26 @@ fn play_advances_simulation_time_and_space_pauses() {
     step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
     h.get_by_label("Play").click();
     h.step();
-    assert_eq!(h.state().playback.showing, Showing::Crawl);
-    assert!(h.state().playback.playing);
+    assert_eq!(h.state().view.playback.showing, Showing::Crawl);
+    assert!(h.state().view.playback.playing);
     for _ in 0..10 {
         h.step();
     }
-    let t = h.state().playback.t_s;
+    let t = h.state().view.playback.t_s;
     // 10 frames of 1/60 s at 1×.
     assert!(t > 0.1 && t < 0.25, "t = {t}");
     h.key_press(egui::Key::Space);
     h.step();
-    assert!(!h.state().playback.playing);
-    let paused = h.state().playback.t_s;
+    assert!(!h.state().view.playback.playing);
+    let paused = h.state().view.playback.t_s;
     h.step();
-    assert_eq!(h.state().playback.t_s, paused);
+    assert_eq!(h.state().view.playback.t_s, paused);
     h.key_press(egui::Key::ArrowRight);
     h.step();
-    assert!(h.state().playback.t_s > paused);
+    assert!(h.state().view.playback.t_s > paused);
     h.key_press(egui::Key::Home);
     h.step();
-    assert_eq!(h.state().playback.t_s, 0.0);
+    assert_eq!(h.state().view.playback.t_s, 0.0);
 }
 
 #[test]
@@ -192,7 +451,7 @@ fn a_panic_in_the_simulation_thread_is_reported_and_recovered_from() {
     step_until(&mut h, "the panic report", |s| !s.sim.panics().is_empty());
     h.get_by_label_contains("the simulation failed (injected test panic)");
     // The window keeps working: a slider change is computed.
-    h.get_by_role_and_label(Role::Slider, "φR right servo")
+    h.get_by_role_and_label(Role::Slider, PHI_R)
         .set_value_accesskit(50.0);
     h.step();
     step_until(&mut h, "a snapshot after the panic", |s| {
@@ -221,25 +480,30 @@ fn record_writes_the_current_gait_and_reports_progress_and_errors() {
     let mut h = harness();
     {
         let st = h.state_mut();
-        st.record_form.out = out.display().to_string();
-        st.record_form.width = 160;
-        st.record_form.height = 100;
-        st.record_form.fps = 10;
-        st.record_form.slowdown = 1.0;
-        st.cycles = 1;
+        let f = &mut st.jobs.record_form;
+        f.out = out.display().to_string();
+        f.width = 160;
+        f.height = 100;
+        f.fps = 10;
+        f.slowdown = 1.0;
+        st.design.cycles = 1;
     }
+    h.step();
+    h.get_by_label("Record left gait, 1 cycle");
     // A target in a missing directory is refused at once, with `peri record`'s message.
-    h.state_mut().record_form.out = dir.join("missing/x.gif").display().to_string();
+    h.state_mut().jobs.record_form.out = dir.join("missing/x.gif").display().to_string();
     h.get_by_label_contains("Record left gait").click();
     h.step();
     h.step();
-    assert!(h.state().recording.is_none());
+    assert!(h.state().platform.recording().is_none());
     h.get_by_label_contains("cannot record");
-    h.state_mut().record_form.out = out.display().to_string();
+    h.state_mut().jobs.record_form.out = out.display().to_string();
     h.get_by_label_contains("Record left gait").click();
     h.step();
-    assert!(h.state().recording.is_some());
-    step_until(&mut h, "the recording to finish", |s| s.recording.is_none());
+    assert!(h.state().platform.recording().is_some());
+    step_until(&mut h, "the recording to finish", |s| {
+        s.platform.recording().is_none()
+    });
     h.step();
     let (text, ok) = h.state().status.clone().unwrap();
     assert!(!ok && text.starts_with("recorded "), "{text}");
@@ -252,4 +516,155 @@ fn record_writes_the_current_gait_and_reports_progress_and_errors() {
         .collect();
     assert_eq!(names, ["crawl.gif"]);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn every_plot_tab_shows_its_figure() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    for id in FigureId::ALL {
+        h.get_by_label(id.short()).click();
+        h.step();
+        assert_eq!(h.state().view.plots.tab, id);
+        let fig = figure(&mut h, id);
+        assert_eq!(fig.id, id);
+        h.step();
+        assert_eq!(
+            h.state().view.plots.drawn.len(),
+            fig.panels.len(),
+            "{}",
+            id.name()
+        );
+    }
+    h.get_by_label(FigureId::TurningMap.short()).click();
+    figure(&mut h, FigureId::TurningMap);
+    // No pointer over a tab: its tooltip would show after a delay (a snapshot of a moment).
+    h.remove_cursor();
+    h.step();
+    h.snapshot_options("app_plot_panel", &snapshot_options());
+}
+
+#[test]
+fn moving_phi_r_moves_the_turning_map_marker_and_the_paths_plot() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    let marker = |f: &peri::figures::Figure| {
+        f.panels[0]
+            .marks
+            .iter()
+            .find(|m| m.kind == MarkKind::Current)
+            .unwrap()
+            .at
+    };
+    let before = figure(&mut h, FigureId::TurningMap);
+    assert_eq!(marker(&before), [0.0, 0.0]);
+    h.get_by_role_and_label(Role::Slider, PHI_R)
+        .set_value_accesskit(120.0);
+    h.step();
+    step_until(&mut h, "the marker to move", |s| {
+        s.sim
+            .figure()
+            .is_some_and(|f| f.figure.as_ref().is_ok_and(|f| marker(f) == [0.0, 120.0]))
+    });
+    h.get_by_label(FigureId::Paths.short()).click();
+    let paths = figure(&mut h, FigureId::Paths);
+    let pose = |f: &peri::figures::Figure| {
+        f.panels[0]
+            .series
+            .iter()
+            .find(|s| s.name.starts_with("both servos"))
+            .unwrap()
+            .xy()
+            .to_vec()
+    };
+    let a = pose(&paths);
+    h.get_by_role_and_label(Role::Slider, PHI_R)
+        .set_value_accesskit(200.0);
+    h.step();
+    step_until(&mut h, "the paths plot to follow", |s| {
+        s.sim.figure().is_some_and(|f| {
+            f.id == FigureId::Paths && f.figure.as_ref().is_ok_and(|f| pose(f) != a)
+        })
+    });
+}
+
+#[test]
+fn clicking_a_pareto_point_loads_it_and_ctrl_z_restores_the_design() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    h.get_by_label(FigureId::ParetoBellows.short()).click();
+    let fig = figure(&mut h, FigureId::ParetoBellows);
+    let Some(Pick::Sweep {
+        key,
+        values,
+        points,
+    }) = fig.panels[0].pick.clone()
+    else {
+        panic!("no pick")
+    };
+    assert_eq!(key, "bellows.stiffness_n_per_m");
+    // A design far from the current one (10.5 N/m): the last of the sweep.
+    let i = values.len() - 1;
+    h.step();
+    let pos = h
+        .state()
+        .view
+        .plots
+        .screen_pos(0, points[i][0], points[i][1])
+        .unwrap();
+    click_at(&mut h, pos);
+    step_until(&mut h, "the design to load", |s| {
+        s.design.params.bellows.stiffness_n_per_m != 10.5
+    });
+    let loaded = h.state().design.params.bellows.stiffness_n_per_m;
+    // The point clicked (or one within a few pixels of it) is the design loaded.
+    let j = values
+        .iter()
+        .position(|v| *v == loaded)
+        .expect("a swept value");
+    let at = h
+        .state()
+        .view
+        .plots
+        .screen_pos(0, points[j][0], points[j][1])
+        .unwrap();
+    assert!(
+        at.distance(pos) <= 12.0,
+        "loaded a design {} px from the click",
+        at.distance(pos)
+    );
+    let mut p = Params::defaults();
+    p.bellows.stiffness_n_per_m = loaded;
+    assert_eq!(h.state().design.params, p, "only that parameter changed");
+    step_until(&mut h, "the model to follow", |s| {
+        s.snapshot()
+            .is_some_and(|x| x.inputs.params.bellows.stiffness_n_per_m == loaded)
+    });
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.step();
+    assert_eq!(h.state().design.params, Params::defaults());
+}
+
+#[test]
+fn clicking_a_turning_map_cell_sets_both_servos() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    let fig = figure(&mut h, FigureId::TurningMap);
+    let Item::Heatmap(map) = &fig.panels[0].series[0].item else {
+        panic!("no heat map")
+    };
+    let (x, y) = (map.x[5], map.y[20]);
+    h.step();
+    let pos = h.state().view.plots.screen_pos(0, x, y).unwrap();
+    eprintln!("click {pos:?} drawn {:?}", h.state().view.plots.drawn);
+    click_at(&mut h, pos);
+    step_until(&mut h, "the servos to move", |s| {
+        s.design.phi_deg != [0.0, 0.0]
+    });
+    assert_eq!(h.state().design.phi_deg, [x, y]);
+    let slider = h.get_by_role_and_label(Role::Slider, PHI_R);
+    assert_eq!(slider.accesskit_node().numeric_value(), Some(y));
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.step();
+    assert_eq!(h.state().design.phi_deg, [0.0, 0.0]);
 }

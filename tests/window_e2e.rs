@@ -163,8 +163,9 @@ fn the_window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes()
     let window = xdotool(&display, &["search", "--sync", "--name", "^Peri Studio$"]);
     let window = window.lines().next().unwrap().to_string();
 
-    // Wait for the first frames with the robot in the 3D view (the middle of the window).
-    let (vx0, vy0, vx1, vy1) = (330, 60, 930, 760);
+    // Wait for the first frames with the robot in the 3D view (the middle of the window, above
+    // the plot panel).
+    let (vx0, vy0, vx1, vy1) = (330, 60, 930, 400);
     let end = Instant::now() + Duration::from_secs(60);
     let before = loop {
         std::thread::sleep(Duration::from_millis(500));
@@ -176,11 +177,12 @@ fn the_window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes()
     };
     assert_eq!((before.width(), before.height()), (1280, 800));
 
-    // Drag the φR slider (second slider of the left panel) from its left end to its right.
-    let (sx0, sx1, sy) = ("14", "112", "64");
+    // Drag the φR slider (second slider of the left panel, under its label) from its left end
+    // to its right.
+    let (sx0, sx1, sy) = ("22", "140", "102");
     xdotool(&display, &["mousemove", "--window", &window, sx0, sy]);
     xdotool(&display, &["mousedown", "1"]);
-    for x in [30, 50, 70, 90, 112] {
+    for x in [40, 60, 80, 100, 120, 140] {
         xdotool(
             &display,
             &["mousemove", "--window", &window, &x.to_string(), sy],
@@ -222,7 +224,7 @@ fn the_window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes()
         std::thread::sleep(Duration::from_millis(100));
     };
     assert!(
-        shot.width() > 400 && shot.height() > 400,
+        shot.width() > 400 && shot.height() > 300,
         "{}x{}",
         shot.width(),
         shot.height()

@@ -1,73 +1,493 @@
 //! The left panel: servo angles, the prominent friction and bellows sliders, every other
-//! parameter (from the parameter table: range, unit, reset value), the gait, playback and the
-//! parameter file.
+//! parameter grouped by section (from the parameter table: symbol and words, range, unit,
+//! reset value), the gait, playback, recording and the parameter file.
+//!
+//! A slider applies as it is dragged; a number typed into the box beside it is applied whole
+//! when committed, or refused as typed with the message under the control.
 
+use super::command::Command;
+use super::numfield::{Typed, format_value, number_box, parse_whole, shown};
+use super::platform::DialogKind;
 use super::playback::{SPEEDS, Showing};
-use super::studio::Studio;
-use crate::cli::input::read_text;
-use crate::model::params::{Field, PARAMS, ParamSpec, Params};
-use crate::model::robot::Gait;
-use crate::sim::MAX_CYCLES;
+use super::state::{Design, Jobs, ViewState};
+use crate::analysis::MAX_CYCLES;
+use crate::model::params::{Field, PARAMS, ParamSpec};
+use crate::model::robot::{Gait, Robot};
+use crate::sim::SimError;
 use egui::{RichText, Slider, SliderClamping, Ui};
+use std::path::PathBuf;
 
 /// The parameters shown as prominent sliders at the top; the rest are under "All parameters".
 const PROMINENT: [&str; 2] = ["feet.mu", "bellows.stiffness_n_per_m"];
 
-pub fn ui(st: &mut Studio, ui: &mut Ui, duration_s: f64) {
+/// Width of a number box, points.
+const BOX_WIDTH: f32 = 64.0;
+
+/// What the panel reads besides the state it edits.
+pub struct PanelContext {
+    /// The model's error for the newest request.
+    pub error: Option<SimError>,
+    /// Length of the crawl played back, s.
+    pub duration_s: f64,
+    /// The recording in progress: frames done, in all, the target.
+    pub recording: Option<(usize, usize, PathBuf)>,
+    pub dialog_open: bool,
+}
+
+pub fn ui(
+    ui: &mut Ui,
+    d: &mut Design,
+    v: &mut ViewState,
+    jobs: &mut Jobs,
+    cx: &PanelContext,
+    out: &mut Vec<Command>,
+) {
     ui.heading("Servos");
-    servos(st, ui);
+    servos(ui, d, v, cx);
     ui.separator();
     ui.heading("Design");
     for name in PROMINENT {
         if let Some(spec) = ParamSpec::find(name) {
-            param_slider(st, ui, spec);
+            param_slider(ui, d, cx, spec);
         }
     }
     egui::CollapsingHeader::new("All parameters")
         .default_open(false)
         .show(ui, |ui| {
+            let mut section = "";
             for spec in PARAMS
                 .iter()
                 .filter(|s| !PROMINENT.contains(&s.name().as_str()))
             {
+                if spec.section != section {
+                    section = spec.section;
+                    ui.add_space(4.0);
+                    ui.label(RichText::new(format!("[{section}]")).strong());
+                }
                 match spec.field {
-                    Field::Order { .. } => snap_order(st, ui, spec),
-                    _ => param_slider(st, ui, spec),
+                    Field::Order { .. } => snap_order(ui, d, cx, spec),
+                    _ => param_slider(ui, d, cx, spec),
                 }
             }
         });
-    if ui
-        .button("Reset to defaults")
-        .on_hover_text("every parameter back to the built-in defaults")
-        .clicked()
-    {
-        st.params = Params::defaults();
-        st.refused.clear();
-        st.request();
-        st.say("parameters reset to the defaults", false);
-    }
+    ui.horizontal_wrapped(|ui| {
+        if ui
+            .button("Reset to defaults")
+            .on_hover_text("every parameter back to the built-in defaults (Ctrl+Z: undo)")
+            .clicked()
+        {
+            out.push(Command::ResetDefaults);
+        }
+        if d.undo.is_some()
+            && ui
+                .button("Undo")
+                .on_hover_text("bring back the design before the last load (Ctrl+Z)")
+                .clicked()
+        {
+            out.push(Command::Undo);
+        }
+    });
     ui.separator();
     ui.heading("Gait and playback");
-    gait(st, ui, duration_s);
+    gait(ui, d, v, cx);
     ui.separator();
     ui.heading("Record");
-    record(st, ui);
+    record(ui, d, jobs, cx, out);
     ui.separator();
     ui.heading("Parameter file");
-    file(st, ui);
+    file(ui, d, cx, out);
+}
+
+/// Shows a refused value's message (or the model's error for this control) under it, wrapped
+/// to the panel's width.
+fn message(ui: &mut Ui, d: &Design, cx: &PanelContext, key: &str) {
+    let msg = d.refused.get(key).map(|(_, m)| m.clone()).or_else(|| {
+        cx.error
+            .as_ref()
+            .filter(|e| e.fields.iter().any(|f| f == key))
+            .map(|e| e.message.clone())
+    });
+    if let Some(m) = msg {
+        ui.add(
+            egui::Label::new(RichText::new(m).color(ui.visuals().error_fg_color).small()).wrap(),
+        );
+    }
+}
+
+/// Was the widget double-clicked (sliders sense drags only, so ask the pointer)?
+fn double_clicked(ui: &Ui, r: &egui::Response) -> bool {
+    r.hovered()
+        && ui.input(|i| {
+            i.pointer
+                .button_double_clicked(egui::PointerButton::Primary)
+        })
+}
+
+/// A slider without its own value box, a number box that applies on commit, and the unit.
+/// Returns the value to set, if any: dragged, reset by a double-click, or typed (a refused
+/// typed value is recorded under `key`).
+#[allow(clippy::too_many_arguments)]
+fn slider_row(
+    ui: &mut Ui,
+    d: &mut Design,
+    label: egui::Id,
+    key: &str,
+    value: f64,
+    range: std::ops::RangeInclusive<f64>,
+    unit: &str,
+    reset: f64,
+    configure: impl FnOnce(Slider<'_>) -> Slider<'_>,
+    hover: &str,
+) -> Option<f64> {
+    let mut set = None;
+    ui.horizontal(|ui| {
+        let mut v = value;
+        // Room for the box and the unit: a row never asks for more than the panel has (the
+        // panel would widen to fit it, frame after frame).
+        let slider_width = (ui.available_width() - BOX_WIDTH - 90.0).clamp(80.0, 220.0);
+        ui.spacing_mut().slider_width = slider_width;
+        let r = ui
+            .add(configure(
+                // Never: a slider must not round or clamp a value it did not set (a typed
+                // 33.3° or a design loaded from a plot); every value here is in range anyway.
+                Slider::new(&mut v, range)
+                    .show_value(false)
+                    .clamping(SliderClamping::Never),
+            ))
+            .labelled_by(label)
+            .on_hover_text(hover);
+        if double_clicked(ui, &r) {
+            set = Some(reset);
+        } else if r.changed() {
+            set = Some(v);
+        }
+        let text = d
+            .refused
+            .get(key)
+            .map_or_else(|| format_value(value), |(t, _)| t.clone());
+        let (b, typed) = number_box(ui, ui.scope_id().with(key), &text, BOX_WIDTH);
+        b.labelled_by(label).on_hover_text(hover);
+        ui.label(unit);
+        match typed {
+            Some(Typed::Value(x)) => set = Some(x),
+            Some(Typed::Refused { text, why }) => {
+                d.refused
+                    .insert(key.to_string(), (text, format!("{key} = {why}")));
+            }
+            None => {}
+        }
+    });
+    set
+}
+
+fn servos(ui: &mut Ui, d: &mut Design, v: &mut ViewState, cx: &PanelContext) {
+    let max = Robot::new(&d.params).tower.max_phi().to_degrees();
+    for (i, (key, label)) in [("phi_l", "φL  left servo"), ("phi_r", "φR  right servo")]
+        .into_iter()
+        .enumerate()
+    {
+        let label = ui.label(label).id;
+        let hover = format!(
+            "{key}: servo angle, 0..={max:.0}° (six cells of {:.1}° each); double-click: 0°",
+            max / 6.0
+        );
+        let value = d.phi_deg[i];
+        if let Some(x) = slider_row(ui, d, label, key, value, 0.0..=max, "°", 0.0, |s| s, &hover) {
+            set_servo(d, v, i, x);
+        }
+        message(ui, d, cx, key);
+    }
+    ui.horizontal_wrapped(|ui| {
+        ui.checkbox(&mut d.lock_servos, "move together");
+        if ui
+            .button("φR = 2 φL")
+            .on_hover_text("turns left, as the left gait of Table 1")
+            .clicked()
+        {
+            set_servo(d, v, 1, 2.0 * d.phi_deg[0]);
+        }
+        if ui
+            .button("φL = 2 φR")
+            .on_hover_text("turns right, as the right gait of Table 1")
+            .clicked()
+        {
+            set_servo(d, v, 0, 2.0 * d.phi_deg[1]);
+        }
+    });
+}
+
+/// Sets servo `i` (0 left, 1 right) to `deg` if the model accepts it (and the other one too
+/// when they move together); else records the model's message under it.
+pub fn set_servo(d: &mut Design, v: &mut ViewState, i: usize, deg: f64) {
+    let key = ["phi_l", "phi_r"][i];
+    let robot = Robot::new(&d.params);
+    match robot.servo_rad(key, deg) {
+        Ok(_) => {
+            d.refused.remove(key);
+            let delta = deg - d.phi_deg[i];
+            d.phi_deg[i] = deg;
+            if d.lock_servos {
+                let other = d.phi_deg[1 - i] + delta;
+                if robot.servo_rad(key, other).is_ok() {
+                    d.phi_deg[1 - i] = other;
+                }
+            }
+            v.playback.showing = Showing::Pose;
+            v.playback.playing = false;
+        }
+        Err(e) => {
+            d.refused.insert(key.into(), (format_value(deg), e));
+        }
+    }
+}
+
+/// One numeric parameter: its label (symbol and words), a slider over its range from the table
+/// (given the others), a box for typed values, its unit; double-click resets the default.
+fn param_slider(ui: &mut Ui, d: &mut Design, cx: &PanelContext, spec: &ParamSpec) {
+    let name = spec.name();
+    let (Some((lo, hi)), Some(current), Some(default)) = (
+        spec.bounds(&d.params),
+        spec.get(&d.params),
+        spec.default_value(),
+    ) else {
+        return;
+    };
+    let hover = format!(
+        "{name}: {}\nallowed {} — {}\ndefault {} {}; double-click the slider to reset",
+        spec.doc,
+        spec.range_text(),
+        spec.range_why,
+        format_value(default),
+        spec.unit
+    );
+    let label = ui
+        .add(egui::Label::new(spec.label()).wrap())
+        .on_hover_text(&hover)
+        .id;
+    let integer = matches!(spec.field, Field::Integer { .. });
+    let set = slider_row(
+        ui,
+        d,
+        label,
+        &name,
+        current,
+        lo..=hi,
+        spec.unit,
+        default,
+        |s| {
+            let s = s.logarithmic(lo > 0.0 && hi / lo >= 100.0);
+            if integer { s.integer() } else { s }
+        },
+        &hover,
+    );
+    if let Some(v) = set {
+        set_param(d, &name, v);
+    }
+    message(ui, d, cx, &name);
+}
+
+/// Sets one numeric parameter if the gate accepts it as it is (a whole number where one is
+/// expected); else keeps the design and records the gate's message next to the control.
+pub fn set_param(d: &mut Design, name: &str, v: f64) {
+    match d.params.with_value(name, v) {
+        Ok(p) => {
+            d.params = p;
+            d.refused.remove(name);
+        }
+        Err(e) => {
+            d.refused
+                .insert(name.to_string(), (format_value(v), e.to_string()));
+        }
+    }
+}
+
+/// The snap order as six numbers; a change that is not a permutation is refused.
+fn snap_order(ui: &mut Ui, d: &mut Design, cx: &PanelContext, spec: &ParamSpec) {
+    let Field::Order { get, set, .. } = spec.field else {
+        return;
+    };
+    let mut order = get(&d.params);
+    ui.add(egui::Label::new(spec.label()).wrap())
+        .on_hover_text(format!(
+            "{}: {} ({})",
+            spec.name(),
+            spec.doc,
+            spec.range_text()
+        ));
+    ui.horizontal(|ui| {
+        let mut changed = false;
+        for (k, c) in order.iter_mut().enumerate() {
+            changed |= ui
+                .add(egui::DragValue::new(c).range(1..=6).speed(0.05))
+                .on_hover_text(format!("cell deployed {}{}", k + 1, ordinal(k + 1)))
+                .changed();
+        }
+        if changed {
+            let mut p = d.params.clone();
+            set(&mut p, order);
+            match p.validate() {
+                Ok(()) => {
+                    d.params = p;
+                    d.refused.remove(&spec.name());
+                }
+                Err(e) => {
+                    d.refused
+                        .insert(spec.name(), (format!("{order:?}"), e.to_string()));
+                }
+            }
+        }
+    });
+    message(ui, d, cx, &spec.name());
+}
+
+fn ordinal(n: usize) -> &'static str {
+    match n {
+        1 => "st",
+        2 => "nd",
+        3 => "rd",
+        _ => "th",
+    }
+}
+
+fn gait(ui: &mut Ui, d: &mut Design, v: &mut ViewState, cx: &PanelContext) {
+    ui.horizontal(|ui| {
+        for g in Gait::ALL {
+            if ui
+                .selectable_label(d.gait == g, g.name())
+                .on_hover_text(gait_help(g))
+                .clicked()
+            {
+                d.gait = g;
+                v.playback.showing = Showing::Crawl;
+                v.playback.t_s = 0.0;
+            }
+        }
+    });
+    let label = ui.label("N  crawl cycles").id;
+    ui.horizontal(|ui| {
+        let mut n = d.cycles;
+        let r = ui
+            .add(
+                Slider::new(&mut n, 1..=MAX_CYCLES)
+                    .logarithmic(true)
+                    .show_value(false),
+            )
+            .labelled_by(label);
+        if r.changed() {
+            d.cycles = n;
+            d.refused.remove("cycles");
+        }
+        let text = d
+            .refused
+            .get("cycles")
+            .map_or_else(|| d.cycles.to_string(), |(t, _)| t.clone());
+        let (b, typed) = number_box(ui, ui.scope_id().with("cycles"), &text, BOX_WIDTH);
+        b.labelled_by(label);
+        let typed = typed.map(|t| match t {
+            Typed::Value(x) => parse_whole(&format_value(x)).map_err(|why| (format_value(x), why)),
+            Typed::Refused { text, why } => Err((text, why)),
+        });
+        match typed {
+            Some(Ok(n)) if (1..=MAX_CYCLES as u64).contains(&n) => {
+                d.cycles = n as usize;
+                d.refused.remove("cycles");
+            }
+            Some(Ok(n)) => {
+                d.refused.insert(
+                    "cycles".into(),
+                    (
+                        n.to_string(),
+                        format!("cycles = {n}: allowed 1..={MAX_CYCLES}"),
+                    ),
+                );
+            }
+            Some(Err((text, why))) => {
+                d.refused
+                    .insert("cycles".into(), (text, format!("cycles = {why}")));
+            }
+            None => {}
+        }
+    });
+    message(ui, d, cx, "cycles");
+    let p = &mut v.playback;
+    ui.horizontal_wrapped(|ui| {
+        let play = if p.playing && p.showing == Showing::Crawl {
+            "Pause"
+        } else {
+            "Play"
+        };
+        if ui.button(play).on_hover_text("Space").clicked() {
+            p.toggle(cx.duration_s);
+        }
+        if ui
+            .button("Step back")
+            .on_hover_text("step back (←)")
+            .clicked()
+        {
+            p.step(false, cx.duration_s);
+        }
+        if ui
+            .button("Step")
+            .on_hover_text("step forward (→)")
+            .clicked()
+        {
+            p.step(true, cx.duration_s);
+        }
+        if ui.button("Rewind").on_hover_text("rewind (Home)").clicked() {
+            p.rewind();
+        }
+    });
+    let mut t = p.t_s;
+    if ui
+        .add(
+            Slider::new(&mut t, 0.0..=cx.duration_s.max(1e-3))
+                .text("time")
+                .suffix(" s"),
+        )
+        .changed()
+    {
+        p.t_s = t;
+        p.showing = Showing::Crawl;
+    }
+    ui.add(
+        Slider::new(&mut p.speed, SPEEDS)
+            .logarithmic(true)
+            .text("speed")
+            .suffix("×"),
+    )
+    .on_hover_text("simulation seconds per real second (the servo turns at its real speed at 1×)");
+}
+
+fn gait_help(g: Gait) -> String {
+    let steps: Vec<String> = (1..=4)
+        .map(|k| {
+            let (l, r) = g.step_deg(k);
+            format!("({l:.0}°, {r:.0}°)")
+        })
+        .collect();
+    format!("Table 1, {} gait: {}", g.name(), steps.join(", "))
+}
+
+/// "1 cycle", "3 cycles".
+pub fn cycles_text(n: usize) -> String {
+    if n == 1 {
+        "1 cycle".into()
+    } else {
+        format!("{n} cycles")
+    }
 }
 
 /// The recording form: the current gait and N cycles through `peri record`'s own code.
-fn record(st: &mut Studio, ui: &mut Ui) {
+fn record(ui: &mut Ui, d: &Design, jobs: &mut Jobs, cx: &PanelContext, out: &mut Vec<Command>) {
     use crate::scene::camera::CameraChoice;
-    let f = &mut st.record_form;
+    let f = &mut jobs.record_form;
     ui.horizontal(|ui| {
         let label = ui.label("file");
         ui.add(egui::TextEdit::singleline(&mut f.out).desired_width(170.0))
             .labelled_by(label.id)
             .on_hover_text("FILE.gif, FILE.mp4 (needs ffmpeg) or DIR/ for numbered PNG files");
     });
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.add(
             egui::DragValue::new(&mut f.width)
                 .range(16..=8192)
@@ -88,7 +508,7 @@ fn record(st: &mut Studio, ui: &mut Ui) {
         )
         .on_hover_text("frames per second (a GIF takes 1, 2, 4, 5, 10, 20, 25 or 50)");
     });
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         egui::ComboBox::from_label("camera")
             .selected_text(f.camera.name())
             .show_ui(ui, |ui| {
@@ -106,391 +526,63 @@ fn record(st: &mut Studio, ui: &mut Ui) {
         .on_hover_text("play this many times slower than real time");
     });
     ui.checkbox(&mut f.overlay, "caption (time, φL, φR, cycle, step)");
-    match &st.recording {
-        Some(r) => {
-            let (done, total) = r.progress();
-            let frac = if total > 0 {
-                done as f32 / total as f32
+    match &cx.recording {
+        Some((done, total, path)) => {
+            let frac = if *total > 0 {
+                *done as f32 / *total as f32
             } else {
                 0.0
             };
-            ui.add(
-                egui::ProgressBar::new(frac)
-                    .text(format!("{done}/{total} frames to {}", r.out.display())),
-            );
+            ui.add(egui::ProgressBar::new(frac).text(format!(
+                "{done}/{total} frames to {}",
+                shown(&path.display().to_string())
+            )));
             if ui.button("Cancel recording").clicked() {
-                r.cancel();
+                out.push(Command::CancelRecording);
             }
-            ui.ctx()
-                .request_repaint_after(std::time::Duration::from_millis(100));
         }
         None => {
             if ui
                 .button(format!(
-                    "Record {} gait, {} cycles",
-                    st.gait.name(),
-                    st.cycles
+                    "Record {} gait, {}",
+                    d.gait.name(),
+                    cycles_text(d.cycles)
                 ))
                 .clicked()
             {
-                start_recording(st);
+                out.push(Command::StartRecording);
             }
         }
     }
 }
 
-/// Starts a recording of the current gait and cycles with the form's settings.
-pub fn start_recording(st: &mut Studio) {
-    let f = &st.record_form;
-    let spec = crate::record::animation::RecordSpec {
-        params: st.params.clone(),
-        gait: st.gait,
-        cycles: st.cycles,
-        fps: f.fps,
-        width: f.width,
-        height: f.height,
-        camera: f.camera,
-        slowdown: f.slowdown,
-        overlay: f.overlay,
-        out: std::path::PathBuf::from(f.out.trim()),
-    };
-    match super::recorder::Recording::start(spec, std::sync::Arc::clone(&st.wake)) {
-        Ok(r) => {
-            st.say(format!("recording {}…", r.out.display()), false);
-            st.recording = Some(r);
-        }
-        Err(e) => st.say(format!("cannot record: {e}"), true),
-    }
-}
-
-/// Shows a refused value's message (or the model's error for this control) under it.
-fn message(st: &Studio, ui: &mut Ui, key: &str) {
-    let msg = st.refused.get(key).map(|(_, m)| m.clone()).or_else(|| {
-        st.sim_error()
-            .filter(|e| e.fields.iter().any(|f| f == key))
-            .map(|e| e.message)
-    });
-    if let Some(m) = msg {
-        ui.label(RichText::new(m).color(ui.visuals().error_fg_color).small());
-    }
-}
-
-/// Was the widget double-clicked (sliders sense drags only, so ask the pointer)?
-fn double_clicked(ui: &Ui, r: &egui::Response) -> bool {
-    r.hovered()
-        && ui.input(|i| {
-            i.pointer
-                .button_double_clicked(egui::PointerButton::Primary)
-        })
-}
-
-fn servos(st: &mut Studio, ui: &mut Ui) {
-    let max = crate::model::robot::Robot::new(&st.params)
-        .tower
-        .max_phi()
-        .to_degrees();
-    for (i, (key, label)) in [("phi_l", "φL left servo"), ("phi_r", "φR right servo")]
-        .into_iter()
-        .enumerate()
-    {
-        let mut v = st.refused.get(key).map_or(st.phi_deg[i], |r| r.0);
-        let r = ui
-            .add(
-                Slider::new(&mut v, 0.0..=max)
-                    .text(label)
-                    .suffix("°")
-                    .clamping(SliderClamping::Never)
-                    .step_by(0.5),
-            )
-            .on_hover_text(format!(
-                "servo angle, 0..={max:.0}° (six cells of {:.1}° each); double-click: 0°",
-                max / 6.0
-            ));
-        let v = if double_clicked(ui, &r) {
-            Some(0.0)
-        } else {
-            r.changed().then_some(v)
-        };
-        if let Some(v) = v {
-            set_servo(st, i, v);
-        }
-        message(st, ui, key);
-    }
-    ui.horizontal(|ui| {
-        ui.checkbox(&mut st.lock_servos, "move together");
-        if ui
-            .button("φR = 2 φL")
-            .on_hover_text("turns left, as the left gait of Table 1")
-            .clicked()
-        {
-            set_servo(st, 1, 2.0 * st.phi_deg[0]);
-        }
-        if ui
-            .button("φL = 2 φR")
-            .on_hover_text("turns right, as the right gait of Table 1")
-            .clicked()
-        {
-            set_servo(st, 0, 2.0 * st.phi_deg[1]);
-        }
-    });
-}
-
-/// Sets servo `i` (0 left, 1 right) to `deg` if the model accepts it (and the other one too
-/// when they move together); else shows the model's message.
-pub fn set_servo(st: &mut Studio, i: usize, deg: f64) {
-    let key = ["phi_l", "phi_r"][i];
-    let robot = crate::model::robot::Robot::new(&st.params);
-    match robot.servo_rad(key, deg) {
-        Ok(_) => {
-            st.refused.remove(key);
-            let delta = deg - st.phi_deg[i];
-            st.phi_deg[i] = deg;
-            if st.lock_servos {
-                let other = st.phi_deg[1 - i] + delta;
-                if robot.servo_rad(key, other).is_ok() {
-                    st.phi_deg[1 - i] = other;
-                }
-            }
-            st.playback.showing = Showing::Pose;
-            st.playback.playing = false;
-            st.request();
-        }
-        Err(e) => {
-            st.refused.insert(key.into(), (deg, e));
-        }
-    }
-}
-
-/// A slider for one numeric parameter: its range from the table (given the others), its unit,
-/// typed values outside refused with the model's message, double-click resets the default.
-fn param_slider(st: &mut Studio, ui: &mut Ui, spec: &ParamSpec) {
-    let name = spec.name();
-    let (Some((lo, hi)), Some(current), Some(default)) = (
-        spec.bounds(&st.params),
-        spec.get(&st.params),
-        spec.default_value(),
-    ) else {
-        return;
-    };
-    let mut v = st.refused.get(&name).map_or(current, |r| r.0);
-    let unit = if spec.unit.is_empty() {
-        String::new()
-    } else {
-        format!(" {}", spec.unit)
-    };
-    let mut slider = Slider::new(&mut v, lo..=hi)
-        .text(spec.key)
-        .suffix(unit.clone())
-        .clamping(SliderClamping::Never)
-        .logarithmic(lo > 0.0 && hi / lo >= 100.0);
-    if matches!(spec.field, Field::Integer { .. }) {
-        slider = slider.integer();
-    }
-    let r = ui.add(slider).on_hover_text(format!(
-        "{}: {}\nallowed {} — {}\ndefault {default}{unit}; double-click to reset",
-        name,
-        spec.doc,
-        spec.range_text(),
-        spec.range_why
-    ));
-    let v = if double_clicked(ui, &r) {
-        Some(default)
-    } else {
-        r.changed().then_some(v)
-    };
-    if let Some(v) = v {
-        set_param(st, &name, v);
-    }
-    message(st, ui, &name);
-}
-
-/// Sets one numeric parameter if the gate accepts it; else keeps the model as it is and shows
-/// the gate's message next to the control.
-pub fn set_param(st: &mut Studio, name: &str, v: f64) {
-    match st.params.with_value(name, v) {
-        Ok(p) => {
-            st.params = p;
-            st.refused.remove(name);
-            st.request();
-        }
-        Err(e) => {
-            st.refused.insert(name.to_string(), (v, e.to_string()));
-        }
-    }
-}
-
-/// The snap order as six numbers; a change that is not a permutation is refused.
-fn snap_order(st: &mut Studio, ui: &mut Ui, spec: &ParamSpec) {
-    let Field::Order { get, set, .. } = spec.field else {
-        return;
-    };
-    let mut order = get(&st.params);
-    ui.horizontal(|ui| {
-        let label = ui.label("snap_order");
-        let label_id = label.id;
-        label.on_hover_text(format!(
-            "{}: {} ({})",
-            spec.name(),
-            spec.doc,
-            spec.range_text()
-        ));
-        let mut changed = false;
-        for (k, c) in order.iter_mut().enumerate() {
-            changed |= ui
-                .add(egui::DragValue::new(c).range(1..=6).speed(0.05))
-                .labelled_by(label_id)
-                .on_hover_text(format!("cell deployed {}{}", k + 1, ordinal(k + 1)))
-                .changed();
-        }
-        if changed {
-            let mut p = st.params.clone();
-            set(&mut p, order);
-            match p.validate() {
-                Ok(()) => {
-                    st.params = p;
-                    st.refused.remove(&spec.name());
-                    st.request();
-                }
-                Err(e) => {
-                    st.refused.insert(spec.name(), (0.0, e.to_string()));
-                }
-            }
-        }
-    });
-    message(st, ui, &spec.name());
-}
-
-fn ordinal(n: usize) -> &'static str {
-    match n {
-        1 => "st",
-        2 => "nd",
-        3 => "rd",
-        _ => "th",
-    }
-}
-
-fn gait(st: &mut Studio, ui: &mut Ui, duration_s: f64) {
-    ui.horizontal(|ui| {
-        for g in Gait::ALL {
-            if ui
-                .selectable_label(st.gait == g, g.name())
-                .on_hover_text(gait_help(g))
-                .clicked()
-            {
-                st.gait = g;
-                st.playback.showing = Showing::Crawl;
-                st.playback.t_s = 0.0;
-                st.request();
-            }
-        }
-    });
-    let mut cycles = st.cycles;
-    let r = ui.add(
-        Slider::new(&mut cycles, 1..=20)
-            .text("crawl cycles N")
-            .clamping(SliderClamping::Never),
-    );
-    if r.changed() {
-        if (1..=MAX_CYCLES).contains(&cycles) {
-            st.cycles = cycles;
-            st.refused.remove("cycles");
-            st.request();
-        } else {
-            st.refused.insert(
-                "cycles".into(),
-                (
-                    cycles as f64,
-                    format!("cycles = {cycles}: allowed 1..={MAX_CYCLES}"),
-                ),
-            );
-        }
-    }
-    message(st, ui, "cycles");
-    ui.horizontal(|ui| {
-        let play = if st.playback.playing && st.playback.showing == Showing::Crawl {
-            "Pause"
-        } else {
-            "Play"
-        };
-        if ui.button(play).on_hover_text("Space").clicked() {
-            st.playback.toggle(duration_s);
-        }
-        if ui
-            .button("Step back")
-            .on_hover_text("step back (←)")
-            .clicked()
-        {
-            st.playback.step(false, duration_s);
-        }
-        if ui
-            .button("Step")
-            .on_hover_text("step forward (→)")
-            .clicked()
-        {
-            st.playback.step(true, duration_s);
-        }
-        if ui.button("Rewind").on_hover_text("rewind (Home)").clicked() {
-            st.playback.rewind();
-        }
-    });
-    let mut t = st.playback.t_s;
-    if ui
-        .add(
-            Slider::new(&mut t, 0.0..=duration_s.max(1e-3))
-                .text("time")
-                .suffix(" s"),
-        )
-        .changed()
-    {
-        st.playback.t_s = t;
-        st.playback.showing = Showing::Crawl;
-    }
-    ui.add(
-        Slider::new(&mut st.playback.speed, SPEEDS)
-            .logarithmic(true)
-            .text("speed")
-            .suffix("×"),
-    )
-    .on_hover_text("simulation seconds per real second (the servo turns at its real speed at 1×)");
-}
-
-fn gait_help(g: Gait) -> String {
-    let steps: Vec<String> = (1..=4)
-        .map(|k| {
-            let (l, r) = g.step_deg(k);
-            format!("({l:.0}°, {r:.0}°)")
-        })
-        .collect();
-    format!("Table 1, {} gait: {}", g.name(), steps.join(", "))
-}
-
-fn file(st: &mut Studio, ui: &mut Ui) {
+fn file(ui: &mut Ui, d: &mut Design, cx: &PanelContext, out: &mut Vec<Command>) {
     ui.horizontal(|ui| {
         let label = ui.label("path");
-        ui.add(egui::TextEdit::singleline(&mut st.file_path).desired_width(180.0))
+        ui.add(egui::TextEdit::singleline(&mut d.file_path).desired_width(180.0))
             .labelled_by(label.id);
     });
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         if ui
             .button("Open")
             .on_hover_text("open the path above (Ctrl+O)")
             .clicked()
         {
-            open(st);
+            out.push(Command::Open(d.file_path.clone()));
         }
         if ui
             .button("Save")
             .on_hover_text("save to the path above (Ctrl+S)")
             .clicked()
         {
-            save(st);
+            out.push(Command::Save(d.file_path.clone()));
         }
         if ui.button("Reload").on_hover_text("Ctrl+L").clicked() {
-            open(st);
+            out.push(Command::Open(d.file_path.clone()));
         }
     });
-    ui.horizontal(|ui| {
-        let idle = st.dialog.is_none();
+    ui.horizontal_wrapped(|ui| {
+        let idle = !cx.dialog_open;
         for (kind, label, hover) in [
             (
                 DialogKind::Open,
@@ -508,114 +600,11 @@ fn file(st: &mut Studio, ui: &mut Ui) {
                 .on_hover_text(hover)
                 .clicked()
             {
-                st.dialog = Some(Dialog::start(kind, &st.file_path, st.wake.clone()));
+                out.push(Command::Dialog(kind));
             }
         }
         if !idle {
             ui.spinner();
         }
     });
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum DialogKind {
-    Open,
-    Save,
-}
-
-/// A native file dialog (the `rfd` crate: the XDG desktop portal) on its own thread, so the
-/// window keeps drawing while it is open. Where no portal answers, it returns nothing and the
-/// path field stays the way to name a file.
-pub struct Dialog {
-    kind: DialogKind,
-    rx: std::sync::mpsc::Receiver<Option<std::path::PathBuf>>,
-}
-
-impl Dialog {
-    fn start(
-        kind: DialogKind,
-        current: &str,
-        wake: std::sync::Arc<dyn Fn() + Send + Sync>,
-    ) -> Dialog {
-        let (tx, rx) = std::sync::mpsc::channel();
-        let current = std::path::PathBuf::from(current.trim());
-        std::thread::spawn(move || {
-            let mut d = rfd::FileDialog::new()
-                .set_title(match kind {
-                    DialogKind::Open => "Open Peri parameters",
-                    DialogKind::Save => "Save Peri parameters",
-                })
-                .add_filter("Peri parameters (TOML)", &["toml"]);
-            if let Some(dir) = current.parent().filter(|d| d.is_dir()) {
-                d = d.set_directory(dir);
-            }
-            if let Some(name) = current.file_name() {
-                d = d.set_file_name(name.to_string_lossy());
-            }
-            let chosen = match kind {
-                DialogKind::Open => d.pick_file(),
-                DialogKind::Save => d.save_file(),
-            };
-            let _ = tx.send(chosen);
-            wake();
-        });
-        Dialog { kind, rx }
-    }
-}
-
-/// Takes the answer of an open file dialog: opens or saves the chosen file.
-pub fn poll_dialog(st: &mut Studio) {
-    let Some(d) = &st.dialog else { return };
-    let answer = match d.rx.try_recv() {
-        Ok(a) => a,
-        Err(std::sync::mpsc::TryRecvError::Empty) => return,
-        Err(std::sync::mpsc::TryRecvError::Disconnected) => None,
-    };
-    let kind = d.kind;
-    st.dialog = None;
-    match answer {
-        Some(path) => {
-            st.file_path = path.display().to_string();
-            match kind {
-                DialogKind::Open => open(st),
-                DialogKind::Save => save(st),
-            }
-        }
-        None => st.say(
-            "no file chosen (where no file dialog can be shown, type the path and use Open / Save)",
-            false,
-        ),
-    }
-}
-
-/// Reads the parameter file over the defaults, as `peri --params` does.
-pub fn open(st: &mut Studio) {
-    let path = std::path::PathBuf::from(st.file_path.trim());
-    let loaded = read_text("file", &path)
-        .map_err(|e| e.to_string())
-        .and_then(|text| {
-            Params::load(Some((&path.display().to_string(), &text)), &[]).map_err(|e| e.to_string())
-        });
-    match loaded {
-        Ok(p) => {
-            st.params = p;
-            st.refused.clear();
-            st.request();
-            st.say(format!("opened {}", path.display()), false);
-        }
-        Err(e) => st.say(format!("cannot open: {e}"), true),
-    }
-}
-
-/// Writes the parameters as TOML, atomically (the format `peri --params` reads).
-pub fn save(st: &mut Studio) {
-    let path = std::path::PathBuf::from(st.file_path.trim());
-    let text = st.params.to_toml_string();
-    match crate::record::atomic::write_file(&path, |w| {
-        use std::io::Write;
-        w.write_all(text.as_bytes())
-    }) {
-        Ok(()) => st.say(format!("saved {}", path.display()), false),
-        Err(e) => st.say(format!("cannot save {}: {e}", path.display()), true),
-    }
 }

@@ -1,13 +1,19 @@
-//! Peri Studio's window: winit owns the event loop, egui draws the panels, the headless
-//! renderer draws the 3D view into a texture the UI shows, and the simulation thread
-//! (`crate::sim`) computes what is shown.
+//! Peri Studio's window: winit owns the event loop, egui draws the panels over the 3D view
+//! (the headless renderer's target on the window's device, composited under the UI), the
+//! simulation thread (`crate::sim`) computes what is shown, and the platform
+//! ([`platform::Platform`]) does what can block: files, dialogs, recordings.
 
+pub mod command;
 pub mod compositor;
 pub mod controls;
 pub mod diag;
+pub mod numfield;
+pub mod platform;
 pub mod playback;
+pub mod plots;
 pub mod readouts;
 pub mod recorder;
+pub mod state;
 pub mod studio;
 pub mod view;
 pub mod window;
@@ -16,8 +22,13 @@ pub use studio::Studio;
 pub use window::WindowError;
 
 use crate::model::params::Params;
+use std::sync::Arc;
 
 /// Opens the window on `params` and runs until it is closed.
 pub fn run(params: Params) -> Result<(), WindowError> {
-    window::run(move |proxy| Studio::new(params, window::waker(proxy)))
+    window::run(move |proxy| {
+        let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(window::waker(proxy));
+        let platform = Box::new(platform::Native::new(Arc::clone(&wake)));
+        Studio::new(params, platform, wake)
+    })
 }

@@ -1,23 +1,25 @@
 //! The right panel: the pose the servos give, the turning metrics of the design (the numbers of
-//! `peri sweep`), the gait's step table and plots of the motion.
+//! `peri sweep`) and the gait's step table; the plots are in the plot panel.
 
-use super::playback::Showing;
-use super::studio::Studio;
-use crate::model::robot::GAIT_STEPS;
-use crate::sim::Snapshot;
+use crate::sim::{SimError, Snapshot};
 use egui::Ui;
-use egui_plot::{Legend, Line, Plot, PlotPoints, Points, VLine};
 
 /// Heading shown for the current pose, degrees (the kittest UI tests read it back).
 pub const HEADING_LABEL: &str = "heading ψ";
 
-pub fn ui(st: &mut Studio, ui: &mut Ui, snap: Option<&Snapshot>) {
+pub fn ui(ui: &mut Ui, snap: Option<&Snapshot>, error: Option<&SimError>) {
     let Some(s) = snap else {
         ui.label("computing…");
         return;
     };
-    if let Some(e) = st.sim_error() {
-        ui.colored_label(ui.visuals().error_fg_color, format!("model: {}", e.message));
+    if let Some(e) = error {
+        ui.add(
+            egui::Label::new(
+                egui::RichText::new(format!("model: {}", e.message))
+                    .color(ui.visuals().error_fg_color),
+            )
+            .wrap(),
+        );
         ui.small("showing the last good result");
     }
     ui.heading("Pose");
@@ -109,8 +111,6 @@ pub fn ui(st: &mut Studio, ui: &mut Ui, snap: Option<&Snapshot>) {
                 ui.end_row();
             }
         });
-    step_plot(ui, s);
-    time_plot(st, ui, s);
 }
 
 fn row(ui: &mut Ui, name: &str, a: f64, b: f64, digits: usize) {
@@ -118,66 +118,4 @@ fn row(ui: &mut Ui, name: &str, a: f64, b: f64, digits: usize) {
     ui.label(format!("{a:.digits$}"));
     ui.label(format!("{b:.digits$}"));
     ui.end_row();
-}
-
-/// Forward expansion after each step: dynamic against kinematic.
-fn step_plot(ui: &mut Ui, s: &Snapshot) {
-    let pts = |dynamic: bool| -> PlotPoints<'static> {
-        s.gait_table
-            .iter()
-            .enumerate()
-            .map(|(i, p)| {
-                let pose = if dynamic { &p.dynamic } else { &p.kinematic };
-                [i as f64, pose.y_mm]
-            })
-            .collect()
-    };
-    Plot::new("step plot")
-        .height(140.0)
-        .legend(Legend::default())
-        .x_axis_label("step")
-        .y_axis_label("forward expansion y (mm)")
-        .allow_drag(false)
-        .allow_zoom(false)
-        .allow_scroll(false)
-        .include_x(0.0)
-        .include_x(GAIT_STEPS as f64)
-        .show(ui, |p| {
-            p.line(Line::new("dynamic", pts(true)));
-            p.points(Points::new("dynamic steps", pts(true)).radius(3.0));
-            p.line(Line::new("kinematic", pts(false)));
-        });
-}
-
-/// Both half plates' forward motion over the expansion, with the playback time.
-fn time_plot(st: &Studio, ui: &mut Ui, s: &Snapshot) {
-    let series = |left: bool| -> PlotPoints<'static> {
-        s.timeline
-            .iter()
-            .map(|r| {
-                let t = if left { &r.left } else { &r.right };
-                [r.t_s, t.y_mm]
-            })
-            .collect()
-    };
-    let expansion = s.timeline.last().map_or(0.0, |r| r.t_s);
-    Plot::new("time plot")
-        .height(150.0)
-        .legend(Legend::default())
-        .x_axis_label("simulation time (s)")
-        .y_axis_label("half-plate y (mm)")
-        .allow_drag(false)
-        .allow_zoom(false)
-        .allow_scroll(false)
-        .show(ui, |p| {
-            p.line(Line::new("left tower", series(true)));
-            p.line(Line::new("right tower", series(false)));
-            if st.playback.showing == Showing::Crawl && expansion > 0.0 {
-                // Where the playback is within its cycle (the contraction replays it backwards).
-                let cycle = 2.0 * expansion;
-                let u = st.playback.t_s % cycle;
-                let t = if u <= expansion { u } else { cycle - u };
-                p.vline(VLine::new("playback", t));
-            }
-        });
 }

@@ -1,32 +1,22 @@
-//! The window's state and its egui UI: controls on the left, readouts on the right, the 3D view
-//! in the middle, a status bar, and the F1 / F3 overlays. Everything here runs without a GPU
-//! (the 3D view shows whatever texture the window hands it), so it is tested with
+//! The window's UI: controls on the left, readouts on the right, the 3D view in the middle with
+//! the plot panel below it, a status bar, and the F1 / F3 overlays. Each frame the panels read
+//! the newest snapshot and edit their part of the state; side effects come back as
+//! [`Command`]s, carried out after the layout. Everything here runs without a GPU (the window
+//! draws the 3D view under the UI where [`Studio::view_area`] says), so it is tested with
 //! `egui_kittest`.
 
-use super::controls;
+use super::command::{Command, WindowRequest};
+use super::controls::{self, PanelContext};
 use super::diag::Diagnostics;
-use super::playback::{Playback, Showing};
-use super::readouts;
-use super::recorder::{RecordForm, Recording};
-use super::view::{self, ViewOptions};
+use super::platform::Platform;
+use super::playback::Showing;
+use super::state::{Design, Jobs, ViewState};
+use super::{plots, readouts, view};
 use crate::model::params::Params;
-use crate::model::robot::Gait;
 use crate::scene::SceneData;
-use crate::scene::camera::{Camera, CameraPreset};
-use crate::sim::{Inputs, Sim, SimError, Snapshot};
-use std::collections::BTreeMap;
-use std::path::PathBuf;
+use crate::sim::{FigureRequest, Inputs, Sim, SimError, Snapshot};
 use std::sync::Arc;
 use std::time::Instant;
-
-/// Something only the window can do (it owns the GPU and the event loop).
-#[derive(Debug, Clone, PartialEq)]
-pub enum Action {
-    /// Save the 3D view at its current size as a PNG.
-    Screenshot(PathBuf),
-    /// Close the window.
-    Quit,
-}
 
 /// Every shortcut, as listed in the F1 overlay.
 pub const SHORTCUTS: &[(&str, &str)] = &[
@@ -40,108 +30,77 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("Ctrl+S", "save the parameters (TOML)"),
     ("Ctrl+O", "open parameters (TOML)"),
     ("Ctrl+L", "reload the parameter file"),
-    ("Ctrl+Q / Esc", "close"),
+    (
+        "Ctrl+Z",
+        "undo the last design loaded (from a plot, a file or a reset)",
+    ),
+    ("Esc", "cancel typing, close an overlay"),
+    ("Ctrl+Q", "close (asks to save unsaved changes)"),
     ("left drag", "orbit"),
     ("right drag / Shift+drag", "pan"),
     ("wheel", "zoom"),
     ("double-click", "frame the robot"),
 ];
 
-/// The UI state of Peri Studio.
+/// Where the UI left room for the 3D view: the rectangle (points) and its size in pixels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewArea {
+    pub rect: egui::Rect,
+    pub px: (u32, u32),
+}
+
+/// The state of Peri Studio.
 pub struct Studio {
     pub sim: Sim,
-    /// The parameters the controls show (always valid: refused values are not taken).
-    pub params: Params,
-    /// Servo angles φL, φR of the sliders, degrees.
-    pub phi_deg: [f64; 2],
-    /// Move both servo sliders together.
-    pub lock_servos: bool,
-    pub gait: Gait,
-    pub cycles: usize,
-    /// Values typed into a control that were refused, and why (key: `section.key`, `phi_l`,
-    /// `phi_r`, `cycles`).
-    pub refused: BTreeMap<String, (f64, String)>,
-    pub view: ViewOptions,
-    pub camera: Camera,
-    pub camera_preset: CameraPreset,
-    /// Frame the robot on the next frame (after a preset change, R, double-click).
-    pub reframe: bool,
-    pub playback: Playback,
-    /// Parameter file for open / save / reload.
-    pub file_path: String,
+    pub design: Design,
+    pub view: ViewState,
+    pub jobs: Jobs,
+    /// Files, dialogs, recordings, the local time.
+    pub platform: Box<dyn Platform>,
     /// The last message for the status bar, and whether it is an error.
     pub status: Option<(String, bool)>,
-    pub show_help: bool,
-    pub show_diag: bool,
-    /// The side panels are shown (each can be collapsed from the view's toolbar).
-    pub show_controls: bool,
-    pub show_readouts: bool,
     /// The graphics adapter, for the status bar and F1.
     pub adapter: String,
-    /// The window draws the 3D view itself, under the UI (otherwise the UI shows a
-    /// placeholder there); where it goes (points) and its size (physical pixels).
-    pub window_draws_view: bool,
-    pub scene_rect: Option<egui::Rect>,
-    pub scene_px: Option<(u32, u32)>,
-    /// The scene of the current frame, rebuilt in place.
-    pub scene: SceneData,
     pub diag: Diagnostics,
-    /// Actions for the window to carry out after this frame.
-    pub actions: Vec<Action>,
-    /// The recording form and the recording in progress, if any.
-    pub record_form: RecordForm,
-    pub recording: Option<Recording>,
-    /// A native file dialog open on its own thread, if any.
-    pub dialog: Option<controls::Dialog>,
-    /// Asks the window for a frame (from other threads).
-    pub wake: Arc<dyn Fn() + Send + Sync>,
+    /// Requests for the window, taken after each frame.
+    pub(super) window: Vec<WindowRequest>,
+    /// The last screenshot's time stamp and how many were taken in that second.
+    pub(super) last_shot: (String, u32),
+    /// Where the last layout left room for the 3D view.
+    view_area: Option<ViewArea>,
+    /// What was last asked of the simulation thread.
+    sent: Inputs,
+    sent_figure: Option<FigureRequest>,
     /// Newest snapshot seen (to notice new ones).
-    pub shown_version: u64,
+    shown_version: u64,
     /// Panics of the simulation thread already reported.
     panics_seen: usize,
 }
 
 impl Studio {
     /// A studio on `params`, with its simulation thread; `wake` asks the window for a frame.
-    pub fn new(params: Params, wake: impl Fn() + Send + Sync + 'static) -> Studio {
-        let inputs = Inputs {
-            params: params.clone(),
-            ..Inputs::default()
-        };
-        let (gait, cycles) = (inputs.gait, inputs.cycles);
-        let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(wake);
-        let w = Arc::clone(&wake);
-        let sim = Sim::spawn(inputs, move || w());
+    pub fn new(
+        params: Params,
+        platform: Box<dyn Platform>,
+        wake: Arc<dyn Fn() + Send + Sync>,
+    ) -> Studio {
+        let design = Design::new(params);
+        let sent = design.inputs();
+        let sim = Sim::spawn(sent.clone(), move || wake());
         Studio {
             sim,
-            params,
-            phi_deg: [0.0, 0.0],
-            lock_servos: false,
-            gait,
-            cycles,
-            refused: BTreeMap::new(),
-            view: ViewOptions::default(),
-            camera: Camera::framing(CameraPreset::Iso, &crate::scene::Bounds::EMPTY, 1.6),
-            camera_preset: CameraPreset::Iso,
-            reframe: true,
-            playback: Playback::default(),
-            file_path: "peri-design.toml".into(),
+            design,
+            view: ViewState::default(),
+            jobs: Jobs::default(),
+            platform,
             status: None,
-            show_help: false,
-            show_diag: false,
-            show_controls: true,
-            show_readouts: true,
             adapter: String::new(),
-            window_draws_view: false,
-            scene_rect: None,
-            scene_px: None,
-            scene: SceneData::default(),
             diag: Diagnostics::default(),
-            actions: Vec::new(),
-            record_form: RecordForm::default(),
-            recording: None,
-            dialog: None,
-            wake,
+            window: Vec::new(),
+            last_shot: (String::new(), 0),
+            view_area: None,
+            sent,
+            sent_figure: None,
             shown_version: 0,
             panics_seen: 0,
         }
@@ -150,18 +109,6 @@ impl Studio {
     /// The newest snapshot.
     pub fn snapshot(&self) -> Option<Arc<Snapshot>> {
         self.sim.latest()
-    }
-
-    /// Sends the controls' state to the simulation thread.
-    pub fn request(&mut self) {
-        let inputs = Inputs {
-            params: self.params.clone(),
-            phi_l_deg: self.phi_deg[0],
-            phi_r_deg: self.phi_deg[1],
-            gait: self.gait,
-            cycles: self.cycles,
-        };
-        self.sim.request(|i| *i = inputs);
     }
 
     /// The model's error for the newest request, if any.
@@ -176,9 +123,33 @@ impl Studio {
         self.status = Some((message.into(), error));
     }
 
-    /// The whole UI, once per frame.
+    /// Where the last frame's layout left room for the 3D view.
+    pub fn view_area(&self) -> Option<ViewArea> {
+        self.view_area
+    }
+
+    /// What the window is asked to do after this frame.
+    pub fn take_window_requests(&mut self) -> Vec<WindowRequest> {
+        std::mem::take(&mut self.window)
+    }
+
+    /// Builds this frame's scene into `scene` (reusing its buffers) from the newest snapshot,
+    /// and moves the camera where the view asks (follow, framing).
+    pub fn build_scene(&mut self, scene: &mut SceneData) {
+        let Some(s) = self.snapshot() else { return };
+        if let Some(area) = self.view_area {
+            self.view.camera.aspect = area.px.0 as f32 / area.px.1.max(1) as f32;
+        }
+        view::build(&mut self.view, &s, scene);
+    }
+
+    /// The whole UI, once per frame: what the platform finished, the panels, then the
+    /// commands they gave, then what the design now asks of the simulation thread.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let now = Instant::now();
+        for e in self.platform.poll() {
+            self.handle(e);
+        }
         // egui's frame interval while frames follow each other (so a pause in repainting does
         // not make playback jump).
         let wall_s = ui.input(|i| i.stable_dt as f64).min(0.1);
@@ -201,135 +172,204 @@ impl Studio {
                 true,
             );
         }
-        if let Some(r) = &mut self.recording
-            && let Some(outcome) = r.finished()
-        {
-            self.recording = None;
-            match outcome {
-                Ok(m) => self.say(m, false),
-                Err(m) => self.say(m, true),
-            }
-        }
-        controls::poll_dialog(self);
-        let duration = snapshot.as_ref().map_or(0.0, |s| view::crawl_duration_s(s));
-        self.keys(ui, duration);
-        if self.playback.tick(wall_s, duration) {
+        let duration = snapshot.as_ref().map_or(0.0, |s| s.crawl_duration_s());
+        let mut commands = Vec::new();
+        self.keys(ui, duration, &mut commands);
+        if self.view.playback.tick(wall_s, duration) || self.view.playback.playing {
             ui.ctx().request_repaint();
         }
-        if self.playback.playing {
-            ui.ctx().request_repaint();
+        let context = PanelContext {
+            error: self.sim_error(),
+            duration_s: duration,
+            recording: self.platform.recording(),
+            dialog_open: self.platform.dialog_open(),
+        };
+        if context.recording.is_some() {
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(100));
         }
 
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
-        egui::Panel::left("controls")
-            .resizable(true)
-            .default_size(300.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| controls::ui(self, ui, duration));
-            });
-        egui::Panel::right("readouts")
-            .resizable(true)
-            .default_size(330.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical()
-                    .show(ui, |ui| readouts::ui(self, ui, snapshot.as_deref()));
-            });
+        // Bounded widths: no value or message can push the rest of the window off screen.
+        let width = ui.available_width();
+        if self.view.show_controls {
+            egui::Panel::left("controls")
+                .resizable(true)
+                .default_size(300.0)
+                .size_range(240.0..=(width * 0.4).max(240.0))
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical().show(ui, |ui| {
+                        controls::ui(
+                            ui,
+                            &mut self.design,
+                            &mut self.view,
+                            &mut self.jobs,
+                            &context,
+                            &mut commands,
+                        )
+                    });
+                });
+        }
+        if self.view.show_readouts {
+            egui::Panel::right("readouts")
+                .resizable(true)
+                .default_size(320.0)
+                .size_range(240.0..=(width * 0.4).max(240.0))
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical().show(ui, |ui| {
+                        readouts::ui(ui, snapshot.as_deref(), context.error.as_ref())
+                    });
+                });
+        }
+        if self.view.plots.shown {
+            let height = ui.available_height();
+            egui::Panel::bottom("plots")
+                .resizable(true)
+                .default_size(self.view.plots.height)
+                .size_range(160.0..=(height * 0.75).max(160.0))
+                .show(ui, |ui| {
+                    plots::ui(
+                        ui,
+                        &mut self.view,
+                        &self.design,
+                        snapshot.as_deref(),
+                        self.sim.figure().as_deref(),
+                        &mut commands,
+                    )
+                });
+        }
         egui::CentralPanel::default()
             .frame(egui::Frame::NONE)
-            .show(ui, |ui| view::ui(self, ui, snapshot.as_deref()));
+            .show(ui, |ui| {
+                self.view_area = Some(view::ui(ui, &mut self.view, &mut commands));
+            });
 
-        if self.show_help {
+        if self.view.show_help {
             self.help(ui.ctx());
         }
-        if self.show_diag {
+        if self.view.show_diag {
             self.diag.ui(ui.ctx());
         }
+        if self.view.confirm_close {
+            self.close_prompt(ui.ctx(), &mut commands);
+        }
+        for c in commands {
+            self.execute(c);
+        }
+        self.send();
         self.diag.frame_done(now);
     }
 
-    fn keys(&mut self, ui: &mut egui::Ui, duration: f64) {
-        use egui::{Key, KeyboardShortcut, Modifiers};
-        let cmd = |k| KeyboardShortcut::new(Modifiers::COMMAND, k);
-        let (save, open, reload, shot, quit) = ui.input_mut(|i| {
-            (
-                i.consume_shortcut(&cmd(Key::S)),
-                i.consume_shortcut(&cmd(Key::O)),
-                i.consume_shortcut(&cmd(Key::L)),
-                i.consume_shortcut(&cmd(Key::P)),
-                i.consume_shortcut(&cmd(Key::Q)),
-            )
+    /// Asks the simulation thread for what the design and the plot panel now show, if that
+    /// changed.
+    fn send(&mut self) {
+        let inputs = self.design.inputs();
+        if inputs != self.sent {
+            self.sim.request(|i| *i = inputs.clone());
+            self.sent = inputs;
+        }
+        let figure = self.view.plots.shown.then(|| FigureRequest {
+            id: self.view.plots.tab,
+            settings: self.view.plots.settings(),
         });
+        if figure != self.sent_figure {
+            self.sim.request_figure(figure.clone());
+            self.sent_figure = figure;
+        }
+    }
+
+    /// Shortcuts, one per key event (two presses in one frame are two presses).
+    fn keys(&mut self, ui: &mut egui::Ui, duration: f64, out: &mut Vec<Command>) {
+        use egui::{Event, Key};
         // Plain keys act only when no text field has the keyboard.
         let typing = ui.ctx().egui_wants_keyboard_input();
-        let pressed = |k| !typing && ui.input(|i| i.key_pressed(k) && i.modifiers.is_none());
-        if save {
-            controls::save(self);
-        }
-        if open || reload {
-            controls::open(self);
-        }
-        if shot {
-            self.actions.push(Action::Screenshot(screenshot_path()));
-        }
-        if quit || ui.input(|i| i.key_pressed(Key::Escape)) && !typing {
-            self.actions.push(Action::Quit);
-        }
-        if pressed(Key::Space) {
-            self.playback.toggle(duration);
-        }
-        if pressed(Key::ArrowRight) {
-            self.playback.step(true, duration);
-        }
-        if pressed(Key::ArrowLeft) {
-            self.playback.step(false, duration);
-        }
-        if pressed(Key::Home) {
-            self.playback.rewind();
-        }
-        if pressed(Key::R) {
-            self.reframe = true;
-        }
-        if ui.input(|i| i.key_pressed(Key::F1)) {
-            self.show_help = !self.show_help;
-        }
-        if ui.input(|i| i.key_pressed(Key::F3)) {
-            self.show_diag = !self.show_diag;
+        let events: Vec<(Key, egui::Modifiers)> = ui.input(|i| {
+            i.events
+                .iter()
+                .filter_map(|e| match e {
+                    Event::Key {
+                        key,
+                        pressed: true,
+                        modifiers,
+                        ..
+                    } => Some((*key, *modifiers)),
+                    _ => None,
+                })
+                .collect()
+        });
+        for (key, m) in events {
+            if m.command && !m.shift && !m.alt {
+                match key {
+                    Key::S => out.push(Command::Save(self.design.file_path.clone())),
+                    Key::O | Key::L => out.push(Command::Open(self.design.file_path.clone())),
+                    Key::P => out.push(Command::Screenshot),
+                    Key::Q => out.push(Command::Close),
+                    Key::Z if !typing => out.push(Command::Undo),
+                    _ => {}
+                }
+                continue;
+            }
+            match key {
+                Key::F1 => self.view.show_help = !self.view.show_help,
+                Key::F3 => self.view.show_diag = !self.view.show_diag,
+                // Esc never closes the window: it cancels typing (the text field handles
+                // that itself) or closes the topmost overlay.
+                Key::Escape if !typing => {
+                    if self.view.confirm_close {
+                        self.view.confirm_close = false;
+                    } else if self.view.show_help {
+                        self.view.show_help = false;
+                    } else {
+                        self.view.show_diag = false;
+                    }
+                }
+                _ if typing || !m.is_none() => {}
+                Key::Space => self.view.playback.toggle(duration),
+                Key::ArrowRight => self.view.playback.step(true, duration),
+                Key::ArrowLeft => self.view.playback.step(false, duration),
+                Key::Home => self.view.playback.rewind(),
+                Key::R => self.view.reframe = true,
+                _ => {}
+            }
         }
     }
 
     fn status_bar(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
-            let t = match self.playback.showing {
+            let p = &self.view.playback;
+            let t = match p.showing {
                 Showing::Pose => format!(
                     "pose φL = {:.1}°, φR = {:.1}°",
-                    self.phi_deg[0], self.phi_deg[1]
+                    self.design.phi_deg[0], self.design.phi_deg[1]
                 ),
                 Showing::Crawl => format!(
                     "crawl t = {:.3} s ({}×{})",
-                    self.playback.t_s,
-                    self.playback.speed,
-                    if self.playback.playing {
-                        ""
-                    } else {
-                        ", paused"
-                    }
+                    p.t_s,
+                    p.speed,
+                    if p.playing { "" } else { ", paused" }
                 ),
             };
             ui.label(t);
-            ui.separator();
-            match &self.status {
-                Some((m, true)) => {
-                    ui.colored_label(ui.visuals().error_fg_color, m);
-                }
-                Some((m, false)) => {
-                    ui.label(m);
-                }
-                None => {
-                    ui.label("F1: help");
-                }
+            if self.design.unsaved() {
+                ui.separator();
+                ui.label("unsaved changes")
+                    .on_hover_text("the parameters differ from the file last opened or saved");
             }
+            ui.separator();
             ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-                ui.label(format!("adapter: {}", self.adapter));
+                ui.add(egui::Label::new(format!("adapter: {}", self.adapter)).truncate());
+                ui.with_layout(egui::Layout::left_to_right(egui::Align::Center), |ui| {
+                    let (text, error) = match (&self.jobs.file_busy, &self.status) {
+                        (Some(busy), _) => (busy.clone(), false),
+                        (None, Some((m, e))) => (m.clone(), *e),
+                        (None, None) => ("F1: help".into(), false),
+                    };
+                    let mut rich = egui::RichText::new(text);
+                    if error {
+                        rich = rich.color(ui.visuals().error_fg_color);
+                    }
+                    ui.add(egui::Label::new(rich).truncate());
+                });
             });
         });
     }
@@ -352,17 +392,42 @@ impl Studio {
                 ui.label(format!("graphics adapter: {}", self.adapter));
                 ui.label(
                     "Drag the servo sliders to see both servos driven from rest; play a gait \
-                     to watch the crawl. Cells: blue folded, orange driven, green handed over.",
+                     to watch the crawl; click a point of the turning map, the design map or a \
+                     Pareto front to load it. Cells: blue folded, orange driven, green handed \
+                     over.",
                 );
             });
-        self.show_help &= open;
+        self.view.show_help &= open;
     }
-}
 
-/// A fresh file name for a screenshot in the working directory.
-fn screenshot_path() -> PathBuf {
-    let stamp = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_millis());
-    PathBuf::from(format!("peri-screenshot-{stamp}.png"))
+    /// Save, discard or cancel, when closing a design that differs from its file.
+    fn close_prompt(&mut self, ctx: &egui::Context, out: &mut Vec<Command>) {
+        egui::Modal::new(egui::Id::unique("close prompt")).show(ctx, |ui| {
+            ui.heading("Save changes?");
+            ui.label(format!(
+                "The parameters differ from {}.",
+                if self.design.saved == Params::defaults() {
+                    "the defaults the window started with".to_string()
+                } else {
+                    "the file last opened or saved".to_string()
+                }
+            ));
+            ui.horizontal(|ui| {
+                ui.label("save to");
+                ui.add(egui::TextEdit::singleline(&mut self.design.file_path).desired_width(220.0));
+            });
+            ui.horizontal(|ui| {
+                if ui.button("Save and close").clicked() {
+                    self.jobs.quit_after_save = true;
+                    out.push(Command::Save(self.design.file_path.clone()));
+                }
+                if ui.button("Discard and close").clicked() {
+                    out.push(Command::Quit);
+                }
+                if ui.button("Cancel").clicked() {
+                    self.view.confirm_close = false;
+                }
+            });
+        });
+    }
 }

@@ -1,14 +1,16 @@
 //! The winit event loop, the window surface and the egui pass. The 3D view is the headless
-//! renderer's target (same code path as `peri render`), shown by egui as a texture. The UI is
-//! drawn into a texture of its own, and only where it changed (`compositor`).
+//! renderer's target (same code path as `peri render`), built by the window from the newest
+//! snapshot after the UI's layout and composited under the UI, in the area the layout left for
+//! it. The UI is drawn into a texture of its own, and only where it changed (`compositor`).
 //!
 //! Frames are drawn only when something changed: an input event egui wants repainted, a new
 //! snapshot from the simulation thread, playback, or egui's own `repaint_delay`. The redraw
 //! event itself is not fed to egui-winit, which would report it as a reason to repaint and
 //! spin the loop at full CPU.
 
+use super::command::{Command, WindowRequest};
 use super::compositor::Compositor;
-use super::studio::{Action, Studio};
+use super::studio::Studio;
 use crate::render::{GpuContext, Headless};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -42,6 +44,8 @@ struct Gfx {
     view3d: Headless,
     egui_renderer: egui_wgpu::Renderer,
     compositor: Compositor,
+    /// The scene of the current frame, rebuilt in place from the newest snapshot.
+    scene: crate::scene::SceneData,
     /// What the 3D target holds, to skip drawing it again.
     drawn: Drawn,
     /// A CPU adapter: while the scene moves the 3D view is drawn without multisampling, and
@@ -197,6 +201,7 @@ impl App {
             view3d,
             egui_renderer,
             compositor,
+            scene: crate::scene::SceneData::default(),
             drawn: Drawn::default(),
             cpu,
         });
@@ -214,8 +219,6 @@ impl App {
         };
         let raw_input = state.take_egui_input(&gfx.window);
         let mut lap = Lap(start);
-        studio.window_draws_view = true;
-        studio.scene_rect = None;
         let mut out = self.egui_ctx.run_ui(raw_input, |ui| studio.ui(ui));
         state.handle_platform_output(&gfx.window, std::mem::take(&mut out.platform_output));
         let root = out.viewport_output.get(&egui::ViewportId::ROOT);
@@ -235,8 +238,11 @@ impl App {
         studio.diag.layout.push(start, lap.next());
 
         // The 3D view at the size the UI laid out, drawn before egui samples it.
+        studio.build_scene(&mut gfx.scene);
+        let camera = studio.view.camera;
         let mut scene = None;
-        if let (Some((w, h)), Some(rect)) = (studio.scene_px, studio.scene_rect) {
+        if let Some(area) = studio.view_area() {
+            let ((w, h), rect) = (area.px, area.rect);
             let max = gfx
                 .view3d
                 .ctx
@@ -249,19 +255,18 @@ impl App {
             }
             let now = Instant::now();
             let d = &mut gfx.drawn;
-            let same = d.size == gfx.view3d.size()
-                && d.camera == Some(studio.camera)
-                && d.scene == studio.scene;
+            let same =
+                d.size == gfx.view3d.size() && d.camera == Some(camera) && d.scene == gfx.scene;
             if !same && gfx.cpu {
-                gfx.view3d.draw_fast(&studio.scene, &studio.camera);
+                gfx.view3d.draw_fast(&gfx.scene, &camera);
                 d.fast_at = Some(now);
             } else if !same || d.fast_at.is_some_and(|t| now >= t + SETTLE) {
-                gfx.view3d.draw(&studio.scene, &studio.camera);
+                gfx.view3d.draw(&gfx.scene, &camera);
                 d.fast_at = None;
             }
             if !same {
-                d.scene.clone_from(&studio.scene);
-                d.camera = Some(studio.camera);
+                d.scene.clone_from(&gfx.scene);
+                d.camera = Some(camera);
                 d.size = gfx.view3d.size();
             }
             if let Some(t) = d.fast_at {
@@ -380,9 +385,9 @@ impl App {
             .draw
             .push(Instant::now(), start.elapsed().as_secs_f64());
 
-        for action in std::mem::take(&mut studio.actions) {
-            match action {
-                Action::Quit => {
+        for request in studio.take_window_requests() {
+            match request {
+                WindowRequest::Quit => {
                     if std::env::var_os("PERI_DIAG").is_some() {
                         // For scripted measurements: the F3 numbers at the moment of closing.
                         for line in studio.diag.lines() {
@@ -391,12 +396,12 @@ impl App {
                     }
                     event_loop.exit()
                 }
-                Action::Screenshot(path) => {
+                WindowRequest::Screenshot(path) => {
                     let (w, h) = gfx.view3d.size();
                     let mut rgba = vec![0u8; (w * h * 4) as usize];
                     let result = gfx
                         .view3d
-                        .render_into(&studio.scene, &studio.camera, &mut rgba)
+                        .render_into(&gfx.scene, &camera, &mut rgba)
                         .map_err(|e| e.to_string())
                         .and_then(|()| {
                             crate::record::png::save(&path, w, h, &rgba).map_err(|e| e.to_string())
@@ -455,7 +460,13 @@ impl ApplicationHandler<UserEvent> for App {
         };
         let response = state.on_window_event(&gfx.window, &event);
         match event {
-            WindowEvent::CloseRequested => event_loop.exit(),
+            // Closing asks first when the design is unsaved (the prompt is in the UI).
+            WindowEvent::CloseRequested => {
+                if let Some(studio) = self.studio.as_mut() {
+                    studio.execute(Command::Close);
+                }
+                gfx.window.request_redraw();
+            }
             WindowEvent::Resized(size) if size.width > 0 && size.height > 0 => {
                 let max = gfx.view3d.ctx.max_texture_side();
                 gfx.config.width = size.width.min(max);

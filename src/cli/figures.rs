@@ -49,8 +49,7 @@ pub struct Args {
     pub size: Option<String>,
 }
 
-/// Most crawl cycles of the floor path (the limit of `peri record`).
-pub const MAX_CYCLES: usize = 1000;
+use crate::analysis::MAX_CYCLES;
 
 /// The figures named by `--only`, checked.
 pub fn selection(only: &[String]) -> Result<Vec<FigureId>, CliError> {

@@ -39,8 +39,7 @@ struct CycleRow {
     heading_deg: f64,
 }
 
-/// Most cycles one command crawls.
-const MAX_CYCLES: usize = 100_000;
+use crate::analysis::MAX_CYCLES;
 
 pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliResult {
     let robot = Robot::new(p);

@@ -17,8 +17,7 @@ use crate::model::robot::{GAIT_STEPS, Gait, Robot, RobotPose, TraceSample};
 use crate::model::tower::TowerError;
 use crate::model::validate::{Measurement, compare};
 
-/// Sampling interval of gait timelines in figures, s (the window's playback uses the same).
-pub const TIMELINE_DT_S: f64 = 2e-3;
+use crate::analysis::TIMELINE_DT_S;
 
 /// Points of the free-twist curve between the stable states.
 const CURVE_SAMPLES: usize = 400;
@@ -175,6 +174,68 @@ impl FigureInputs {
     }
 }
 
+/// The inputs figure `id` depends on: the others set to fixed values, so two requests that
+/// differ only in what the figure does not show compare equal (a cache key). The servo angles
+/// of the turning map only move its marker ([`place_current`]).
+pub fn relevant(id: FigureId, inp: &FigureInputs) -> FigureInputs {
+    let mut k = FigureInputs::new(inp.params.clone());
+    match id {
+        FigureId::Paths => (k.phi_l_deg, k.phi_r_deg) = (inp.phi_l_deg, inp.phi_r_deg),
+        FigureId::GaitExpansion | FigureId::Torque => k.gait = inp.gait,
+        FigureId::FloorPath => k.cycles = inp.cycles,
+        FigureId::Validation => k.measurements = inp.measurements.clone(),
+        FigureId::ParetoBellows => k.bellows_sweep = inp.bellows_sweep.clone(),
+        FigureId::ParetoFriction => k.friction_sweep = inp.friction_sweep.clone(),
+        FigureId::DesignMap => k.map = inp.map.clone(),
+        FigureId::TurningMap => k.turning_steps = inp.turning_steps,
+        FigureId::FreeTwist
+        | FigureId::CellExpansion
+        | FigureId::CellHeights
+        | FigureId::Sensitivity => {}
+    }
+    k
+}
+
+/// Points per axis of a coarse first pass of a map, and designs of a coarse sweep.
+pub const COARSE_MAP: usize = 16;
+pub const COARSE_SWEEP: usize = 32;
+
+/// The inputs of a quick first pass of a figure that sweeps or maps (a coarser grid), if the
+/// full grid is finer than that.
+pub fn coarse(id: FigureId, inp: &FigureInputs) -> Option<FigureInputs> {
+    let mut c = inp.clone();
+    match id {
+        FigureId::DesignMap if inp.map.steps.0 * inp.map.steps.1 > COARSE_MAP * COARSE_MAP => {
+            c.map.steps = (
+                inp.map.steps.0.min(COARSE_MAP),
+                inp.map.steps.1.min(COARSE_MAP),
+            );
+        }
+        FigureId::TurningMap if inp.turning_steps > COARSE_MAP => c.turning_steps = COARSE_MAP,
+        FigureId::ParetoBellows if inp.bellows_sweep.steps > COARSE_SWEEP => {
+            c.bellows_sweep.steps = COARSE_SWEEP
+        }
+        FigureId::ParetoFriction if inp.friction_sweep.steps > COARSE_SWEEP => {
+            c.friction_sweep.steps = COARSE_SWEEP
+        }
+        _ => return None,
+    }
+    Some(c)
+}
+
+/// Moves the marks that stand for the servo angles now to `inp`'s (a figure served from a
+/// cache, computed for other servo angles).
+pub fn place_current(fig: &mut Figure, inp: &FigureInputs) {
+    if fig.id != FigureId::TurningMap {
+        return;
+    }
+    for p in &mut fig.panels {
+        for m in p.marks.iter_mut().filter(|m| m.kind == MarkKind::Current) {
+            m.at = [inp.phi_l_deg, inp.phi_r_deg];
+        }
+    }
+}
+
 /// Why a figure has no data.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FigureError {
@@ -259,7 +320,7 @@ pub fn build(id: FigureId, inp: &FigureInputs, cancel: Cancel) -> Result<Figure,
         FigureId::FreeTwist => free_twist(&robot),
         FigureId::CellExpansion => cell_expansion(&inp.params)?,
         FigureId::GaitExpansion => gait_expansion(&robot, inp.gait)?,
-        FigureId::Paths => paths(&robot)?,
+        FigureId::Paths => paths(&robot, [inp.phi_l_deg, inp.phi_r_deg])?,
         FigureId::CellHeights => cell_heights(&robot),
         FigureId::Validation => validation(&robot, inp.measurements.as_deref())?,
         FigureId::ParetoBellows => pareto(&inp.params, &inp.bellows_sweep, cancel)?,
@@ -543,7 +604,14 @@ fn gait_expansion(robot: &Robot, gait: Gait) -> Result<Parts, FigureError> {
     ))
 }
 
-fn paths(robot: &Robot) -> Result<Parts, FigureError> {
+fn servo_error(field: &'static str) -> impl Fn(String) -> FigureError {
+    move |message| FigureError::Input {
+        message,
+        fields: vec![field.to_string()],
+    }
+}
+
+fn paths(robot: &Robot, phi_deg: [f64; 2]) -> Result<Parts, FigureError> {
     let mut panel = Panel::new(
         "front-plate centroid",
         Axis::new("x (mm), robot's right +", "x_mm"),
@@ -564,9 +632,26 @@ fn paths(robot: &Robot) -> Result<Parts, FigureError> {
             kin.iter().map(|k| [k.x_mm, k.y_mm]).collect(),
         ));
     }
+    let (l, r) = (
+        robot
+            .servo_rad("phi_l", phi_deg[0])
+            .map_err(servo_error("phi_l"))?,
+        robot
+            .servo_rad("phi_r", phi_deg[1])
+            .map_err(servo_error("phi_r"))?,
+    );
+    let rows = sample(robot, &[(l, r)], 2000)?;
+    panel.series.push(Series::line(
+        "both servos from rest to (φL, φR)",
+        pal::CURRENT,
+        rows.iter().map(|r| [r.pose.x_mm, r.pose.y_mm]).collect(),
+    ));
     Ok((
         "Front-plate paths of the three gaits".into(),
-        "The centroid of the front plate over steps 1–4 of each gait, back plate fixed; solid: dynamic, dashed: kinematic.".into(),
+        format!(
+            "The centroid of the front plate over steps 1–4 of each gait, back plate fixed; solid: dynamic, dashed: kinematic; black: both servos driven from rest to φL = {:.1}°, φR = {:.1}°.",
+            phi_deg[0], phi_deg[1]
+        ),
         vec![panel],
     ))
 }
@@ -913,6 +998,23 @@ fn torque(robot: &Robot, gait: Gait) -> Result<Parts, FigureError> {
         }
     }
     panel.cursor = Some(Cursor::TimeS);
+    let mut plates = Panel::new(
+        "half plates",
+        Axis::new("simulation time t (s)", "time_s"),
+        Axis::new("half-plate expansion y (mm)", "expansion_mm"),
+    );
+    plates.series.push(Series::line(
+        "left tower",
+        pal::LEFT,
+        rows.iter().map(|r| [r.t_s, r.left.y_mm]).collect(),
+    ));
+    plates.series.push(Series::line(
+        "right tower",
+        pal::RIGHT,
+        rows.iter().map(|r| [r.t_s, r.right.y_mm]).collect(),
+    ));
+    plates.marks = panel.marks.iter().filter(|m| m.vertical).cloned().collect();
+    plates.cursor = Some(Cursor::TimeS);
     let peak = rows
         .iter()
         .map(|r| r.left.torque_nmm.abs().max(r.right.torque_nmm.abs()))

@@ -360,14 +360,8 @@ fn draw_colour_bar<DB: DrawingBackend>(
         .map_err(err)?;
     let style = TextStyle::from((FONT, 12).into_font()).color(&BLACK);
     // Only the unit fits above the bar; the panel's title names the quantity.
-    let unit = h
-        .value
-        .label
-        .rsplit_once('(')
-        .map_or(h.value.label.as_str(), |(_, u)| {
-            u.split(')').next().unwrap_or(u)
-        });
-    area.draw_text(unit, &style, (4, 22)).map_err(err)?;
+    area.draw_text(h.value.unit(), &style, (4, 22))
+        .map_err(err)?;
     Ok(())
 }
 

@@ -110,6 +110,15 @@ impl Axis {
         }
     }
 
+    /// The unit: the label's last parenthesis ("mm" of "extension s (mm)"), or the label.
+    pub fn unit(&self) -> &str {
+        self.label
+            .rsplit_once('(')
+            .map_or(self.label.as_str(), |(_, u)| {
+                u.split(')').next().unwrap_or(u)
+            })
+    }
+
     pub fn range(mut self, lo: f64, hi: f64) -> Axis {
         self.range = Some((lo, hi));
         self

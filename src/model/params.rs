@@ -789,11 +789,17 @@ fn parse_set(arg: &str) -> Result<(&'static ParamSpec, Value), ParamError> {
     }
 }
 
-fn fmt_num(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v}")
-    } else {
+/// A number as messages show it: exactly (the shortest form that reads back as the same
+/// number), in exponent form where the plain one would run to many digits (`1e308`, not 309
+/// digits), so a message keeps a bounded width whatever was typed.
+pub fn fmt_num(v: f64) -> String {
+    let a = v.abs();
+    if !v.is_finite() {
         format!("{v} (not finite)")
+    } else if a != 0.0 && !(1e-6..1e9).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 

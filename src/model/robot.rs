@@ -148,6 +148,16 @@ impl FloorPose {
         }
     }
 
+    /// The poses after 1, 2, …, `cycles` repetitions of the rigid motion `step` (in the moving
+    /// frame) from `self`: where the body is after each crawl cycle. The one definition of
+    /// "the pose after N cycles".
+    pub fn repeated(self, step: FloorPose, cycles: usize) -> impl Iterator<Item = FloorPose> {
+        (0..cycles).scan(self, move |pose, _| {
+            *pose = pose.compose(&step);
+            Some(*pose)
+        })
+    }
+
     /// self ∘ other (other expressed in self's frame).
     pub fn compose(&self, other: &FloorPose) -> FloorPose {
         let (s, c) = self.heading_rad.sin_cos();
@@ -193,7 +203,8 @@ impl Robot {
         let max = self.tower.max_phi().to_degrees();
         if !deg.is_finite() || deg < 0.0 || deg > max + 1e-9 {
             return Err(format!(
-                "{name} = {deg}: allowed 0..={max:.3} degrees (six cells of {:.3}° each)",
+                "{name} = {}: allowed 0..={max:.3} degrees (six cells of {:.3}° each)",
+                super::params::fmt_num(deg),
                 max / CELLS_PER_TOWER as f64
             ));
         }
@@ -422,17 +433,8 @@ impl Robot {
     /// (front feet grip), moving the body by the rigid transform rest → expanded front plate.
     pub fn crawl(&self, gait: Gait, cycles: usize) -> Result<Vec<FloorPose>, TowerError> {
         let expanded = self.gait(gait)?[GAIT_STEPS].dynamic;
-        let per_cycle = self.cycle_transform(&expanded);
-        let mut pose = FloorPose {
-            x_mm: 0.0,
-            y_mm: 0.0,
-            heading_rad: 0.0,
-        };
-        Ok((0..cycles)
-            .map(|_| {
-                pose = pose.compose(&per_cycle);
-                pose
-            })
+        Ok(FloorPose::IDENTITY
+            .repeated(self.cycle_transform(&expanded), cycles)
             .collect())
     }
 

@@ -140,13 +140,12 @@ impl<'a> Crawl<'a> {
             (Some(first), Some(last)) => (front_pose(first), front_pose(last)),
             _ => (FloorPose::IDENTITY, FloorPose::IDENTITY),
         };
-        let mut backs = Vec::with_capacity(cycles);
-        let mut back = FloorPose::IDENTITY;
-        for _ in 0..cycles {
-            backs.push(back);
-            let front_world = back.compose(&expanded_front);
-            back = front_world.compose(&rest_front.inverse());
-        }
+        // The back plate at the start of each cycle: where the previous cycles took it.
+        let per_cycle = expanded_front.compose(&rest_front.inverse());
+        let backs: Vec<FloorPose> = std::iter::once(FloorPose::IDENTITY)
+            .chain(FloorPose::IDENTITY.repeated(per_cycle, cycles.saturating_sub(1)))
+            .take(cycles)
+            .collect();
         Crawl {
             robot,
             rows,

@@ -1,82 +1,70 @@
-//! The simulation thread: a long-lived background thread owns the model. The UI states what it
-//! wants ([`Inputs`]: parameters, servo angles, gait and cycle count) and the thread answers
-//! with immutable, versioned [`Snapshot`]s behind an `Arc`.
+//! The simulation thread: a long-lived background thread that schedules the pure computations
+//! of [`crate::analysis`] and [`crate::figures`]. The UI states what it wants ([`Inputs`] and
+//! the figure it shows) and the thread answers with immutable, versioned [`Snapshot`]s and
+//! [`FigureSnapshot`]s behind an `Arc`.
 //!
 //! Requests are coalesced, latest wins: the UI overwrites one desired state and bumps its
-//! version, so a burst of slider moves becomes one recompute of the newest values; a result
-//! that was superseded while it was computed is dropped between stages. The UI never waits on
-//! the model: it reads the newest snapshot each frame. A model error leaves the last good
-//! snapshot in place and is reported with the parameters it names; a panic is caught, reported,
-//! and the thread goes on with the last good inputs.
+//! version, so a burst of slider moves becomes one recompute of the newest values; work that
+//! was superseded while it was computed is dropped between stages (a map between designs).
+//! The UI never waits on the model: it reads the newest snapshot each frame. A model error
+//! leaves the last good snapshot in place and is reported with the parameters it names; a
+//! panic is caught, reported, and the thread goes on with the last good inputs.
+//!
+//! Figures are computed after the snapshot, for the one figure shown: a sweep or a map first
+//! on a coarse grid, then on its full grid, each published as soon as it is done. A figure
+//! that depends only on what did not change is served from a cache.
 
-use crate::model::params::{ParamError, Params};
-use crate::model::robot::{
-    DesignMetrics, FloorPose, GAIT_STEPS, Gait, PosePair, Robot, TraceSample,
-};
-use crate::model::tower::TowerError;
+use crate::analysis::{Answer, AnswerError, compute};
+use crate::figures::build::{FigureInputs, coarse, place_current, relevant};
+use crate::figures::{Figure, FigureError, FigureId};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::Instant;
 
-/// Sampling interval of the gait timeline used for playback, s of simulation time.
-pub const TIMELINE_DT_S: f64 = 2e-3;
+pub use crate::analysis::{Inputs, MAX_CYCLES, TIMELINE_DT_S};
 
-/// Sampling interval of the path to the current pose, s.
-const POSE_PATH_DT_S: f64 = 2e-3;
-
-/// Most crawl cycles one request may ask for.
-pub const MAX_CYCLES: usize = 100;
-
-/// What the UI wants computed.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Inputs {
-    pub params: Params,
-    /// Servo angles φL, φR, degrees (both servos driven from rest to them).
-    pub phi_l_deg: f64,
-    pub phi_r_deg: f64,
-    /// The gait to play and crawl with, and how many crawl cycles.
-    pub gait: Gait,
-    pub cycles: usize,
-}
-
-impl Default for Inputs {
-    fn default() -> Self {
-        Inputs {
-            params: Params::defaults(),
-            phi_l_deg: 0.0,
-            phi_r_deg: 0.0,
-            gait: Gait::Left,
-            cycles: 3,
-        }
-    }
-}
-
-/// Everything the UI and the scene need from one set of inputs.
+/// One answer, as published: the pure answer with its version and timing.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Snapshot {
     /// The request this answers (increasing; the UI compares it with what it asked for).
     pub version: u64,
-    pub inputs: Inputs,
     /// When the request was made (for the request → frame latency), and how long the model
     /// took, s.
     pub requested_at: Instant,
     pub compute_s: f64,
-    pub robot: Robot,
-    /// Both servos from rest to (φL, φR): dynamic and kinematic poses.
-    pub pose: PosePair,
-    /// Servo torque demand of each tower at the end of that move, N·mm.
-    pub torque_nmm: [f64; 2],
-    /// Path of the front-plate centroid on the way to the pose, mm (back plate frame).
-    pub pose_path_mm: Vec<[f64; 2]>,
-    /// The gait's steps 0..=4 (stop-and-stare), dynamic and kinematic.
-    pub gait_table: Vec<PosePair>,
-    /// The gait's expansion sampled every [`TIMELINE_DT_S`] (and at its end).
-    pub timeline: Vec<TraceSample>,
-    /// Back-plate poses on the floor after each of the crawl cycles.
-    pub floor_path: Vec<FloorPose>,
-    /// D, ψ, ρ, κ of the design.
-    pub metrics: DesignMetrics,
+    pub answer: Answer,
+}
+
+impl std::ops::Deref for Snapshot {
+    type Target = Answer;
+    fn deref(&self) -> &Answer {
+        &self.answer
+    }
+}
+
+/// What the UI asks of the figures: which one is shown, with which sweep and map settings
+/// (the design and servo angles come from [`Inputs`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FigureRequest {
+    pub id: FigureId,
+    /// The settings (sweeps, maps, measurements); its design fields are overwritten from the
+    /// inputs.
+    pub settings: FigureInputs,
+}
+
+/// A figure, as published.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FigureSnapshot {
+    /// The request it answers.
+    pub version: u64,
+    pub id: FigureId,
+    pub figure: Result<Arc<Figure>, FigureError>,
+    /// A first pass on a coarser grid; the full one follows.
+    pub coarse: bool,
+    /// When the request was made, and how long this pass took, s.
+    pub requested_at: Instant,
+    pub compute_s: f64,
 }
 
 /// Why a request produced no snapshot.
@@ -91,128 +79,25 @@ pub struct SimError {
 }
 
 impl SimError {
-    fn params(version: u64, e: &ParamError) -> SimError {
+    fn new(version: u64, e: AnswerError) -> SimError {
         SimError {
             version,
-            message: e.to_string(),
-            fields: e.fields(),
+            message: e.message,
+            fields: e.fields,
         }
     }
-
-    /// A model failure, shown under the controls it names.
-    fn model(version: u64, e: &TowerError) -> SimError {
-        SimError {
-            version,
-            message: e.to_string(),
-            fields: e.fields().iter().map(|s| s.to_string()).collect(),
-        }
-    }
-}
-
-/// The model's answer to `inputs`, or why there is none. `superseded` is asked between stages;
-/// when it returns true the work is abandoned (`Ok(None)`).
-pub fn compute(
-    version: u64,
-    inputs: &Inputs,
-    requested_at: Instant,
-    superseded: &dyn Fn() -> bool,
-) -> Result<Option<Snapshot>, SimError> {
-    let t0 = Instant::now();
-    inputs
-        .params
-        .validate()
-        .map_err(|e| SimError::params(version, &e))?;
-    let robot = Robot::new(&inputs.params);
-    let servo = |name: &str, v: f64| {
-        robot.servo_rad(name, v).map_err(|message| SimError {
-            version,
-            message,
-            fields: vec![name.into()],
-        })
-    };
-    let (l, r) = (
-        servo("phi_l", inputs.phi_l_deg)?,
-        servo("phi_r", inputs.phi_r_deg)?,
-    );
-    if !(1..=MAX_CYCLES).contains(&inputs.cycles) {
-        return Err(SimError {
-            version,
-            message: format!("cycles = {}: allowed 1..={MAX_CYCLES}", inputs.cycles),
-            fields: vec!["cycles".into()],
-        });
-    }
-    // The pose first: it is what a dragged slider shows.
-    let timeline_pose = robot
-        .simulate(&[(l, r)])
-        .map_err(|e| SimError::model(version, &e))?;
-    let (sl, sr) = &timeline_pose.states[0];
-    let pose = PosePair {
-        dynamic: robot.pose(&robot.tower.cells(sl), &robot.tower.cells(sr), None),
-        kinematic: robot.kinematic_pose(l, r, None),
-    };
-    let mut pose_path_mm = Vec::with_capacity(timeline_pose.sample_count(POSE_PATH_DT_S));
-    robot.sample_timeline(
-        &timeline_pose,
-        timeline_pose.sample_times(POSE_PATH_DT_S),
-        |s| pose_path_mm.push(s.pose.solved.centroid_mm),
-    );
-    let end = timeline_pose.duration_s;
-    let torque_nmm = [&timeline_pose.left, &timeline_pose.right].map(|steps| {
-        steps
-            .last()
-            .map_or(0.0, |st| robot.tower.sample(st, end).torque_nmm)
-    });
-    if superseded() {
-        return Ok(None);
-    }
-    let gait_table = robot
-        .gait(inputs.gait)
-        .map_err(|e| SimError::model(version, &e))?;
-    let gait_timeline = robot
-        .simulate(&inputs.gait.schedule_rad())
-        .map_err(|e| SimError::model(version, &e))?;
-    let mut timeline = Vec::with_capacity(gait_timeline.sample_count(TIMELINE_DT_S));
-    robot.sample_timeline(
-        &gait_timeline,
-        gait_timeline.sample_times(TIMELINE_DT_S),
-        |s| timeline.push(s),
-    );
-    if superseded() {
-        return Ok(None);
-    }
-    let per_cycle = robot.cycle_transform(&gait_table[GAIT_STEPS].dynamic);
-    let mut back = FloorPose::IDENTITY;
-    let floor_path = (0..inputs.cycles)
-        .map(|_| {
-            back = back.compose(&per_cycle);
-            back
-        })
-        .collect();
-    let metrics = robot.metrics().map_err(|e| SimError::model(version, &e))?;
-    Ok(Some(Snapshot {
-        version,
-        inputs: inputs.clone(),
-        requested_at,
-        compute_s: t0.elapsed().as_secs_f64(),
-        robot,
-        pose,
-        torque_nmm,
-        pose_path_mm,
-        gait_table,
-        timeline,
-        floor_path,
-        metrics,
-    }))
 }
 
 /// What the UI has asked for most recently.
 struct Inbox {
     inputs: Inputs,
+    figure: Option<FigureRequest>,
     version: u64,
     requested_at: Instant,
     shutdown: bool,
-    /// Test hook: the next computation panics.
+    /// Test hooks: the next computation panics, or fails with this error.
     panic_next: bool,
+    fail_next: Option<AnswerError>,
 }
 
 /// What the thread has published.
@@ -220,6 +105,7 @@ struct Inbox {
 struct Outbox {
     latest: Option<Arc<Snapshot>>,
     error: Option<SimError>,
+    figure: Option<Arc<FigureSnapshot>>,
     /// Panics caught so far, with their messages.
     panics: Vec<String>,
     /// Requests computed to the end (published or failed), and requests abandoned or skipped.
@@ -253,10 +139,12 @@ impl Sim {
         let shared = Arc::new(Shared {
             inbox: Mutex::new(Inbox {
                 inputs,
+                figure: None,
                 version: 1,
                 requested_at: Instant::now(),
                 shutdown: false,
                 panic_next: false,
+                fail_next: None,
             }),
             wake: Condvar::new(),
             outbox: Mutex::new(Outbox::default()),
@@ -275,8 +163,17 @@ impl Sim {
 
     /// Changes what is wanted; the newest request wins. Returns its version.
     pub fn request(&self, change: impl FnOnce(&mut Inputs)) -> u64 {
+        self.ask(|inbox| change(&mut inbox.inputs))
+    }
+
+    /// Changes which figure is wanted (or none); returns the request's version.
+    pub fn request_figure(&self, figure: Option<FigureRequest>) -> u64 {
+        self.ask(|inbox| inbox.figure = figure)
+    }
+
+    fn ask(&self, change: impl FnOnce(&mut Inbox)) -> u64 {
         let mut inbox = lock(&self.shared.inbox);
-        change(&mut inbox.inputs);
+        change(&mut inbox);
         inbox.version += 1;
         inbox.requested_at = Instant::now();
         let v = inbox.version;
@@ -290,6 +187,11 @@ impl Sim {
         lock(&self.shared.inbox).inputs.clone()
     }
 
+    /// The figure wanted now.
+    pub fn figure_request(&self) -> Option<FigureRequest> {
+        lock(&self.shared.inbox).figure.clone()
+    }
+
     /// The version of the newest request.
     pub fn requested_version(&self) -> u64 {
         lock(&self.shared.inbox).version
@@ -298,6 +200,11 @@ impl Sim {
     /// The newest good snapshot.
     pub fn latest(&self) -> Option<Arc<Snapshot>> {
         lock(&self.shared.outbox).latest.clone()
+    }
+
+    /// The newest figure published (possibly of an older request, or a coarse pass).
+    pub fn figure(&self) -> Option<Arc<FigureSnapshot>> {
+        lock(&self.shared.outbox).figure.clone()
     }
 
     /// The error of the newest request, if it failed (cleared by the next success).
@@ -322,16 +229,36 @@ impl Sim {
         self.request(|_| {});
     }
 
+    /// Makes the next computation fail with `e` (to test where errors are shown), and
+    /// requests one.
+    pub fn inject_error(&self, e: AnswerError) {
+        lock(&self.shared.inbox).fail_next = Some(e);
+        self.request(|_| {});
+    }
+
     /// Waits (for tests and headless use) until a snapshot or error for `version` or newer is
     /// published, or `timeout` passes. Returns whether it was.
     pub fn wait_for(&self, version: u64, timeout: std::time::Duration) -> bool {
+        self.wait_until(timeout, |out| {
+            out.latest.as_ref().is_some_and(|s| s.version >= version)
+                || out.error.as_ref().is_some_and(|e| e.version >= version)
+        })
+    }
+
+    /// Waits until the full (not coarse) figure for `version` or newer is published.
+    pub fn wait_for_figure(&self, version: u64, timeout: std::time::Duration) -> bool {
+        self.wait_until(timeout, |out| {
+            out.figure
+                .as_ref()
+                .is_some_and(|f| f.version >= version && !f.coarse)
+                || out.error.as_ref().is_some_and(|e| e.version >= version)
+        })
+    }
+
+    fn wait_until(&self, timeout: std::time::Duration, done: impl Fn(&Outbox) -> bool) -> bool {
         let end = Instant::now() + timeout;
         while Instant::now() < end {
-            let out = lock(&self.shared.outbox);
-            let done = out.latest.as_ref().is_some_and(|s| s.version >= version)
-                || out.error.as_ref().is_some_and(|e| e.version >= version);
-            drop(out);
-            if done {
+            if done(&lock(&self.shared.outbox)) {
                 return true;
             }
             std::thread::sleep(std::time::Duration::from_millis(1));
@@ -358,12 +285,33 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "unknown panic".into())
 }
 
+/// The figures computed so far, one per figure, with the inputs they depend on.
+#[derive(Default)]
+struct FigureCache {
+    entries: Vec<(FigureId, FigureInputs, Arc<Figure>)>,
+}
+
+impl FigureCache {
+    fn get(&self, id: FigureId, key: &FigureInputs) -> Option<Arc<Figure>> {
+        self.entries
+            .iter()
+            .find(|(i, k, _)| *i == id && k == key)
+            .map(|(_, _, f)| Arc::clone(f))
+    }
+
+    fn put(&mut self, id: FigureId, key: FigureInputs, fig: Arc<Figure>) {
+        self.entries.retain(|(i, _, _)| *i != id);
+        self.entries.push((id, key, fig));
+    }
+}
+
 /// The thread's loop: wait for a request newer than the last one handled, compute it, publish.
 fn run(shared: &Shared) {
     let mut handled = 0u64;
     let mut last_good: Option<Inputs> = None;
+    let mut cache = FigureCache::default();
     loop {
-        let (inputs, version, requested_at, panic_now) = {
+        let (inputs, figure, version, requested_at, panic_now, fail_now) = {
             let mut inbox = lock(&shared.inbox);
             while inbox.version == handled && !inbox.shutdown {
                 inbox = shared.wake.wait(inbox).unwrap_or_else(|p| p.into_inner());
@@ -372,43 +320,82 @@ fn run(shared: &Shared) {
                 return;
             }
             let panic_now = std::mem::take(&mut inbox.panic_next);
+            let fail_now = inbox.fail_next.take();
             (
                 inbox.inputs.clone(),
+                inbox.figure.clone(),
                 inbox.version,
                 inbox.requested_at,
                 panic_now,
+                fail_now,
             )
         };
         handled = version;
         let superseded = || lock(&shared.inbox).version != version;
+        let publish = |f: &dyn Fn(&mut Outbox)| {
+            f(&mut lock(&shared.outbox));
+            (shared.notify)();
+        };
         let result = catch_unwind(AssertUnwindSafe(|| {
             if panic_now {
                 panic!("injected test panic");
             }
-            compute(version, &inputs, requested_at, &superseded)
+            if let Some(e) = fail_now.clone() {
+                return Err(e);
+            }
+            // A request that only changed the figure keeps the snapshot it has.
+            let current = lock(&shared.outbox).latest.clone();
+            if let Some(s) = current.filter(|s| s.inputs == inputs) {
+                return Ok(Some(s));
+            }
+            let t0 = Instant::now();
+            compute(&inputs, &superseded).map(|a| {
+                a.map(|answer| {
+                    Arc::new(Snapshot {
+                        version,
+                        requested_at,
+                        compute_s: t0.elapsed().as_secs_f64(),
+                        answer,
+                    })
+                })
+            })
         }));
-        let mut out = lock(&shared.outbox);
-        out.computed += 1;
         match result {
             Ok(Ok(Some(snapshot))) => {
-                last_good = Some(inputs);
-                out.latest = Some(Arc::new(snapshot));
-                out.error = None;
+                last_good = Some(inputs.clone());
+                publish(&|out| {
+                    out.computed += 1;
+                    if !out
+                        .latest
+                        .as_ref()
+                        .is_some_and(|l| Arc::ptr_eq(l, &snapshot))
+                    {
+                        out.latest = Some(Arc::clone(&snapshot));
+                    }
+                    out.error = None;
+                });
             }
             Ok(Ok(None)) => continue,
-
-            Ok(Err(e)) => out.error = Some(e),
+            Ok(Err(e)) => {
+                publish(&|out| {
+                    out.computed += 1;
+                    out.error = Some(SimError::new(version, e.clone()));
+                });
+                continue;
+            }
             Err(payload) => {
                 let message = panic_message(payload.as_ref());
-                out.panics.push(message.clone());
-                out.error = Some(SimError {
-                    version,
-                    message: format!(
-                        "the simulation failed ({message}); it goes on with the last good inputs"
-                    ),
-                    fields: Vec::new(),
+                publish(&|out| {
+                    out.computed += 1;
+                    out.panics.push(message.clone());
+                    out.error = Some(SimError {
+                        version,
+                        message: format!(
+                            "the simulation failed ({message}); it goes on with the last good inputs"
+                        ),
+                        fields: Vec::new(),
+                    });
                 });
-                drop(out);
                 // Go on from the last good inputs, as a new request so it is computed.
                 // (Without a last good state there is nothing to go back to: wait for the UI.)
                 let mut inbox = lock(&shared.inbox);
@@ -418,12 +405,68 @@ fn run(shared: &Shared) {
                     inbox.inputs = good.clone();
                     inbox.version += 1;
                 }
-                drop(inbox);
-                (shared.notify)();
                 continue;
             }
         }
-        drop(out);
-        (shared.notify)();
+        let Some(req) = figure else { continue };
+        let mut settings = req.settings;
+        settings.params = inputs.params.clone();
+        settings.phi_l_deg = inputs.phi_l_deg;
+        settings.phi_r_deg = inputs.phi_r_deg;
+        settings.gait = inputs.gait;
+        settings.cycles = inputs.cycles;
+        let key = relevant(req.id, &settings);
+        let passes: Vec<(FigureInputs, bool)> = match cache.get(req.id, &key) {
+            Some(fig) => {
+                let mut fig = (*fig).clone();
+                place_current(&mut fig, &settings);
+                let snap = FigureSnapshot {
+                    version,
+                    id: req.id,
+                    figure: Ok(Arc::new(fig)),
+                    coarse: false,
+                    requested_at,
+                    compute_s: 0.0,
+                };
+                publish(&|out| out.figure = Some(Arc::new(snap.clone())));
+                continue;
+            }
+            None => coarse(req.id, &settings)
+                .map(|c| (c, true))
+                .into_iter()
+                .chain([(settings.clone(), false)])
+                .collect(),
+        };
+        for (pass, is_coarse) in passes {
+            if superseded() {
+                break;
+            }
+            let t0 = Instant::now();
+            let built = catch_unwind(AssertUnwindSafe(|| {
+                crate::figures::build(req.id, &pass, &superseded)
+            }))
+            .unwrap_or_else(|p| {
+                Err(FigureError::Input {
+                    message: format!("the figure failed ({})", panic_message(p.as_ref())),
+                    fields: Vec::new(),
+                })
+            });
+            if built == Err(FigureError::Cancelled) {
+                break;
+            }
+            let figure = built.map(Arc::new);
+            if let (Ok(f), false) = (&figure, is_coarse) {
+                cache.put(req.id, key.clone(), Arc::clone(f));
+            }
+            let snap = Arc::new(FigureSnapshot {
+                version,
+                id: req.id,
+                figure,
+                coarse: is_coarse,
+                requested_at,
+                compute_s: t0.elapsed().as_secs_f64(),
+            });
+            publish(&|out| out.figure = Some(Arc::clone(&snap)));
+        }
     }
 }

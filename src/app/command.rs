@@ -1,0 +1,280 @@
+//! Every side effect the UI asks for, as one enum, carried out in one place
+//! ([`Studio::execute`]) after the panels have been laid out: files through the
+//! [`super::platform::Platform`], the GPU and the event loop through the window.
+
+use super::platform::{DialogKind, Event};
+use super::studio::Studio;
+use crate::figures::{FigureId, csv, file};
+use crate::model::params::Params;
+use std::path::PathBuf;
+
+/// A figure file format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FigureFormat {
+    Svg,
+    Png,
+    Csv,
+}
+
+impl FigureFormat {
+    pub const ALL: [FigureFormat; 3] = [FigureFormat::Svg, FigureFormat::Png, FigureFormat::Csv];
+
+    pub fn extension(self) -> &'static str {
+        match self {
+            FigureFormat::Svg => "svg",
+            FigureFormat::Png => "png",
+            FigureFormat::Csv => "csv",
+        }
+    }
+}
+
+/// Something the UI wants done.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Command {
+    /// Read the parameter file at this path over the defaults (as `peri --params`).
+    Open(String),
+    /// Write the parameters to this path, with a header comment.
+    Save(String),
+    /// The desktop's file dialog, to open or to save.
+    Dialog(DialogKind),
+    /// Every parameter back to the built-in defaults (undoable).
+    ResetDefaults,
+    /// Record the current gait with the form's settings.
+    StartRecording,
+    CancelRecording,
+    /// Save the 3D view as a PNG named after the local time.
+    Screenshot,
+    /// Load parameters and servo angles (a point of a plot), keeping the design before for
+    /// one step of undo.
+    LoadDesign {
+        params: Params,
+        phi_deg: [f64; 2],
+        what: String,
+    },
+    Undo,
+    /// Close the window: asks first when the design is unsaved.
+    Close,
+    /// Close without asking.
+    Quit,
+    /// Write the figure shown as a file.
+    SaveFigure {
+        id: FigureId,
+        format: FigureFormat,
+        path: String,
+    },
+}
+
+/// What only the window can do (it owns the GPU and the event loop).
+#[derive(Debug, Clone, PartialEq)]
+pub enum WindowRequest {
+    /// Save the 3D view at its current size as a PNG.
+    Screenshot(PathBuf),
+    /// Close the window.
+    Quit,
+}
+
+/// The header comment of a design file written by the window.
+pub fn design_header(saved_at: &str) -> String {
+    format!(
+        "# Peri Studio design: the parameters of a Peri origami crawling robot, saved {saved_at}.\n\
+         # Units are those of assets/peri.toml, named in the keys (_mm millimetres, _deg degrees,\n\
+         # _kg kilograms, _rpm revolutions per minute, _n_per_mm N/mm, _n_per_m N/m,\n\
+         # _nmm_per_rad N·mm/rad; mu is dimensionless). Open it in the window, or with\n\
+         # `peri --params FILE`.\n\n"
+    )
+}
+
+impl Studio {
+    /// Carries out one command.
+    pub fn execute(&mut self, cmd: Command) {
+        match cmd {
+            Command::Open(path) => {
+                let path = PathBuf::from(path.trim());
+                self.jobs.file_busy = Some(format!("opening {}…", path.display()));
+                self.platform.read(path);
+            }
+            Command::Save(path) => {
+                let path = PathBuf::from(path.trim());
+                let (stamp, _) = self.platform.local_time();
+                let text = design_header(&stamp) + &self.design.params.to_toml_string();
+                self.jobs.file_busy = Some(format!("saving {}…", path.display()));
+                self.jobs.saving = Some((path.clone(), self.design.params.clone()));
+                self.platform.write(path, text.into_bytes());
+            }
+            Command::Dialog(kind) => {
+                let current = self.design.file_path.clone();
+                if !self.platform.dialog(kind, &current) {
+                    self.say("a file dialog is open already", true);
+                }
+            }
+            Command::ResetDefaults => {
+                let phi = self.design.phi_deg;
+                self.design
+                    .load(Params::defaults(), phi, "reset to the defaults");
+                self.say("parameters reset to the defaults (Ctrl+Z: undo)", false);
+            }
+            Command::StartRecording => self.start_recording(),
+            Command::CancelRecording => self.platform.cancel_recording(),
+            Command::Screenshot => {
+                let (_, stamp) = self.platform.local_time();
+                let path = self.screenshot_path(&stamp);
+                self.window.push(WindowRequest::Screenshot(path));
+            }
+            Command::LoadDesign {
+                params,
+                phi_deg,
+                what,
+            } => {
+                self.design.load(params, phi_deg, what.clone());
+                self.say(format!("loaded {what} (Ctrl+Z: undo)"), false);
+            }
+            Command::Undo => match self.design.undo() {
+                Some(what) => self.say(format!("undone: {what}"), false),
+                None => self.say("nothing to undo", false),
+            },
+            Command::Close => {
+                if self.design.unsaved() {
+                    self.view.confirm_close = true;
+                } else {
+                    self.window.push(WindowRequest::Quit);
+                }
+            }
+            Command::Quit => self.window.push(WindowRequest::Quit),
+            Command::SaveFigure { id, format, path } => self.save_figure(id, format, path),
+        }
+    }
+
+    /// Takes what the platform finished.
+    pub fn handle(&mut self, event: Event) {
+        match event {
+            Event::Read { path, result } => {
+                self.jobs.file_busy = None;
+                let loaded = result.and_then(|text| {
+                    Params::load(Some((&path.display().to_string(), &text)), &[])
+                        .map_err(|e| e.to_string())
+                });
+                match loaded {
+                    Ok(p) => {
+                        let phi = self.design.phi_deg;
+                        self.design
+                            .load(p.clone(), phi, format!("{}", path.display()));
+                        self.design.saved = p;
+                        self.design.file_path = path.display().to_string();
+                        self.say(format!("opened {}", path.display()), false);
+                    }
+                    Err(e) => self.say(format!("cannot open {}: {e}", path.display()), true),
+                }
+            }
+            Event::Wrote { path, result } => {
+                self.jobs.file_busy = None;
+                let saved = match &self.jobs.saving {
+                    Some((p, _)) if *p == path => self.jobs.saving.take().map(|(_, d)| d),
+                    _ => None,
+                };
+                match result {
+                    Ok(()) => {
+                        if let Some(p) = saved {
+                            self.design.saved = p;
+                            self.design.file_path = path.display().to_string();
+                        }
+                        self.say(format!("saved {}", path.display()), false);
+                        if std::mem::take(&mut self.jobs.quit_after_save) {
+                            self.window.push(WindowRequest::Quit);
+                        }
+                    }
+                    Err(e) if saved.is_some() => {
+                        self.jobs.quit_after_save = false;
+                        self.view.confirm_close = false;
+                        self.say(format!("cannot save {}: {e}", path.display()), true);
+                    }
+                    Err(e) => {
+                        self.say(format!("cannot save {}: {e}", path.display()), true);
+                    }
+                }
+            }
+            Event::Chosen { kind, path } => match path {
+                Some(p) => {
+                    let p = p.display().to_string();
+                    self.design.file_path = p.clone();
+                    self.execute(match kind {
+                        DialogKind::Open => Command::Open(p),
+                        DialogKind::Save => Command::Save(p),
+                    });
+                }
+                None => self.say(
+                    "no file chosen (where no file dialog can be shown, type the path and use \
+                     Open / Save)",
+                    false,
+                ),
+            },
+            Event::Recorded(Ok(m)) => self.say(m, false),
+            Event::Recorded(Err(m)) => self.say(m, true),
+        }
+    }
+
+    /// Starts a recording of the current gait and cycles with the form's settings.
+    fn start_recording(&mut self) {
+        let f = &self.jobs.record_form;
+        let spec = crate::record::animation::RecordSpec {
+            params: self.design.params.clone(),
+            gait: self.design.gait,
+            cycles: self.design.cycles,
+            fps: f.fps,
+            width: f.width,
+            height: f.height,
+            camera: f.camera,
+            slowdown: f.slowdown,
+            overlay: f.overlay,
+            out: PathBuf::from(f.out.trim()),
+        };
+        let out = spec.out.clone();
+        match self.platform.record(spec) {
+            Ok(()) => self.say(format!("recording {}…", out.display()), false),
+            Err(e) => self.say(format!("cannot record: {e}"), true),
+        }
+    }
+
+    /// A screenshot file in the working directory, named after the local time; a second one
+    /// in the same second gets a number.
+    fn screenshot_path(&mut self, stamp: &str) -> PathBuf {
+        if self.last_shot.0 == stamp {
+            self.last_shot.1 += 1;
+        } else {
+            self.last_shot = (stamp.to_string(), 1);
+        }
+        let name = match self.last_shot.1 {
+            1 => format!("peri-screenshot-{stamp}.png"),
+            n => format!("peri-screenshot-{stamp}-{n}.png"),
+        };
+        std::path::absolute(&name).unwrap_or_else(|_| PathBuf::from(name))
+    }
+
+    fn save_figure(&mut self, id: FigureId, format: FigureFormat, path: String) {
+        let Some(fig) = self
+            .sim
+            .figure()
+            .filter(|f| f.id == id)
+            .and_then(|f| f.figure.as_ref().ok().cloned())
+        else {
+            self.say(
+                format!("{}: the figure is not computed yet", id.name()),
+                true,
+            );
+            return;
+        };
+        let size = file::default_size(&fig);
+        let bytes = match format {
+            FigureFormat::Svg => file::svg(&fig, size).map(String::into_bytes),
+            FigureFormat::Png => file::png(&fig, size),
+            FigureFormat::Csv => Ok(csv::to_string(&fig).into_bytes()),
+        };
+        match bytes {
+            Ok(b) => {
+                let path = PathBuf::from(path.trim());
+                self.jobs.file_busy = Some(format!("saving {}…", path.display()));
+                self.platform.write(path, b);
+            }
+            Err(e) => self.say(format!("cannot draw {}: {e}", id.name()), true),
+        }
+    }
+}

@@ -1,0 +1,222 @@
+//! The edge of the app: what the UI asks of the machine it runs on — reading and writing files,
+//! file dialogs, recordings, the local time — behind one trait, so the panels and the command
+//! handler run unchanged where there are no threads or no file system (a browser). Everything
+//! that can block runs off the UI thread; answers come back as [`Event`]s, polled each frame.
+
+use super::recorder::Recording;
+use crate::record::animation::RecordSpec;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::mpsc::{Receiver, Sender, channel};
+
+/// Which file dialog.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DialogKind {
+    Open,
+    Save,
+}
+
+/// Something the platform finished.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// A file was read (its text) or could not be (why).
+    Read {
+        path: PathBuf,
+        result: Result<String, String>,
+    },
+    /// A file was written, or why not.
+    Wrote {
+        path: PathBuf,
+        result: Result<(), String>,
+    },
+    /// A dialog was answered: the chosen path, or none.
+    Chosen {
+        kind: DialogKind,
+        path: Option<PathBuf>,
+    },
+    /// A recording ended: its summary, or why it did not.
+    Recorded(Result<String, String>),
+}
+
+/// What the app needs from the machine.
+pub trait Platform {
+    /// Starts reading the text file at `path` (an [`Event::Read`] follows).
+    fn read(&mut self, path: PathBuf);
+    /// Starts writing `bytes` to `path` atomically (an [`Event::Wrote`] follows).
+    fn write(&mut self, path: PathBuf, bytes: Vec<u8>);
+    /// Opens a file dialog (an [`Event::Chosen`] follows); false if one is open already.
+    fn dialog(&mut self, kind: DialogKind, current: &str) -> bool;
+    /// Whether a dialog is open.
+    fn dialog_open(&self) -> bool;
+    /// Starts a recording (an [`Event::Recorded`] follows), or says why it cannot start.
+    fn record(&mut self, spec: RecordSpec) -> Result<(), String>;
+    /// The recording in progress: frames done, frames in all, the target.
+    fn recording(&self) -> Option<(usize, usize, PathBuf)>;
+    fn cancel_recording(&mut self);
+    /// What finished since the last call.
+    fn poll(&mut self) -> Vec<Event>;
+    /// The local date and time as `YYYY-MM-DD HH:MM:SS`, and as `YYYYMMDD-HHMMSS` for file
+    /// names.
+    fn local_time(&self) -> (String, String);
+}
+
+/// Maximum size of a design file read from the window, bytes (as on the command line).
+pub const MAX_READ_BYTES: u64 = crate::io::MAX_INPUT_BYTES;
+
+/// The desktop: threads for file I/O and dialogs, `record::animation` for recordings.
+pub struct Native {
+    tx: Sender<Event>,
+    rx: Receiver<Event>,
+    /// Asks the window for a frame (from other threads).
+    wake: Arc<dyn Fn() + Send + Sync>,
+    dialog: bool,
+    recording: Option<Recording>,
+}
+
+impl Native {
+    pub fn new(wake: Arc<dyn Fn() + Send + Sync>) -> Native {
+        let (tx, rx) = channel();
+        Native {
+            tx,
+            rx,
+            wake,
+            dialog: false,
+            recording: None,
+        }
+    }
+
+    /// Runs `job` on a thread of its own and sends its event.
+    fn spawn(&self, job: impl FnOnce() -> Event + Send + 'static) {
+        let (tx, wake) = (self.tx.clone(), Arc::clone(&self.wake));
+        let started = std::thread::Builder::new()
+            .name("peri-io".into())
+            .spawn(move || {
+                let _ = tx.send(job());
+                wake();
+            });
+        if let Err(e) = started {
+            // No thread: say so as the job's own failure.
+            let _ = self
+                .tx
+                .send(Event::Recorded(Err(format!("cannot start a thread: {e}"))));
+        }
+    }
+}
+
+impl Platform for Native {
+    fn read(&mut self, path: PathBuf) {
+        self.spawn(move || {
+            let result = crate::io::read_text(&path).map_err(|e| e.to_string());
+            Event::Read { path, result }
+        });
+    }
+
+    fn write(&mut self, path: PathBuf, bytes: Vec<u8>) {
+        self.spawn(move || {
+            let result = crate::io::write_atomic(&path, &bytes).map_err(|e| e.to_string());
+            Event::Wrote { path, result }
+        });
+    }
+
+    fn dialog(&mut self, kind: DialogKind, current: &str) -> bool {
+        if self.dialog {
+            return false;
+        }
+        self.dialog = true;
+        let current = PathBuf::from(current.trim());
+        self.spawn(move || {
+            // The `rfd` crate: the XDG desktop portal. Where no portal answers, it returns
+            // nothing and the path field stays the way to name a file.
+            let mut d = rfd::FileDialog::new()
+                .set_title(match kind {
+                    DialogKind::Open => "Open Peri parameters",
+                    DialogKind::Save => "Save Peri parameters",
+                })
+                .add_filter("Peri parameters (TOML)", &["toml"]);
+            if let Some(dir) = current.parent().filter(|d| d.is_dir()) {
+                d = d.set_directory(dir);
+            }
+            if let Some(name) = current.file_name() {
+                d = d.set_file_name(name.to_string_lossy());
+            }
+            let path = match kind {
+                DialogKind::Open => d.pick_file(),
+                DialogKind::Save => d.save_file(),
+            };
+            Event::Chosen { kind, path }
+        });
+        true
+    }
+
+    fn dialog_open(&self) -> bool {
+        self.dialog
+    }
+
+    fn record(&mut self, spec: RecordSpec) -> Result<(), String> {
+        if self.recording.is_some() {
+            return Err("a recording is in progress".into());
+        }
+        self.recording = Some(Recording::start(spec, Arc::clone(&self.wake))?);
+        Ok(())
+    }
+
+    fn recording(&self) -> Option<(usize, usize, PathBuf)> {
+        self.recording.as_ref().map(|r| {
+            let (done, total) = r.progress();
+            (done, total, r.out.clone())
+        })
+    }
+
+    fn cancel_recording(&mut self) {
+        if let Some(r) = &self.recording {
+            r.cancel();
+        }
+    }
+
+    fn poll(&mut self) -> Vec<Event> {
+        let mut out = Vec::new();
+        if let Some(r) = &mut self.recording
+            && let Some(outcome) = r.finished()
+        {
+            self.recording = None;
+            out.push(Event::Recorded(outcome));
+        }
+        while let Ok(e) = self.rx.try_recv() {
+            if matches!(e, Event::Chosen { .. }) {
+                self.dialog = false;
+            }
+            out.push(e);
+        }
+        out
+    }
+
+    fn local_time(&self) -> (String, String) {
+        local_time_now()
+    }
+}
+
+/// The local date and time now (the C library's time zone), as shown and as used in file names.
+pub fn local_time_now() -> (String, String) {
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs()) as libc::time_t;
+    // SAFETY: localtime_r writes only into `tm`, which lives for the call; a null result (a
+    // time it cannot represent) is handled below.
+    let mut tm: libc::tm = unsafe { std::mem::zeroed() };
+    let ok = unsafe { !libc::localtime_r(&t, &mut tm).is_null() };
+    if !ok {
+        return ("unknown time".into(), "unknown-time".into());
+    }
+    let (y, mo, d, h, mi, s) = (
+        tm.tm_year + 1900,
+        tm.tm_mon + 1,
+        tm.tm_mday,
+        tm.tm_hour,
+        tm.tm_min,
+        tm.tm_sec,
+    );
+    (
+        format!("{y:04}-{mo:02}-{d:02} {h:02}:{mi:02}:{s:02}"),
+        format!("{y:04}{mo:02}{d:02}-{h:02}{mi:02}{s:02}"),
+    )
+}

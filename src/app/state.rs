@@ -1,0 +1,205 @@
+//! The window's state in typed parts: the design being edited, how it is viewed, and the
+//! background jobs. Panels get the part they edit; side effects go through
+//! [`super::command::Command`]s.
+
+use super::playback::Playback;
+use super::recorder::RecordForm;
+use super::view::ViewOptions;
+use crate::analysis::Inputs;
+use crate::figures::FigureId;
+use crate::figures::build::{FigureInputs, MapSpec, SweepSpec};
+use crate::model::params::Params;
+use crate::model::robot::Gait;
+use crate::scene::camera::{Camera, CameraPreset};
+use std::collections::BTreeMap;
+
+/// What the design is and where it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Design {
+    /// The parameters the controls show (always valid: refused values are not taken).
+    pub params: Params,
+    /// Servo angles φL, φR of the sliders, degrees.
+    pub phi_deg: [f64; 2],
+    /// Move both servo sliders together.
+    pub lock_servos: bool,
+    pub gait: Gait,
+    pub cycles: usize,
+    /// Values typed into a control that were refused, and why (key: `section.key`, `phi_l`,
+    /// `phi_r`, `cycles`): the text exactly as typed, and the message.
+    pub refused: BTreeMap<String, (String, String)>,
+    /// Parameter file for open / save / reload.
+    pub file_path: String,
+    /// The parameters as last opened or saved (or as the window started): differing from
+    /// them is unsaved work.
+    pub saved: Params,
+    /// The design before the last load from a plot or a file (Ctrl+Z brings it back).
+    pub undo: Option<Box<Undo>>,
+}
+
+/// What one step of undo restores.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Undo {
+    pub params: Params,
+    pub phi_deg: [f64; 2],
+    /// What was loaded over it, for the status bar.
+    pub what: String,
+}
+
+impl Design {
+    pub fn new(params: Params) -> Design {
+        let d = Inputs::default();
+        Design {
+            saved: params.clone(),
+            params,
+            phi_deg: [0.0, 0.0],
+            lock_servos: false,
+            gait: d.gait,
+            cycles: d.cycles,
+            refused: BTreeMap::new(),
+            file_path: "peri-design.toml".into(),
+            undo: None,
+        }
+    }
+
+    /// What the simulation thread is asked to compute for this design.
+    pub fn inputs(&self) -> Inputs {
+        Inputs {
+            params: self.params.clone(),
+            phi_l_deg: self.phi_deg[0],
+            phi_r_deg: self.phi_deg[1],
+            gait: self.gait,
+            cycles: self.cycles,
+        }
+    }
+
+    /// The design differs from the file it was last opened from or saved to.
+    pub fn unsaved(&self) -> bool {
+        self.params != self.saved
+    }
+
+    /// Replaces parameters and servo angles, keeping what was there for one step of undo.
+    pub fn load(&mut self, params: Params, phi_deg: [f64; 2], what: impl Into<String>) {
+        self.undo = Some(Box::new(Undo {
+            params: std::mem::replace(&mut self.params, params),
+            phi_deg: std::mem::replace(&mut self.phi_deg, phi_deg),
+            what: what.into(),
+        }));
+        self.refused.clear();
+    }
+
+    /// Brings back the design before the last load; returns what was undone.
+    pub fn undo(&mut self) -> Option<String> {
+        let u = self.undo.take()?;
+        self.params = u.params;
+        self.phi_deg = u.phi_deg;
+        self.refused.clear();
+        Some(u.what)
+    }
+}
+
+/// The plot panel: which figure, and the settings of its sweeps and maps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plots {
+    pub shown: bool,
+    pub tab: FigureId,
+    pub bellows_sweep: SweepSpec,
+    pub friction_sweep: SweepSpec,
+    pub map: MapSpec,
+    pub turning_steps: usize,
+    /// Height of the panel when it first opens, points (then it keeps the size it is dragged
+    /// to).
+    pub height: f32,
+    /// Where each panel of the figure shown was drawn: its frame on screen and the data
+    /// bounds it spans (x, y), to find the data point under a screen position and back.
+    pub drawn: Vec<(egui::Rect, [f64; 2], [f64; 2])>,
+}
+
+impl Default for Plots {
+    fn default() -> Self {
+        let d = FigureInputs::new(Params::defaults());
+        Plots {
+            shown: true,
+            tab: FigureId::TurningMap,
+            bellows_sweep: d.bellows_sweep,
+            friction_sweep: d.friction_sweep,
+            map: d.map,
+            turning_steps: d.turning_steps,
+            height: 360.0,
+            drawn: Vec::new(),
+        }
+    }
+}
+
+impl Plots {
+    /// Where the data point (x, y) of panel `k` of the figure shown is on screen.
+    pub fn screen_pos(&self, k: usize, x: f64, y: f64) -> Option<egui::Pos2> {
+        let (rect, bx, by) = self.drawn.get(k)?;
+        let fx = ((x - bx[0]) / (bx[1] - bx[0])) as f32;
+        let fy = ((y - by[0]) / (by[1] - by[0])) as f32;
+        Some(egui::pos2(
+            rect.left() + fx * rect.width(),
+            rect.bottom() - fy * rect.height(),
+        ))
+    }
+
+    /// The figure settings for the simulation thread (the design is filled in there).
+    pub fn settings(&self) -> FigureInputs {
+        let mut s = FigureInputs::new(Params::defaults());
+        s.bellows_sweep = self.bellows_sweep.clone();
+        s.friction_sweep = self.friction_sweep.clone();
+        s.map = self.map.clone();
+        s.turning_steps = self.turning_steps;
+        s
+    }
+}
+
+/// How the design is looked at.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViewState {
+    pub options: ViewOptions,
+    pub camera: Camera,
+    pub camera_preset: CameraPreset,
+    /// Frame the robot on the next frame (after a preset change, R, double-click).
+    pub reframe: bool,
+    pub playback: Playback,
+    pub show_help: bool,
+    pub show_diag: bool,
+    /// The side panels are shown (each can be hidden from the view's toolbar).
+    pub show_controls: bool,
+    pub show_readouts: bool,
+    pub plots: Plots,
+    /// The close prompt is open (unsaved changes).
+    pub confirm_close: bool,
+}
+
+impl Default for ViewState {
+    fn default() -> Self {
+        ViewState {
+            options: ViewOptions::default(),
+            camera: Camera::framing(CameraPreset::Iso, &crate::scene::Bounds::EMPTY, 1.6),
+            camera_preset: CameraPreset::Iso,
+            reframe: true,
+            playback: Playback::default(),
+            show_help: false,
+            show_diag: false,
+            show_controls: true,
+            show_readouts: true,
+            plots: Plots::default(),
+            confirm_close: false,
+        }
+    }
+}
+
+/// Background work the window started.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Jobs {
+    /// The recording form (what the user chose), kept between recordings.
+    pub record_form: RecordForm,
+    /// A file being read or written, shown in the status bar until it is done.
+    pub file_busy: Option<String>,
+    /// The design file being written, and the parameters in it (they become the saved
+    /// design once written).
+    pub saving: Option<(std::path::PathBuf, Params)>,
+    /// Quit once the save in progress has succeeded (the close prompt's "Save").
+    pub quit_after_save: bool,
+}

@@ -1,0 +1,131 @@
+//! Files read and written by both the command line and the window: text inputs read with a
+//! size cap (a huge file or an endless device is refused instead of filling memory), and
+//! outputs written atomically. Errors say what is wrong with the file, not which flag or field
+//! named it: the caller adds that.
+
+use std::io::{ErrorKind, Read};
+use std::os::unix::fs::OpenOptionsExt;
+use std::path::Path;
+
+/// The largest input file accepted, bytes (16 MiB).
+pub const MAX_INPUT_BYTES: u64 = 16 * 1024 * 1024;
+
+/// Why a text file could not be read.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ReadError {
+    #[error("no such file")]
+    NotFound,
+    #[error("permission denied")]
+    PermissionDenied,
+    #[error("is a directory; expected a file")]
+    Directory,
+    #[error("is not a regular file (a pipe, FIFO or device); expected a file")]
+    NotRegular,
+    #[error("is {0} bytes; the limit is 16 MiB (16777216 bytes)")]
+    TooLarge(u64),
+    #[error("is larger than 16777216 bytes; the limit is 16 MiB (16777216 bytes)")]
+    Endless,
+    #[error("is not UTF-8 text (invalid byte 0x{byte:02x} at byte {at}, line {line})")]
+    NotUtf8 { byte: u8, at: usize, line: u64 },
+    #[error("cannot read: {0}")]
+    Other(String),
+}
+
+fn read_error(e: std::io::Error) -> ReadError {
+    match e.kind() {
+        ErrorKind::NotFound => ReadError::NotFound,
+        ErrorKind::PermissionDenied => ReadError::PermissionDenied,
+        ErrorKind::IsADirectory => ReadError::Directory,
+        _ => ReadError::Other(e.to_string()),
+    }
+}
+
+/// Reads a UTF-8 text file of at most [`MAX_INPUT_BYTES`]. Pipes and devices are read up to
+/// the cap (the command line's `--params /dev/stdin`); see [`read_text`] for files only.
+pub fn read_text_or_stream(path: &Path) -> Result<String, ReadError> {
+    read(path, false)
+}
+
+/// Reads a regular UTF-8 text file of at most [`MAX_INPUT_BYTES`]. Anything else is refused
+/// before it is read: opening a FIFO for reading would wait for a writer forever.
+pub fn read_text(path: &Path) -> Result<String, ReadError> {
+    read(path, true)
+}
+
+fn read(path: &Path, regular_only: bool) -> Result<String, ReadError> {
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    if regular_only {
+        // Non-blocking open: a FIFO swapped in after a check must not block either.
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = options.open(path).map_err(read_error)?;
+    let meta = file.metadata().map_err(read_error)?;
+    if meta.is_dir() {
+        return Err(ReadError::Directory);
+    }
+    if regular_only && !meta.is_file() {
+        return Err(ReadError::NotRegular);
+    }
+    if meta.is_file() && meta.len() > MAX_INPUT_BYTES {
+        return Err(ReadError::TooLarge(meta.len()));
+    }
+    // Devices and pipes report no useful length: the cap is what stops them.
+    let mut bytes = Vec::new();
+    file.take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(read_error)?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(ReadError::Endless);
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let line = LineNumbers::new(e.as_bytes()).line_of(at);
+        ReadError::NotUtf8 {
+            byte: e.as_bytes()[at],
+            at,
+            line,
+        }
+    })
+}
+
+/// Writes `bytes` to `target` atomically: a temporary beside it, renamed into place; on error
+/// the target is left as it was.
+pub fn write_atomic(target: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    crate::record::atomic::write_file(target, |w| std::io::Write::write_all(w, bytes))
+}
+
+/// Physical line numbers of byte offsets in a text: LF, CRLF (one break) and a lone CR each
+/// end a line. Offsets asked in increasing order are found in one pass over the text.
+pub struct LineNumbers<'a> {
+    text: &'a [u8],
+    pos: usize,
+    line: u64,
+}
+
+impl<'a> LineNumbers<'a> {
+    pub fn new(text: &'a [u8]) -> Self {
+        LineNumbers {
+            text,
+            pos: 0,
+            line: 1,
+        }
+    }
+
+    /// The 1-based line that the byte at `offset` is on (offsets past the end: the last line).
+    pub fn line_of(&mut self, offset: usize) -> u64 {
+        let offset = offset.min(self.text.len());
+        if offset < self.pos {
+            (self.pos, self.line) = (0, 1);
+        }
+        for i in self.pos..offset {
+            match self.text[i] {
+                b'\n' => self.line += 1,
+                b'\r' if self.text.get(i + 1) != Some(&b'\n') => self.line += 1,
+                _ => {}
+            }
+        }
+        self.pos = offset;
+        self.line
+    }
+}
