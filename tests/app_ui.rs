@@ -668,3 +668,36 @@ fn clicking_a_turning_map_cell_sets_both_servos() {
     h.step();
     assert_eq!(h.state().design.phi_deg, [0.0, 0.0]);
 }
+
+#[test]
+fn dragging_along_the_torque_plot_scrubs_the_playback() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    h.get_by_label(FigureId::Torque.short()).click();
+    figure(&mut h, FigureId::Torque);
+    h.step();
+    let expansion = h.state().snapshot().unwrap().timeline.last().unwrap().t_s;
+    let (t0, t1) = (0.2 * expansion, 0.6 * expansion);
+    let a = h.state().view.plots.screen_pos(0, t0, 0.0).unwrap();
+    let b = h.state().view.plots.screen_pos(0, t1, 0.0).unwrap();
+    h.hover_at(a);
+    h.step();
+    h.drag_at(a);
+    h.step();
+    for k in 1..=4 {
+        h.hover_at(a + (b - a) * (k as f32 / 4.0));
+        h.step();
+    }
+    h.drop_at(b);
+    h.step();
+    let p = &h.state().view.playback;
+    assert_eq!(p.showing, Showing::Crawl);
+    assert!(!p.playing);
+    // Within a pixel of where the drag ended.
+    let px = expansion / (b.x - a.x) as f64 * 0.4;
+    assert!(
+        (p.t_s - t1).abs() <= 2.0 * px,
+        "t = {} s, dragged to {t1} s",
+        p.t_s
+    );
+}

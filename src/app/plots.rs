@@ -384,7 +384,7 @@ fn draw_panel(
     }
     // Dragging along a plot over time (or servo angle) scrubs the playback.
     if let (Some(pos), Some(c), Some(s)) = (response.inner, panel.cursor, snap)
-        && (r.dragged() || (r.clicked() && panel.pick.is_none()))
+        && (r.dragged() || r.drag_stopped() || (r.clicked() && panel.pick.is_none()))
     {
         let expansion = s.timeline.last().map_or(0.0, |r| r.t_s);
         let t = match c {

@@ -107,9 +107,10 @@ pub enum ParamError {
         allowed: String,
     },
     /// Values that are each in range but together describe a robot the model cannot drive.
-    #[error("{fields} = {values}: {why}")]
+    #[error("{} = {values}: {why}", fields.iter().map(|f| format!("`{f}`")).collect::<Vec<_>>().join(" with "))]
     Combination {
-        fields: String,
+        /// The `section.key` names, in the order of `values`.
+        fields: Vec<String>,
         values: String,
         why: String,
     },
@@ -124,11 +125,7 @@ impl ParamError {
             ParamError::Type { field, .. } | ParamError::Range { field, .. } => {
                 vec![field.clone()]
             }
-            ParamError::Combination { fields, .. } => fields
-                .split(" with ")
-                .flat_map(|s| s.split(", "))
-                .map(|s| s.trim_matches('`').to_string())
-                .collect(),
+            ParamError::Combination { fields, .. } => fields.clone(),
             ParamError::UnknownKey { section, key, .. } => vec![format!("{section}.{key}")],
             _ => Vec::new(),
         }
@@ -898,7 +895,7 @@ impl Params {
         if !(t >= lo && t <= hi) {
             let sum = 180.0 - 360.0 / c.sides as f64;
             return Err(ParamError::Combination {
-                fields: "`cell.folded_twist_deg` with `cell.sides`".into(),
+                fields: vec!["cell.folded_twist_deg".into(), "cell.sides".into()],
                 values: format!("{t} with {}", c.sides),
                 why: format!(
                     "allowed a folded twist in [{lo:.3}, {hi:.3}]° with {n} sides: the \
@@ -915,7 +912,7 @@ impl Params {
         let b = &self.bellows;
         if b.preload_mm > b.free_length_mm {
             return Err(ParamError::Combination {
-                fields: "`bellows.preload_mm` with `bellows.free_length_mm`".into(),
+                fields: vec!["bellows.preload_mm".into(), "bellows.free_length_mm".into()],
                 values: format!("{} with {}", b.preload_mm, b.free_length_mm),
                 why: format!(
                     "allowed a preload in [0, {}] mm: the bellows cannot be compressed by more \
@@ -926,7 +923,7 @@ impl Params {
         }
         if c.folded_height_mm > MAX_HEIGHT_PER_RADIUS * c.radius_mm {
             return Err(ParamError::Combination {
-                fields: "`cell.folded_height_mm` with `cell.radius_mm`".into(),
+                fields: vec!["cell.folded_height_mm".into(), "cell.radius_mm".into()],
                 values: format!("{} with {}", c.folded_height_mm, c.radius_mm),
                 why: format!(
                     "allowed a folded height of at most {MAX_HEIGHT_PER_RADIUS} R = {} mm: a \
@@ -937,7 +934,7 @@ impl Params {
         }
         if self.plate.spacing_mm < 2.0 * c.radius_mm {
             return Err(ParamError::Combination {
-                fields: "`plate.spacing_mm` with `cell.radius_mm`".into(),
+                fields: vec!["plate.spacing_mm".into(), "cell.radius_mm".into()],
                 values: format!("{} with {}", self.plate.spacing_mm, c.radius_mm),
                 why: format!(
                     "allowed a spacing of at least 2R = {} mm, or the towers would overlap",
