@@ -1,4 +1,4 @@
-// Unlit line segments (creases, grid, scale bar, trace).
+// Unlit line segments (creases, grid, trace).
 
 struct Frame {
     view_proj: mat4x4<f32>,

@@ -1,4 +1,4 @@
-// Lit, flat-shaded triangles (plates, Kresling panels, feet, bellows, ghost).
+// Lit, flat-shaded triangles (plates, Kresling panels, feet, bellows, ghost, the scale bar).
 
 struct Frame {
     view_proj: mat4x4<f32>,

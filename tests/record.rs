@@ -414,3 +414,35 @@ fn what_a_background_recording_needs_can_be_sent_to_a_thread() {
     send::<Result<peri::record::animation::RecordSummary, RecordError>>();
     send::<peri::scene::camera::Follow>();
 }
+
+#[test]
+fn recordings_write_the_scale_bars_length_beside_it() {
+    let d = tmpdir("label");
+    let mut s = spec(d.join("seq/"));
+    (s.width, s.height) = (640, 400);
+    let cancel = AtomicBool::new(false);
+    record(&s, None, &|_, _| {}, &cancel).unwrap();
+    // Each frame is the scene drawn with the recording's camera, with the label written in.
+    let r = Robot::new(&s.params);
+    let crawl = Crawl::new(&r, s.gait, s.cycles, 1.0 / s.fps as f64).unwrap();
+    let cam = Camera::framing(CameraPreset::Iso, &crawl.view_bounds(), 640.0 / 400.0);
+    let mut gpu = peri::render::Headless::new(640, 400).unwrap();
+    let mut state = SceneState {
+        robot: crawl.frame(0).unwrap().robot,
+        ghost: None,
+        trace_mm: Vec::new(),
+    };
+    let mut data = SceneData::default();
+    for (i, f) in crawl.frames().enumerate() {
+        state.robot = f.robot;
+        state.trace_mm.push(f.front_mm);
+        build(&state, &mut data);
+        let mut expect = gpu.render(&data, &cam).unwrap();
+        let plain = expect.clone();
+        let rect = overlay::scale_label(&mut expect, 640, 400, &data, &cam);
+        assert!(!rect.is_empty() && expect != plain, "frame {i}: a label");
+        let path = d.join(format!("seq/frame_{i:05}.png"));
+        let got = image::open(&path).unwrap().to_rgba8().into_raw();
+        assert!(got == expect, "frame {i}");
+    }
+}

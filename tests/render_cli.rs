@@ -846,3 +846,66 @@ fn overlay_burns_a_caption_into_each_frame_and_nothing_else() {
     }
     assert!(leftovers(&d).is_empty());
 }
+
+#[test]
+fn render_writes_the_scale_bars_length_beside_it() {
+    use peri::scene::camera::CameraPreset;
+    let d = tmpdir("label");
+    let r = peri::model::robot::Robot::new(&peri::model::params::Params::defaults());
+    let s =
+        peri::scene::compose::gait_scene(&r, peri::model::robot::Gait::Forward, 0, false).unwrap();
+    let mut data = peri::scene::SceneData::default();
+    peri::scene::build(&s, &mut data);
+    assert_eq!(data.scale_label.as_ref().unwrap().1, "50 mm");
+    for (w, h) in [(1280u32, 720u32), (3840, 2160)] {
+        let out = d.join(format!("{w}x{h}.png"));
+        peri()
+            .args(["render", "--size", &format!("{w}x{h}"), "--out"])
+            .arg(&out)
+            .assert()
+            .success();
+        let shot = image::open(&out).unwrap().to_rgba8().into_raw();
+        // The same frame drawn here, without the label, and the label alone.
+        let cam = peri::cli::render::camera(CameraPreset::Iso, &data, &s, (w, h));
+        let mut gpu = peri::render::Headless::new(w, h).unwrap();
+        let plain = gpu.render(&data, &cam).unwrap();
+        let mut labelled = plain.clone();
+        let rect = peri::record::overlay::scale_label(&mut labelled, w, h, &data, &cam);
+        assert_eq!(
+            rect,
+            peri::record::overlay::scale_label_rect(&data, &cam, w, h)
+        );
+        assert!(rect.height >= h / 40, "{w}x{h}: {rect:?}");
+        assert!(
+            shot == labelled,
+            "{w}x{h}: the frame with the label written by the library"
+        );
+        // Dark text inside the box, and nothing changed outside it.
+        let (mut dark, mut outside) = (0, 0);
+        for (i, (p, q)) in plain.chunks_exact(4).zip(shot.chunks_exact(4)).enumerate() {
+            let (x, y) = (i as u32 % w, i as u32 / w);
+            if p != q {
+                outside += usize::from(!rect.contains(x, y));
+                dark += usize::from(q[..3].iter().all(|&c| c < 100));
+            }
+        }
+        assert_eq!(outside, 0, "{w}x{h}");
+        assert!(
+            dark as u32 > rect.width * rect.height / 20,
+            "{w}x{h}: {dark} text pixels"
+        );
+        // Beside the bar, not over it: no point of its long edges lies in the box.
+        let bar = data.scale_bar.unwrap();
+        for (i, j) in [(0, 1), (3, 2)] {
+            for k in 0..=50 {
+                let p = bar[i].lerp(bar[j], k as f32 / 50.0);
+                let px = cam.to_pixels(p, (w, h)).unwrap();
+                assert!(
+                    !rect.contains(px.x as u32, px.y as u32),
+                    "{w}x{h}: the bar at {px} is under the label {rect:?}"
+                );
+            }
+        }
+    }
+    assert!(leftovers(&d).is_empty());
+}

@@ -778,14 +778,17 @@ fn plates_and_feet_cast_soft_shadows() {
     assert!(reach < b.min.x - 5.0, "shadows {reach}, bounds {}", b.min.x);
 }
 
-/// Clip-space positions of the scale bar's vertices.
+/// Clip-space positions of the scale bar's vertices (its triangles, and the anchor of its
+/// label).
 fn scale_bar_ndc(d: &SceneData, cam: &Camera) -> Vec<Vec3> {
     let vp = cam.view_proj();
-    d.lines
+    d.marks
         .iter()
         .filter(|v| v.color == colors::SCALE)
-        .map(|v| {
-            let c = vp * Vec3::from(v.position).extend(1.0);
+        .map(|v| Vec3::from(v.position))
+        .chain(d.scale_label.iter().map(|(at, _)| *at))
+        .map(|p| {
+            let c = vp * p.extend(1.0);
             c.xyz() / c.w
         })
         .collect()
@@ -822,13 +825,36 @@ fn the_scale_bar_is_whole_in_every_render_frame() {
     for (name, s) in &scenes {
         for options in [SceneOptions::default(), LINKS] {
             let d = built_with(s, options);
-            let strokes = segments(&d, colors::SCALE);
-            assert_eq!(strokes.len(), 11, "{name}: nine strokes and two ticks");
-            assert_eq!(
-                strokes.iter().filter(|l| (**l - 50.0).abs() < 1e-3).count(),
-                9,
-                "{name}: 50 mm long"
+            // One filled shape: the bar and a tick across each end, two triangles each, flat
+            // on the floor; no strokes.
+            assert!(segments(&d, colors::SCALE).is_empty(), "{name}: no lines");
+            let tris: Vec<_> = d.marks.chunks_exact(3).collect();
+            assert_eq!(tris.len(), 6, "{name}: three rectangles");
+            assert!(d.marks.iter().all(|v| v.color == colors::SCALE));
+            assert!(d.marks.iter().all(|v| v.normal[2].abs() == 1.0));
+            let [a, b, c, e] = d.scale_bar.unwrap();
+            assert!(((b - a).length() - 50.0).abs() < 1e-3, "{name}: 50 mm long");
+            assert!(((e - a).length() - 1.2).abs() < 1e-3, "{name}: 1.2 mm wide");
+            assert!(((c - b) - (e - a)).length() < 1e-3, "{name}: a rectangle");
+            // The two triangles of the bar cover its rectangle.
+            let area: f32 = tris[..2]
+                .iter()
+                .map(|t| {
+                    let [p, q, r] = [0, 1, 2].map(|i| Vec3::from(t[i].position));
+                    0.5 * (q - p).cross(r - p).length()
+                })
+                .sum();
+            assert!((area - 60.0).abs() < 1e-2, "{name}: bar area {area} mm²");
+            let (at, text) = d.scale_label.as_ref().unwrap();
+            assert_eq!(text, "50 mm");
+            // The label's anchor lies beside the bar's middle, outside it and its ticks.
+            let mid = 0.5 * (a + b);
+            let out = (a - e).normalize();
+            assert!(
+                (*at - mid).dot(out) > 2.0,
+                "{name}: label at {at}, bar at {mid}"
             );
+            assert!(((*at - mid) - out * (*at - mid).dot(out)).length() < 1e-3);
             for preset in CameraPreset::ALL {
                 for size in [(640, 400), (1280, 720), (1920, 1080)] {
                     let cam = peri::cli::render::camera(preset, &d, s, size);
@@ -841,5 +867,32 @@ fn the_scale_bar_is_whole_in_every_render_frame() {
                 }
             }
         }
+    }
+}
+
+#[test]
+fn to_pixels_maps_the_view_onto_the_image() {
+    let s = gait_scene(&robot(), Gait::Left, 4, false).unwrap();
+    let d = built(&s);
+    let size = (1280, 720);
+    for preset in CameraPreset::ALL {
+        let cam = peri::cli::render::camera(preset, &d, &s, size);
+        // The target is in the middle of the image; x grows to the right, y downwards.
+        let mid = cam.to_pixels(cam.target, size).unwrap();
+        assert!(
+            (mid - glam::Vec2::new(640.0, 360.0)).length() < 1e-2,
+            "{preset:?}: {mid}"
+        );
+        let vp = cam.view_proj();
+        for v in d.opaque.iter().step_by(97) {
+            let p = Vec3::from(v.position);
+            let c = vp * p.extend(1.0);
+            let px = cam.to_pixels(p, size).unwrap();
+            assert!((px.x / 640.0 - 1.0 - c.x / c.w).abs() < 1e-4, "{preset:?}");
+            assert!((1.0 - px.y / 360.0 - c.y / c.w).abs() < 1e-4, "{preset:?}");
+        }
+        // Nothing behind the eye has a place in the image.
+        let behind = cam.eye() + (cam.eye() - cam.target);
+        assert_eq!(cam.to_pixels(behind, size), None, "{preset:?}");
     }
 }

@@ -155,4 +155,11 @@ fn steady_frames_do_not_allocate() {
             .any(|v| v.color == peri::scene::build::colors::SLIDING)
     );
     assert!(!data.opaque.is_empty() && !data.translucent.is_empty());
+    // The scale bar's label is among what a steady frame rewrites without allocating.
+    let n = allocations(|| build(&sliding, &mut data));
+    assert_eq!(n, 0);
+    assert_eq!(
+        data.scale_label.as_ref().map(|(_, text)| text.as_str()),
+        Some("50 mm")
+    );
 }

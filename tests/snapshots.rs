@@ -186,3 +186,58 @@ fn steady_frames_upload_nothing_new() {
         "the uniform is written on change"
     );
 }
+
+/// Pixels inside the scale bar that are not the bar's black, sampled over its middle: along
+/// its whole length, across its middle half (at least a pixel from its edges, so that
+/// anti-aliased edges do not count). The bar must be at least 4 pixels wide on screen.
+fn light_pixels_in_the_bar(
+    rgba: &[u8],
+    data: &SceneData,
+    cam: &Camera,
+    size: (u32, u32),
+) -> Vec<String> {
+    let [a, b, c, d] = data
+        .scale_bar
+        .unwrap()
+        .map(|p| cam.to_pixels(p, size).unwrap());
+    let wide = (d - a).length().min((c - b).length());
+    assert!(wide >= 4.0, "{size:?}: the bar is {wide} px wide");
+    let mut light = Vec::new();
+    for i in 0..=400 {
+        for j in 0..=4 {
+            let (u, v) = (0.02 + 0.96 * i as f32 / 400.0, 0.3 + 0.4 * j as f32 / 4.0);
+            // A point of the quadrilateral: the bar's outer edge a–b, its inner edge d–c.
+            let p = (a.lerp(b, u)).lerp(d.lerp(c, u), v);
+            let (x, y) = (p.x as u32, p.y as u32);
+            let i = (y * size.0 + x) as usize * 4;
+            let px = &rgba[i..i + 3];
+            if px.iter().any(|&ch| ch > 40) {
+                light.push(format!("({x}, {y}): {px:?}"));
+            }
+        }
+    }
+    light
+}
+
+#[test]
+fn the_scale_bar_is_solid_at_every_size() {
+    let s = gait_scene(&Robot::new(&Params::defaults()), Gait::Forward, 4, false).unwrap();
+    let mut data = SceneData::default();
+    build_with(&s, &SceneOptions::default(), &mut data);
+    // Nine strokes 0.15 mm apart used to read as one bar at 1920x1080 only: hatched above it,
+    // hairlines at 8192x8192.
+    for size in [(1280, 720), (3840, 2160), (8192, 8192)] {
+        let mut gpu = Headless::new(size.0, size.1).unwrap();
+        for preset in [CameraPreset::Iso, CameraPreset::Top] {
+            let cam = peri::cli::render::camera(preset, &data, &s, size);
+            let rgba = gpu.render(&data, &cam).unwrap();
+            let light = light_pixels_in_the_bar(&rgba, &data, &cam, size);
+            assert!(
+                light.is_empty(),
+                "{preset:?} at {size:?}: {} light pixels inside the bar, e.g. {:?}",
+                light.len(),
+                &light[..light.len().min(5)]
+            );
+        }
+    }
+}

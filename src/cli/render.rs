@@ -143,7 +143,8 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
     let camera = camera(a.camera, &data, &state, (w, h));
     let mut gpu = Headless::new(w, h)?;
     err_line(format_args!("adapter: {}", gpu.ctx.describe()));
-    let rgba = gpu.render(&data, &camera)?;
+    let mut rgba = gpu.render(&data, &camera)?;
+    record::overlay::scale_label(&mut rgba, w, h, &data, &camera);
     record::png::save(&a.out, w, h, &rgba)
         .map_err(|e| CliError::Input(format!("--out = {}: cannot write: {e}", a.out.display())))?;
     err_line(format_args!(

@@ -314,7 +314,10 @@ pub fn record(
         if batch.len() == filled {
             batch.push(vec![0; frame_bytes]);
         }
-        gpu.render_into(&data, &cameras.at(i), &mut batch[filled])?;
+        let camera = cameras.at(i);
+        gpu.render_into(&data, &camera, &mut batch[filled])?;
+        // Written before the caption, which goes over it where they meet.
+        super::overlay::scale_label(&mut batch[filled], w, h, &data, &camera);
         filled += 1;
         if filled == per_batch || i + 1 == frames {
             if spec.overlay {

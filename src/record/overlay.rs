@@ -1,12 +1,15 @@
 //! Text burned into RGBA frames: a caption in the top-left corner on a dark translucent box,
-//! so that it reads on any background. Pure functions on a pixel buffer (CPU only), for
-//! recordings and for a window's screenshots alike.
+//! so that it reads on any background, and the scale bar's length beside the bar. Pure
+//! functions on a pixel buffer (CPU only), for recordings and for a window's screenshots alike.
 //!
 //! The text is set in Hack (monospaced, so a changing number does not move the rest of the
 //! line), with Ubuntu Light for any character Hack lacks: both are the fonts egui ships, so no
 //! font file is read at run time.
 
+use crate::scene::SceneData;
+use crate::scene::camera::Camera;
 use ab_glyph::{Font, FontRef, GlyphId, PxScale, ScaleFont, point};
+use glam::{Vec2, Vec3};
 use std::sync::OnceLock;
 
 /// A rectangle of pixels: left, top, width, height.
@@ -235,12 +238,28 @@ pub fn caption(rgba: &mut [u8], width: u32, height: u32, text: &str) -> PixelRec
             blend(&mut p[..3], BOX_RGB, BOX_ALPHA);
         }
     }
+    for (line, origin) in lines.iter().zip(&origins) {
+        draw_line(rgba, width, f, line, px, *origin, rect, TEXT_RGB);
+    }
+    rect
+}
+
+/// Alpha-blends the glyphs of `line` (laid out at `px`) in `rgb` into an RGBA8 frame
+/// `width` pixels wide, its baseline starting at `origin`; only pixels inside `clip` change.
+#[allow(clippy::too_many_arguments)]
+fn draw_line(
+    rgba: &mut [u8],
+    width: u32,
+    f: &Fonts,
+    line: &Line,
+    px: f32,
+    origin: [f32; 2],
+    clip: PixelRect,
+    rgb: [u8; 3],
+) {
+    let w = width as usize;
     let scale = PxScale::from(px);
-    let glyphs = lines
-        .iter()
-        .zip(&origins)
-        .flat_map(|(l, o)| l.glyphs.iter().map(move |g| (g, o)));
-    for (g, origin) in glyphs {
+    for g in &line.glyphs {
         let font = if g.fallback { &f.fallback } else { &f.main };
         let glyph =
             g.id.with_scale_and_position(scale, point(origin[0] + g.x, origin[1]));
@@ -253,14 +272,136 @@ pub fn caption(rgba: &mut [u8], width: u32, height: u32, text: &str) -> PixelRec
             let (Ok(x), Ok(y)) = (u32::try_from(x), u32::try_from(y)) else {
                 return;
             };
-            if !rect.contains(x, y) {
+            if !clip.contains(x, y) {
                 return;
             }
             let i = (y as usize * w + x as usize) * 4;
-            blend(&mut rgba[i..i + 3], TEXT_RGB, coverage.clamp(0.0, 1.0));
+            blend(&mut rgba[i..i + 3], rgb, coverage.clamp(0.0, 1.0));
         });
     }
-    rect
+}
+
+/// Colour of the scale bar's label, sRGB: the bar's black.
+pub const LABEL_RGB: [u8; 3] = [0, 0, 0];
+
+/// The label's text height as a share of the bar's length seen face-on at its distance ("50
+/// mm" is then about half as long as the bar), and the text heights it is drawn at: below the
+/// smallest it could not be read and is left out.
+const LABEL_PX_PER_BAR: f32 = 1.0 / 6.0;
+const LABEL_MIN_PX: f32 = 9.0;
+const LABEL_MAX_PX: f32 = 256.0;
+
+/// The scale bar's label laid out for a frame: the box, the line, its text size and baseline
+/// origin.
+struct LabelPlacement {
+    rect: PixelRect,
+    line: Line,
+    px: f32,
+    origin: [f32; 2],
+}
+
+/// Lays out the scale bar's label (`SceneData::scale_label`) for a `width` × `height` frame
+/// drawn with `camera`, its nearest edge at the anchor and the rest beyond it, away from the
+/// bar: perpendicular to the bar on screen where the bar is longer there than the label, else
+/// (a bar seen end-on) the way the floor leads away from the robot. Its size follows the bar's
+/// distance from the camera, not its angle, so that a foreshortened bar is still labelled
+/// legibly. `None` where the scene has no label, the bar is not in front of the camera, or it
+/// is too far away for a readable label.
+fn place_label(
+    f: &Fonts,
+    data: &SceneData,
+    camera: &Camera,
+    width: u32,
+    height: u32,
+) -> Option<LabelPlacement> {
+    let (anchor, text) = data.scale_label.as_ref()?;
+    let corners = data.scale_bar?;
+    if text.is_empty() || width == 0 || height == 0 {
+        return None;
+    }
+    let size = (width, height);
+    let project = |p: Vec3| camera.to_pixels(p, size);
+    let bar_mm = (corners[1] - corners[0]).length();
+    let outer = 0.5 * (corners[0] + corners[1]);
+    let distance = (outer - camera.eye()).length();
+    let px_per_mm = 0.5 * height as f32 / (0.5 * camera.fov_y).tan() / distance;
+    let px = px_per_mm * bar_mm * LABEL_PX_PER_BAR;
+    if px.is_nan() || px < LABEL_MIN_PX {
+        return None;
+    }
+    let px = px.min(LABEL_MAX_PX);
+    let line = layout(f, text, px);
+    let a = project(*anchor)?;
+    let along = project(corners[1])? - project(corners[0])?;
+    // Away from the robot across the floor, as seen: the bar's outer edge faces that way.
+    let across = (corners[3] - corners[0]).normalize_or_zero();
+    let away = (project(outer - across * bar_mm)? - project(outer)?).normalize_or(Vec2::Y);
+    let direction = if along.length() >= line.width {
+        let normal = along.perp().normalize();
+        if normal.dot(away) < 0.0 {
+            -normal
+        } else {
+            normal
+        }
+    } else {
+        away
+    };
+    let (half_w, half_h) = (0.5 * line.width, 0.5 * (line.ascent - line.descent));
+    // The box's nearest point to the bar lies a little beyond the anchor.
+    let reach = direction.x.abs() * half_w + direction.y.abs() * half_h + 0.15 * px;
+    let centre = a + direction * reach;
+    let (x0, y0) = (centre.x - half_w, centre.y - half_h);
+    let (x1, y1) = (centre.x + half_w, centre.y + half_h);
+    let clip = |v: f32, max: u32| v.clamp(0.0, max as f32) as u32;
+    let (rx0, ry0) = (clip(x0.floor(), width), clip(y0.floor(), height));
+    let (rx1, ry1) = (clip(x1.ceil(), width), clip(y1.ceil(), height));
+    let origin = [x0, y0 + line.ascent];
+    Some(LabelPlacement {
+        rect: PixelRect {
+            x: rx0,
+            y: ry0,
+            width: rx1 - rx0,
+            height: ry1 - ry0,
+        },
+        line,
+        px,
+        origin,
+    })
+}
+
+/// Where `scale_label` would write the scale bar's label on a `width` × `height` frame drawn
+/// with `camera` (nothing drawn); empty where it writes none.
+pub fn scale_label_rect(data: &SceneData, camera: &Camera, width: u32, height: u32) -> PixelRect {
+    fonts()
+        .and_then(|f| place_label(f, data, camera, width, height))
+        .map_or(PixelRect::default(), |p| p.rect)
+}
+
+/// Writes the scale bar's length (`SceneData::scale_label`) beside the bar into an RGBA8
+/// frame of `data` drawn with `camera` (rows top to bottom, `width` × `height` × 4 bytes), in
+/// the bar's black. Only pixels inside the returned box change; it is empty (nothing drawn)
+/// where the scene has no label, the bar is too small on screen to label, or the buffer has
+/// the wrong size.
+pub fn scale_label(
+    rgba: &mut [u8],
+    width: u32,
+    height: u32,
+    data: &SceneData,
+    camera: &Camera,
+) -> PixelRect {
+    if rgba.len() != width as usize * height as usize * 4 {
+        return PixelRect::default();
+    }
+    let Some(f) = fonts() else {
+        return PixelRect::default();
+    };
+    let Some(p) = place_label(f, data, camera, width, height) else {
+        return PixelRect::default();
+    };
+    if !p.rect.is_empty() {
+        draw_line(rgba, width, f, &p.line, p.px, p.origin, p.rect, LABEL_RGB);
+    }
+    p.rect
 }
 
 /// Whether every character of `text` has a glyph in the caption fonts.

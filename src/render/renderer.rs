@@ -112,6 +112,7 @@ pub struct Renderer {
     bind_group: wgpu::BindGroup,
     last_uniform: Option<FrameUniform>,
     opaque: GrowableBuffer,
+    marks: GrowableBuffer,
     translucent: GrowableBuffer,
     line_buf: GrowableBuffer,
     overlay: GrowableBuffer,
@@ -254,6 +255,7 @@ impl Renderer {
             bind_group,
             last_uniform: None,
             opaque: GrowableBuffer::new("opaque triangles"),
+            marks: GrowableBuffer::new("floor marks"),
             translucent: GrowableBuffer::new("translucent triangles"),
             line_buf: GrowableBuffer::new("lines"),
             overlay: GrowableBuffer::new("overlay triangles"),
@@ -315,6 +317,7 @@ impl Renderer {
                 &mut self.opaque,
                 bytemuck::cast_slice::<MeshVertex, u8>(&scene.opaque),
             ),
+            (&mut self.marks, bytemuck::cast_slice(&scene.marks)),
             (
                 &mut self.translucent,
                 bytemuck::cast_slice(&scene.translucent),
@@ -362,8 +365,9 @@ impl Renderer {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &self.bind_group, &[]);
-        let draws: [(&wgpu::RenderPipeline, &GrowableBuffer, usize); 5] = [
+        let draws: [(&wgpu::RenderPipeline, &GrowableBuffer, usize); 6] = [
             (&self.mesh_opaque, &self.opaque, scene.opaque.len()),
+            (&self.mesh_opaque, &self.marks, scene.marks.len()),
             (&self.lines, &self.line_buf, scene.lines.len()),
             (&self.mesh_blend, &self.translucent, scene.translucent.len()),
             (&self.mesh_overlay, &self.overlay, scene.overlay.len()),

@@ -632,24 +632,56 @@ fn grid(area: &Bounds, lines: &mut Vec<LineVertex>) {
 /// Height of the scale bar above the floor, mm.
 const SCALE_Z: f32 = 0.2;
 
-/// Parallel strokes of the scale bar, and their spacing (mm): close enough to read as one
-/// solid bar 1.2 mm wide at any image size.
-const SCALE_STROKES: usize = 9;
-const SCALE_STROKE_PITCH: f32 = 0.15;
+/// Sizes of the scale bar, mm: the bar's width, the width of the ticks across its ends, how far
+/// they reach beyond its outer edge and its inner edge, and the gap between the ticks' outer
+/// ends and the label's anchor.
+mod scale {
+    pub const WIDTH: f32 = 1.2;
+    pub const TICK_WIDTH: f32 = 0.6;
+    pub const TICK_OUT: f32 = 2.0;
+    pub const TICK_IN: f32 = 2.3;
+    pub const LABEL_GAP: f32 = 1.0;
+}
 
-/// The scale bar's segments on the floor: `SCALE_STROKES` strokes `SCALE_BAR_MM` long from `o`
-/// along `along`, side by side `across`, and a tick across each end.
-fn scale_bar_segments(o: Vec2, along: Vec2, across: Vec2) -> [[Vec2; 2]; SCALE_STROKES + 2] {
-    let l = dims::SCALE_BAR_MM;
-    let tick = |x: f32| [o + along * x - across * 2.0, o + along * x + across * 3.5];
-    std::array::from_fn(|k| match k {
-        k if k < SCALE_STROKES => {
-            let side = across * (SCALE_STROKE_PITCH * k as f32);
-            [o + side, o + along * l + side]
-        }
-        k if k == SCALE_STROKES => tick(0.0),
-        _ => tick(l),
-    })
+/// The scale bar on the floor: `SCALE_BAR_MM` long from `o` along `along`, `scale::WIDTH` wide
+/// from `o` towards `across` (the framed area's side), with a tick across each end.
+#[derive(Debug, Clone, Copy)]
+struct ScaleBar {
+    o: Vec2,
+    along: Vec2,
+    across: Vec2,
+}
+
+impl ScaleBar {
+    /// A rectangle from `start` to `end` along the bar, `from` to `to` across it: corners
+    /// counter-clockwise seen from above when `along` × `across` points up.
+    fn rect(&self, start: f32, end: f32, from: f32, to: f32) -> [Vec2; 4] {
+        let at = |x: f32, y: f32| self.o + self.along * x + self.across * y;
+        [at(start, from), at(end, from), at(end, to), at(start, to)]
+    }
+
+    /// The bar itself; its first two corners are its outer edge (away from the framed area).
+    fn bar(&self) -> [Vec2; 4] {
+        self.rect(0.0, dims::SCALE_BAR_MM, 0.0, scale::WIDTH)
+    }
+
+    /// The bar and its two ticks: the rectangles of the one filled shape.
+    fn parts(&self) -> [[Vec2; 4]; 3] {
+        let l = dims::SCALE_BAR_MM;
+        let t = scale::TICK_WIDTH;
+        let (out, inn) = (-scale::TICK_OUT, scale::WIDTH + scale::TICK_IN);
+        [
+            self.bar(),
+            self.rect(0.0, t, out, inn),
+            self.rect(l - t, l, out, inn),
+        ]
+    }
+
+    /// Where the label goes: beside the middle of the bar, beyond the ticks' outer ends.
+    fn label_anchor(&self) -> Vec2 {
+        self.o + self.along * (0.5 * dims::SCALE_BAR_MM)
+            - self.across * (scale::TICK_OUT + scale::LABEL_GAP)
+    }
 }
 
 /// Where a scale bar starts along a side of the framed area: as near `lo` as it can, ending
@@ -669,14 +701,18 @@ fn along_side(lo: f32, c: f32, m: f32) -> Option<f32> {
 /// sphere fits the view with a margin) shows it whole: on the floor inside that sphere, just
 /// behind the area (else left of it, else further in). Where the area is too small for that,
 /// the bar goes behind it and is added to `frame`, the bounds the camera frames.
-fn scale_bar(area: &Bounds, frame: &mut Bounds, lines: &mut Vec<LineVertex>) {
+///
+/// The bar and its end ticks are filled triangles (black, so the same under any light), solid
+/// at any image size; its corners and label go into `out` for whoever writes the length on it.
+fn scale_bar(area: &Bounds, frame: &mut Bounds, out: &mut SceneData) {
     // Inside this share of the sphere's radius, a point projects at most ~0.92 of the way
     // from the centre of the view to its edge (`Camera::frame` adds 8% to the distance).
     const INSIDE: f32 = 0.98;
     let c = area.center();
     let reach = INSIDE * area.radius();
-    let fits = |segs: &[[Vec2; 2]; SCALE_STROKES + 2]| {
-        segs.iter()
+    let fits = |bar: &ScaleBar| {
+        bar.parts()
+            .iter()
             .flatten()
             .all(|p| (p.extend(SCALE_Z) - c).length() <= reach)
     };
@@ -690,39 +726,54 @@ fn scale_bar(area: &Bounds, frame: &mut Bounds, lines: &mut Vec<LineVertex>) {
             edge,
         ]
     };
+    let bar = |o: Vec2, along: Vec2, across: Vec2| ScaleBar { o, along, across };
     let mut candidates = [None; 5];
     for (i, by) in outside(area.min.y).into_iter().enumerate() {
         // Behind the area, along x; its far side (the ticks' ends) is 2 mm further out.
-        candidates[i] = along_side(area.min.x, c.x, room(c.y - (by - 2.0)))
-            .map(|bx| scale_bar_segments(Vec2::new(bx, by), Vec2::X, Vec2::Y));
+        candidates[i] = along_side(area.min.x, c.x, room(c.y - (by - scale::TICK_OUT)))
+            .map(|bx| bar(Vec2::new(bx, by), Vec2::X, Vec2::Y));
     }
     for (i, bx) in outside(area.min.x).into_iter().enumerate() {
         // Left of the area, along y.
-        candidates[2 + i] = along_side(area.min.y, c.y, room(c.x - (bx - 2.0)))
-            .map(|by| scale_bar_segments(Vec2::new(bx, by), Vec2::Y, Vec2::X));
+        candidates[2 + i] = along_side(area.min.y, c.y, room(c.x - (bx - scale::TICK_OUT)))
+            .map(|by| bar(Vec2::new(bx, by), Vec2::Y, Vec2::X));
     }
     // Further in, behind the centre, as far back as the sphere allows.
     let half = 0.5 * dims::SCALE_BAR_MM;
-    let back = c.y + 2.0 - 0.999 * room(half);
+    let back = c.y + scale::TICK_OUT - 0.999 * room(half);
     if back.is_finite() {
         let o = Vec2::new(c.x - half, back);
-        candidates[4] = Some(scale_bar_segments(o, Vec2::X, Vec2::Y));
+        candidates[4] = Some(bar(o, Vec2::X, Vec2::Y));
     }
-    let segs = candidates
+    let chosen = candidates
         .into_iter()
         .flatten()
         .find(fits)
         .unwrap_or_else(|| {
             let o = Vec2::new(c.x - half, area.min.y - 8.0);
-            let segs = scale_bar_segments(o, Vec2::X, Vec2::Y);
-            for p in segs.iter().flatten() {
+            let b = bar(o, Vec2::X, Vec2::Y);
+            for p in b.parts().iter().flatten() {
                 frame.add(p.extend(SCALE_Z));
             }
-            segs
+            b
         });
-    for [a, b] in segs {
-        line(lines, a.extend(SCALE_Z), b.extend(SCALE_Z), colors::SCALE);
+    let on_floor = |p: Vec2| p.extend(SCALE_Z);
+    let mut unbounded = Bounds::EMPTY;
+    let mut tri = TriangleSink {
+        out: &mut out.marks,
+        bounds: &mut unbounded,
+    };
+    for [a, b, c, d] in chosen.parts() {
+        tri.quad(
+            on_floor(a),
+            on_floor(b),
+            on_floor(c),
+            on_floor(d),
+            colors::SCALE,
+        );
     }
+    out.scale_bar = Some(chosen.bar().map(on_floor));
+    out.set_scale_label(on_floor(chosen.label_anchor()), dims::SCALE_BAR_MM);
 }
 
 /// Fills `out` with the frame for `state` as `SceneOptions::default()` draws it.
@@ -745,7 +796,7 @@ pub fn build_with(state: &SceneState, options: &SceneOptions, out: &mut SceneDat
         area.add(Vec3::new(p[0] as f32, p[1] as f32, 0.0));
     }
     grid(&area, &mut out.lines);
-    scale_bar(&area, &mut bounds, &mut out.lines);
+    scale_bar(&area, &mut bounds, out);
     for w in state.trace_mm.windows(2) {
         let a = Vec3::new(w[0][0] as f32, w[0][1] as f32, 0.3);
         let b = Vec3::new(w[1][0] as f32, w[1][1] as f32, 0.3);

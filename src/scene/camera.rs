@@ -117,6 +117,22 @@ impl Camera {
         glam::camera::rh::proj::directx::perspective(self.fov_y, self.aspect, near, far) * view
     }
 
+    /// Where `p` appears in an image of `size` pixels drawn with this camera: x right, y down
+    /// from the top-left corner, in pixels (fractional). `None` when `p` is not in front of
+    /// the camera. The point may lie outside the image.
+    pub fn to_pixels(&self, p: Vec3, size: (u32, u32)) -> Option<glam::Vec2> {
+        let clip = self.view_proj() * p.extend(1.0);
+        if clip.w.is_nan() || clip.w <= 0.0 {
+            return None;
+        }
+        let (x, y) = (clip.x / clip.w, clip.y / clip.w);
+        let px = glam::Vec2::new(
+            (x + 1.0) * 0.5 * size.0 as f32,
+            (1.0 - y) * 0.5 * size.1 as f32,
+        );
+        px.is_finite().then_some(px)
+    }
+
     /// Orbits by the given angle increments (rad).
     pub fn orbit(&mut self, d_yaw: f32, d_pitch: f32) {
         self.yaw += d_yaw;

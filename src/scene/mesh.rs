@@ -65,8 +65,11 @@ pub struct SceneData {
     pub opaque: Vec<MeshVertex>,
     /// Alpha-blended triangles (bellows, ghost), drawn after the opaque ones.
     pub translucent: Vec<MeshVertex>,
-    /// Line segments (creases, grid, scale bar, trace).
+    /// Line segments (creases, grid, trace).
     pub lines: Vec<LineVertex>,
+    /// Opaque triangles on the floor that are not part of the robot (not in its bounds): the
+    /// scale bar and its end ticks.
+    pub marks: Vec<MeshVertex>,
     /// Triangles drawn last, over everything else (no depth test, back faces culled, alpha
     /// blended): the link chain's rods and joints.
     pub overlay: Vec<MeshVertex>,
@@ -74,6 +77,14 @@ pub struct SceneData {
     pub overlay_lines: Vec<LineVertex>,
     /// Bounds of the robot (and its ghost), for framing the camera.
     pub robot_bounds: Option<Bounds>,
+    /// The scale bar's four corners on the floor (without its end ticks), the first two along
+    /// its outer edge, away from the robot.
+    pub scale_bar: Option<[Vec3; 4]>,
+    /// The scale bar's length as text ("50 mm") and where to write it: a point on the floor
+    /// beside the middle of the bar, just beyond the outer ends of its ticks (a label reads
+    /// best on the side of this point away from the bar). Drawn by whoever shows the frame:
+    /// the 3D pipeline draws no text. (`clear` empties the text in place.)
+    pub scale_label: Option<(Vec3, String)>,
 }
 
 impl SceneData {
@@ -92,7 +103,26 @@ impl SceneData {
         self.lines.clear();
         self.overlay.clear();
         self.overlay_lines.clear();
+        self.marks.clear();
         self.robot_bounds = None;
+        self.scale_bar = None;
+        // The label's text is kept, so that the next frame writes it into the same buffer.
+        if let Some((_, text)) = &mut self.scale_label {
+            text.clear();
+        }
+    }
+
+    /// Sets the scale bar's label: `length_mm` written "N mm", at `anchor`. Rewrites the text
+    /// in place, so that a steady animation allocates nothing.
+    pub fn set_scale_label(&mut self, anchor: Vec3, length_mm: f32) {
+        use std::fmt::Write;
+        let (at, text) = self
+            .scale_label
+            .get_or_insert_with(|| (anchor, String::new()));
+        *at = anchor;
+        text.clear();
+        // Writing into a String cannot fail.
+        let _ = write!(text, "{length_mm} mm");
     }
 }
 
