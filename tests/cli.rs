@@ -771,3 +771,29 @@ fn a_closed_pipe_ends_quietly_with_the_sigpipe_status() {
     );
     assert_eq!(String::from_utf8_lossy(&out.stderr), "");
 }
+
+#[test]
+fn an_unreachable_display_is_named_plainly() {
+    // No X server listens on display 4095 (nor on a name with an ESC in it).
+    for (display, shown) in [
+        (":4095", "\":4095\""),
+        (":40\u{1b}[31m95", "\":40\\u{1b}[31m95\""),
+    ] {
+        let a = peri()
+            .env("DISPLAY", display)
+            .env_remove("WAYLAND_DISPLAY")
+            .assert()
+            .success();
+        let o = a.get_output();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.contains(&format!("cannot open the display DISPLAY = {shown}")),
+            "{display}: {err}"
+        );
+        // winit's own words carry the location in its source: not for the user.
+        assert!(!err.contains(".rs:") && !err.contains("cargo"), "{err}");
+        assert!(!o.stderr.contains(&0x1b), "{err}");
+        assert!(err.contains("peri render"), "{err}");
+    }
+}

@@ -85,7 +85,13 @@ pub fn run(
     }
     let event_loop = EventLoop::<UserEvent>::with_user_event()
         .build()
-        .map_err(|e| WindowError::NoDisplay(format!("cannot open the display: {e}")))?;
+        .map_err(|e| {
+            WindowError::NoDisplay(format!(
+                "cannot open the display {}{}",
+                display_names(),
+                os_reason(&e)
+            ))
+        })?;
     let mut app = App {
         studio: None,
         make_studio: Some(Box::new(make)),
@@ -98,10 +104,40 @@ pub fn run(
     };
     event_loop
         .run_app(&mut app)
-        .map_err(|e| WindowError::NoDisplay(format!("the event loop failed: {e}")))?;
+        .map_err(|e| WindowError::NoDisplay(format!("the event loop failed{}", os_reason(&e))))?;
     match app.error {
         Some(e) => Err(e),
         None => Ok(()),
+    }
+}
+
+/// The displays the environment names, as a message shows them: `DISPLAY = ":0"` and/or
+/// `WAYLAND_DISPLAY = "wayland-0"` (quoted and escaped: they are the user's text).
+fn display_names() -> String {
+    let names: Vec<String> = ["WAYLAND_DISPLAY", "DISPLAY"]
+        .into_iter()
+        .filter_map(|v| std::env::var_os(v).map(|d| format!("{v} = {d:?}")))
+        .collect();
+    names.join(" or ")
+}
+
+/// winit's reason for an OS error, as ": reason", without the source location it starts with
+/// ("os error at …/winit-…/src/…/mod.rs:788: Failed to open connection to X server"): a
+/// location in winit's code means nothing to the user. Empty where there is no reason.
+fn os_reason(e: &dyn std::fmt::Display) -> String {
+    let text = e.to_string();
+    let reason = match text.strip_prefix("os error at ") {
+        Some(rest) => rest
+            .find(".rs:")
+            .and_then(|i| rest[i..].split_once(": "))
+            .map_or(rest, |(_, reason)| reason),
+        None => &text,
+    };
+    let reason = reason.trim();
+    if reason.is_empty() {
+        String::new()
+    } else {
+        format!(": {reason}")
     }
 }
 
@@ -121,11 +157,13 @@ impl App {
             .with_title("Peri Studio")
             .with_inner_size(winit::dpi::LogicalSize::new(1280.0, 800.0))
             .with_min_inner_size(winit::dpi::LogicalSize::new(480.0, 320.0));
-        let window = Arc::new(
-            event_loop
-                .create_window(attrs)
-                .map_err(|e| WindowError::NoDisplay(format!("cannot create a window: {e}")))?,
-        );
+        let window = Arc::new(event_loop.create_window(attrs).map_err(|e| {
+            WindowError::NoDisplay(format!(
+                "cannot create a window on the display {}{}",
+                display_names(),
+                os_reason(&e)
+            ))
+        })?);
         let backends = crate::render::context::backends_from_env()
             .map_err(|e| WindowError::Gpu(e.to_string()))?;
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
