@@ -11,8 +11,9 @@ pub struct GpuContext {
 }
 
 /// The names `WGPU_BACKEND` may list (comma-separated, case-insensitive), as wgpu 30's
-/// `Backends::from_comma_list` reads them, each with the backend it picks.
-pub const BACKEND_NAMES: [(&str, wgpu::Backends); 11] = [
+/// `Backends::from_comma_list` reads them, each with the backend it picks; all but `noop`
+/// (see [`NOOP`]).
+pub const BACKEND_NAMES: [(&str, wgpu::Backends); 10] = [
     ("vulkan", wgpu::Backends::VULKAN),
     ("vk", wgpu::Backends::VULKAN),
     ("gl", wgpu::Backends::GL),
@@ -23,8 +24,12 @@ pub const BACKEND_NAMES: [(&str, wgpu::Backends); 11] = [
     ("dx12", wgpu::Backends::DX12),
     ("d3d12", wgpu::Backends::DX12),
     ("webgpu", wgpu::Backends::BROWSER_WEBGPU),
-    ("noop", wgpu::Backends::NOOP),
 ];
+
+/// wgpu's `noop` backend: a device that accepts every command and draws nothing (for testing
+/// wgpu itself). Refused by name: accepted, it would find no adapter (wgpu offers it only when
+/// asked in code) and the error would send the user looking for a driver.
+pub const NOOP: &str = "noop";
 
 /// Backends to try when `WGPU_BACKEND` is unset or empty.
 pub const DEFAULT_BACKENDS: wgpu::Backends = wgpu::Backends::PRIMARY.union(wgpu::Backends::GL);
@@ -35,19 +40,31 @@ pub fn parse_backends(value: &str) -> Result<wgpu::Backends, RenderError> {
     if value.trim().is_empty() {
         return Ok(DEFAULT_BACKENDS);
     }
+    let names = || {
+        let names: Vec<&str> = BACKEND_NAMES.iter().map(|(n, _)| *n).collect();
+        format!(
+            "accepted: {} (comma-separated), or unset for the best available",
+            names.join(", ")
+        )
+    };
     let mut backends = wgpu::Backends::empty();
     for name in value.split(',').map(str::trim) {
+        if name.eq_ignore_ascii_case(NOOP) {
+            return Err(RenderError::Backend(format!(
+                "WGPU_BACKEND = {value:?}: the {name:?} backend draws nothing (it stands in \
+                 for a device in wgpu's own tests); {}",
+                names()
+            )));
+        }
         let known = BACKEND_NAMES
             .iter()
             .find(|(n, _)| n.eq_ignore_ascii_case(name));
         match known {
             Some((_, b)) => backends |= *b,
             None => {
-                let names: Vec<&str> = BACKEND_NAMES.iter().map(|(n, _)| *n).collect();
                 return Err(RenderError::Backend(format!(
-                    "WGPU_BACKEND = {value:?}: unknown backend {name:?}; accepted: {} \
-                     (comma-separated), or unset for the best available",
-                    names.join(", ")
+                    "WGPU_BACKEND = {value:?}: unknown backend {name:?}; {}",
+                    names()
                 )));
             }
         }
