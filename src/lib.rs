@@ -2,6 +2,7 @@
 
 pub mod app;
 pub mod cli;
+pub mod escape;
 pub mod figures;
 pub mod model;
 pub mod record;

@@ -286,28 +286,72 @@ fn the_spec_is_checked_before_any_work() {
     let plan = base.check().unwrap();
     assert_eq!((plan.kind, plan.frames), (OutputKind::Gif, 9));
     assert!((plan.dt_s - 0.1).abs() < 1e-12);
-    for (change, needle) in [
+    // Each refusal: the field it is about, the message as the library words it (with field
+    // names) and as `peri record` does (with its flags).
+    for (change, field, needle, flags) in [
         (
             (|s: &mut RecordSpec| s.width = 0) as fn(&mut RecordSpec),
+            "size",
+            "size = 0x50",
             "--size = 0x50",
         ),
-        (|s| s.height = 9000, "each side must be 1..=8192"),
-        (|s| s.fps = 0, "--fps = 0: allowed 1..=120"),
-        (|s| s.fps = 30, "--fps = 30: a GIF stores frame delays"),
-        (|s| s.cycles = 0, "--cycles = 0: allowed 1..=1000"),
-        (|s| s.cycles = 1001, "--cycles = 1001: allowed 1..=1000"),
+        (
+            |s| s.height = 9000,
+            "size",
+            "each side must be 1..=8192",
+            "each side must be 1..=8192",
+        ),
+        (
+            |s| s.fps = 0,
+            "fps",
+            "fps = 0: allowed 1..=120",
+            "--fps = 0: allowed 1..=120",
+        ),
+        (
+            |s| s.fps = 30,
+            "fps",
+            "fps = 30: a GIF stores frame delays in whole hundredths of a second, so for .gif fps \
+             must be one of",
+            "--fps = 30: a GIF stores frame delays in whole hundredths of a second, so for .gif \
+             --fps must be one of",
+        ),
+        (
+            |s| s.cycles = 0,
+            "cycles",
+            "cycles = 0: allowed 1..=1000",
+            "--cycles = 0: allowed 1..=1000",
+        ),
+        (
+            |s| s.cycles = 1001,
+            "cycles",
+            "cycles = 1001: allowed 1..=1000",
+            "--cycles = 1001: allowed 1..=1000",
+        ),
         (
             |s| s.slowdown = f64::NAN,
+            "slowdown",
+            "slowdown = NaN: expected a finite number",
             "--slowdown = NaN: expected a finite number",
         ),
-        (|s| s.slowdown = -1.0, "--slowdown = -1: allowed (0, 1000]"),
+        (
+            |s| s.slowdown = -1.0,
+            "slowdown",
+            "slowdown = -1: allowed (0, 1000]",
+            "--slowdown = -1: allowed (0, 1000]",
+        ),
         (
             |s| s.out = "x.avi".into(),
-            "expected FILE.gif, FILE.mp4 or a directory",
+            "out",
+            "out = x.avi: expected FILE.gif, FILE.mp4 or a directory",
+            "--out = x.avi: expected FILE.gif, FILE.mp4 or a directory",
         ),
         (
             |s| s.out = "/nonexistent-dir/x.gif".into(),
-            "cannot write there: the directory /nonexistent-dir does not exist",
+            "out",
+            "out = /nonexistent-dir/x.gif: cannot write there: the directory /nonexistent-dir \
+             does not exist",
+            "--out = /nonexistent-dir/x.gif: cannot write there: the directory \
+             /nonexistent-dir does not exist",
         ),
         (
             |s| {
@@ -316,17 +360,30 @@ fn the_spec_is_checked_before_any_work() {
                 s.slowdown = 1000.0;
                 s.out = std::env::temp_dir().join("x.mp4");
             },
-            "frames, more than the 20000 one recording may have",
+            "cycles",
+            "cycles = 1000, fps = 120 and slowdown = 1000 make ",
+            "frames, more than the 20000 one recording may have: lower --cycles, --fps or \
+             --slowdown",
         ),
-        (|s| s.params.feet.mu = -1.0, "mu"),
+        (|s| s.params.feet.mu = -1.0, "params", "mu", "mu"),
     ] {
         let mut s = base.clone();
         change(&mut s);
         let e = s.check().unwrap_err();
         assert!(
-            matches!(&e, RecordError::Input(m) if m.contains(needle)),
-            "{needle}: {e}"
+            matches!(&e, RecordError::Input(m) if m.field() == Some(field)),
+            "{needle}: {e:?}"
         );
+        assert_eq!(e.field(), Some(field));
+        let text = e.to_string();
+        assert!(text.contains(needle), "{needle}: {text}");
+        assert!(
+            !text.contains("--"),
+            "no flags in the library's words: {text}"
+        );
+        let cli = peri::cli::CliError::from(e.clone());
+        assert_eq!(cli.exit_code(), 2);
+        assert!(cli.to_string().contains(flags), "{flags}: {cli}");
         // `record` refuses it the same way, before any output exists.
         let cancel = AtomicBool::new(false);
         assert_eq!(record(&s, None, &|_, _| {}, &cancel).unwrap_err(), e);
@@ -445,4 +502,53 @@ fn recordings_write_the_scale_bars_length_beside_it() {
         let got = image::open(&path).unwrap().to_rgba8().into_raw();
         assert!(got == expect, "frame {i}");
     }
+}
+
+#[test]
+fn failed_saves_name_the_target_not_a_temporary() {
+    use peri::record::atomic::{TempDir, TempFile, write_file};
+    let d = tmpdir("save");
+    std::fs::write(d.join("afile"), b"keep").unwrap();
+    let checks = |what: &str, e: std::io::Error, target: &Path| {
+        let text = e.to_string();
+        assert!(
+            text.starts_with(&format!("cannot write {}: ", target.display())),
+            "{what}: {text}"
+        );
+        assert!(
+            !text.contains("partial"),
+            "{what}: names a temporary: {text}"
+        );
+    };
+    // In a missing directory, and under a file (not a directory).
+    for target in [d.join("missing/x.png"), d.join("afile/x.png")] {
+        let e = write_file(&target, |_| Ok(())).unwrap_err();
+        checks("write_file", e, &target);
+        let e = peri::record::png::save(&target, 1, 1, &[0; 4]).unwrap_err();
+        checks("png::save", e, &target);
+        checks(
+            "TempFile",
+            TempFile::beside(&target).err().unwrap(),
+            &target,
+        );
+        checks("TempDir", TempDir::beside(&target).err().unwrap(), &target);
+    }
+    // The rename onto a target that cannot be there.
+    let target = d.join("missing/y.png");
+    let tmp = TempFile::beside(&d.join("y.png")).unwrap();
+    checks("persist", tmp.persist(&target).unwrap_err(), &target);
+    let tmp = TempDir::beside(&d.join("seq")).unwrap();
+    checks(
+        "TempDir::persist",
+        tmp.persist(&target).unwrap_err(),
+        &target,
+    );
+    // A failure while writing names the target too, and leaves nothing.
+    let target = d.join("z.png");
+    let e = write_file(&target, |_| Err(std::io::Error::other("disk full"))).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!("cannot write {}: disk full", target.display())
+    );
+    assert_eq!(entries(&d), ["afile"]);
 }

@@ -909,3 +909,178 @@ fn render_writes_the_scale_bars_length_beside_it() {
     }
     assert!(leftovers(&d).is_empty());
 }
+
+#[test]
+fn control_characters_in_arguments_are_escaped_in_messages() {
+    let d = tmpdir("escape");
+    let esc = |s: &str| s.replace("ESC", "\u{1b}");
+    let quiet = |a: &assert_cmd::assert::Assert, what: &str| {
+        let err = &a.get_output().stderr;
+        assert!(
+            !err.contains(&0x1b),
+            "{what}: a raw ESC in {:?}",
+            String::from_utf8_lossy(err)
+        );
+        stderr_of(a)
+    };
+    // Written: the path in "wrote …" is escaped.
+    let out = d.join(esc("xESC[31m.png"));
+    let a = peri()
+        .args(["render", "--size", "8x8", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let err = quiet(&a, "render --out");
+    assert!(
+        err.contains("xESC[31m.png".replace("ESC", "\\u{1b}").as_str()),
+        "{err}"
+    );
+    assert!(out.exists());
+    // Refused: the paths, values and keys in the messages are escaped.
+    let missing = format!("{}/{}", d.display(), esc("noESC[31m/x.png"));
+    for (args, needle) in [
+        (vec!["render", "--out", missing.as_str()], "--out = "),
+        (
+            vec!["record", "--preset", "left", "--out", missing.as_str()],
+            "--out = ",
+        ),
+        (
+            vec!["record", "--preset", "left", "--out", &esc("x.aviESC[31m")],
+            "--out = ",
+        ),
+        (
+            vec!["render", "--set", &esc("feet.mu=ESC[31m"), "--out", "x.png"],
+            "feet.mu",
+        ),
+        (
+            vec![
+                "render",
+                "--set",
+                &esc("feESC[31met.mu=1"),
+                "--out",
+                "x.png",
+            ],
+            "section",
+        ),
+        (
+            vec!["render", "--size", &esc("8xESC[31m"), "--out", "x.png"],
+            "--size",
+        ),
+        (
+            vec!["render", "--camera", &esc("ESC[31mtop"), "--out", "x.png"],
+            "--camera",
+        ),
+    ] {
+        let a = peri().args(&args).assert().code(2);
+        let err = quiet(&a, &format!("{args:?}"));
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn a_size_too_large_for_a_number_says_so() {
+    for (size, needle) in [
+        (
+            "99999999999x10",
+            "the width is too large (at most 8192 pixels)",
+        ),
+        (
+            "10x99999999999",
+            "the height is too large (at most 8192 pixels)",
+        ),
+        ("x10", "the width is missing"),
+        ("ax10", "the width is not a whole number"),
+    ] {
+        let a = peri()
+            .args(["render", "--size", size, "--out", "x.png"])
+            .assert()
+            .code(2);
+        let err = stderr_of(&a);
+        assert!(
+            err.contains(&format!("--size = \"{size}\": {needle}")),
+            "{size}: {err}"
+        );
+        let a = peri()
+            .args([
+                "record", "--preset", "left", "--size", size, "--out", "x.gif",
+            ])
+            .assert()
+            .code(2);
+        assert!(
+            stderr_of(&a).contains(needle),
+            "record {size}: {}",
+            stderr_of(&a)
+        );
+    }
+}
+
+#[test]
+fn the_noop_backend_is_refused_up_front() {
+    let d = tmpdir("noop");
+    for value in ["noop", "NoOp", "vulkan,noop"] {
+        for args in [
+            vec!["render", "--size", "8x8", "--out"],
+            record_args(&["--out"]),
+        ] {
+            let a = peri()
+                .env("WGPU_BACKEND", value)
+                .args(&args)
+                .arg(d.join("x.gif"))
+                .assert()
+                .code(2);
+            let err = stderr_of(&a);
+            assert!(
+                err.contains(&format!("WGPU_BACKEND = \"{value}\""))
+                    && err.contains("draws nothing"),
+                "{value}: {err}"
+            );
+            assert!(
+                !err.contains("adapter") && !err.contains("Mesa"),
+                "{value}: {err}"
+            );
+        }
+    }
+    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0);
+}
+
+#[test]
+fn an_mp4_of_odd_size_is_padded_and_says_so() {
+    if !peri::record::encode::ffmpeg_available() {
+        eprintln!("no ffmpeg: MP4 is refused (see record_rejects_bad_input)");
+        return;
+    }
+    let d = tmpdir("mp4-odd");
+    for (size, said) in [
+        ("1x1", "2x2: 1x1 padded to even sides for yuv420p"),
+        ("161x99", "162x100: 161x99 padded to even sides for yuv420p"),
+        ("160x100", "160x100, "),
+    ] {
+        let out = d.join(format!("{size}.mp4"));
+        let a = peri()
+            .args([
+                "record", "--preset", "left", "--fps", "10", "--size", size, "--out",
+            ])
+            .arg(&out)
+            .assert()
+            .success();
+        let err = stderr_of(&a);
+        assert!(err.contains(&format!("frames, {said}")), "{size}: {err}");
+        // The size written is the size said.
+        let probe = std::process::Command::new("ffprobe")
+            .args([
+                "-v",
+                "error",
+                "-show_entries",
+                "stream=width,height",
+                "-of",
+                "csv=p=0",
+            ])
+            .arg(&out)
+            .output();
+        if let Some(p) = probe.ok().filter(|p| p.status.success()) {
+            let wh = String::from_utf8_lossy(&p.stdout).trim().replace(',', "x");
+            assert!(said.starts_with(&wh), "{size}: ffprobe says {wh}");
+        }
+    }
+    assert!(leftovers(&d).is_empty());
+}

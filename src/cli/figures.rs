@@ -83,7 +83,8 @@ pub fn selection(only: &[String]) -> Result<Vec<FigureId>, CliError> {
 /// Checks the output directory (an existing directory, or a new one in an existing one) and
 /// creates it if missing.
 fn prepare_dir(dir: &Path) -> Result<(), CliError> {
-    let bad = |why: String| CliError::Input(format!("--out = {}: {why}", dir.display()));
+    let shown = crate::escape::path(dir);
+    let bad = |why: String| CliError::Input(format!("--out = {shown}: {why}"));
     match std::fs::symlink_metadata(dir) {
         Ok(m) if m.is_dir() => Ok(()),
         Ok(m) if m.file_type().is_symlink() && dir.is_dir() => Ok(()),
@@ -96,7 +97,7 @@ fn prepare_dir(dir: &Path) -> Result<(), CliError> {
             if !parent.is_dir() {
                 return Err(bad(format!(
                     "the directory {} does not exist",
-                    parent.display()
+                    crate::escape::path(parent)
                 )));
             }
             std::fs::create_dir(dir).map_err(|e| bad(format!("cannot create it: {e}")))
@@ -142,7 +143,7 @@ pub fn run(a: &Args, p: &Params, format: Format) -> CliResult {
     inputs.cycles = a.cycles;
     if let Some(path) = &a.measurements {
         let text = read_text("--measurements", path)?;
-        inputs.measurements = Some(parse_measurements(&path.display().to_string(), &text)?);
+        inputs.measurements = Some(parse_measurements(&crate::escape::path(path), &text)?);
     }
     prepare_dir(&a.out)?;
     let bar = indicatif::ProgressBar::new(ids.len() as u64);
@@ -165,9 +166,9 @@ pub fn run(a: &Args, p: &Params, format: Format) -> CliResult {
                 _ => csv::to_string(&fig).into_bytes(),
             };
             let target = a.out.join(format!("{}.{ext}", id.name()));
-            write_file(&target, |w| std::io::Write::write_all(w, &body)).map_err(|e| {
-                CliError::Failure(format!("cannot write {}: {e}", target.display()))
-            })?;
+            // The error names the target ("cannot write TARGET: why").
+            write_file(&target, |w| std::io::Write::write_all(w, &body))
+                .map_err(|e| CliError::Failure(e.to_string()))?;
             bar.inc(1);
             bar.set_message(id.name());
             Ok(target)
@@ -182,7 +183,7 @@ pub fn run(a: &Args, p: &Params, format: Format) -> CliResult {
     super::output::err_line(format_args!(
         "wrote {written} figure{} ({ext}) to {}",
         if written == 1 { "" } else { "s" },
-        a.out.display()
+        crate::escape::path(&a.out)
     ));
     Ok(())
 }

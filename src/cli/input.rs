@@ -11,7 +11,7 @@ pub const MAX_INPUT_BYTES: u64 = 16 * 1024 * 1024;
 /// Reads the UTF-8 text file given to `flag`. Bad input (missing, a directory, unreadable,
 /// over `MAX_INPUT_BYTES`, not UTF-8) is a `CliError::Input` naming the flag and the path.
 pub fn read_text(flag: &str, path: &Path) -> Result<String, CliError> {
-    let shown = path.display();
+    let shown = crate::escape::path(path);
     let bad = |why: String| CliError::Input(format!("{flag} {shown}: {why}"));
     let limit = format!(
         "the limit is {} MiB ({MAX_INPUT_BYTES} bytes)",

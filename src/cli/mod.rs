@@ -171,7 +171,7 @@ impl Cli {
         let name = self
             .params
             .as_ref()
-            .map(|p| p.display().to_string())
+            .map(|p| crate::escape::path(p))
             .unwrap_or_default();
         Ok(Params::load(
             text.as_deref().map(|t| (name.as_str(), t)),
@@ -263,9 +263,15 @@ pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return code;
+            if !e.use_stderr() {
+                // --help and --version, on stdout.
+                let _ = e.print();
+                return 0;
+            }
+            // Plain text, not clap's styled print: it echoes the bad argument as it was typed.
+            let text = e.render().to_string();
+            output::err_line(text.trim_end());
+            return 2;
         }
     };
     match run(&cli) {

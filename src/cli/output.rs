@@ -7,9 +7,12 @@ use std::io::{self, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Prints one line on stderr. A closed or full stderr is ignored: there is nowhere left to
-/// say anything (unlike `eprintln!`, which panics).
+/// say anything (unlike `eprintln!`, which panics). Messages echo what the user typed, so their
+/// control characters are escaped (except the line breaks between their own lines) wherever
+/// the text came from.
 pub fn err_line(msg: impl std::fmt::Display) {
-    let _ = writeln!(io::stderr(), "{msg}");
+    let text = msg.to_string();
+    let _ = writeln!(io::stderr(), "{}", crate::escape::message(&text));
 }
 
 /// Set once a write to stdout failed because its reader went away.

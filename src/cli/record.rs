@@ -48,10 +48,17 @@ pub struct Args {
 
 pub use crate::record::animation::{MAX_FRAMES, batch_frames};
 
+/// The flag of `peri record` that sets a field of `RecordSpec`: each is named after its field
+/// (`fps` is `--fps`; `size` is `--size`, for `width` and `height`).
+fn flag(field: &'static str) -> String {
+    format!("--{field}")
+}
+
 impl From<RecordError> for CliError {
+    /// Input errors are worded with the flags (`--fps = 0: allowed 1..=120`).
     fn from(e: RecordError) -> Self {
         match e {
-            RecordError::Input(m) => CliError::Input(m),
+            RecordError::Input(m) => CliError::Input(m.as_arguments(flag)),
             RecordError::Failure(m) => CliError::Failure(m),
             RecordError::Cancelled => CliError::Failure(e.to_string()),
         }
@@ -98,12 +105,19 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
     let result = record(&spec, Some(ctx), &progress, &cancel);
     bar.finish_and_clear();
     let done = result?;
+    let (w, h) = done.written_size;
+    let size = if (w, h) == (done.width, done.height) {
+        format!("{w}x{h}")
+    } else {
+        format!(
+            "{w}x{h}: {}x{} padded to even sides for yuv420p",
+            done.width, done.height
+        )
+    };
     err_line(format_args!(
-        "wrote {} ({} frames, {}x{}, {:.2} s at {} fps)",
-        done.out.display(),
+        "wrote {} ({} frames, {size}, {:.2} s at {} fps)",
+        crate::escape::path(&done.out),
         done.frames,
-        done.width,
-        done.height,
         done.seconds,
         done.fps
     ));

@@ -2,10 +2,12 @@
 
 use super::output::err_line;
 use super::{CliError, CliResult, MotionArgs};
+use crate::escape;
 use crate::model::params::Params;
 use crate::model::robot::{GAIT_STEPS, Gait, Robot};
 use crate::record;
 use crate::record::atomic::{Target, check_target};
+use crate::render::headless::MAX_SIDE;
 use crate::render::{Headless, RenderError};
 use crate::scene::camera::{Camera, CameraPreset};
 use crate::scene::compose::{gait_scene, pose_scene};
@@ -42,20 +44,24 @@ pub struct Args {
 pub fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
     let bad = |why: &str| {
         CliError::Input(format!(
-            "--size = {s:?}: {why}; expected WIDTHxHEIGHT, e.g. 1280x720, each side 1..=8192"
+            "--size = {s:?}: {why}; expected WIDTHxHEIGHT, e.g. 1280x720, each side 1..={MAX_SIDE}"
         ))
     };
     let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| bad("no `x`"))?;
-    let w: u32 = w
-        .trim()
-        .parse()
-        .map_err(|_| bad("the width is not a whole number"))?;
-    let h: u32 = h
-        .trim()
-        .parse()
-        .map_err(|_| bad("the height is not a whole number"))?;
-    crate::render::headless::check_size(w, h, crate::render::headless::MAX_SIDE)
-        .map_err(|e| bad(&e.to_string()))?;
+    let side = |text: &str, name: &str| -> Result<u32, CliError> {
+        text.trim().parse().map_err(|e: std::num::ParseIntError| {
+            bad(&match e.kind() {
+                std::num::IntErrorKind::Empty => format!("the {name} is missing"),
+                // A whole number, but more than any image side can be (and than u32 holds).
+                std::num::IntErrorKind::PosOverflow => {
+                    format!("the {name} is too large (at most {MAX_SIDE} pixels)")
+                }
+                _ => format!("the {name} is not a whole number"),
+            })
+        })
+    };
+    let (w, h) = (side(w, "width")?, side(h, "height")?);
+    crate::render::headless::check_size(w, h, MAX_SIDE).map_err(|e| bad(&e.to_string()))?;
     Ok((w, h))
 }
 
@@ -68,7 +74,7 @@ pub fn check_out(path: &Path, extensions: &[&str]) -> Result<(), CliError> {
     if !ext.as_deref().is_some_and(|e| extensions.contains(&e)) {
         return Err(CliError::Input(format!(
             "--out = {}: expected a file ending in .{}",
-            path.display(),
+            escape::path(path),
             extensions.join(" or .")
         )));
     }
@@ -80,7 +86,7 @@ pub fn check_out_target(path: &Path, kind: Target) -> Result<(), CliError> {
     check_target(path, kind).map_err(|why| {
         CliError::Input(format!(
             "--out = {}: cannot write there: {why}",
-            path.display()
+            escape::path(path)
         ))
     })
 }
@@ -145,11 +151,12 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
     err_line(format_args!("adapter: {}", gpu.ctx.describe()));
     let mut rgba = gpu.render(&data, &camera)?;
     record::overlay::scale_label(&mut rgba, w, h, &data, &camera);
+    // The error names the target and why it could not be written.
     record::png::save(&a.out, w, h, &rgba)
-        .map_err(|e| CliError::Input(format!("--out = {}: cannot write: {e}", a.out.display())))?;
+        .map_err(|e| CliError::Input(format!("--out = {}: {e}", escape::path(&a.out))))?;
     err_line(format_args!(
         "wrote {} ({w}x{h}, {} camera)",
-        a.out.display(),
+        escape::path(&a.out),
         a.camera.name()
     ));
     Ok(())

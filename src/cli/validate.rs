@@ -149,7 +149,7 @@ pub fn parse_measurements(name: &str, text: &str) -> Result<Vec<Measurement>, Cl
 
 pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliResult {
     let text = read_text("--measurements", &a.measurements)?;
-    let name = format!("--measurements {}", a.measurements.display());
+    let name = format!("--measurements {}", crate::escape::path(&a.measurements));
     let measured = parse_measurements(&name, &text)?;
     let errors = compare(&Robot::new(p), &measured).map_err(|e| match e {
         ValidateError::NoExpansion | ValidateError::NoSuchStep { .. } => {

@@ -17,10 +17,11 @@
 
 use super::atomic::{Target, check_target};
 use super::encode::{
-    FrameSink, GIF_FPS, GifSink, Mp4Sink, OutputKind, PngDirSink, ffmpeg_available,
+    FrameSink, GIF_FPS, GifSink, Mp4Sink, OutputKind, PngDirSink, ffmpeg_available, mp4_size,
 };
 use crate::model::params::Params;
 use crate::model::robot::{Gait, Robot};
+use crate::render::headless::MAX_SIDE;
 use crate::render::{GpuContext, Headless, RenderError};
 use crate::scene::anim::{Crawl, expansion_s, frame_count};
 use crate::scene::camera::{Camera, CameraChoice, Follow};
@@ -81,6 +82,9 @@ pub struct RecordSummary {
     pub frames: usize,
     pub width: u32,
     pub height: u32,
+    /// The size of the images written: `width` × `height`, except an MP4 of an odd size,
+    /// which is padded to even sides (see `encode::mp4_size`).
+    pub written_size: (u32, u32),
     pub fps: u32,
     /// Playing time of the output, s.
     pub seconds: f64,
@@ -91,9 +95,9 @@ pub struct RecordSummary {
 /// Why a recording was refused, failed or stopped. No output file is left in any case.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RecordError {
-    /// Bad input (`peri record` exits with 2): names the flag, the value and what is allowed.
+    /// Bad input (`peri record` exits with 2): names the field, the value and what is allowed.
     #[error("{0}")]
-    Input(String),
+    Input(InputError),
     /// The recording failed (exit 1).
     #[error("{0}")]
     Failure(String),
@@ -102,11 +106,112 @@ pub enum RecordError {
     Cancelled,
 }
 
+impl RecordError {
+    /// The field of `RecordSpec` bad input is about (see [`InputError::field`]).
+    pub fn field(&self) -> Option<&'static str> {
+        match self {
+            RecordError::Input(e) => e.field(),
+            _ => None,
+        }
+    }
+}
+
+/// Bad input to a recording: which field of [`RecordSpec`] it is about, and a message naming
+/// that field, its value and what is allowed. The fields are named as the struct names them
+/// (`out = x.avi: …`); [`InputError::as_arguments`] names them the caller's way, which is how
+/// `peri record` words the same messages with its flags (`--out = x.avi: …`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputError {
+    field: Option<&'static str>,
+    parts: Vec<Part>,
+}
+
+/// A piece of an input error's message.
+#[derive(Debug, Clone, PartialEq)]
+enum Part {
+    Text(String),
+    /// A field's name.
+    Field(&'static str),
+    /// Fields and their values, together the cause (`cycles = 1000, fps = 120 and slowdown =
+    /// 1000`; as arguments `--cycles 1000 --fps 120 --slowdown 1000`).
+    Settings(Vec<(&'static str, String)>),
+}
+
+impl InputError {
+    fn new(field: Option<&'static str>, parts: Vec<Part>) -> Self {
+        InputError { field, parts }
+    }
+
+    /// A message that is not worded with field names (the model's, the graphics device's).
+    fn plain(field: Option<&'static str>, message: String) -> Self {
+        InputError::new(field, vec![Part::Text(message)])
+    }
+
+    /// The field of `RecordSpec` the error is about: `out`, `fps`, `size` (`width` and
+    /// `height`), `cycles`, `slowdown` or `params`; `None` for the environment (`WGPU_BACKEND`,
+    /// no graphics adapter).
+    pub fn field(&self) -> Option<&'static str> {
+        self.field
+    }
+
+    /// The message with each field named by `name`, and fields that are the cause together
+    /// written as arguments are (`--cycles 1000 --fps 120`): `name` turning `fps` into `--fps`
+    /// gives `peri record`'s messages.
+    pub fn as_arguments(&self, name: impl Fn(&'static str) -> String) -> String {
+        let mut out = String::new();
+        for part in &self.parts {
+            match part {
+                Part::Text(t) => out.push_str(t),
+                Part::Field(f) => out.push_str(&name(f)),
+                Part::Settings(settings) => {
+                    let args: Vec<String> = settings
+                        .iter()
+                        .map(|(f, v)| format!("{} {v}", name(f)))
+                        .collect();
+                    out.push_str(&args.join(" "));
+                }
+            }
+        }
+        out
+    }
+}
+
+impl std::fmt::Display for InputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for part in &self.parts {
+            match part {
+                Part::Text(t) => f.write_str(t)?,
+                Part::Field(name) => f.write_str(name)?,
+                Part::Settings(settings) => {
+                    for (i, (name, value)) in settings.iter().enumerate() {
+                        let sep = match i {
+                            0 => "",
+                            i if i + 1 == settings.len() => " and ",
+                            _ => ", ",
+                        };
+                        write!(f, "{sep}{name} = {value}")?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Bad input about `field`, its message from `parts`.
+fn input(field: &'static str, parts: Vec<Part>) -> RecordError {
+    RecordError::Input(InputError::new(Some(field), parts))
+}
+
 impl From<RenderError> for RecordError {
     fn from(e: RenderError) -> Self {
         match e {
-            RenderError::NoAdapter(_) | RenderError::Size(_) | RenderError::Backend(_) => {
-                RecordError::Input(e.to_string())
+            // The device's own limit on the image size.
+            RenderError::Size(_) => {
+                RecordError::Input(InputError::plain(Some("size"), e.to_string()))
+            }
+            RenderError::NoAdapter(_) | RenderError::Backend(_) => {
+                RecordError::Input(InputError::plain(None, e.to_string()))
             }
             other => RecordError::Failure(other.to_string()),
         }
@@ -116,7 +221,7 @@ impl From<RenderError> for RecordError {
 impl From<crate::model::tower::TowerError> for RecordError {
     /// The parameters were valid, but the move they describe failed: about the input.
     fn from(e: crate::model::tower::TowerError) -> Self {
-        RecordError::Input(e.to_string())
+        RecordError::Input(InputError::plain(Some("params"), e.to_string()))
     }
 }
 
@@ -126,95 +231,124 @@ impl RecordSpec {
     /// for MP4, the target, `WGPU_BACKEND`, then the frame count (from the gait's duration,
     /// before the crawl is sampled).
     pub fn check(&self) -> Result<RecordPlan, RecordError> {
+        use Part::{Field, Settings, Text};
         self.params
             .validate()
-            .map_err(|e| RecordError::Input(e.to_string()))?;
+            .map_err(|e| RecordError::Input(InputError::plain(Some("params"), e.to_string())))?;
         let (w, h) = (self.width, self.height);
-        crate::render::headless::check_size(w, h, crate::render::headless::MAX_SIDE).map_err(
-            |e| {
-                RecordError::Input(format!(
-                    "--size = {w}x{h}: {e}; expected WIDTHxHEIGHT, each side 1..=8192"
-                ))
-            },
-        )?;
-        if !(1..=120).contains(&self.fps) {
-            return Err(RecordError::Input(format!(
-                "--fps = {}: allowed 1..=120",
-                self.fps
-            )));
+        crate::render::headless::check_size(w, h, MAX_SIDE).map_err(|e| {
+            input(
+                "size",
+                vec![
+                    Field("size"),
+                    Text(format!(
+                        " = {w}x{h}: {e}; expected WIDTHxHEIGHT, each side 1..={MAX_SIDE}"
+                    )),
+                ],
+            )
+        })?;
+        let fps = self.fps;
+        if !(1..=120).contains(&fps) {
+            let why = format!(" = {fps}: allowed 1..=120");
+            return Err(input("fps", vec![Field("fps"), Text(why)]));
         }
-        if !(1..=1000).contains(&self.cycles) {
-            return Err(RecordError::Input(format!(
-                "--cycles = {}: allowed 1..=1000",
-                self.cycles
-            )));
+        let cycles = self.cycles;
+        if !(1..=1000).contains(&cycles) {
+            let why = format!(" = {cycles}: allowed 1..=1000");
+            return Err(input("cycles", vec![Field("cycles"), Text(why)]));
         }
         let slowdown = self.slowdown;
         if !slowdown.is_finite() {
-            return Err(RecordError::Input(format!(
-                "--slowdown = {slowdown}: expected a finite number"
-            )));
+            let why = format!(" = {slowdown}: expected a finite number");
+            return Err(input("slowdown", vec![Field("slowdown"), Text(why)]));
         }
         if !(slowdown > 0.0 && slowdown <= 1000.0) {
-            return Err(RecordError::Input(format!(
-                "--slowdown = {slowdown}: allowed (0, 1000]"
-            )));
+            let why = format!(" = {slowdown}: allowed (0, 1000]");
+            return Err(input("slowdown", vec![Field("slowdown"), Text(why)]));
         }
         let out = &self.out;
+        let shown = crate::escape::path(out);
         let kind = OutputKind::from_path(out).ok_or_else(|| {
             let hint = if out.is_dir() {
-                format!(" (for a PNG sequence in this directory write {}/)", out.display())
+                format!(" (for a PNG sequence in this directory write {shown}/)")
             } else {
                 String::new()
             };
-            RecordError::Input(format!(
-                "--out = {}: expected FILE.gif, FILE.mp4 or a directory DIR/ (with the trailing /){hint}",
-                out.display()
-            ))
+            let why = format!(
+                " = {shown}: expected FILE.gif, FILE.mp4 or a directory DIR/ (with the trailing \
+                 /){hint}"
+            );
+            input("out", vec![Field("out"), Text(why)])
         })?;
-        if kind == OutputKind::Gif && !GIF_FPS.contains(&self.fps) {
+        if kind == OutputKind::Gif && !GIF_FPS.contains(&fps) {
             let allowed: Vec<String> = GIF_FPS.iter().map(u32::to_string).collect();
-            return Err(RecordError::Input(format!(
-                "--fps = {}: a GIF stores frame delays in whole hundredths of a second, so for \
-                 .gif --fps must be one of {} (MP4 and PNG sequences allow 1..=120)",
-                self.fps,
-                allowed.join(", ")
-            )));
+            return Err(input(
+                "fps",
+                vec![
+                    Field("fps"),
+                    Text(format!(
+                        " = {fps}: a GIF stores frame delays in whole hundredths of a second, so \
+                         for .gif "
+                    )),
+                    Field("fps"),
+                    Text(format!(
+                        " must be one of {} (MP4 and PNG sequences allow 1..=120)",
+                        allowed.join(", ")
+                    )),
+                ],
+            ));
         }
         if kind == OutputKind::Mp4 && !ffmpeg_available() {
-            return Err(RecordError::Input(
-                "--out ….mp4 needs ffmpeg on PATH (Debian/Ubuntu: apt-get install ffmpeg); or \
-                 record a .gif or a PNG directory"
-                    .into(),
-            ));
+            let why = " ….mp4 needs ffmpeg on PATH (Debian/Ubuntu: apt-get install ffmpeg); or \
+                       record a .gif or a PNG directory";
+            return Err(input("out", vec![Field("out"), Text(why.into())]));
         }
         let target = match kind {
             OutputKind::PngDir => Target::Dir,
             OutputKind::Gif | OutputKind::Mp4 => Target::File,
         };
         if target == Target::File && out.is_dir() {
-            return Err(RecordError::Input(format!(
-                "--out = {0}: cannot write there: is a directory (a PNG sequence in it is asked \
-                 for with the trailing /: --out {0}/)",
-                out.display()
-            )));
+            return Err(input(
+                "out",
+                vec![
+                    Field("out"),
+                    Text(format!(
+                        " = {shown}: cannot write there: is a directory (a PNG sequence in it is \
+                         asked for with the trailing /: "
+                    )),
+                    Field("out"),
+                    Text(format!(" {shown}/)")),
+                ],
+            ));
         }
         check_target(out, target).map_err(|why| {
-            RecordError::Input(format!(
-                "--out = {}: cannot write there: {why}",
-                out.display()
-            ))
+            let why = format!(" = {shown}: cannot write there: {why}");
+            input("out", vec![Field("out"), Text(why)])
         })?;
         crate::render::context::backends_from_env()?;
-        let dt_s = 1.0 / (self.fps as f64 * slowdown);
+        let dt_s = 1.0 / (fps as f64 * slowdown);
         let robot = Robot::new(&self.params);
-        let frames = frame_count(expansion_s(&robot, self.gait)?, self.cycles, dt_s);
+        let frames = frame_count(expansion_s(&robot, self.gait)?, cycles, dt_s);
         if frames > MAX_FRAMES {
-            return Err(RecordError::Input(format!(
-                "--cycles {} --fps {} --slowdown {slowdown} make {frames} frames, more than the \
-                 {MAX_FRAMES} one recording may have: lower --cycles, --fps or --slowdown",
-                self.cycles, self.fps
-            )));
+            return Err(input(
+                "cycles",
+                vec![
+                    Settings(vec![
+                        ("cycles", cycles.to_string()),
+                        ("fps", fps.to_string()),
+                        ("slowdown", slowdown.to_string()),
+                    ]),
+                    Text(format!(
+                        " make {frames} frames, more than the {MAX_FRAMES} one recording may \
+                         have: lower "
+                    )),
+                    Field("cycles"),
+                    Text(", ".into()),
+                    Field("fps"),
+                    Text(" or ".into()),
+                    Field("slowdown"),
+                ],
+            ));
         }
         Ok(RecordPlan { kind, frames, dt_s })
     }
@@ -279,7 +413,13 @@ pub fn record(
     let mut gpu = Headless::with_context(ctx, w, h)?;
     let adapter = gpu.ctx.describe();
     let out = &spec.out;
-    let io_err = |e: std::io::Error| RecordError::Input(format!("--out = {}: {e}", out.display()));
+    let shown = crate::escape::path(out);
+    let io_err = |e: std::io::Error| {
+        input(
+            "out",
+            vec![Part::Field("out"), Part::Text(format!(" = {shown}: {e}"))],
+        )
+    };
     let mut sink: Box<dyn FrameSink> = match plan.kind {
         OutputKind::Gif => Box::new(GifSink::create(out, w, h, spec.fps).map_err(io_err)?),
         OutputKind::Mp4 => Box::new(Mp4Sink::create(out, w, h, spec.fps).map_err(io_err)?),
@@ -339,13 +479,17 @@ pub fn record(
         return Err(RecordError::Cancelled);
     }
     sink.finish()
-        .map_err(|e| RecordError::Failure(format!("cannot finish {}: {e}", out.display())))?;
+        .map_err(|e| RecordError::Failure(format!("cannot finish {shown}: {e}")))?;
     Ok(RecordSummary {
         out: out.clone(),
         kind: plan.kind,
         frames,
         width: w,
         height: h,
+        written_size: match plan.kind {
+            OutputKind::Mp4 => mp4_size(w, h),
+            OutputKind::Gif | OutputKind::PngDir => (w, h),
+        },
         fps: spec.fps,
         seconds: frames as f64 / spec.fps as f64,
         adapter,

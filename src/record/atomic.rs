@@ -184,9 +184,10 @@ pub fn check_target(target: &Path, kind: Target) -> Result<(), String> {
         }
     }
     let dir = parent_dir(&path);
+    let shown = crate::escape::path(dir);
     match std::fs::metadata(dir) {
-        Err(_) => return Err(format!("the directory {} does not exist", dir.display())),
-        Ok(m) if !m.is_dir() => return Err(format!("{} is not a directory", dir.display())),
+        Err(_) => return Err(format!("the directory {shown} does not exist")),
+        Ok(m) if !m.is_dir() => return Err(format!("{shown} is not a directory")),
         Ok(_) => {}
     }
     let prefix = format!(".{}.partial-", file_name(&path));
@@ -194,7 +195,24 @@ pub fn check_target(target: &Path, kind: Target) -> Result<(), String> {
         Target::File => builder(&prefix).tempfile_in(dir).map(drop),
         Target::Dir => builder(&prefix).tempdir_in(dir).map(drop),
     };
-    tried.map_err(|e| format!("cannot write in {}: {e}", dir.display()))
+    tried.map_err(|e| format!("cannot write in {shown}: {}", reason(&e)))
+}
+
+/// Why creating or renaming a temporary failed, without its name: tempfile appends "at path
+/// …" with the random name of a file the user never asked for (and that may never have
+/// existed).
+fn reason(e: &io::Error) -> String {
+    let text = e.to_string();
+    match text.rfind(" at path ") {
+        Some(i) => text[..i].to_string(),
+        None => text,
+    }
+}
+
+/// `e` reworded to name the target it was for: "cannot write TARGET: why".
+fn for_target(e: io::Error, target: &Path) -> io::Error {
+    let target = crate::escape::path(target);
+    io::Error::new(e.kind(), format!("cannot write {target}: {}", reason(&e)))
 }
 
 /// A temporary file beside its target, removed if dropped before `persist`.
@@ -204,14 +222,16 @@ pub struct TempFile {
 }
 
 impl TempFile {
-    /// Creates `.NAME.partial-XXXXXXXX` exclusively in the directory of `target`.
+    /// Creates `.NAME.partial-XXXXXXXX` exclusively in the directory of `target`. The error
+    /// names `target`.
     pub fn beside(target: &Path) -> io::Result<TempFile> {
         install_signal_handler();
         let prefix = format!(".{}.partial-", file_name(target));
         let mut registry = live();
         let file = builder(&prefix)
             .permissions(Permissions::from_mode(0o666))
-            .tempfile_in(parent_dir(target))?;
+            .tempfile_in(parent_dir(target))
+            .map_err(|e| for_target(e, target))?;
         let path = file.path().to_path_buf();
         registry.push(Live::Path(path.clone()));
         Ok(TempFile {
@@ -232,13 +252,18 @@ impl TempFile {
     }
 
     /// Flushes to disk and renames onto `target` (replacing it, not following a link there).
+    /// The error names `target`.
     pub fn persist(mut self, target: &Path) -> io::Result<()> {
-        self.file()?.sync_all()?;
+        self.file()
+            .and_then(|f| f.sync_all())
+            .map_err(|e| for_target(e, target))?;
         let mut registry = live();
-        let file = self.file.take().expect("checked above");
+        let Some(file) = self.file.take() else {
+            return Err(for_target(io::Error::other("already closed"), target));
+        };
         let result = file.persist(target).map(drop).map_err(|e| e.error);
         unregister(&mut registry, &Live::Path(self.path.clone()));
-        result
+        result.map_err(|e| for_target(e, target))
     }
 }
 
@@ -267,14 +292,16 @@ pub struct TempDir {
 }
 
 impl TempDir {
-    /// Creates `.NAME.partial-XXXXXXXX/` exclusively in the directory of `target`.
+    /// Creates `.NAME.partial-XXXXXXXX/` exclusively in the directory of `target`. The error
+    /// names `target`.
     pub fn beside(target: &Path) -> io::Result<TempDir> {
         install_signal_handler();
         let prefix = format!(".{}.partial-", file_name(target));
         let mut registry = live();
         let dir = builder(&prefix)
             .permissions(Permissions::from_mode(0o777))
-            .tempdir_in(parent_dir(target))?;
+            .tempdir_in(parent_dir(target))
+            .map_err(|e| for_target(e, target))?;
         let path = dir.path().to_path_buf();
         registry.push(Live::Path(path.clone()));
         Ok(TempDir {
@@ -288,9 +315,10 @@ impl TempDir {
     }
 
     /// Renames the directory onto `target`, which must not exist or be an empty directory.
+    /// The error names `target`.
     pub fn persist(mut self, target: &Path) -> io::Result<()> {
         let mut registry = live();
-        let result = std::fs::rename(&self.path, target);
+        let result = std::fs::rename(&self.path, target).map_err(|e| for_target(e, target));
         if result.is_ok()
             && let Some(d) = self.dir.take()
         {
@@ -332,13 +360,15 @@ impl Drop for ProcessGuard {
 }
 
 /// Writes `target` through `write`, atomically: on error the temporary file is removed and the
-/// target is left as it was.
+/// target is left as it was. The error names `target` ("cannot write TARGET: why"), never the
+/// temporary.
 pub fn write_file(
     target: &Path,
     write: impl FnOnce(&mut io::BufWriter<TempFile>) -> io::Result<()>,
 ) -> io::Result<()> {
     let mut w = io::BufWriter::new(TempFile::beside(target)?);
-    write(&mut w)?;
-    let tmp = w.into_inner().map_err(|e| e.into_error())?;
+    let tmp = write(&mut w)
+        .and_then(|()| w.into_inner().map_err(|e| e.into_error()))
+        .map_err(|e| for_target(e, target))?;
     tmp.persist(target)
 }

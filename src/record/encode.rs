@@ -175,6 +175,12 @@ impl FrameSink for PngDirSink {
     }
 }
 
+/// The size of an MP4 of `width` × `height` frames: each side rounded up to even, since its
+/// yuv420p pixels come in 2 × 2 blocks (the frames are padded at the right and bottom).
+pub fn mp4_size(width: u32, height: u32) -> (u32, u32) {
+    (width.next_multiple_of(2), height.next_multiple_of(2))
+}
+
 /// H.264 MP4 by piping raw RGBA frames to `ffmpeg`.
 pub struct Mp4Sink {
     child: Child,
@@ -187,6 +193,7 @@ impl Mp4Sink {
     pub fn create(target: &Path, width: u32, height: u32, fps: u32) -> io::Result<Mp4Sink> {
         // Created here, exclusively; ffmpeg (-y) writes into it.
         let tmp = TempFile::beside(target)?;
+        let (even_w, even_h) = mp4_size(width, height);
         let mut command = Command::new("ffmpeg");
         command
             .args([
@@ -209,7 +216,7 @@ impl Mp4Sink {
             // yuv420p needs even sides.
             .args([
                 "-vf",
-                "pad=ceil(iw/2)*2:ceil(ih/2)*2",
+                &format!("pad={even_w}:{even_h}"),
                 "-c:v",
                 "libx264",
                 "-pix_fmt",

@@ -1,0 +1,53 @@
+//! User-given text as messages show it. Messages echo paths, keys and values the user typed;
+//! a control character among them must not reach the terminal as it is (an ESC starts a
+//! sequence that colours or moves it, a carriage return overwrites the line), so it is written
+//! as Rust writes it in a string literal: `\u{1b}`, `\r`, `\n`.
+
+use std::borrow::Cow;
+use std::path::Path;
+
+fn escaped(s: &str, keep: impl Fn(char) -> bool) -> Cow<'_, str> {
+    let escape = |c: char| c.is_control() && !keep(c);
+    if !s.chars().any(escape) {
+        return Cow::Borrowed(s);
+    }
+    let mut out = String::with_capacity(s.len() + 8);
+    for c in s.chars() {
+        if escape(c) {
+            out.extend(c.escape_debug());
+        } else {
+            out.push(c);
+        }
+    }
+    Cow::Owned(out)
+}
+
+/// `s` with its control characters escaped, everything else as it is (unquoted).
+pub fn text(s: &str) -> Cow<'_, str> {
+    escaped(s, |_| false)
+}
+
+/// A path as `Path::display` writes it, with its control characters escaped.
+pub fn path(p: &Path) -> String {
+    text(&p.to_string_lossy()).into_owned()
+}
+
+/// A whole message: its control characters escaped except the line breaks it is made of.
+pub fn message(s: &str) -> Cow<'_, str> {
+    escaped(s, |c| c == '\n')
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn control_characters_are_escaped_and_nothing_else() {
+        assert_eq!(text("plain/ü x.png"), "plain/ü x.png");
+        assert!(matches!(text("plain"), Cow::Borrowed(_)));
+        assert_eq!(text("a\u{1b}[31mb"), "a\\u{1b}[31mb");
+        assert_eq!(text("a\rb\nc\td\u{7f}"), "a\\rb\\nc\\td\\u{7f}");
+        assert_eq!(path(Path::new("/tmp/x\u{1b}.png")), "/tmp/x\\u{1b}.png");
+        assert_eq!(message("one\ntwo\u{1b}"), "one\ntwo\\u{1b}");
+    }
+}
