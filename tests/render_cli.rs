@@ -846,3 +846,241 @@ fn overlay_burns_a_caption_into_each_frame_and_nothing_else() {
     }
     assert!(leftovers(&d).is_empty());
 }
+
+#[test]
+fn render_writes_the_scale_bars_length_beside_it() {
+    use peri::scene::camera::CameraPreset;
+    let d = tmpdir("label");
+    let r = peri::model::robot::Robot::new(&peri::model::params::Params::defaults());
+    let s =
+        peri::scene::compose::gait_scene(&r, peri::model::robot::Gait::Forward, 0, false).unwrap();
+    let mut data = peri::scene::SceneData::default();
+    peri::scene::build(&s, &mut data);
+    assert_eq!(data.scale_label.as_ref().unwrap().1, "50 mm");
+    for (w, h) in [(1280u32, 720u32), (3840, 2160)] {
+        let out = d.join(format!("{w}x{h}.png"));
+        peri()
+            .args(["render", "--size", &format!("{w}x{h}"), "--out"])
+            .arg(&out)
+            .assert()
+            .success();
+        let shot = image::open(&out).unwrap().to_rgba8().into_raw();
+        // The same frame drawn here, without the label, and the label alone.
+        let cam = peri::cli::render::camera(CameraPreset::Iso, &data, &s, (w, h));
+        let mut gpu = peri::render::Headless::new(w, h).unwrap();
+        let plain = gpu.render(&data, &cam).unwrap();
+        let mut labelled = plain.clone();
+        let rect = peri::record::overlay::scale_label(&mut labelled, w, h, &data, &cam);
+        assert_eq!(
+            rect,
+            peri::record::overlay::scale_label_rect(&data, &cam, w, h)
+        );
+        assert!(rect.height >= h / 40, "{w}x{h}: {rect:?}");
+        assert!(
+            shot == labelled,
+            "{w}x{h}: the frame with the label written by the library"
+        );
+        // Dark text inside the box, and nothing changed outside it.
+        let (mut dark, mut outside) = (0, 0);
+        for (i, (p, q)) in plain.chunks_exact(4).zip(shot.chunks_exact(4)).enumerate() {
+            let (x, y) = (i as u32 % w, i as u32 / w);
+            if p != q {
+                outside += usize::from(!rect.contains(x, y));
+                dark += usize::from(q[..3].iter().all(|&c| c < 100));
+            }
+        }
+        assert_eq!(outside, 0, "{w}x{h}");
+        assert!(
+            dark as u32 > rect.width * rect.height / 20,
+            "{w}x{h}: {dark} text pixels"
+        );
+        // Beside the bar, not over it: no point of its long edges lies in the box.
+        let bar = data.scale_bar.unwrap();
+        for (i, j) in [(0, 1), (3, 2)] {
+            for k in 0..=50 {
+                let p = bar[i].lerp(bar[j], k as f32 / 50.0);
+                let px = cam.to_pixels(p, (w, h)).unwrap();
+                assert!(
+                    !rect.contains(px.x as u32, px.y as u32),
+                    "{w}x{h}: the bar at {px} is under the label {rect:?}"
+                );
+            }
+        }
+    }
+    assert!(leftovers(&d).is_empty());
+}
+
+#[test]
+fn control_characters_in_arguments_are_escaped_in_messages() {
+    let d = tmpdir("escape");
+    let esc = |s: &str| s.replace("ESC", "\u{1b}");
+    let quiet = |a: &assert_cmd::assert::Assert, what: &str| {
+        let err = &a.get_output().stderr;
+        assert!(
+            !err.contains(&0x1b),
+            "{what}: a raw ESC in {:?}",
+            String::from_utf8_lossy(err)
+        );
+        stderr_of(a)
+    };
+    // Written: the path in "wrote …" is escaped.
+    let out = d.join(esc("xESC[31m.png"));
+    let a = peri()
+        .args(["render", "--size", "8x8", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let err = quiet(&a, "render --out");
+    assert!(
+        err.contains("xESC[31m.png".replace("ESC", "\\u{1b}").as_str()),
+        "{err}"
+    );
+    assert!(out.exists());
+    // Refused: the paths, values and keys in the messages are escaped.
+    let missing = format!("{}/{}", d.display(), esc("noESC[31m/x.png"));
+    for (args, needle) in [
+        (vec!["render", "--out", missing.as_str()], "--out = "),
+        (
+            vec!["record", "--preset", "left", "--out", missing.as_str()],
+            "--out = ",
+        ),
+        (
+            vec!["record", "--preset", "left", "--out", &esc("x.aviESC[31m")],
+            "--out = ",
+        ),
+        (
+            vec!["render", "--set", &esc("feet.mu=ESC[31m"), "--out", "x.png"],
+            "feet.mu",
+        ),
+        (
+            vec![
+                "render",
+                "--set",
+                &esc("feESC[31met.mu=1"),
+                "--out",
+                "x.png",
+            ],
+            "section",
+        ),
+        (
+            vec!["render", "--size", &esc("8xESC[31m"), "--out", "x.png"],
+            "--size",
+        ),
+        (
+            vec!["render", "--camera", &esc("ESC[31mtop"), "--out", "x.png"],
+            "--camera",
+        ),
+    ] {
+        let a = peri().args(&args).assert().code(2);
+        let err = quiet(&a, &format!("{args:?}"));
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn a_size_too_large_for_a_number_says_so() {
+    for (size, needle) in [
+        (
+            "99999999999x10",
+            "the width is too large (at most 8192 pixels)",
+        ),
+        (
+            "10x99999999999",
+            "the height is too large (at most 8192 pixels)",
+        ),
+        ("x10", "the width is missing"),
+        ("ax10", "the width is not a whole number"),
+    ] {
+        let a = peri()
+            .args(["render", "--size", size, "--out", "x.png"])
+            .assert()
+            .code(2);
+        let err = stderr_of(&a);
+        assert!(
+            err.contains(&format!("--size = \"{size}\": {needle}")),
+            "{size}: {err}"
+        );
+        let a = peri()
+            .args([
+                "record", "--preset", "left", "--size", size, "--out", "x.gif",
+            ])
+            .assert()
+            .code(2);
+        assert!(
+            stderr_of(&a).contains(needle),
+            "record {size}: {}",
+            stderr_of(&a)
+        );
+    }
+}
+
+#[test]
+fn the_noop_backend_is_refused_up_front() {
+    let d = tmpdir("noop");
+    for value in ["noop", "NoOp", "vulkan,noop"] {
+        for args in [
+            vec!["render", "--size", "8x8", "--out"],
+            record_args(&["--out"]),
+        ] {
+            let a = peri()
+                .env("WGPU_BACKEND", value)
+                .args(&args)
+                .arg(d.join("x.gif"))
+                .assert()
+                .code(2);
+            let err = stderr_of(&a);
+            assert!(
+                err.contains(&format!("WGPU_BACKEND = \"{value}\""))
+                    && err.contains("draws nothing"),
+                "{value}: {err}"
+            );
+            assert!(
+                !err.contains("adapter") && !err.contains("Mesa"),
+                "{value}: {err}"
+            );
+        }
+    }
+    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0);
+}
+
+#[test]
+fn an_mp4_of_odd_size_is_padded_and_says_so() {
+    if !peri::record::encode::ffmpeg_available() {
+        eprintln!("no ffmpeg: MP4 is refused (see record_rejects_bad_input)");
+        return;
+    }
+    let d = tmpdir("mp4-odd");
+    for (size, said) in [
+        ("1x1", "2x2: 1x1 padded to even sides for yuv420p"),
+        ("161x99", "162x100: 161x99 padded to even sides for yuv420p"),
+        ("160x100", "160x100, "),
+    ] {
+        let out = d.join(format!("{size}.mp4"));
+        let a = peri()
+            .args([
+                "record", "--preset", "left", "--fps", "10", "--size", size, "--out",
+            ])
+            .arg(&out)
+            .assert()
+            .success();
+        let err = stderr_of(&a);
+        assert!(err.contains(&format!("frames, {said}")), "{size}: {err}");
+        // The size written is the size said.
+        let probe = std::process::Command::new("ffprobe")
+            .args([
+                "-v",
+                "error",
+                "-show_entries",
+                "stream=width,height",
+                "-of",
+                "csv=p=0",
+            ])
+            .arg(&out)
+            .output();
+        if let Some(p) = probe.ok().filter(|p| p.status.success()) {
+            let wh = String::from_utf8_lossy(&p.stdout).trim().replace(',', "x");
+            assert!(said.starts_with(&wh), "{size}: ffprobe says {wh}");
+        }
+    }
+    assert!(leftovers(&d).is_empty());
+}

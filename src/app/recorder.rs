@@ -54,7 +54,18 @@ impl Recording {
     /// Checks the spec (the same messages as `peri record`) and starts the thread; `wake` asks
     /// the window for a frame when there is progress to show.
     pub fn start(spec: RecordSpec, wake: Arc<dyn Fn() + Send + Sync>) -> Result<Recording, String> {
-        spec.check().map_err(|e| e.to_string())?;
+        spec.check().map_err(|e| match e {
+            // Named as the form labels them ("file", not the command line's `--out`).
+            crate::record::animation::RecordError::Input(i) => i.as_arguments(|f| {
+                match f {
+                    "out" => "file",
+                    "size" => "width × height",
+                    other => other,
+                }
+                .to_string()
+            }),
+            other => other.to_string(),
+        })?;
         let progress = Arc::new(Mutex::new(Progress::default()));
         let cancel = Arc::new(AtomicBool::new(false));
         let (p, c) = (Arc::clone(&progress), Arc::clone(&cancel));
