@@ -496,7 +496,12 @@ fn record_writes_the_current_gait_and_reports_progress_and_errors() {
     h.step();
     h.step();
     assert!(h.state().platform.recording().is_none());
-    h.get_by_label_contains("cannot record");
+    // Named as the form labels it, not as the command line's flag.
+    let (m, _) = h.state().status.clone().unwrap();
+    assert!(
+        m.starts_with("cannot record: file = ") && !m.contains("--"),
+        "{m}"
+    );
     h.state_mut().jobs.record_form.out = out.display().to_string();
     h.get_by_label_contains("Record left gait").click();
     h.step();

@@ -621,7 +621,19 @@ fn colour_bar(ui: &mut Ui, h: &Heatmap, width: f32, height: f32) {
     }
     let text = ui.visuals().text_color();
     let font = egui::FontId::proportional(11.0);
-    let fmt = super::numfield::format_value;
+    // About three significant digits: the bar is narrow.
+    let fmt = |v: f64| {
+        let a = v.abs();
+        if a != 0.0 && !(1e-3..1e5).contains(&a) {
+            format!("{v:.1e}")
+        } else if a >= 100.0 {
+            format!("{v:.0}")
+        } else if a >= 10.0 {
+            format!("{v:.1}")
+        } else {
+            format!("{v:.2}")
+        }
+    };
     painter.text(
         bar.right_top() + egui::vec2(3.0, 0.0),
         egui::Align2::LEFT_CENTER,

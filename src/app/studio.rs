@@ -68,6 +68,8 @@ pub struct Studio {
     pub(super) last_shot: (String, u32),
     /// Where the last layout left room for the 3D view.
     view_area: Option<ViewArea>,
+    /// The scale bar's label and where it goes in the 3D view (points), from the last scene.
+    scale_label: Option<(egui::Pos2, String)>,
     /// What was last asked of the simulation thread.
     sent: Inputs,
     sent_figure: Option<FigureRequest>,
@@ -99,6 +101,7 @@ impl Studio {
             window: Vec::new(),
             last_shot: (String::new(), 0),
             view_area: None,
+            scale_label: None,
             sent,
             sent_figure: None,
             shown_version: 0,
@@ -134,13 +137,29 @@ impl Studio {
     }
 
     /// Builds this frame's scene into `scene` (reusing its buffers) from the newest snapshot,
-    /// and moves the camera where the view asks (follow, framing).
-    pub fn build_scene(&mut self, scene: &mut SceneData) {
-        let Some(s) = self.snapshot() else { return };
-        if let Some(area) = self.view_area {
-            self.view.camera.aspect = area.px.0 as f32 / area.px.1.max(1) as f32;
-        }
+    /// and moves the camera where the view asks (follow, framing). Returns whether the scale
+    /// bar's label moved (the UI draws it, so it needs another frame).
+    pub fn build_scene(&mut self, scene: &mut SceneData) -> bool {
+        let Some(s) = self.snapshot() else {
+            return false;
+        };
+        let Some(area) = self.view_area else {
+            return false;
+        };
+        self.view.camera.aspect = area.px.0 as f32 / area.px.1.max(1) as f32;
         view::build(&mut self.view, &s, scene);
+        let scale = area.px.0 as f32 / area.rect.width().max(1.0);
+        let label = scene
+            .scale_label
+            .as_ref()
+            .filter(|(_, t)| !t.is_empty())
+            .and_then(|(at, text)| {
+                let p = self.view.camera.to_pixels(*at, area.px)?;
+                Some((area.rect.min + egui::vec2(p.x, p.y) / scale, text.clone()))
+            });
+        let moved = label != self.scale_label;
+        self.scale_label = label;
+        moved
     }
 
     /// The whole UI, once per frame: what the platform finished, the panels, then the
@@ -241,7 +260,20 @@ impl Studio {
         egui::CentralPanel::default()
             .frame(egui::Frame::NONE)
             .show(ui, |ui| {
-                self.view_area = Some(view::ui(ui, &mut self.view, &mut commands));
+                let area = view::ui(ui, &mut self.view, &mut commands);
+                if let Some((at, text)) = &self.scale_label
+                    && area.rect.contains(*at)
+                {
+                    // The scale bar's length, beside it (the renderer draws no text).
+                    ui.painter().text(
+                        *at,
+                        egui::Align2::LEFT_CENTER,
+                        text,
+                        egui::FontId::proportional(13.0),
+                        egui::Color32::BLACK,
+                    );
+                }
+                self.view_area = Some(area);
             });
 
         if self.view.show_help {

@@ -276,7 +276,9 @@ impl App {
         studio.diag.layout.push(start, lap.next());
 
         // The 3D view at the size the UI laid out, drawn before egui samples it.
-        studio.build_scene(&mut gfx.scene);
+        if studio.build_scene(&mut gfx.scene) {
+            gfx.window.request_redraw();
+        }
         let camera = studio.view.camera;
         let mut scene = None;
         if let Some(area) = studio.view_area() {
@@ -442,6 +444,10 @@ impl App {
                         .render_into(&gfx.scene, &camera, &mut rgba)
                         .map_err(|e| e.to_string())
                         .and_then(|()| {
+                            // The scale bar's length, as `peri render` writes it.
+                            crate::record::overlay::scale_label(
+                                &mut rgba, w, h, &gfx.scene, &camera,
+                            );
                             crate::record::png::save(&path, w, h, &rgba).map_err(|e| e.to_string())
                         });
                     match result {
