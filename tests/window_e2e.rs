@@ -1,6 +1,8 @@
-//! End to end through the real binary in a real X server (Xvfb): the window opens and shows the
-//! robot, dragging the φR slider with the mouse changes the 3D view where the robot is, Ctrl+P
-//! writes a PNG of the view, and Ctrl+Q closes the window with exit code 0.
+//! End to end through the real binary in a real X server (Xvfb), on each backend
+//! (`WGPU_BACKEND=vulkan` and `gl`): the window opens and shows the robot, dragging the φR
+//! slider with the mouse changes the 3D view where the robot is, Ctrl+P writes a PNG of the
+//! view, the window shows the view in the PNG's colours, and Ctrl+Q closes the window with exit
+//! code 0.
 //!
 //! Needs `Xvfb`, `xdotool` and ImageMagick's `import` (CI installs them). It is skipped, loudly,
 //! only when Xvfb cannot be started at all.
@@ -137,8 +139,51 @@ fn robot_pixels(img: &RgbaImage, x0: u32, y0: u32, x1: u32, y1: u32) -> usize {
     n
 }
 
+/// How far (per channel, in 1/255) the window's pixels may be from the 3D view's own: the
+/// compositor copies its bytes, or on GL decodes and encodes them again (rounding).
+const COLOUR_TOL: u8 = 3;
+
+/// The commonest colour of the cells in `img` and how many pixels have it exactly.
+fn commonest_cell_colour(img: &RgbaImage) -> ([u8; 3], usize) {
+    let mut counts = std::collections::HashMap::new();
+    for y in 0..img.height() {
+        for x in 0..img.width() {
+            if robot_pixels(img, x, y, x + 1, y + 1) == 1 {
+                let [r, g, b, _] = img.get_pixel(x, y).0;
+                *counts.entry([r, g, b]).or_insert(0usize) += 1;
+            }
+        }
+    }
+    counts
+        .into_iter()
+        .max_by_key(|&(c, n)| (n, c))
+        .expect("cell pixels")
+}
+
+/// Pixels of `img` within `COLOUR_TOL` of `colour` in every channel.
+fn pixels_near(img: &RgbaImage, colour: [u8; 3]) -> usize {
+    img.pixels()
+        .filter(|p| (0..3).all(|c| p[c].abs_diff(colour[c]) <= COLOUR_TOL))
+        .count()
+}
+
+/// The windows of both backends are run one after the other: two at once on a small machine
+/// would starve each other of the CPU their software rasterisers need.
+static ONE_WINDOW: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 #[test]
-fn the_window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes() {
+fn the_window_works_on_vulkan() {
+    let _one = ONE_WINDOW.lock().unwrap_or_else(|e| e.into_inner());
+    window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes("vulkan");
+}
+
+#[test]
+fn the_window_works_on_gl() {
+    let _one = ONE_WINDOW.lock().unwrap_or_else(|e| e.into_inner());
+    window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes("gl");
+}
+
+fn window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes(backend: &str) {
     for tool in ["xdotool", "import"] {
         assert!(
             have(tool),
@@ -149,11 +194,14 @@ fn the_window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes()
         eprintln!("\n*** SKIPPED: Xvfb could not be started (apt-get install xvfb) ***\n");
         return;
     };
-    let dir: PathBuf = std::env::temp_dir().join(format!("peri-e2e-{}", std::process::id()));
+    let dir: PathBuf =
+        std::env::temp_dir().join(format!("peri-e2e-{}-{backend}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let app = Command::new(env!("CARGO_BIN_EXE_peri"))
         .current_dir(&dir)
         .env("DISPLAY", &display)
+        .env("WGPU_BACKEND", backend)
         .env_remove("WAYLAND_DISPLAY")
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -228,6 +276,18 @@ fn the_window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes()
         shot.height()
     );
     assert!(robot_pixels(&shot, 0, 0, shot.width(), shot.height()) > 500);
+
+    // The window shows the view in the PNG's colours: its commonest cell colour is on screen
+    // on (nearly) as many pixels. A view copied without its sRGB encoding is much darker (a
+    // folded cell 100,122,162 instead of 168,184,209).
+    let (colour, n) = commonest_cell_colour(&shot);
+    let shown = screenshot(&display, &window, &dir, "shown.png");
+    let near = pixels_near(&shown, colour);
+    assert!(
+        near * 10 >= n * 9,
+        "{backend}: the screenshot's cell colour {colour:?} ({n} pixels) is on {near} pixels of \
+         the window"
+    );
 
     // Ctrl+Q closes the window; the process exits cleanly.
     xdotool(&display, &["key", "ctrl+q"]);

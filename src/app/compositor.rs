@@ -15,6 +15,7 @@
 //! those drawn from a texture whose contents changed count as changed, and any change of a
 //! texture egui manages (the font atlas) redraws everything.
 
+use crate::render::headless::DisplayView;
 use egui::epaint::{ClippedShape, Shape};
 use egui::{Rect, TextureId};
 
@@ -153,6 +154,10 @@ pub struct Compositor {
     layout: wgpu::BindGroupLayout,
     /// Copies into the window's image: opaque (the 3D view) and premultiplied over (the UI).
     copy: wgpu::RenderPipeline,
+    /// The opaque copy of a 3D view sampled through an sRGB view, which decodes it: encodes
+    /// it again, so that the window gets the target's own bytes (GL, where the target cannot
+    /// be viewed as plain RGBA8).
+    copy_encoded: wgpu::RenderPipeline,
     over: wgpu::RenderPipeline,
     /// Clears rectangles of the UI texture to transparent.
     clear: wgpu::RenderPipeline,
@@ -242,6 +247,7 @@ impl Compositor {
             previous: Vec::new(),
             previous_ppp: 0.0,
             copy: make(&pipeline_layout, "fs_copy", window, None),
+            copy_encoded: make(&pipeline_layout, "fs_copy_srgb", window, None),
             over: make(
                 &pipeline_layout,
                 "fs_copy",
@@ -357,7 +363,7 @@ impl Compositor {
         device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
         window: &wgpu::TextureView,
-        scene: Option<(&wgpu::TextureView, PixelRect)>,
+        scene: Option<(&DisplayView, PixelRect)>,
     ) {
         let Some(t) = &self.target else { return };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -380,8 +386,13 @@ impl Compositor {
             && w > 0
             && h > 0
         {
-            let bind = self.bind(device, view);
-            pass.set_pipeline(&self.copy);
+            let bind = self.bind(device, &view.view);
+            // The window's image is viewed without sRGB encoding: bytes in, bytes out.
+            pass.set_pipeline(if view.decodes_srgb {
+                &self.copy_encoded
+            } else {
+                &self.copy
+            });
             pass.set_bind_group(0, &bind, &[]);
             // The viewport is the 3D target's own size, so texels map 1:1; the scissor keeps
             // it inside the window.

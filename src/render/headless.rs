@@ -13,6 +13,17 @@ pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unor
 /// The offscreen format without sRGB decoding (see [`Headless::display_view`]).
 const DISPLAY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
+/// The colour target as a compositor samples it to show it on a window.
+#[derive(Debug, Clone)]
+pub struct DisplayView {
+    pub view: wgpu::TextureView,
+    /// Sampling `view` decodes the target's sRGB bytes to linear values: the device cannot
+    /// view an sRGB texture as plain RGBA8 (no `DownlevelFlags::VIEW_FORMATS`, as on GL), so
+    /// this is the target's own sRGB view. A compositor that writes gamma-encoded bytes must
+    /// encode them again; where this is false, it copies the bytes as they are.
+    pub decodes_srgb: bool,
+}
+
 /// Largest accepted image side, px.
 pub const MAX_SIDE: u32 = 8192;
 
@@ -30,8 +41,8 @@ pub struct Headless {
     readback: wgpu::Buffer,
     padded_row: u32,
     /// The colour target viewed without sRGB decoding, for a compositor that samples it as
-    /// gamma-encoded data (egui); the sRGB view where the device cannot reinterpret formats.
-    display_view: wgpu::TextureView,
+    /// gamma-encoded data; the sRGB view where the device cannot reinterpret formats.
+    display_view: DisplayView,
 }
 
 /// Checks an image size against the limits and the device.
@@ -84,7 +95,7 @@ impl Headless {
         wgpu::TextureView,
         wgpu::Buffer,
         u32,
-        wgpu::TextureView,
+        DisplayView,
     ) {
         let reinterpret = ctx
             .adapter
@@ -110,13 +121,16 @@ impl Headless {
             view_formats: display_formats,
         });
         let view = texture.create_view(&Default::default());
-        let display_view = if reinterpret {
-            texture.create_view(&wgpu::TextureViewDescriptor {
-                format: Some(DISPLAY_FORMAT),
-                ..Default::default()
-            })
-        } else {
-            view.clone()
+        let display_view = DisplayView {
+            view: if reinterpret {
+                texture.create_view(&wgpu::TextureViewDescriptor {
+                    format: Some(DISPLAY_FORMAT),
+                    ..Default::default()
+                })
+            } else {
+                view.clone()
+            },
+            decodes_srgb: !reinterpret,
         };
         let padded_row = (width * 4).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
         let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -145,9 +159,9 @@ impl Headless {
         Ok(())
     }
 
-    /// The colour target for display by a compositor that expects gamma-encoded texels
-    /// (egui): the same bytes viewed as plain RGBA8.
-    pub fn display_view(&self) -> &wgpu::TextureView {
+    /// The colour target for display by a compositor: the same bytes viewed as plain RGBA8,
+    /// or where the device cannot do that, its sRGB view (see [`DisplayView::decodes_srgb`]).
+    pub fn display_view(&self) -> &DisplayView {
         &self.display_view
     }
 
