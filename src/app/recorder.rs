@@ -81,11 +81,16 @@ impl Recording {
                 };
                 let result = match record(&spec, None, &report, &c) {
                     Ok(s) => Ok(format!(
-                        "recorded {} ({} frames, {}x{}, {:.2} s at {} fps)",
+                        "recorded {} ({} frames, {}x{}{}, {:.2} s at {} fps)",
                         s.out.display(),
                         s.frames,
-                        s.width,
-                        s.height,
+                        s.written_size.0,
+                        s.written_size.1,
+                        if s.written_size != (s.width, s.height) {
+                            format!(": {}x{} padded to even sides for MP4", s.width, s.height)
+                        } else {
+                            String::new()
+                        },
                         s.seconds,
                         s.fps
                     )),
