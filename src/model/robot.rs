@@ -106,12 +106,7 @@ pub struct Timeline {
 impl Timeline {
     /// How many samples `sample_times(dt_s)` gives (known before sampling, to bound output).
     pub fn sample_count(&self, dt_s: f64) -> usize {
-        let n = (self.duration_s / dt_s).floor();
-        if !n.is_finite() || n >= usize::MAX as f64 / 2.0 {
-            return usize::MAX;
-        }
-        let n = n as usize;
-        n + 1 + usize::from(self.duration_s - n as f64 * dt_s > 1e-12)
+        sample_count(self.duration_s, dt_s)
     }
 
     /// 0, dt, 2 dt, … up to the duration, and the final instant.
@@ -121,6 +116,17 @@ impl Timeline {
         let tail = (t_end - n as f64 * dt_s > 1e-12).then_some(t_end);
         (0..=n).map(move |i| i as f64 * dt_s).chain(tail)
     }
+}
+
+/// How many samples a run lasting `duration_s` gives at `dt_s`: 0, dt, 2 dt, … and the end if
+/// it falls between. Saturates instead of overflowing (a bound checked before any sampling).
+pub fn sample_count(duration_s: f64, dt_s: f64) -> usize {
+    let n = (duration_s / dt_s).floor();
+    if !(n.is_finite() && n < 1e15) {
+        return usize::MAX;
+    }
+    let extra = usize::from(duration_s - n * dt_s > 1e-12);
+    (n as usize).saturating_add(1 + extra)
 }
 
 /// A planar rigid pose on the floor (mm, rad).

@@ -88,21 +88,10 @@ pub fn expansion_s(robot: &Robot, gait: Gait) -> Result<f64, TowerError> {
     Ok(rows.last().map_or(0.0, |r| r.t_s))
 }
 
-/// Samples `Robot::trace` takes of a run lasting `duration_s` at `dt_s`: 0, dt, 2 dt, … and
-/// the end if it falls between. Saturates instead of overflowing.
-pub fn samples(duration_s: f64, dt_s: f64) -> usize {
-    let n = (duration_s / dt_s).floor();
-    if !(n.is_finite() && n < 1e15) {
-        return usize::MAX;
-    }
-    let extra = usize::from(duration_s - n * dt_s > 1e-12);
-    (n as usize).saturating_add(1 + extra)
-}
-
 /// Frames of `cycles` crawl cycles whose expansion lasts `expansion_s`, one every `dt_s`:
 /// what `Crawl::new(..).len()` will be, known before the simulation is sampled.
 pub fn frame_count(expansion_s: f64, cycles: usize, dt_s: f64) -> usize {
-    let rows = samples(expansion_s, dt_s);
+    let rows = crate::model::robot::sample_count(expansion_s, dt_s);
     rows.saturating_mul(2)
         .saturating_sub(1)
         .saturating_mul(cycles)

@@ -4,8 +4,8 @@ use super::state::{RobotShape, SceneState};
 use crate::model::robot::{Gait, Robot, TraceSample};
 use crate::model::tower::TowerError;
 
-/// Sampling interval of the front-plate path drawn on the floor, s.
-const TRACE_DT_S: f64 = 2e-3;
+/// Sampling interval of the front-plate path drawn on the floor, s (that of every timeline).
+use crate::analysis::TIMELINE_DT_S as TRACE_DT_S;
 
 fn path(rows: &[TraceSample]) -> Vec<[f64; 2]> {
     rows.iter().map(|r| r.pose.solved.centroid_mm).collect()

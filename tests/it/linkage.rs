@@ -1,6 +1,6 @@
 //! The vector loop (docs/model.md §6): closure, symmetry and the degenerate tie-break.
 
-mod common;
+use crate::common;
 
 use peri::model::linkage::{pose_from_angles, residual, solve_loop};
 use peri::model::params::Params;

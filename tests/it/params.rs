@@ -1,6 +1,6 @@
 //! Parameter parsing and validation at the boundary, including garbage input.
 
-mod common;
+use crate::common;
 
 use peri::cli::validate::parse_measurements;
 use peri::model::params::{DEFAULT_TOML, PARAMS, ParamError, ParamSpec, Params, markdown_table};
@@ -55,7 +55,7 @@ fn the_readme_parameter_table_is_generated_from_the_program() {
     assert_eq!(
         &readme[a..b],
         table,
-        "README's parameter table is stale: UPDATE_SNAPSHOTS=1 cargo test --release --test params"
+        "README's parameter table is stale: UPDATE_SNAPSHOTS=1 cargo test --release --test it params::"
     );
     for spec in PARAMS {
         assert!(table.contains(&format!("`{}`", spec.name())));

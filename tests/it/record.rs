@@ -459,7 +459,14 @@ fn record_runs_on_a_thread_with_progress_and_can_be_cancelled() {
         assert!(started.load(Ordering::Relaxed) >= 32, "it had started");
         assert_eq!(entries(&d), ["follow.gif"], "{out}: nothing left");
     }
-    assert!(peri::record::atomic::live_paths().is_empty());
+    // Other tests of this binary may be writing elsewhere: none of this test's is live.
+    assert!(
+        peri::record::atomic::live_paths()
+            .iter()
+            .all(|p| !p.starts_with(&d)),
+        "{:?}",
+        peri::record::atomic::live_paths()
+    );
     let _ = cancel;
 }
 

@@ -1,7 +1,7 @@
 //! Random parameter tables, inside and outside every range: the gate refuses what is outside,
 //! and everything it accepts runs every gait to a finite result within the work budget.
 
-mod common;
+use crate::common;
 
 use peri::model::params::{Field, PARAMS, Params};
 use peri::model::robot::{GAIT_STEPS, Gait, Robot};

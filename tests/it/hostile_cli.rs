@@ -2,7 +2,7 @@
 //! range, garbage, random combinations. Never a panic, never an exit code other than 0 or 2,
 //! never a hang, never NaN or null in a successful output.
 
-mod common;
+use crate::common;
 
 use assert_cmd::Command;
 use peri::model::params::{PARAMS, ParamSpec};

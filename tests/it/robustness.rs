@@ -1,6 +1,6 @@
 //! Random valid designs never make the model panic or return non-finite numbers.
 
-mod common;
+use crate::common;
 
 use peri::model::params::Params;
 use peri::model::robot::{Gait, Robot};

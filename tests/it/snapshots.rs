@@ -3,7 +3,7 @@
 //! The references were made on Mesa's lavapipe (llvmpipe 15, Vulkan, CPU), the adapter CI
 //! uses. A pixel counts as different when any channel differs by more than `CHANNEL_TOL`; a
 //! frame fails when more than `MAX_DIFF_FRACTION` of its pixels differ. Regenerate with
-//! `UPDATE_SNAPSHOTS=1 cargo test --release --test snapshots`; on failure `NAME.new.png` and
+//! `UPDATE_SNAPSHOTS=1 cargo test --release --test it snapshots::`; on failure `NAME.new.png` and
 //! `NAME.diff.png` (differing pixels in red) are written beside the reference.
 
 use peri::model::params::Params;

@@ -1,0 +1,27 @@
+//! Every integration test in one binary (one link of wgpu, egui and the model instead of one
+//! per file), a module per subject. The allocation-counting test of the scene
+//! (`tests/scene_alloc.rs`) stays a binary of its own: it installs a global allocator.
+
+mod common;
+
+mod app_ui;
+mod calibration;
+mod cell;
+mod cli;
+mod drive;
+mod energy;
+mod figures;
+mod friction;
+mod hostile_cli;
+mod hostile_params;
+mod input;
+mod linkage;
+mod params;
+mod record;
+mod render_cli;
+mod robustness;
+mod scene;
+mod shaders;
+mod sim;
+mod snapshots;
+mod window_e2e;
