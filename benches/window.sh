@@ -4,7 +4,7 @@
 # memory over 10 000 scripted slider changes. Needs Xvfb and xdotool; uses the release binary.
 #   benches/window.sh [path/to/peri]
 set -euo pipefail
-PERI=${1:-target/release/peri}
+PERI=$(realpath "${1:-target/release/peri}")
 D=:${PERI_BENCH_DISPLAY:-97}
 TMP=$(mktemp -d)
 Xvfb "$D" -screen 0 1400x900x24 -nolisten tcp >/dev/null 2>&1 &
@@ -18,7 +18,7 @@ rss_kib() { awk '/VmRSS/ {print $2}' /proc/"$1"/status; }
 HZ=$(getconf CLK_TCK)
 
 start_app() {
-  (cd "$TMP" && PERI_DIAG=1 exec "$OLDPWD/$PERI" 2>"$TMP/diag.txt") &
+  (cd "$TMP" && PERI_DIAG=1 exec "$PERI" 2>"$TMP/diag.txt") &
   APP=$!
   W=$(xdotool search --sync --name '^Peri Studio$' | head -1)
   xdotool windowmove "$W" 0 0
