@@ -67,12 +67,7 @@ pub fn sweep_with_progress(
             })
         })
         .collect::<Result<_, _>>()?;
-    let pareto = pareto_front(
-        &metrics
-            .iter()
-            .map(|m| (m.forward_mm, m.curvature_per_m))
-            .collect::<Vec<_>>(),
-    );
+    let pareto = pareto_designs(&metrics);
     Ok(values
         .iter()
         .zip(metrics)
@@ -83,6 +78,16 @@ pub fn sweep_with_progress(
             pareto,
         })
         .collect())
+}
+
+/// Marks the designs no other design beats in both forward locomotion and curvature.
+pub fn pareto_designs(metrics: &[DesignMetrics]) -> Vec<bool> {
+    pareto_front(
+        &metrics
+            .iter()
+            .map(|m| (m.forward_mm, m.curvature_per_m))
+            .collect::<Vec<_>>(),
+    )
 }
 
 /// Marks the points not dominated by any other when both coordinates are maximised.
@@ -158,12 +163,7 @@ pub fn design_map(
             })
         })
         .collect::<Result<_, _>>()?;
-    let pareto = pareto_front(
-        &metrics
-            .iter()
-            .map(|m| (m.forward_mm, m.curvature_per_m))
-            .collect::<Vec<_>>(),
-    );
+    let pareto = pareto_designs(&metrics);
     Ok(DesignMap {
         x_key: x_key.to_string(),
         y_key: y_key.to_string(),

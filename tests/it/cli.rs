@@ -1,14 +1,10 @@
 //! Every subcommand end to end through the real binary: output shape, exact values where the
 //! model fixes them, determinism, and bad input (message and exit code 2).
 
-use assert_cmd::Command;
+use crate::common::{peri, rejects};
 use predicates::prelude::*;
 use serde_json::Value;
 use std::io::Write;
-
-fn peri() -> Command {
-    Command::cargo_bin("peri").unwrap()
-}
 
 fn json(args: &[&str]) -> Value {
     let out = peri()
@@ -32,14 +28,6 @@ fn stdout(args: &[&str]) -> String {
             .clone(),
     )
     .unwrap()
-}
-
-fn rejects(args: &[&str], needles: &[&str]) {
-    let a = peri().args(args).assert().code(2).stdout("");
-    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: stderr lacks {n:?}:\n{err}");
-    }
 }
 
 fn temp_file(name: &str, text: &str) -> std::path::PathBuf {

@@ -2,7 +2,7 @@
 //! the file backends (SVG parses and is deterministic, PNG has the size asked for, CSV names
 //! its units); `peri figures` and `peri map` end to end.
 
-use assert_cmd::Command;
+use crate::common::{peri, rejects};
 use peri::figures::build::{MapSpec, SweepSpec};
 use peri::figures::{
     Figure, FigureError, FigureId, FigureInputs, Item, MarkKind, Pick, build, csv, file,
@@ -10,10 +10,6 @@ use peri::figures::{
 use peri::model::design::{pareto_front, sweep, sweep_values};
 use peri::model::params::Params;
 use peri::model::robot::{GAIT_STEPS, Gait, Robot};
-
-fn peri() -> Command {
-    Command::cargo_bin("peri").unwrap()
-}
 
 /// Small grids, so that every figure is computed in well under a second.
 fn small() -> FigureInputs {
@@ -459,15 +455,6 @@ fn peri_figures_writes_every_figure() {
         .success();
     let img = image::open(out.join("free_twist.png")).unwrap();
     assert_eq!((img.width(), img.height()), (800, 500));
-}
-
-fn rejects(args: &[&str], needles: &[&str]) {
-    let a = peri().args(args).assert().code(2).stdout("");
-    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: {err:?} lacks {n:?}");
-    }
-    assert!(!err.contains("panicked"));
 }
 
 #[test]

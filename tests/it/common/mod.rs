@@ -21,3 +21,19 @@ pub fn fixed(cases: u32) -> Config {
         ..env
     }
 }
+
+/// The `peri` binary under test.
+pub fn peri() -> assert_cmd::Command {
+    assert_cmd::Command::cargo_bin("peri").unwrap()
+}
+
+/// Runs `peri args` and checks that it is refused: exit code 2, nothing on stdout, and every
+/// needle in the message on stderr (which never reports a panic).
+pub fn rejects(args: &[&str], needles: &[&str]) {
+    let a = peri().args(args).assert().code(2).stdout("");
+    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: stderr lacks {n:?}:\n{err}");
+    }
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+}
