@@ -757,17 +757,21 @@ fn validation(robot: &Robot, measured: Option<&[Measurement]>) -> Result<Parts, 
                         .map(|(mm, _)| [mm.step as f64, mm.y_mm])
                         .collect(),
                 ));
-                err.series.push(Series::line(
+                // Errors at the measured steps only: markers (a gait measured at one step has
+                // no line to draw).
+                err.series.push(Series::points(
                     format!("{}, dynamic", g.name()),
                     colour,
+                    Shape::Circle,
                     of_gait
                         .iter()
                         .map(|(mm, e)| [mm.step as f64, e.dyn_error_pct])
                         .collect(),
                 ));
-                err.series.push(Series::dashed(
+                err.series.push(Series::points(
                     format!("{}, kinematic", g.name()),
                     colour,
+                    Shape::Square,
                     of_gait
                         .iter()
                         .map(|(mm, e)| [mm.step as f64, e.kin_error_pct])

@@ -603,3 +603,60 @@ fn peri_map_refuses_bad_arguments() {
         &["not a numeric parameter"],
     );
 }
+
+#[test]
+fn the_validation_figure_shows_each_models_error_at_the_measured_steps() {
+    use peri::model::validate::{Measurement, compare};
+    let measured = vec![
+        Measurement {
+            gait: Gait::Forward,
+            step: 1,
+            x_mm: 0.0,
+            y_mm: 6.0,
+        },
+        Measurement {
+            gait: Gait::Forward,
+            step: 4,
+            x_mm: 0.0,
+            y_mm: 14.8,
+        },
+        Measurement {
+            gait: Gait::Left,
+            step: 4,
+            x_mm: -6.5,
+            y_mm: 10.9,
+        },
+    ];
+    let mut inputs = small();
+    inputs.measurements = Some(measured.clone());
+    let f = fig(FigureId::Validation, &inputs);
+    let errors = compare(&Robot::new(&Params::defaults()), &measured).unwrap();
+    assert_eq!(
+        series(&f, 1, "forward, dynamic"),
+        [
+            [1.0, errors[0].dyn_error_pct],
+            [4.0, errors[1].dyn_error_pct]
+        ]
+    );
+    assert_eq!(
+        series(&f, 1, "left, kinematic"),
+        [[4.0, errors[2].kin_error_pct]]
+    );
+    assert_eq!(series(&f, 0, "left, measured"), [[4.0, 10.9]]);
+    // A gait without measurements has no error series.
+    assert!(
+        f.panels[1]
+            .series
+            .iter()
+            .all(|s| !s.name.starts_with("right"))
+    );
+    // Bad measurements are an input error naming them.
+    inputs.measurements = Some(vec![Measurement {
+        gait: Gait::Left,
+        step: 9,
+        x_mm: 0.0,
+        y_mm: 1.0,
+    }]);
+    let e = build(FigureId::Validation, &inputs, &|| false).unwrap_err();
+    assert_eq!(e.fields(), ["measurements"]);
+}
