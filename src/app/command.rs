@@ -99,7 +99,8 @@ impl Studio {
                 let text = design_header(&stamp) + &self.design.params.to_toml_string();
                 self.jobs.file_busy = Some(format!("saving {}…", path.display()));
                 self.jobs.saving = Some((path.clone(), self.design.params.clone()));
-                self.platform.write(path, text.into_bytes());
+                self.platform
+                    .write(path, Box::new(move || Ok(text.into_bytes())));
             }
             Command::Dialog(kind) => {
                 let current = self.design.file_path.clone();
@@ -262,19 +263,20 @@ impl Studio {
             );
             return;
         };
-        let size = file::default_size(&fig);
-        let bytes = match format {
-            FigureFormat::Svg => file::svg(&fig, size).map(String::into_bytes),
-            FigureFormat::Png => file::png(&fig, size),
-            FigureFormat::Csv => Ok(csv::to_string(&fig).into_bytes()),
-        };
-        match bytes {
-            Ok(b) => {
-                let path = PathBuf::from(path.trim());
-                self.jobs.file_busy = Some(format!("saving {}…", path.display()));
-                self.platform.write(path, b);
-            }
-            Err(e) => self.say(format!("cannot draw {}: {e}", id.name()), true),
-        }
+        let path = PathBuf::from(path.trim());
+        self.jobs.file_busy = Some(format!("saving {}…", path.display()));
+        // Drawn on the writing thread: a PNG of a map takes longer than a frame.
+        self.platform.write(
+            path,
+            Box::new(move || {
+                let size = file::default_size(&fig);
+                match format {
+                    FigureFormat::Svg => file::svg(&fig, size).map(String::into_bytes),
+                    FigureFormat::Png => file::png(&fig, size),
+                    FigureFormat::Csv => Ok(csv::to_string(&fig).into_bytes()),
+                }
+                .map_err(|e| format!("cannot draw {}: {e}", id.name()))
+            }),
+        );
     }
 }

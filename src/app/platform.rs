@@ -38,12 +38,16 @@ pub enum Event {
     Recorded(Result<String, String>),
 }
 
+/// The bytes of a file to write, made where the writing happens.
+pub type Content = Box<dyn FnOnce() -> Result<Vec<u8>, String> + Send>;
+
 /// What the app needs from the machine.
 pub trait Platform {
     /// Starts reading the text file at `path` (an [`Event::Read`] follows).
     fn read(&mut self, path: PathBuf);
-    /// Starts writing `bytes` to `path` atomically (an [`Event::Wrote`] follows).
-    fn write(&mut self, path: PathBuf, bytes: Vec<u8>);
+    /// Starts writing what `content` makes (e.g. a figure drawn as PNG, which takes a while)
+    /// to `path` atomically, off the UI thread (an [`Event::Wrote`] follows).
+    fn write(&mut self, path: PathBuf, content: Content);
     /// Opens a file dialog (an [`Event::Chosen`] follows); false if one is open already.
     fn dialog(&mut self, kind: DialogKind, current: &str) -> bool;
     /// Whether a dialog is open.
@@ -111,9 +115,11 @@ impl Platform for Native {
         });
     }
 
-    fn write(&mut self, path: PathBuf, bytes: Vec<u8>) {
+    fn write(&mut self, path: PathBuf, content: Content) {
         self.spawn(move || {
-            let result = crate::io::write_atomic(&path, &bytes).map_err(|e| e.to_string());
+            let result = content().and_then(|bytes| {
+                crate::io::write_atomic(&path, &bytes).map_err(|e| e.to_string())
+            });
             Event::Wrote { path, result }
         });
     }

@@ -63,7 +63,7 @@ fn contents(
     });
     let tab = view.plots.tab;
     ui.horizontal(|ui| {
-        save_buttons(ui, tab, out);
+        save_buttons(ui, tab, &mut view.plots.save_dir, out);
         ui.separator();
         settings(ui, view, design);
     });
@@ -151,24 +151,26 @@ fn settings(ui: &mut Ui, view: &mut ViewState, design: &Design) {
     }
 }
 
-fn save_buttons(ui: &mut Ui, tab: FigureId, out: &mut Vec<Command>) {
+fn save_buttons(ui: &mut Ui, tab: FigureId, dir: &mut String, out: &mut Vec<Command>) {
     ui.label("save as");
     for format in FigureFormat::ALL {
-        let path = format!("{}.{}", tab.name(), format.extension());
+        let name = format!("{}.{}", tab.name(), format.extension());
+        let path = std::path::Path::new(dir.trim()).join(&name);
         if ui
             .small_button(format.extension())
-            .on_hover_text(format!(
-                "write {path} in the working directory (as `peri figures` does)"
-            ))
+            .on_hover_text(format!("write {} (as `peri figures` does)", path.display()))
             .clicked()
         {
             out.push(Command::SaveFigure {
                 id: tab,
                 format,
-                path,
+                path: path.display().to_string(),
             });
         }
     }
+    ui.label("in");
+    ui.add(egui::TextEdit::singleline(dir).desired_width(80.0))
+        .on_hover_text("the folder the figure files go into");
 }
 
 /// Where the playback is within one expansion, s (the contraction plays it backwards).

@@ -106,6 +106,8 @@ pub struct Plots {
     pub friction_sweep: SweepSpec,
     pub map: MapSpec,
     pub turning_steps: usize,
+    /// The folder "save as" writes figures into.
+    pub save_dir: String,
     /// Height of the panel when it first opens, points (then it keeps the size it is dragged
     /// to).
     pub height: f32,
@@ -124,6 +126,7 @@ impl Default for Plots {
             friction_sweep: d.friction_sweep,
             map: d.map,
             turning_steps: d.turning_steps,
+            save_dir: ".".into(),
             height: 360.0,
             drawn: Vec::new(),
         }

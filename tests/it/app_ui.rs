@@ -706,3 +706,30 @@ fn dragging_along_the_torque_plot_scrubs_the_playback() {
         p.t_s
     );
 }
+
+#[test]
+fn the_figure_shown_is_saved_as_svg_png_and_csv() {
+    let dir = std::env::temp_dir().join(format!("peri-app-fig-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    h.get_by_label(FigureId::FreeTwist.short()).click();
+    let fig = figure(&mut h, FigureId::FreeTwist);
+    h.state_mut().view.plots.save_dir = dir.display().to_string();
+    for ext in ["svg", "png", "csv"] {
+        h.get_by_label(ext).click();
+        h.step();
+        let path = dir.join(format!("free_twist.{ext}"));
+        step_until(&mut h, &format!("{ext} written"), |_| path.exists());
+        step_until(&mut h, "the save to finish", |s| s.jobs.file_busy.is_none());
+    }
+    // The same bytes as the file backend (the CLI's) makes of the same figure.
+    let svg = std::fs::read_to_string(dir.join("free_twist.svg")).unwrap();
+    let size = peri::figures::file::default_size(&fig);
+    assert_eq!(svg, peri::figures::file::svg(&fig, size).unwrap());
+    let csv = std::fs::read_to_string(dir.join("free_twist.csv")).unwrap();
+    assert_eq!(csv, peri::figures::csv::to_string(&fig));
+    let png = image::open(dir.join("free_twist.png")).unwrap();
+    assert_eq!((png.width(), png.height()), size);
+    let _ = std::fs::remove_dir_all(&dir);
+}
