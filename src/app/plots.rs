@@ -123,23 +123,14 @@ fn settings(ui: &mut Ui, view: &mut ViewState, design: &Design) {
         ));
     };
     match tab {
-        FigureId::ParetoBellows => {
+        FigureId::ParetoBellows | FigureId::ParetoFriction => {
+            let (id, sweep) = if tab == FigureId::ParetoBellows {
+                ("sweep b", &mut p.bellows_sweep)
+            } else {
+                ("sweep f", &mut p.friction_sweep)
+            };
             ui.label("sweep");
-            pick(
-                ui,
-                "sweep b",
-                &mut p.bellows_sweep.key,
-                &mut p.bellows_sweep.range,
-            );
-        }
-        FigureId::ParetoFriction => {
-            ui.label("sweep");
-            pick(
-                ui,
-                "sweep f",
-                &mut p.friction_sweep.key,
-                &mut p.friction_sweep.range,
-            );
+            pick(ui, id, &mut sweep.key, &mut sweep.range);
         }
         FigureId::DesignMap => {
             ui.label("x");

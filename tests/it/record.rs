@@ -459,14 +459,7 @@ fn record_runs_on_a_thread_with_progress_and_can_be_cancelled() {
         assert!(started.load(Ordering::Relaxed) >= 32, "it had started");
         assert_eq!(entries(&d), ["follow.gif"], "{out}: nothing left");
     }
-    // Other tests of this binary may be writing elsewhere: none of this test's is live.
-    assert!(
-        peri::record::atomic::live_paths()
-            .iter()
-            .all(|p| !p.starts_with(&d)),
-        "{:?}",
-        peri::record::atomic::live_paths()
-    );
+    crate::common::assert_no_live_temporaries_in(&d);
     let _ = cancel;
 }
 

@@ -343,14 +343,7 @@ fn temporaries_are_not_predictable_and_links_are_not_followed() {
     assert!(std::fs::symlink_metadata(&linked).unwrap().is_file());
     std::fs::remove_file(&planted).unwrap();
     assert!(leftovers(&d).is_empty(), "{:?}", leftovers(&d));
-    // Other tests of this binary may be writing elsewhere: none of this test's is live.
-    assert!(
-        peri::record::atomic::live_paths()
-            .iter()
-            .all(|p| !p.starts_with(&d)),
-        "{:?}",
-        peri::record::atomic::live_paths()
-    );
+    crate::common::assert_no_live_temporaries_in(&d);
 }
 
 #[test]
