@@ -627,25 +627,15 @@ fn colour_bar(ui: &mut Ui, h: &Heatmap, width: f32, height: f32) {
             format!("{v:.2}")
         }
     };
-    painter.text(
-        bar.right_top() + egui::vec2(3.0, 0.0),
-        egui::Align2::LEFT_CENTER,
-        fmt(h.range.1),
-        font.clone(),
-        text,
-    );
-    painter.text(
-        bar.right_bottom() + egui::vec2(3.0, 0.0),
-        egui::Align2::LEFT_CENTER,
-        fmt(h.range.0),
-        font.clone(),
-        text,
-    );
-    painter.text(
-        egui::pos2(rect.left() + 2.0, rect.top() + 12.0),
-        egui::Align2::LEFT_CENTER,
-        h.value.unit(),
-        font,
-        text,
-    );
+    let labels = [
+        (bar.right_top() + egui::vec2(3.0, 0.0), fmt(h.range.1)),
+        (bar.right_bottom() + egui::vec2(3.0, 0.0), fmt(h.range.0)),
+        (
+            rect.left_top() + egui::vec2(2.0, 12.0),
+            h.value.unit().to_string(),
+        ),
+    ];
+    for (at, label) in labels {
+        painter.text(at, egui::Align2::LEFT_CENTER, label, font.clone(), text);
+    }
 }
