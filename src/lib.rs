@@ -4,6 +4,7 @@ pub mod analysis;
 pub mod app;
 pub mod cli;
 pub mod escape;
+pub mod export;
 pub mod figures;
 pub mod io;
 pub mod model;

@@ -109,10 +109,11 @@ pub fn run(a: &Args, p: &Params, format: Format) -> CliResult {
         Format::Svg => "svg",
         Format::Png => "png",
         Format::Csv => "csv",
-        Format::Json => {
-            return Err(CliError::Input(
-                "--format = json: figures are written as svg, png or csv".into(),
-            ));
+        f => {
+            return Err(CliError::Input(format!(
+                "--format = {}: figures are written as svg, png or csv",
+                super::format_name(f)
+            )));
         }
     };
     let ids = selection(&a.only)?;

@@ -1,6 +1,7 @@
 //! The `peri` command line: one file per subcommand, all on the same model.
 
 pub mod cell;
+pub mod export;
 pub mod figures;
 pub mod gait;
 pub mod input;
@@ -64,6 +65,28 @@ pub enum Format {
     Svg,
     /// Figures only (`peri figures`).
     Png,
+    /// `peri export` only: the flat crease pattern.
+    PatternSvg,
+    /// `peri export` only: crease pattern and folded form (FOLD 1.2).
+    Fold,
+    /// `peri export` only: the posed robot as a Wavefront OBJ mesh.
+    Obj,
+    /// `peri export` only: the posed robot as a binary STL mesh.
+    Stl,
+}
+
+/// The name of a format as typed.
+pub fn format_name(f: Format) -> &'static str {
+    match f {
+        Format::Json => "json",
+        Format::Csv => "csv",
+        Format::Svg => "svg",
+        Format::Png => "png",
+        Format::PatternSvg => "pattern-svg",
+        Format::Fold => "fold",
+        Format::Obj => "obj",
+        Format::Stl => "stl",
+    }
 }
 
 /// What to move: both servos from rest to fixed angles, or a Table-1 gait.
@@ -115,7 +138,7 @@ pub struct Cli {
     #[arg(long = "set", global = true, value_name = "SECTION.KEY=VALUE")]
     pub sets: Vec<String>,
     /// Output format: json (the default) or csv; `peri figures` writes svg (its default), png
-    /// or csv.
+    /// or csv; `peri export` writes pattern-svg, fold, obj or stl.
     #[arg(long, global = true, value_enum)]
     pub format: Option<Format>,
     /// Without a subcommand, opens the Peri Studio window (without a display: the overview of
@@ -143,6 +166,9 @@ pub enum Command {
     ///
     /// A design whose left gait does not turn has a null (JSON) or empty (CSV) `radius_mm`.
     Map(map::Args),
+    /// Export the design: its crease pattern to print or cut (SVG), crease pattern and folded
+    /// form (FOLD), or the posed robot as a mesh (OBJ, STL).
+    Export(export::Args),
     /// Write the figures of the design (the paper's and more) as SVG, PNG or CSV files.
     Figures(figures::Args),
     /// Sweep one parameter: forward locomotion, turning curvature, Pareto front.
@@ -210,13 +236,27 @@ fn run_command(cli: &Cli, params: &Params, out: &mut impl std::io::Write) -> Cli
     let Some(command) = &cli.command else {
         return window(params, out);
     };
+    if let Command::Export(a) = command {
+        return export::run(a, params, cli.format);
+    }
     let format = match (cli.format, command) {
+        (Some(f @ (Format::PatternSvg | Format::Fold | Format::Obj | Format::Stl)), _) => {
+            return Err(CliError::Input(format!(
+                "--format = {}: only `peri export` writes it; this command writes {}",
+                format_name(f),
+                if matches!(command, Command::Figures(_)) {
+                    "svg, png or csv"
+                } else {
+                    "json or csv"
+                }
+            )));
+        }
         (Some(f), Command::Figures(_)) => f,
         (None, Command::Figures(_)) => Format::Svg,
         (Some(f @ (Format::Svg | Format::Png)), _) => {
             return Err(CliError::Input(format!(
                 "--format = {}: only `peri figures` writes images; this command writes json or csv",
-                if f == Format::Svg { "svg" } else { "png" }
+                format_name(f)
             )));
         }
         (f, _) => f.unwrap_or(Format::Json),
@@ -232,6 +272,7 @@ fn run_command(cli: &Cli, params: &Params, out: &mut impl std::io::Write) -> Cli
         Command::Validate(a) => validate::run(a, params, format, out),
         Command::Map(a) => map::run(a, params, format, out),
         Command::Figures(a) => figures::run(a, params, format),
+        Command::Export(_) => Ok(()),
         Command::Render(a) => render::run(a, params),
         Command::Record(a) => record::run(a, params),
         Command::TimeGait(a) => gait::time(a, params, out),

@@ -86,13 +86,15 @@ pub fn rows<T: Serialize>(
             }
             w.flush().map_err(io)
         }
-        Format::Svg | Format::Png => Err(images_only()),
+        _ => Err(images_only()),
     }
 }
 
 /// The error for an image format where a table is written (checked before any work, too).
 fn images_only() -> CliError {
-    CliError::Input("--format: only `peri figures` writes svg or png; use json or csv".into())
+    CliError::Input(
+        "--format: only `peri figures` and `peri export` write files; use json or csv".into(),
+    )
 }
 
 fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, String)>) {
@@ -130,7 +132,7 @@ pub fn object<T: Serialize>(format: Format, value: &T, out: &mut impl Write) -> 
             w.write_record(cells.iter().map(|(_, v)| v)).map_err(io)?;
             w.flush().map_err(io)
         }
-        Format::Svg | Format::Png => Err(images_only()),
+        _ => Err(images_only()),
     }
 }
 

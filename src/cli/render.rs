@@ -117,20 +117,25 @@ pub fn camera(
     )
 }
 
-/// The scene the arguments describe.
-fn scene(a: &Args, p: &Params, robot: &Robot) -> Result<SceneState, CliError> {
-    Ok(match (a.motion.preset, a.motion.angles(p)?) {
+/// The scene servo angles or a gait step describe (neither: the robot at rest).
+pub fn motion_scene(
+    motion: &MotionArgs,
+    step: usize,
+    p: &Params,
+    robot: &Robot,
+    ghost: bool,
+) -> Result<SceneState, CliError> {
+    Ok(match (motion.preset, motion.angles(p)?) {
         (Some(g), _) => {
-            if a.step > GAIT_STEPS {
+            if step > GAIT_STEPS {
                 return Err(CliError::Input(format!(
-                    "--step = {}: allowed 0..={GAIT_STEPS}",
-                    a.step
+                    "--step = {step}: allowed 0..={GAIT_STEPS}"
                 )));
             }
-            gait_scene(robot, g, a.step, a.ghost)?
+            gait_scene(robot, g, step, ghost)?
         }
-        (None, Some((l, r))) => pose_scene(robot, l, r, a.ghost)?,
-        _ => gait_scene(robot, Gait::Forward, 0, a.ghost)?,
+        (None, Some((l, r))) => pose_scene(robot, l, r, ghost)?,
+        _ => gait_scene(robot, Gait::Forward, 0, ghost)?,
     })
 }
 
@@ -139,7 +144,7 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
     crate::render::context::backends_from_env()?;
     check_out(&a.out, &["png"])?;
     let robot = Robot::new(p);
-    let state = scene(a, p, &robot)?;
+    let state = motion_scene(&a.motion, a.step, p, &robot, a.ghost)?;
     let mut data = SceneData::default();
     let options = SceneOptions {
         links: a.links,

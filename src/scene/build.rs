@@ -1,21 +1,12 @@
 //! Builds the triangles and lines of one frame from a `SceneState`.
 
+use super::geometry::{self, Crease, LINKS, Part, PlateFrame, Side};
 use super::mesh::{Bounds, LineVertex, SceneData, TriangleSink, line};
 use super::state::{CellPhase, RobotShape, SceneState};
-use crate::model::params::CELLS_PER_TOWER;
-use glam::{Vec2, Vec3};
-use std::f32::consts::PI;
+use glam::{DVec3, Vec2, Vec3};
 
-/// Sizes of the parts the model does not fix, mm.
+/// Sizes of what the scene draws besides the robot's body (its sizes: `geometry::dims`), mm.
 pub mod dims {
-    /// Height of the feet.
-    pub const FOOT_H: f32 = 6.0;
-    /// Plate thickness along the towers.
-    pub const PLATE_T: f32 = 4.0;
-    /// Margin of the plates around the towers.
-    pub const PLATE_MARGIN: f32 = 4.0;
-    /// Corrugations of the bellows along its length.
-    pub const BELLOWS_FOLDS: usize = 12;
     /// Grid pitch (fine, coarse) and the scale bar's length.
     pub const GRID_MM: f32 = 10.0;
     pub const GRID_COARSE_MM: f32 = 50.0;
@@ -78,11 +69,10 @@ impl Default for SceneOptions {
 
 /// The model's unit vector u(γ) (docs/model.md §6) in the floor plane.
 fn u(gamma: f32) -> Vec2 {
-    let [x, y] = crate::model::linkage::u(gamma as f64);
-    Vec2::new(x as f32, y as f32)
+    geometry::u(gamma as f64).as_vec2()
 }
 
-/// Robot frame → floor frame of its back plate.
+/// Robot frame → floor frame of its back plate (f32, for what only the renderer draws).
 struct Placement {
     rot: Vec2,
     offset: Vec2,
@@ -107,40 +97,34 @@ impl Placement {
 
 /// Height of the tower axes above the floor.
 pub fn axis_height(r: &RobotShape) -> f32 {
-    dims::FOOT_H + r.radius_mm as f32 + dims::PLATE_MARGIN
+    geometry::axis_height(r) as f32
 }
-
-/// Links per tower: r1 = cells 1+2, r2 = cells 3+4, r3 = cells 5+6.
-const LINKS: usize = 3;
 
 /// Headings of the three links of a tower (docs/model.md §6): 0, β and ψ.
 fn link_headings(r: &RobotShape) -> [f32; LINKS] {
-    [0.0, r.beta_rad as f32, r.psi_rad as f32]
+    geometry::link_headings(r).map(|h| h as f32)
 }
 
-/// Joints of the left and right towers in the robot frame, from walking their cells: the base,
-/// the two relief cuts and the front end (the links run between consecutive joints).
+/// Joints of the left and right towers in the robot frame: the base, the two relief cuts and
+/// the front end (the links run between consecutive joints).
 pub fn tower_joints(r: &RobotShape) -> [[Vec2; LINKS + 1]; 2] {
-    let headings = link_headings(r);
-    let walk = |x0: f32, cells: &[super::state::CellShape; CELLS_PER_TOWER]| {
-        let mut joints = [Vec2::new(x0, 0.0); LINKS + 1];
-        let mut p = joints[0];
-        for (k, c) in cells.iter().enumerate() {
-            p += u(headings[k / 2]) * c.height_mm as f32;
-            if k % 2 == 1 {
-                joints[k / 2 + 1] = p;
-            }
-        }
-        joints
-    };
-    let l = r.spacing_mm as f32;
-    [walk(-l / 2.0, &r.left), walk(l / 2.0, &r.right)]
+    [Side::Left, Side::Right].map(|side| {
+        let frames = geometry::cell_frames(r, side);
+        std::array::from_fn(|j| {
+            let p = if j == 0 {
+                frames[0].base
+            } else {
+                let f = frames[2 * j - 1];
+                f.base + f.axis * f.height_mm
+            };
+            p.truncate().as_vec2()
+        })
+    })
 }
 
 /// Front ends of the left and right towers in the robot frame, from walking their cells.
 pub fn tower_ends(r: &RobotShape) -> [Vec2; 2] {
-    let [left, right] = tower_joints(r);
-    [left[LINKS], right[LINKS]]
+    geometry::tower_ends(r).map(|p| p.as_vec2())
 }
 
 fn cell_color(phase: CellPhase) -> [f32; 4] {
@@ -151,74 +135,45 @@ fn cell_color(phase: CellPhase) -> [f32; 4] {
     }
 }
 
-/// One tower: its cells as triangulated, twisted n-gon prisms with their creases.
-/// `side` is −1 (left) or +1 (right): the towers are mirror images of each other.
-fn tower(
-    r: &RobotShape,
-    side: f32,
-    pl: &Placement,
+/// Draws the body's geometry: one colour per part (all ghostly for a ghost) and, if asked,
+/// the cells' creases.
+struct Draw<'a, 'b> {
+    r: &'a RobotShape,
     ghost: bool,
     creases: bool,
-    tri: &mut TriangleSink,
-    lines: &mut Vec<LineVertex>,
-) {
-    let n = r.sides;
-    let radius = r.radius_mm as f32;
-    let z = axis_height(r);
-    let headings = [0.0, r.beta_rad as f32, r.psi_rad as f32];
-    let cells = if side < 0.0 { &r.left } else { &r.right };
-    let mut p = Vec2::new(side * r.spacing_mm as f32 / 2.0, 0.0);
-    let mut acc = 0.0f32;
-    for (k, c) in cells.iter().enumerate() {
-        let gamma = headings[k / 2];
-        let d = u(gamma);
-        // Lateral axis of the cell's cross-section, mirrored between the towers.
-        let e1 = Vec3::new(gamma.cos(), gamma.sin(), 0.0) * side;
-        let e2 = Vec3::Z;
-        let h = c.height_mm as f32;
-        let theta = c.twist_rad as f32;
-        let base = p.extend(z);
-        let tip = (p + d * h).extend(z);
-        // Corner i of the bottom and top polygons, computed where it is needed (no buffer, so
-        // any number of sides draws without allocating).
-        let corners = |i: usize| {
-            let a = 2.0 * PI * i as f32 / n as f32 + acc;
-            (
-                pl.point(base + radius * (a.cos() * e1 + a.sin() * e2)),
-                pl.point(tip + radius * ((a + theta).cos() * e1 + (a + theta).sin() * e2)),
-            )
-        };
-        let color = if ghost {
-            colors::GHOST
-        } else {
-            cell_color(c.phase)
-        };
-        let first = corners(0);
-        let mut this = first;
-        for i in 0..n {
-            let next = if i + 1 == n { first } else { corners(i + 1) };
-            let ((bottom_i, top_i), (bottom_j, top_j)) = (this, next);
-            // Panels between the short diagonal a = B_i T_i and the long one b = B_i T_{i+1}.
-            tri.triangle(bottom_i, bottom_j, top_j, color);
-            tri.triangle(bottom_i, top_j, top_i, color);
-            if creases {
-                line(lines, bottom_i, top_i, colors::MOUNTAIN);
-                line(lines, bottom_i, top_j, colors::VALLEY);
-                line(lines, bottom_i, bottom_j, colors::EDGE);
-                line(lines, top_i, top_j, colors::EDGE);
-            }
-            this = next;
-        }
-        acc += theta;
-        p += d * h;
-    }
+    tri: &'a mut TriangleSink<'b>,
+    lines: &'a mut Vec<LineVertex>,
 }
 
-/// Where a plate is: the midpoint of the tower ends it carries, its heading, and which it is.
-struct PlateAt {
-    center: Vec2,
-    heading: f32,
-    front: bool,
+impl geometry::Sink for Draw<'_, '_> {
+    fn triangle(&mut self, part: Part, p: [DVec3; 3]) {
+        let r = self.r;
+        let color = match part {
+            _ if self.ghost => colors::GHOST,
+            Part::Cell { side, index } => cell_color(match side {
+                Side::Left => r.left[index].phase,
+                Side::Right => r.right[index].phase,
+            }),
+            Part::Plate { .. } => colors::PLATE,
+            // The plate that stands still grips (TangoBlack), the moving one slides.
+            Part::Foot { front, .. } if front != r.expanding => colors::FOOT_GRIP,
+            Part::Foot { .. } => colors::FOOT_SLIDE,
+            Part::Bellows => colors::BELLOWS,
+        };
+        let [a, b, c] = p.map(|v| v.as_vec3());
+        self.tri.triangle(a, b, c, color);
+    }
+
+    fn crease(&mut self, kind: Crease, a: DVec3, b: DVec3) {
+        if self.creases {
+            let color = match kind {
+                Crease::Mountain => colors::MOUNTAIN,
+                Crease::Valley => colors::VALLEY,
+                Crease::Edge => colors::EDGE,
+            };
+            line(self.lines, a.as_vec3(), b.as_vec3(), color);
+        }
+    }
 }
 
 /// Soft contact shadows on the floor: height, opacity at the centre, and width of the fade.
@@ -260,52 +215,30 @@ fn soft_shadow(
     }
 }
 
-/// A plate: slab across both towers with two marker dots on top and two feet below, and
-/// (unless a ghost) soft shadows under the plate and its feet into `shade`.
+/// A plate: the slab across both towers and its two feet (the body's geometry), with two
+/// marker dots on top and (unless a ghost) soft shadows under the plate and its feet into
+/// `shade`, and chevrons ahead of the moving plate's sliding feet.
 fn plate(
-    r: &RobotShape,
-    at: PlateAt,
-    pl: &Placement,
-    ghost: bool,
-    tri: &mut TriangleSink,
+    frame: &PlateFrame,
+    pl: &(Placement, geometry::Placement),
+    draw: &mut Draw,
     shade: &mut TriangleSink,
-    lines: &mut Vec<LineVertex>,
 ) {
-    let PlateAt {
-        center,
-        heading,
-        front,
-    } = at;
-    let l = r.spacing_mm as f32;
-    let radius = r.radius_mm as f32;
-    let z = axis_height(r);
-    let half_h = radius + dims::PLATE_MARGIN;
-    let half_w = l / 2.0 + radius + dims::PLATE_MARGIN;
-    let normal = u(heading);
-    let lateral = Vec2::new(heading.cos(), heading.sin());
-    // The slab lies behind the back tower ends and ahead of the front ones.
-    let offset = if front { 0.5 } else { -0.5 } * dims::PLATE_T;
-    let c = (center + normal * offset).extend(z);
-    let axes = [
-        pl.dir(lateral.extend(0.0)),
-        pl.dir(normal.extend(0.0)),
-        Vec3::Z,
-    ];
-    let color = if ghost { colors::GHOST } else { colors::PLATE };
-    tri.cuboid(
-        pl.point(c),
-        axes,
-        [half_w, dims::PLATE_T / 2.0, half_h],
-        color,
-    );
-    if ghost {
+    let (pl, gpl) = pl;
+    let r = draw.r;
+    let front = frame.front;
+    frame.slab(gpl, draw);
+    if draw.ghost {
         return;
     }
+    let [lateral, normal] = [frame.lateral, frame.normal].map(|v| v.as_vec2());
+    let slab = frame.slab_center.as_vec3();
+    let half = frame.half.map(|h| h as f32);
     let floor_axes = [lateral, normal];
     soft_shadow(
-        center + normal * offset,
+        slab.truncate(),
         floor_axes,
-        [half_w, dims::PLATE_T / 2.0],
+        [half[0], half[1]],
         shadow::PLATE_FADE,
         shadow::PLATE_ALPHA,
         pl,
@@ -316,31 +249,20 @@ fn plate(
     } else {
         colors::MARKER_BACK
     };
-    const FOOT_HALF: [f32; 2] = [4.0, 5.0];
-    let grips = front != r.expanding;
-    let foot = if grips {
-        colors::FOOT_GRIP
-    } else {
-        colors::FOOT_SLIDE
-    };
-    for (i, s) in [-1.0f32, 1.0].into_iter().enumerate() {
-        let at = center + normal * offset + lateral * (s * l / 2.0);
-        tri.cuboid(
-            pl.point(at.extend(z + half_h + 0.4)),
+    let axes = frame.axes(gpl).map(|a| a.as_vec3());
+    for (i, side) in [Side::Left, Side::Right].into_iter().enumerate() {
+        let at = frame.under(r, side).as_vec2();
+        draw.tri.cuboid(
+            pl.point(at.extend(slab.z + half[2] + 0.4)),
             axes,
             [1.6, 1.6, 0.4],
             marker,
         );
-        tri.cuboid(
-            pl.point(at.extend(dims::FOOT_H / 2.0)),
-            axes,
-            [FOOT_HALF[0], FOOT_HALF[1], dims::FOOT_H / 2.0],
-            foot,
-        );
+        frame.foot(r, side, gpl, draw);
         soft_shadow(
             at,
             floor_axes,
-            FOOT_HALF,
+            geometry::dims::FOOT_HALF.map(|h| h as f32),
             shadow::FOOT_FADE,
             shadow::FOOT_ALPHA,
             pl,
@@ -355,58 +277,10 @@ fn plate(
                 for side in [-1.0f32, 1.0] {
                     let tail = tip - dir * 2.5 + lateral * (2.5 * side);
                     let (a, b) = (pl.point(tip.extend(0.3)), pl.point(tail.extend(0.3)));
-                    line(lines, a, b, colors::SLIDING);
+                    line(draw.lines, a, b, colors::SLIDING);
                 }
             }
         }
-    }
-}
-
-/// The bellows: a corrugated tube from the back plate to the front plate, following a smooth
-/// curve leaving the back plate at heading 0 and meeting the front plate at heading ψ.
-fn bellows(r: &RobotShape, front: Vec2, pl: &Placement, tri: &mut TriangleSink) {
-    const RINGS: usize = 48;
-    const AROUND: usize = 24;
-    let psi = r.psi_rad as f32;
-    let z = axis_height(r);
-    let p0 = Vec2::ZERO;
-    let len = front.length().max(1.0);
-    let (t0, t1) = (u(0.0) * len, u(psi) * len);
-    let hermite = |s: f32| {
-        let (s2, s3) = (s * s, s * s * s);
-        p0 * (2.0 * s3 - 3.0 * s2 + 1.0)
-            + t0 * (s3 - 2.0 * s2 + s)
-            + front * (-2.0 * s3 + 3.0 * s2)
-            + t1 * (s3 - s2)
-    };
-    let tangent = |s: f32| {
-        let s2 = s * s;
-        (p0 * (6.0 * s2 - 6.0 * s)
-            + t0 * (3.0 * s2 - 4.0 * s + 1.0)
-            + front * (-6.0 * s2 + 6.0 * s)
-            + t1 * (3.0 * s2 - 2.0 * s))
-            .normalize_or_zero()
-    };
-    let base_r = r.spacing_mm as f32 / 2.0 + r.radius_mm as f32 + 0.5 * dims::PLATE_MARGIN;
-    let ring = |i: usize| -> [Vec3; AROUND] {
-        let s = i as f32 / RINGS as f32;
-        let c = hermite(s);
-        let t = tangent(s);
-        let e1 = Vec3::new(t.y, -t.x, 0.0);
-        let rad = base_r * (1.0 + 0.05 * (2.0 * PI * dims::BELLOWS_FOLDS as f32 * s).cos());
-        std::array::from_fn(|k| {
-            let a = 2.0 * PI * k as f32 / AROUND as f32;
-            pl.point(c.extend(z) + rad * (a.cos() * e1 + a.sin() * Vec3::Z))
-        })
-    };
-    let mut prev = ring(0);
-    for i in 1..=RINGS {
-        let next = ring(i);
-        for k in 0..AROUND {
-            let k1 = (k + 1) % AROUND;
-            tri.quad(prev[k], next[k], next[k1], prev[k1], colors::BELLOWS);
-        }
-        prev = next;
     }
 }
 
@@ -539,7 +413,8 @@ fn link_chain(r: &RobotShape, pl: &Placement, out: &mut SceneData) {
     }
 }
 
-/// Appends one robot. A ghost is drawn translucent, without creases, feet or bellows.
+/// Appends one robot. A ghost is drawn translucent, without creases, back plate, feet or
+/// bellows.
 fn robot(
     r: &RobotShape,
     ghost: bool,
@@ -547,9 +422,7 @@ fn robot(
     out: &mut SceneData,
     bounds: &mut Bounds,
 ) {
-    let pl = Placement::new(r);
-    let [pl_end, pr_end] = tower_ends(r);
-    let front = 0.5 * (pl_end + pr_end);
+    let pl = (Placement::new(r), geometry::Placement::new(r));
     {
         // The ghost is translucent throughout and casts no shadows; the robot's shadows go
         // with the translucent triangles, before its bellows, and stay out of its bounds.
@@ -567,38 +440,38 @@ fn robot(
             out: shadows,
             bounds: &mut floor,
         };
-        let creases = options.creases && !ghost;
-        tower(r, -1.0, &pl, ghost, creases, &mut tri, &mut out.lines);
-        tower(r, 1.0, &pl, ghost, creases, &mut tri, &mut out.lines);
-        if !ghost {
-            let back = PlateAt {
-                center: Vec2::ZERO,
-                heading: 0.0,
-                front: false,
-            };
-            plate(r, back, &pl, ghost, &mut tri, &mut shade, &mut out.lines);
-        }
-        let at = PlateAt {
-            center: front,
-            heading: r.psi_rad as f32,
-            front: true,
+        let mut draw = Draw {
+            r,
+            ghost,
+            creases: options.creases && !ghost,
+            tri: &mut tri,
+            lines: &mut out.lines,
         };
-        plate(r, at, &pl, ghost, &mut tri, &mut shade, &mut out.lines);
+        geometry::tower(r, Side::Left, &pl.1, &mut draw);
+        geometry::tower(r, Side::Right, &pl.1, &mut draw);
+        for front in [false, true] {
+            if front || !ghost {
+                plate(&PlateFrame::new(r, front), &pl, &mut draw, &mut shade);
+            }
+        }
     }
     if !ghost && options.links {
-        link_chain(r, &pl, out);
+        link_chain(r, &pl.0, out);
     }
     if !ghost && options.bellows {
         let mut glass = Bounds::EMPTY;
-        bellows(
+        let mut tri = TriangleSink {
+            out: &mut out.translucent,
+            bounds: &mut glass,
+        };
+        let mut draw = Draw {
             r,
-            front,
-            &pl,
-            &mut TriangleSink {
-                out: &mut out.translucent,
-                bounds: &mut glass,
-            },
-        );
+            ghost,
+            creases: false,
+            tri: &mut tri,
+            lines: &mut out.lines,
+        };
+        geometry::bellows(r, &pl.1, &mut draw);
     }
 }
 

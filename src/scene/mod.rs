@@ -4,6 +4,7 @@ pub mod anim;
 pub mod build;
 pub mod camera;
 pub mod compose;
+pub mod geometry;
 pub mod mesh;
 pub mod state;
 

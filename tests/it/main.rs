@@ -10,6 +10,7 @@ mod cell;
 mod cli;
 mod drive;
 mod energy;
+mod export;
 mod figures;
 mod friction;
 mod hostile_cli;

@@ -1,0 +1,119 @@
+//! `peri export`: the crease pattern (SVG, FOLD) or the posed robot's mesh (OBJ, STL).
+
+use super::render::{check_out, motion_scene};
+use super::{CliError, CliResult, Format, MotionArgs};
+use crate::escape;
+use crate::export::{ExportFormat, Palette, export};
+use crate::model::params::{Params, fmt_num};
+use crate::model::robot::{GAIT_STEPS, Robot};
+use std::path::PathBuf;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Servo angles (a move from rest), or a gait with --step; neither means the robot at rest
+    /// (every cell folded).
+    #[command(flatten)]
+    pub motion: MotionArgs,
+    /// Step of the gait, 0..=4.
+    #[arg(long, value_name = "K", default_value_t = GAIT_STEPS, requires = "preset")]
+    pub step: usize,
+    /// Line colours of the crease pattern (pattern-svg only; default origami-simulator).
+    #[arg(long, value_enum)]
+    pub palette: Option<Palette>,
+    /// Output file: .svg (pattern-svg), .fold, .obj or .stl. Without --format, its extension
+    /// says what to write.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+/// The export format of a global --format, if it is one.
+pub fn export_format(f: Format) -> Option<ExportFormat> {
+    match f {
+        Format::PatternSvg => Some(ExportFormat::PatternSvg),
+        Format::Fold => Some(ExportFormat::Fold),
+        Format::Obj => Some(ExportFormat::Obj),
+        Format::Stl => Some(ExportFormat::Stl),
+        _ => None,
+    }
+}
+
+/// What the file shows, in words: the pose and the cell.
+pub fn describe(p: &Params, pose: &str) -> String {
+    let c = &p.cell;
+    format!(
+        "{pose}; cell n = {}, R = {} mm, H1 = {} mm, θ1 = {}°",
+        c.sides,
+        fmt_num(c.radius_mm),
+        fmt_num(c.folded_height_mm),
+        fmt_num(c.folded_twist_deg)
+    )
+}
+
+pub fn run(a: &Args, p: &Params, format: Option<Format>) -> CliResult {
+    let ext = a
+        .out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let format = match format {
+        Some(f) => export_format(f).ok_or_else(|| {
+            CliError::Input(format!(
+                "--format = {}: `peri export` writes pattern-svg, fold, obj or stl",
+                super::format_name(f)
+            ))
+        })?,
+        None => ExportFormat::ALL
+            .into_iter()
+            .find(|f| ext.as_deref() == Some(f.extension()))
+            .ok_or_else(|| {
+                CliError::Input(format!(
+                    "--out = {}: give --format pattern-svg|fold|obj|stl, or a file ending in \
+                     .svg, .fold, .obj or .stl",
+                    escape::path(&a.out)
+                ))
+            })?,
+    };
+    if a.palette.is_some() && format != ExportFormat::PatternSvg {
+        return Err(CliError::Input(format!(
+            "--palette: only --format pattern-svg has line colours, not {}",
+            format.name()
+        )));
+    }
+    check_out(&a.out, &[format.extension()])?;
+    let robot = Robot::new(p);
+    let state = motion_scene(&a.motion, a.step, p, &robot, false)?;
+    let pose = match (a.motion.preset, a.motion.phi_l, a.motion.phi_r) {
+        (Some(g), _, _) => {
+            let (l, r) = g.step_deg(a.step);
+            format!(
+                "{} gait step {} (φL = {}°, φR = {}°)",
+                g.name(),
+                a.step,
+                fmt_num(l),
+                fmt_num(r)
+            )
+        }
+        (None, Some(l), Some(r)) => format!(
+            "both servos from rest to φL = {}°, φR = {}°",
+            fmt_num(l),
+            fmt_num(r)
+        ),
+        _ => "at rest (every cell folded)".to_string(),
+    };
+    let bytes = export(
+        format,
+        a.palette.unwrap_or(Palette::OrigamiSimulator),
+        robot.tower.cell(),
+        &state.robot,
+        &describe(p, &pose),
+    );
+    crate::io::write_atomic(&a.out, &bytes)
+        .map_err(|e| CliError::Input(format!("--out = {}: {e}", escape::path(&a.out))))?;
+    super::output::err_line(format_args!(
+        "wrote {} ({}, {} bytes)",
+        escape::path(&a.out),
+        format.describe(),
+        bytes.len()
+    ));
+    Ok(())
+}
