@@ -56,6 +56,12 @@ pub enum Command {
     Close,
     /// Close without asking.
     Quit,
+    /// Export the current design and servo pose (`peri export`).
+    Export {
+        format: crate::export::ExportFormat,
+        palette: crate::export::Palette,
+        path: String,
+    },
     /// Write the figure shown as a file.
     SaveFigure {
         id: FigureId,
@@ -142,6 +148,23 @@ impl Studio {
             }
             Command::Quit => self.window.push(WindowRequest::Quit),
             Command::SaveFigure { id, format, path } => self.save_figure(id, format, path),
+            Command::Export {
+                format,
+                palette,
+                path,
+            } => {
+                let path = PathBuf::from(path.trim());
+                let (params, phi) = (self.design.params.clone(), self.design.phi_deg);
+                self.jobs.file_busy = Some(format!("exporting {}…", path.display()));
+                // Posed and written off the UI thread (a pose takes a tower run or two).
+                self.platform.write(
+                    path,
+                    Box::new(move || {
+                        crate::export::servo_file(format, palette, &params, phi)
+                            .map_err(|e| format!("cannot export this pose: {e}"))
+                    }),
+                );
+            }
         }
     }
 

@@ -96,6 +96,63 @@ pub fn ui(
     ui.separator();
     ui.heading("Parameter file");
     file(ui, d, cx, out);
+    export(ui, d, jobs, out);
+}
+
+/// "Export…": the current design and servo pose as a crease pattern, FOLD, OBJ or STL file
+/// (what `peri export` writes), named after the design file, in a chosen folder.
+fn export(ui: &mut Ui, d: &Design, jobs: &mut Jobs, out: &mut Vec<Command>) {
+    use crate::export::{ExportFormat, Palette};
+    egui::CollapsingHeader::new("Export…")
+        .default_open(false)
+        .show(ui, |ui| {
+            ui.label(format!(
+                "this design, {}",
+                crate::export::servo_pose(d.phi_deg)
+            ));
+            let form = &mut jobs.export;
+            ui.horizontal(|ui| {
+                let label = ui.label("folder");
+                ui.add(egui::TextEdit::singleline(&mut form.dir).desired_width(150.0))
+                    .labelled_by(label.id)
+                    .on_hover_text("the folder the exported files go into");
+            });
+            ui.horizontal_wrapped(|ui| {
+                ui.label("pattern colours");
+                ui.radio_value(
+                    &mut form.palette,
+                    Palette::OrigamiSimulator,
+                    "Origami Simulator",
+                )
+                .on_hover_text("mountain #ff0000, valley #0000ff, fold angle as opacity");
+                ui.radio_value(&mut form.palette, Palette::Print, "print")
+                    .on_hover_text("dashed lines, cut and score layers, a legend");
+            });
+            let stem = std::path::Path::new(d.file_path.trim())
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .filter(|s| !s.is_empty())
+                .unwrap_or("peri-design")
+                .to_string();
+            for format in ExportFormat::ALL {
+                let name = match format {
+                    ExportFormat::PatternSvg => format!("{stem}-pattern.svg"),
+                    f => format!("{stem}.{}", f.extension()),
+                };
+                let path = std::path::Path::new(form.dir.trim()).join(&name);
+                if ui
+                    .button(format.describe())
+                    .on_hover_text(format!("write {}", path.display()))
+                    .clicked()
+                {
+                    out.push(Command::Export {
+                        format,
+                        palette: form.palette,
+                        path: path.display().to_string(),
+                    });
+                }
+            }
+        });
 }
 
 /// Shows a refused value's message (or the model's error for this control) under it, wrapped

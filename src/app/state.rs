@@ -205,4 +205,22 @@ pub struct Jobs {
     pub saving: Option<(std::path::PathBuf, Params)>,
     /// Quit once the save in progress has succeeded (the close prompt's "Save").
     pub quit_after_save: bool,
+    /// The export form: where the files go, the pattern's palette.
+    pub export: ExportForm,
+}
+
+/// Where exported files go and how the crease pattern is drawn.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExportForm {
+    pub dir: String,
+    pub palette: crate::export::Palette,
+}
+
+impl Default for ExportForm {
+    fn default() -> Self {
+        ExportForm {
+            dir: ".".into(),
+            palette: crate::export::Palette::OrigamiSimulator,
+        }
+    }
 }

@@ -3,7 +3,7 @@
 use super::render::{check_out, motion_scene};
 use super::{CliError, CliResult, Format, MotionArgs};
 use crate::escape;
-use crate::export::{ExportFormat, Palette, export};
+use crate::export::{ExportFormat, Palette, description, export, servo_pose};
 use crate::model::params::{Params, fmt_num};
 use crate::model::robot::{GAIT_STEPS, Robot};
 use std::path::PathBuf;
@@ -35,18 +35,6 @@ pub fn export_format(f: Format) -> Option<ExportFormat> {
         Format::Stl => Some(ExportFormat::Stl),
         _ => None,
     }
-}
-
-/// What the file shows, in words: the pose and the cell.
-pub fn describe(p: &Params, pose: &str) -> String {
-    let c = &p.cell;
-    format!(
-        "{pose}; cell n = {}, R = {} mm, H1 = {} mm, θ1 = {}°",
-        c.sides,
-        fmt_num(c.radius_mm),
-        fmt_num(c.folded_height_mm),
-        fmt_num(c.folded_twist_deg)
-    )
 }
 
 pub fn run(a: &Args, p: &Params, format: Option<Format>) -> CliResult {
@@ -93,19 +81,15 @@ pub fn run(a: &Args, p: &Params, format: Option<Format>) -> CliResult {
                 fmt_num(r)
             )
         }
-        (None, Some(l), Some(r)) => format!(
-            "both servos from rest to φL = {}°, φR = {}°",
-            fmt_num(l),
-            fmt_num(r)
-        ),
-        _ => "at rest (every cell folded)".to_string(),
+        (None, Some(l), Some(r)) => servo_pose([l, r]),
+        _ => servo_pose([0.0; 2]),
     };
     let bytes = export(
         format,
         a.palette.unwrap_or(Palette::OrigamiSimulator),
         robot.tower.cell(),
         &state.robot,
-        &describe(p, &pose),
+        &description(p, &pose),
     );
     crate::io::write_atomic(&a.out, &bytes)
         .map_err(|e| CliError::Input(format!("--out = {}: {e}", escape::path(&a.out))))?;

@@ -10,6 +10,8 @@ pub mod svg;
 pub use svg::Palette;
 
 use crate::model::kresling::Kresling;
+use crate::model::params::{Params, fmt_num};
+use crate::model::robot::Robot;
 use crate::scene::RobotShape;
 use crate::scene::geometry::Solid;
 
@@ -83,4 +85,51 @@ pub fn export(
         ExportFormat::Obj => solid::obj(&Solid::of(shape), description).into_bytes(),
         ExportFormat::Stl => solid::stl(&Solid::of(shape)),
     }
+}
+
+/// What a file shows, in words: the pose and the cell.
+pub fn description(p: &Params, pose: &str) -> String {
+    let c = &p.cell;
+    format!(
+        "{pose}; cell n = {}, R = {} mm, H1 = {} mm, θ1 = {}°",
+        c.sides,
+        fmt_num(c.radius_mm),
+        fmt_num(c.folded_height_mm),
+        fmt_num(c.folded_twist_deg)
+    )
+}
+
+/// The pose of both servos driven from rest to (φL, φR), degrees, in words.
+pub fn servo_pose(phi_deg: [f64; 2]) -> String {
+    if phi_deg == [0.0; 2] {
+        "at rest (every cell folded)".into()
+    } else {
+        format!(
+            "both servos from rest to φL = {}°, φR = {}°",
+            fmt_num(phi_deg[0]),
+            fmt_num(phi_deg[1])
+        )
+    }
+}
+
+/// The file for the design `p` with both servos driven from rest to `phi_deg` (the window's
+/// pose), or the model's reason why that pose cannot be reached.
+pub fn servo_file(
+    format: ExportFormat,
+    palette: Palette,
+    p: &Params,
+    phi_deg: [f64; 2],
+) -> Result<Vec<u8>, String> {
+    let robot = Robot::new(p);
+    let [l, r] = phi_deg.map(f64::to_radians);
+    let state =
+        crate::scene::compose::pose_scene(&robot, l, r, false).map_err(|e| e.to_string())?;
+    let what = description(p, &servo_pose(phi_deg));
+    Ok(export(
+        format,
+        palette,
+        robot.tower.cell(),
+        &state.robot,
+        &what,
+    ))
 }

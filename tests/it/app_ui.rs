@@ -105,7 +105,11 @@ fn click_at(h: &mut Harness<'_, Studio>, pos: egui::Pos2) {
 fn step_until(h: &mut Harness<'_, Studio>, what: &str, done: impl Fn(&Studio) -> bool) {
     let end = Instant::now() + Duration::from_secs(20);
     while !done(h.state()) {
-        assert!(Instant::now() < end, "timed out waiting for {what}");
+        assert!(
+            Instant::now() < end,
+            "timed out waiting for {what} (status: {:?})",
+            h.state().status
+        );
         std::thread::sleep(Duration::from_millis(5));
         h.step();
     }
@@ -731,5 +735,52 @@ fn the_figure_shown_is_saved_as_svg_png_and_csv() {
     assert_eq!(csv, peri::figures::csv::to_string(&fig));
     let png = image::open(dir.join("free_twist.png")).unwrap();
     assert_eq!((png.width(), png.height()), size);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn export_writes_the_current_design_and_pose_in_four_formats() {
+    use peri::export::{ExportFormat, Palette, servo_file};
+    let dir = std::env::temp_dir().join(format!("peri-app-export-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut h = harness();
+    h.state_mut().design.phi_deg = [100.0, 200.0];
+    h.state_mut().design.file_path = "bench.toml".into();
+    h.state_mut().jobs.export.dir = dir.display().to_string();
+    // The export form is at the foot of the controls: scrolled into view, then clicked.
+    let click = |h: &mut Harness<'_, Studio>, label: &str| {
+        h.get_by_label(label).scroll_to_me();
+        // Past the scroll's animation.
+        for _ in 0..20 {
+            h.step();
+        }
+        h.get_by_label(label).click();
+        h.step();
+    };
+    click(&mut h, "Export…");
+    // Past the header's opening animation.
+    for _ in 0..20 {
+        h.step();
+    }
+    h.get_by_label("this design, both servos from rest to φL = 100°, φR = 200°");
+    click(&mut h, "print");
+    assert_eq!(h.state().jobs.export.palette, Palette::Print);
+    let files = [
+        (ExportFormat::PatternSvg, "bench-pattern.svg"),
+        (ExportFormat::Fold, "bench.fold"),
+        (ExportFormat::Obj, "bench.obj"),
+        (ExportFormat::Stl, "bench.stl"),
+    ];
+    for (format, name) in files {
+        click(&mut h, format.describe());
+        let path = dir.join(name);
+        step_until(&mut h, name, |_| path.exists());
+        step_until(&mut h, "the export to finish", |s| {
+            s.jobs.file_busy.is_none()
+        });
+        // The same bytes as `peri export` makes of this design and pose.
+        let want = servo_file(format, Palette::Print, &Params::defaults(), [100.0, 200.0]).unwrap();
+        assert!(std::fs::read(&path).unwrap() == want, "{name} differs");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
