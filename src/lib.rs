@@ -9,5 +9,6 @@ pub mod io;
 pub mod model;
 pub mod record;
 pub mod render;
+pub mod report;
 pub mod scene;
 pub mod sim;
