@@ -10,6 +10,7 @@ pub mod output;
 pub mod pose;
 pub mod record;
 pub mod render;
+pub mod report;
 pub mod summary;
 pub mod sweep;
 pub mod trace;
@@ -152,6 +153,9 @@ pub enum Command {
     Sweep(sweep::Args),
     /// Compare both models with measured front-plate positions.
     Validate(validate::Args),
+    /// Write the reproduction report: each claim of the paper, this model's figure and
+    /// numbers, and whether the model reproduces it (Markdown, with its figures as SVG).
+    Report(report::Args),
     /// Render one frame of the robot in 3D to a PNG (no window needed).
     Render(render::Args),
     /// Record crawl cycles as an animated GIF, a PNG sequence or an MP4 video.
@@ -213,6 +217,12 @@ fn run_command(cli: &Cli, params: &Params, out: &mut impl std::io::Write) -> Cli
     let format = match (cli.format, command) {
         (Some(f), Command::Figures(_)) => f,
         (None, Command::Figures(_)) => Format::Svg,
+        (Some(_), Command::Report(_)) => {
+            return Err(CliError::Input(
+                "--format: `peri report` writes Markdown with SVG figures; it takes no --format"
+                    .into(),
+            ));
+        }
         (Some(f @ (Format::Svg | Format::Png)), _) => {
             return Err(CliError::Input(format!(
                 "--format = {}: only `peri figures` writes images; this command writes json or csv",
@@ -232,6 +242,7 @@ fn run_command(cli: &Cli, params: &Params, out: &mut impl std::io::Write) -> Cli
         Command::Validate(a) => validate::run(a, params, format, out),
         Command::Map(a) => map::run(a, params, format, out),
         Command::Figures(a) => figures::run(a, params, format),
+        Command::Report(a) => report::run(a, params),
         Command::Render(a) => render::run(a, params),
         Command::Record(a) => record::run(a, params),
         Command::TimeGait(a) => gait::time(a, params, out),
