@@ -544,6 +544,11 @@ impl Ctx<'_> {
             });
         }
         let snaps = rows.iter().all(|r| r.share > 0.5);
+        // Each step hands over one cell, the next of the snap order.
+        let one_each = rows
+            .iter()
+            .enumerate()
+            .all(|(k, r)| r.cells == [tower.order[k] + 1]);
         let first = rows[0].dy;
         let repeats = rows.iter().all(|r| (r.dy - first).abs() <= 0.25 * first);
         let frozen: Vec<f64> = rows.iter().flat_map(|r| r.frozen.clone()).collect();
@@ -613,10 +618,14 @@ impl Ctx<'_> {
             if snaps {
                 format!(
                     "Every step snaps: {}–{} % of its extension happens within 5° of servo \
-                     rotation (an even expansion over the step's 50° would put 10 % there), one \
-                     cell after the other in the snap order, as the paper describes.",
+                     rotation (an even expansion over the step's 50° would put 10 % there){}.",
                     f.d(100.0 * lo, 2),
-                    f.d(100.0 * hi, 2)
+                    f.d(100.0 * hi, 2),
+                    if one_each {
+                        ", one cell after the other in the snap order, as the paper describes"
+                    } else {
+                        ""
+                    }
                 )
             } else {
                 format!(
@@ -636,17 +645,14 @@ impl Ctx<'_> {
                 ": the profile does not simply repeat the first step"
             }
         );
-        if !repeats {
-            let _ = write!(
-                b,
-                "Two departures from the paper's assumption show in the table. {} of the {} \
-                 cells handed over completes its stroke ({}–{} mm of S = {} mm): the model hands \
-                 a cell over when the servo has turned through its Δθ, completed or not, and a \
-                 plate still sliding then extends the next cell (`docs/model.md` §5, §9 item \
-                 6), where the paper assumes one cell completes before the next starts. And the \
-                 resistance the plate meets grows with the expansion, from {} mN at rest to {} \
-                 mN before step 4, since the bellows pushes less the further it extends (K = \
-                 k_b/2; `docs/model.md` §5), so later cells move the plate less.",
+        let mut departures = Vec::new();
+        if complete < frozen.len() {
+            departures.push(format!(
+                "{} of the {} cells handed over completes its stroke ({}–{} mm of S = {} mm): \
+                 the model hands a cell over when the servo has turned through its Δθ, \
+                 completed or not, and a plate still sliding then extends the next cell \
+                 (`docs/model.md` §5, §9 item 6), where the paper assumes one cell completes \
+                 before the next starts.",
                 if complete == 0 {
                     "None".to_string()
                 } else {
@@ -656,8 +662,25 @@ impl Ctx<'_> {
                 f.n(frozen.iter().copied().fold(f64::INFINITY, f64::min)),
                 f.n(frozen.iter().copied().fold(0.0, f64::max)),
                 f.n(stroke),
+            ));
+        }
+        let last = &rows[rows.len() - 1];
+        if last.resistance_mn > rows[0].resistance_mn && rows[1..].iter().all(|r| r.dy < first) {
+            departures.push(format!(
+                "The resistance the plate meets grows with the expansion, from {} mN at rest to \
+                 {} mN before step {}, since the bellows pushes less the further it extends \
+                 (K = k_b/2; `docs/model.md` §5), and every later step moves the plate less than \
+                 the first.",
                 f.n(rows[0].resistance_mn),
-                f.n(rows[rows.len() - 1].resistance_mn),
+                f.n(last.resistance_mn),
+                rows.len(),
+            ));
+        }
+        if !repeats && !departures.is_empty() {
+            let _ = write!(
+                b,
+                "What departs from the paper's assumption shows in the table. {}",
+                departures.join(" ")
             );
         }
         if rows[0].y > stroke {
@@ -665,12 +688,20 @@ impl Ctx<'_> {
             let _ = write!(
                 b,
                 " Step 1 goes beyond one cell's stroke ({} against S = {} mm; the kinematic \
-                 model gives {} mm): at rest the bellows nearly cancels friction, the first \
-                 cell snaps with little resistance, is frozen at {} mm when the servo reaches \
-                 {}°, and the plate's momentum extends the next cell by a further {} mm.",
+                 model gives {} mm): {}the first cell is frozen at {} mm when the servo \
+                 reaches {}°, and the plate's momentum extends the next cell by a further {} \
+                 mm.",
                 f.n(r.y),
                 f.n(stroke),
                 f.n(r.kin),
+                if r.resistance_mn.abs() < 0.1 * 1000.0 * mu_n {
+                    format!(
+                        "at rest the bellows cancels all but {} % of friction, ",
+                        f.pct(r.resistance_mn, 1000.0 * mu_n)
+                    )
+                } else {
+                    String::new()
+                },
                 r.frozen.first().map_or("—".into(), |e| f.n(*e)),
                 fmt_num(r.phi_deg),
                 f.n(r.carried),
