@@ -19,6 +19,7 @@ mod linkage;
 mod params;
 mod record;
 mod render_cli;
+mod report;
 mod robustness;
 mod scene;
 mod shaders;
