@@ -576,7 +576,7 @@ impl Ctx<'_> {
             "Forward gait, one tower (both towers move alike); cells deploy in the order {}, \
              each over Δθ = {}° of servo rotation; the stroke of a cell is S = {} mm:\n\n\
              | step | φL = φR | expansion y (mm) | this step (mm) | within 5° of servo rotation | \
-             cell handed over, at (mm) | carried into the next cell (mm) | net resistance at the \
+             handed over (mm) | carried into the next cell (mm) | net resistance at the \
              start, μN − K(y0 − y) (mN) | kinematic y (mm) |\n\
              |---|---|---|---|---|---|---|---|---|\n",
             order.join(", "),
@@ -588,7 +588,7 @@ impl Ctx<'_> {
                 .cells
                 .iter()
                 .zip(&r.frozen)
-                .map(|(c, e)| format!("{c}, {}", f.n(*e)))
+                .map(|(c, e)| format!("cell {c} at {}", f.n(*e)))
                 .collect();
             let _ = writeln!(
                 b,
