@@ -20,6 +20,7 @@ mod linkage;
 mod params;
 mod record;
 mod render_cli;
+mod report;
 mod robustness;
 mod scene;
 mod shaders;
