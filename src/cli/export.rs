@@ -87,7 +87,7 @@ pub fn run(a: &Args, p: &Params, format: Option<Format>) -> CliResult {
     let bytes = export(
         format,
         a.palette.unwrap_or(Palette::OrigamiSimulator),
-        robot.tower.cell(),
+        &robot,
         &state.robot,
         &description(p, &pose),
     );

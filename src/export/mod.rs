@@ -67,18 +67,19 @@ impl ExportFormat {
     }
 }
 
-/// The file's bytes for the robot as it stands in `shape` (a cell of `cell`'s geometry);
-/// `description` names the design and pose in the file. `palette` applies to the pattern only.
+/// The file's bytes for `robot` as it stands in `shape`; `description` names the design and
+/// pose in the file. `palette` applies to the pattern only.
 pub fn export(
     format: ExportFormat,
     palette: Palette,
-    cell: &Kresling,
+    robot: &Robot,
     shape: &RobotShape,
     description: &str,
 ) -> Vec<u8> {
+    let cell: &Kresling = robot.tower.cell();
     match format {
         ExportFormat::PatternSvg => {
-            let sheet = pattern::sheet(shape, cell);
+            let sheet = pattern::sheet(shape, cell, &robot.tower.order);
             svg::write(&sheet, cell, palette, description).into_bytes()
         }
         ExportFormat::Fold => fold::write(&pattern::towers(shape, cell), description).into_bytes(),
@@ -125,11 +126,5 @@ pub fn servo_file(
     let state =
         crate::scene::compose::pose_scene(&robot, l, r, false).map_err(|e| e.to_string())?;
     let what = description(p, &servo_pose(phi_deg));
-    Ok(export(
-        format,
-        palette,
-        robot.tower.cell(),
-        &state.robot,
-        &what,
-    ))
+    Ok(export(format, palette, &robot, &state.robot, &what))
 }

@@ -102,6 +102,9 @@ pub struct Pattern {
     pub edges: Vec<Edge>,
     pub faces: Vec<[usize; 3]>,
     pub pieces: Vec<Piece>,
+    /// Text beside the pattern (pattern coordinates of its left end, the text): which cell a
+    /// row of a tower is and when it snaps.
+    pub labels: Vec<(DVec2, String)>,
 }
 
 /// The strip's panel offset (s, h): top corner T_i relative to B_i, mm.
@@ -336,7 +339,7 @@ pub const GAP_MM: f64 = 12.0;
 /// The sheet `peri export --format pattern-svg` prints: one cell at the top, the left tower
 /// and the right tower below it (each with a glue tab per cell), as the robot stands in
 /// `shape` (the fold angles are those of that pose).
-pub fn sheet(shape: &RobotShape, cell: &Kresling) -> Pattern {
+pub fn sheet(shape: &RobotShape, cell: &Kresling, snap_order: &[usize]) -> Pattern {
     let mut p = Pattern::default();
     let mut y = 0.0;
     // Built from the bottom of the sheet up.
@@ -355,9 +358,31 @@ pub fn sheet(shape: &RobotShape, cell: &Kresling) -> Pattern {
             shape,
             cell,
         });
-        y = p.pieces.last().map_or(y, |piece| piece.max.y) + GAP_MM;
+        let piece = p.pieces.last().cloned().unwrap_or_else(|| unreachable!());
+        if rows > 1 {
+            let h = panel_offset(cell).y;
+            for k in 0..rows {
+                let when = snap_order.iter().position(|&c| c == k).map_or(0, |i| i + 1);
+                let at = DVec2::new(piece.max.x + 2.0, piece.min.y + (k as f64 + 0.4) * h);
+                p.labels
+                    .push((at, format!("cell {}, snaps {}", k + 1, ordinal(when))));
+            }
+        }
+        y = piece.max.y + GAP_MM;
     }
     p
+}
+
+/// 1st, 2nd, 3rd, 4th, …
+fn ordinal(n: usize) -> String {
+    let suffix = match (n % 10, n % 100) {
+        (1, 11) | (2, 12) | (3, 13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{n}{suffix}")
 }
 
 /// The crease pattern of both towers side by side without tabs (the FOLD export's frame 0).

@@ -59,7 +59,8 @@ pub fn write(pattern: &Pattern, cell: &Kresling, palette: Palette, description: 
     let legend_lines = if print { 5.0 } else { 0.0 };
     let label_room = if print { 6.0 } else { 0.0 };
     let x0 = lo.x - MARGIN;
-    let x1 = (hi.x + MARGIN).max(x0 + 130.0);
+    let label_width = if print { 24.0 } else { 0.0 };
+    let x1 = (hi.x + label_width + MARGIN).max(x0 + 130.0);
     let y0 = lo.y - MARGIN - 6.0;
     let y1 = hi.y + label_room + legend_lines * FONT * 1.6 + MARGIN;
     let (w, h) = (x1 - x0, y1 - y0);
@@ -135,6 +136,14 @@ pub fn write(pattern: &Pattern, cell: &Kresling, palette: Palette, description: 
                 r#"<text x="{x}" y="{y}" font-family="sans-serif" font-size="{}">{}</text>"#,
                 num(FONT),
                 text(&piece.title)
+            );
+        }
+        for (p, label) in &pattern.labels {
+            let (x, y) = at(*p);
+            let _ = writeln!(
+                s,
+                r#"<text x="{x}" y="{y}" font-family="sans-serif" font-size="2.5">{}</text>"#,
+                text(label)
             );
         }
         legend(&mut s, cell, DVec2::new(lo.x, y1 - MARGIN), &at);

@@ -465,6 +465,10 @@ fn the_print_pattern_has_cut_and_score_layers_and_a_legend() {
         "valley fold: long diagonal b0 = 24.1709 mm",
         ">10 mm</text>",
         "right tower (mirror image)",
+        // Rows of a tower say which cell they are and when it snaps (order 3, 4, 2, 5, 1, 6).
+        ">cell 3, snaps 1st<",
+        ">cell 6, snaps 6th<",
+        ">cell 1, snaps 5th<",
     ] {
         assert!(text.contains(needle), "no {needle:?} in\n{text}");
     }
@@ -495,7 +499,7 @@ fn the_pattern_s_strip_is_derived_from_the_diagonals() {
     let r = Robot::new(&p);
     let cell = *r.tower.cell();
     let shape = pose_scene(&r, 0.0, 0.0, false).unwrap().robot;
-    let sheet = pattern::sheet(&shape, &cell);
+    let sheet = pattern::sheet(&shape, &cell, &r.tower.order);
     for e in &sheet.edges {
         let want = match e.role {
             Role::Short | Role::TabHinge => cell.a0_mm,
