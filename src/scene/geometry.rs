@@ -240,13 +240,13 @@ pub fn tower_ends(r: &RobotShape) -> [DVec2; 2] {
     })
 }
 
-/// A box with centre `c`, unit right-handed axes `ax` and half-extents `h`, as 12 outward
-/// triangles.
-pub fn cuboid(part: Part, c: DVec3, ax: [DVec3; 3], h: [f64; 3], sink: &mut impl Sink) {
+/// The corners of a box with centre `c`, unit axes `ax` and half-extents `h`: bottom face
+/// (−z) counter-clockwise seen from above, then the top face.
+pub fn cuboid_corners(c: DVec3, ax: [DVec3; 3], h: [f64; 3]) -> [DVec3; 8] {
     let corner = |sx: f64, sy: f64, sz: f64| {
         c + ax[0] * (sx * h[0]) + ax[1] * (sy * h[1]) + ax[2] * (sz * h[2])
     };
-    let v = [
+    [
         corner(-1.0, -1.0, -1.0),
         corner(1.0, -1.0, -1.0),
         corner(1.0, 1.0, -1.0),
@@ -255,15 +255,25 @@ pub fn cuboid(part: Part, c: DVec3, ax: [DVec3; 3], h: [f64; 3], sink: &mut impl
         corner(1.0, -1.0, 1.0),
         corner(1.0, 1.0, 1.0),
         corner(-1.0, 1.0, 1.0),
-    ];
-    for [a, b, cc, d] in [
-        [0, 3, 2, 1],
-        [4, 5, 6, 7],
-        [0, 1, 5, 4],
-        [2, 3, 7, 6],
-        [1, 2, 6, 5],
-        [3, 0, 4, 7],
-    ] {
+    ]
+}
+
+/// The six faces of a box as quads of [`cuboid_corners`], counter-clockwise seen from outside
+/// when the axes are right-handed.
+pub const CUBOID_QUADS: [[usize; 4]; 6] = [
+    [0, 3, 2, 1],
+    [4, 5, 6, 7],
+    [0, 1, 5, 4],
+    [2, 3, 7, 6],
+    [1, 2, 6, 5],
+    [3, 0, 4, 7],
+];
+
+/// A box with centre `c`, unit right-handed axes `ax` and half-extents `h`, as 12 outward
+/// triangles.
+pub fn cuboid(part: Part, c: DVec3, ax: [DVec3; 3], h: [f64; 3], sink: &mut impl Sink) {
+    let v = cuboid_corners(c, ax, h);
+    for [a, b, cc, d] in CUBOID_QUADS {
         sink.triangle(part, [v[a], v[b], v[cc]]);
         sink.triangle(part, [v[a], v[cc], v[d]]);
     }

@@ -160,27 +160,10 @@ impl TriangleSink<'_> {
 
     /// A box with centre `c`, unit axes `ax` and half-extents `h`.
     pub fn cuboid(&mut self, c: Vec3, ax: [Vec3; 3], h: [f32; 3], color: [f32; 4]) {
-        let corner = |sx: f32, sy: f32, sz: f32| {
-            c + ax[0] * (sx * h[0]) + ax[1] * (sy * h[1]) + ax[2] * (sz * h[2])
-        };
-        let v = [
-            corner(-1.0, -1.0, -1.0),
-            corner(1.0, -1.0, -1.0),
-            corner(1.0, 1.0, -1.0),
-            corner(-1.0, 1.0, -1.0),
-            corner(-1.0, -1.0, 1.0),
-            corner(1.0, -1.0, 1.0),
-            corner(1.0, 1.0, 1.0),
-            corner(-1.0, 1.0, 1.0),
-        ];
-        for [a, b, cc, d] in [
-            [0, 3, 2, 1],
-            [4, 5, 6, 7],
-            [0, 1, 5, 4],
-            [2, 3, 7, 6],
-            [1, 2, 6, 5],
-            [3, 0, 4, 7],
-        ] {
+        use super::geometry::{CUBOID_QUADS, cuboid_corners};
+        let v = cuboid_corners(c.as_dvec3(), ax.map(|a| a.as_dvec3()), h.map(f64::from))
+            .map(|p| p.as_vec3());
+        for [a, b, cc, d] in CUBOID_QUADS {
             self.quad(v[a], v[b], v[cc], v[d], color);
         }
     }
