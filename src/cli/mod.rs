@@ -2,6 +2,7 @@
 
 pub mod cell;
 pub mod figures;
+pub mod fit;
 pub mod gait;
 pub mod input;
 pub mod loop_cmd;
@@ -152,6 +153,12 @@ pub enum Command {
     Sweep(sweep::Args),
     /// Compare both models with measured front-plate positions.
     Validate(validate::Args),
+    /// Fit free parameters (default k_t and y0) to measured front-plate positions.
+    ///
+    /// Levenberg–Marquardt from the best of a grid of starts; prints each fitted value with
+    /// its standard error, their correlations, the errors at every measurement before and
+    /// after, and with --out writes the fitted design as a parameter file.
+    Fit(fit::Args),
     /// Render one frame of the robot in 3D to a PNG (no window needed).
     Render(render::Args),
     /// Record crawl cycles as an animated GIF, a PNG sequence or an MP4 video.
@@ -230,6 +237,7 @@ fn run_command(cli: &Cli, params: &Params, out: &mut impl std::io::Write) -> Cli
         Command::Loop(a) => loop_cmd::run(a, params, format, out),
         Command::Sweep(a) => sweep::run(a, params, format, out),
         Command::Validate(a) => validate::run(a, params, format, out),
+        Command::Fit(a) => fit::run(a, params, format, out),
         Command::Map(a) => map::run(a, params, format, out),
         Command::Figures(a) => figures::run(a, params, format),
         Command::Render(a) => render::run(a, params),

@@ -672,6 +672,13 @@ fn did_you_mean<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) -> St
     }
 }
 
+/// " (did you mean `section.key`?)" for the parameter name nearest to `word`, or "" when none
+/// is near.
+pub fn name_hint(word: &str) -> String {
+    let full: Vec<String> = PARAMS.iter().map(ParamSpec::name).collect();
+    did_you_mean(word, full.iter().map(|s| s.as_str()))
+}
+
 /// The table entry for `section.key`, or an error naming the known sections or keys.
 fn lookup(section: &str, key: &str) -> Result<&'static ParamSpec, ParamError> {
     if let Some(spec) = PARAMS.iter().find(|s| s.section == section && s.key == key) {

@@ -11,6 +11,7 @@ mod cli;
 mod drive;
 mod energy;
 mod figures;
+mod fit;
 mod friction;
 mod hostile_cli;
 mod hostile_params;

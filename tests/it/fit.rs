@@ -1,0 +1,333 @@
+//! `peri fit`: parameters recovered from measurements the model itself made, and refusals.
+
+use crate::common::{peri, rejects};
+use peri::model::params::Params;
+use peri::model::robot::{GAIT_STEPS, Gait, Robot};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+const KT: &str = "drive.stiffness_nmm_per_rad";
+const Y0: &str = "bellows.preload_mm";
+
+/// The true design of the synthetic measurements: k_t and y0 moved off their defaults (11.5
+/// N·mm/rad, 31.5 mm) inside the band where every forward cell snaps.
+const TRUE_KT: f64 = 11.2;
+const TRUE_Y0: f64 = 33.0;
+
+fn truth() -> Params {
+    Params::defaults()
+        .with_value(KT, TRUE_KT)
+        .and_then(|p| p.with_value(Y0, TRUE_Y0))
+        .unwrap()
+}
+
+/// Deterministic pseudo-noise in [−1, 1) (a 64-bit LCG, fixed seed).
+struct Noise(u64);
+
+impl Noise {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
+/// Steps 1–4 of the forward, left and right gaits of `p` (dynamic model) as measurement CSV,
+/// each coordinate moved by up to ±`noise_mm`.
+fn measurements(p: &Params, noise_mm: f64) -> String {
+    let robot = Robot::new(p);
+    let mut noise = Noise(0x5045_5249);
+    let mut text = String::from("gait,step,x_mm,y_mm\n");
+    for g in Gait::ALL {
+        let poses = robot.gait(g).unwrap();
+        for (k, pose) in poses.iter().enumerate().skip(1).take(GAIT_STEPS) {
+            let x = pose.dynamic.x_mm + noise_mm * noise.next();
+            let y = pose.dynamic.y_mm + noise_mm * noise.next();
+            text += &format!("{},{k},{x},{y}\n", g.name());
+        }
+    }
+    text
+}
+
+fn temp(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {
+    let path = dir.path().join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn run_json(args: &[&str]) -> Value {
+    let out = peri()
+        .args(args)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    serde_json::from_slice(&out).unwrap()
+}
+
+fn fit_json(measurements: &Path, extra: &[&str]) -> Value {
+    let mut args = vec!["fit", "--measurements", measurements.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    run_json(&args)
+}
+
+fn row<'a>(v: &'a Value, key: &str) -> &'a Value {
+    v["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["key"] == key)
+        .unwrap_or_else(|| panic!("no row {key}: {v}"))
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+#[test]
+fn noise_free_measurements_give_back_the_true_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = temp(&dir, "m.csv", &measurements(&truth(), 0.0));
+    let out = dir.path().join("fitted.toml");
+    let v = fit_json(&m, &["--out", out.to_str().unwrap()]);
+    // Default free parameters: k_t and y0, from the defaults.
+    assert_eq!(v["rows"].as_array().unwrap().len(), 2);
+    let (kt, y0) = (row(&v, KT), row(&v, Y0));
+    assert_eq!(num(&kt["start"]), 11.5);
+    assert_eq!(num(&y0["start"]), 31.5);
+    assert!((num(&kt["fitted"]) - TRUE_KT).abs() < 1e-3, "{kt}");
+    assert!((num(&y0["fitted"]) - TRUE_Y0).abs() < 1e-2, "{y0}");
+    assert!(num(&v["rms_after_mm"]) < 1e-3, "{}", v["rms_after_mm"]);
+    assert!(num(&v["rms_before_mm"]) > 0.1);
+    assert!(num(&v["max_dyn_error_pct_after"]) < 0.01);
+    assert!(num(&v["max_dyn_error_pct_before"]) > 1.0);
+    // 12 measurements, 24 residuals, 2 parameters.
+    assert_eq!(
+        (v["residuals"].as_u64(), v["dof"].as_u64()),
+        (Some(24), Some(22))
+    );
+    let steps = v["steps"].as_array().unwrap();
+    assert_eq!(steps.len(), 12);
+    for s in steps {
+        assert!(num(&s["after_error_mm"]) < 1e-3, "{s}");
+    }
+    // k_t and y0 trade off against each other: a strong correlation, flagged.
+    let r = num(&v["correlation"]["matrix"][0][1]);
+    assert!(r.abs() > 0.9 && r.abs() <= 1.0, "{r}");
+    assert_eq!(
+        v["correlation"]["matrix"][1][0],
+        v["correlation"]["matrix"][0][1]
+    );
+    let weak = v["weakly_identifiable"].as_array().unwrap();
+    assert_eq!(weak.len(), 1);
+    assert_eq!(
+        (&weak[0]["a"], &weak[0]["b"]),
+        (&Value::from(KT), &Value::from(Y0))
+    );
+    // A 5 × 5 grid, 3 refinements, within the budget.
+    assert_eq!(v["starts"], 25);
+    assert_eq!(v["refined"].as_array().unwrap().len(), 3);
+    let win = v["winning_start"]["index"].as_u64().unwrap();
+    assert!(win < 25);
+    assert!(v["evaluations"].as_u64().unwrap() <= v["budget"].as_u64().unwrap());
+    assert_eq!(v["budget"], 64 + 3 * 200 + 2 * 2 + 2);
+    assert!(num(&v["wall_s"]) >= 0.0);
+
+    // The written design loads everywhere `--params` does, with the fitted values.
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.starts_with("# Peri Studio design: "), "{text}");
+    assert!(text.contains("# Fitted by `peri fit` to 12 measured positions"));
+    let p = Params::from_toml_str(&text).unwrap();
+    assert!((p.value_of(KT).unwrap() - num(&kt["fitted"])).abs() < 1e-6);
+    assert!((p.value_of(Y0).unwrap() - num(&y0["fitted"])).abs() < 1e-6);
+    assert_eq!(p.feet.mu, 0.51);
+    let s = run_json(&[
+        "--params",
+        out.to_str().unwrap(),
+        "--format",
+        "json",
+        "sweep",
+        "--param",
+        "feet.mu",
+        "--from",
+        "0.51",
+        "--to",
+        "0.51",
+        "--steps",
+        "1",
+    ]);
+    assert_eq!(s["rows"].as_array().unwrap().len(), 1);
+    peri()
+        .args(["--params", out.to_str().unwrap(), "summary"])
+        .assert()
+        .success();
+    // Validating the fitted design against the same file: errors near zero.
+    let val = run_json(&[
+        "--params",
+        out.to_str().unwrap(),
+        "validate",
+        "--measurements",
+        m.to_str().unwrap(),
+    ]);
+    assert!(num(&val["max_dyn_error_pct"]) < 0.01);
+    crate::common::assert_no_live_temporaries_in(dir.path());
+}
+
+#[test]
+fn noisy_measurements_give_the_true_values_within_their_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = temp(&dir, "m.csv", &measurements(&truth(), 0.05));
+    let v = fit_json(&m, &[]);
+    for (key, truth, tol) in [(KT, TRUE_KT, 0.15), (Y0, TRUE_Y0, 1.5)] {
+        let r = row(&v, key);
+        let (fitted, se) = (num(&r["fitted"]), num(&r["std_error"]));
+        assert!((fitted - truth).abs() < tol, "{r}");
+        assert!(se > 0.0 && (fitted - truth).abs() < 3.0 * se, "{r}");
+    }
+    // The residuals are of the size of the noise (uniform ±0.05 mm: RMS 0.029 mm).
+    let rms = num(&v["rms_after_mm"]);
+    assert!(rms > 0.01 && rms < 0.05, "{rms}");
+    assert!(num(&v["sigma_mm"]) > 0.01);
+}
+
+#[test]
+fn friction_alone_is_fitted_and_csv_lists_the_parameters() {
+    let dir = tempfile::tempdir().unwrap();
+    let truth = Params::defaults().with_value("feet.mu", 0.53).unwrap();
+    let m = temp(&dir, "m.csv", &measurements(&truth, 0.0));
+    let v = fit_json(&m, &["--free", "feet.mu"]);
+    assert!(
+        (num(&row(&v, "feet.mu")["fitted"]) - 0.53).abs() < 1e-4,
+        "{v}"
+    );
+    assert_eq!(v["starts"], 5);
+    assert_eq!(v["correlation"]["matrix"], serde_json::json!([[1.0]]));
+    let out = peri()
+        .args([
+            "fit",
+            "--measurements",
+            m.to_str().unwrap(),
+            "--free",
+            "feet.mu",
+        ])
+        .args(["--format", "csv"])
+        .assert()
+        .success()
+        .get_output()
+        .clone();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.starts_with("key,unit,start,fitted,std_error,lower,upper\nfeet.mu,,0.51,"),
+        "{text}"
+    );
+    assert!(
+        String::from_utf8(out.stderr)
+            .unwrap()
+            .contains("rms_after_mm = ")
+    );
+}
+
+#[test]
+fn bad_free_lists_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = temp(&dir, "m.csv", &measurements(&Params::defaults(), 0.0));
+    let m = m.to_str().unwrap();
+    let fit = |free: &str| {
+        vec!["fit", "--measurements", m, "--free", free]
+            .into_iter()
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    let check = |free: &str, needles: &[&str]| {
+        let args = fit(free);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        rejects(&args, needles);
+    };
+    check("", &["--free = \"\"", "no free parameter", KT]);
+    check(" , ", &["no free parameter"]);
+    check("feet.mu,", &["an empty name"]);
+    check(
+        "drive.stifness_nmm_per_rad",
+        &[
+            "`drive.stifness_nmm_per_rad` is not a parameter",
+            "did you mean `drive.stiffness_nmm_per_rad`?",
+            "feet.mu",
+        ],
+    );
+    check(
+        "mu",
+        &[
+            "`mu` is not a parameter",
+            "can be fitted are cell.radius_mm",
+        ],
+    );
+    check(
+        "drive.snap_order",
+        &["`drive.snap_order` cannot be fitted: it is not a number"],
+    );
+    check(
+        "cell.sides",
+        &["`cell.sides` cannot be fitted: it is an integer"],
+    );
+    check(
+        "feet.mu,bellows.preload_mm,feet.mu",
+        &["`feet.mu` is named twice"],
+    );
+}
+
+#[test]
+fn bad_measurements_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let one = temp(&dir, "one.csv", "gait,step,x_mm,y_mm\nforward,4,0,15\n");
+    let one = one.to_str().unwrap();
+    // One measured point (two residuals) for two free parameters.
+    rejects(
+        &["fit", "--measurements", one],
+        &["1 measured point(s) for 2 free parameter(s)", "one.csv"],
+    );
+    // The same file fits one parameter.
+    let v = run_json(&["fit", "--measurements", one, "--free", "feet.mu"]);
+    assert_eq!(v["dof"], 1);
+    // parse_measurements' messages.
+    let bad = temp(&dir, "bad.csv", "gait,step,x,y\nforward,1,0,5\n");
+    rejects(
+        &["fit", "--measurements", bad.to_str().unwrap()],
+        &["line 1", "expected exactly gait,step,x_mm,y_mm"],
+    );
+    let bad = temp(&dir, "bad2.csv", "gait,step,x_mm,y_mm\nsideways,1,0,5\n");
+    rejects(
+        &["fit", "--measurements", bad.to_str().unwrap()],
+        &["line 2, column 1 (gait)", "`sideways` is not a gait"],
+    );
+    let flat = temp(
+        &dir,
+        "flat.csv",
+        "gait,step,x_mm,y_mm\nforward,0,0,0\nleft,0,0,0\n",
+    );
+    rejects(
+        &["fit", "--measurements", flat.to_str().unwrap()],
+        &["no measurement has a positive forward expansion"],
+    );
+    rejects(
+        &["fit", "--measurements", "/nonexistent/m.csv"],
+        &["--measurements", "/nonexistent/m.csv", "no such file"],
+    );
+    // A parameter file needs a .toml name and is not written on refusal.
+    let out = dir.path().join("fitted.txt");
+    rejects(
+        &[
+            "fit",
+            "--measurements",
+            one,
+            "--free",
+            "feet.mu",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &["--out", "expected a file ending in .toml"],
+    );
+    assert!(!out.exists());
+}
