@@ -2,7 +2,7 @@
 //! ([`Studio::execute`]) after the panels have been laid out: files through the
 //! [`super::platform::Platform`], the GPU and the event loop through the window.
 
-use super::platform::{DialogKind, Event};
+use super::platform::{DialogKind, Event, FitJob};
 use super::studio::Studio;
 use crate::figures::{FigureId, csv, file};
 use crate::model::params::Params;
@@ -56,6 +56,13 @@ pub enum Command {
     Close,
     /// Close without asking.
     Quit,
+    /// Fit the free parameters (comma-separated `section.key`) of the design to the
+    /// measurement CSV at this path, as `peri fit` does; the fitted design loads (undoable).
+    Fit {
+        measurements: String,
+        free: String,
+    },
+    CancelFit,
     /// Write the figure shown as a file.
     SaveFigure {
         id: FigureId,
@@ -142,12 +149,84 @@ impl Studio {
             }
             Command::Quit => self.window.push(WindowRequest::Quit),
             Command::SaveFigure { id, format, path } => self.save_figure(id, format, path),
+            Command::Fit { measurements, free } => self.start_fit(&measurements, &free),
+            Command::CancelFit => self.platform.cancel_fit(),
         }
+    }
+
+    /// Checks the free parameters, then reads the measurements (the fit starts when they are
+    /// read).
+    fn start_fit(&mut self, measurements: &str, free: &str) {
+        let names: Vec<&str> = free.split(',').collect();
+        if let Err(e) = crate::model::fit::free_parameters(&names) {
+            self.fit_failed(format!("cannot fit: free parameters {free:?}: {e}"));
+            return;
+        }
+        if self.platform.fitting().is_some() || self.jobs.fit.reading.is_some() {
+            self.say("a fit is in progress", true);
+            return;
+        }
+        let path = PathBuf::from(measurements.trim());
+        let names = names.iter().map(|n| n.trim().to_string()).collect();
+        self.jobs.fit.reading = Some((path.clone(), names));
+        self.jobs.file_busy = Some(format!("reading {}…", path.display()));
+        self.platform.read(path);
+    }
+
+    fn fit_failed(&mut self, message: String) {
+        self.jobs.fit.last = Some((message.clone(), true));
+        self.say(message, true);
     }
 
     /// Takes what the platform finished.
     pub fn handle(&mut self, event: Event) {
         match event {
+            Event::Read { path, result }
+                if self
+                    .jobs
+                    .fit
+                    .reading
+                    .as_ref()
+                    .is_some_and(|(p, _)| *p == path) =>
+            {
+                self.jobs.file_busy = None;
+                let free = self
+                    .jobs
+                    .fit
+                    .reading
+                    .take()
+                    .map(|r| r.1)
+                    .unwrap_or_default();
+                let source = path.display().to_string();
+                let job = result
+                    .and_then(|text| {
+                        crate::cli::validate::parse_measurements(&source, &text)
+                            .map_err(|e| e.to_string())
+                    })
+                    .map(|measured| FitJob {
+                        params: self.design.params.clone(),
+                        free,
+                        measured,
+                        source: source.clone(),
+                    });
+                match job.and_then(|j| self.platform.fit(j)) {
+                    Ok(()) => self.say(format!("fitting to {source}…"), false),
+                    Err(e) => self.fit_failed(format!("cannot fit to {source}: {e}")),
+                }
+            }
+            Event::Fitted { source, result } => match result {
+                Ok((params, summary)) => {
+                    let phi = self.design.phi_deg;
+                    self.design
+                        .load(params, phi, format!("the fit to {source}"));
+                    self.jobs.fit.last = Some((summary.clone(), false));
+                    self.say(
+                        format!("fitted to {source}: {summary} (Ctrl+Z: undo)"),
+                        false,
+                    );
+                }
+                Err(e) => self.fit_failed(format!("fit to {source}: {e}")),
+            },
             Event::Read { path, result } => {
                 self.jobs.file_busy = None;
                 let loaded = result.and_then(|text| {

@@ -32,6 +32,8 @@ pub struct PanelContext {
     /// The recording in progress: frames done, in all, the target.
     pub recording: Option<(usize, usize, PathBuf)>,
     pub dialog_open: bool,
+    /// The fit in progress: evaluations done, the most it will make.
+    pub fitting: Option<(usize, usize)>,
 }
 
 pub fn ui(
@@ -86,7 +88,19 @@ pub fn ui(
         {
             out.push(Command::Undo);
         }
+        if ui
+            .selectable_label(jobs.fit.open, "Fit…")
+            .on_hover_text(
+                "Fit to measurements…: parameters fitted to measured positions, as `peri fit`",
+            )
+            .clicked()
+        {
+            jobs.fit.open = !jobs.fit.open;
+        }
     });
+    if jobs.fit.open || cx.fitting.is_some() {
+        fit_form(ui, jobs, cx, out);
+    }
     ui.separator();
     ui.heading("Gait and playback");
     gait(ui, d, v, cx);
@@ -553,6 +567,60 @@ fn record(ui: &mut Ui, d: &Design, jobs: &mut Jobs, cx: &PanelContext, out: &mut
                 out.push(Command::StartRecording);
             }
         }
+    }
+}
+
+/// "Fit to measurements…": the measurement file, the free parameters, Fit or the progress
+/// with Cancel, and the last fit's outcome.
+fn fit_form(ui: &mut Ui, jobs: &mut Jobs, cx: &PanelContext, out: &mut Vec<Command>) {
+    let f = &mut jobs.fit;
+    ui.label(RichText::new("Fit to measurements").strong());
+    ui.horizontal(|ui| {
+        let label = ui.label("measured");
+        ui.add(egui::TextEdit::singleline(&mut f.measurements).desired_width(170.0))
+            .labelled_by(label.id)
+            .on_hover_text("CSV with header gait,step,x_mm,y_mm (as `peri validate` reads)");
+    });
+    ui.horizontal(|ui| {
+        let label = ui.label("free");
+        ui.add(egui::TextEdit::singleline(&mut f.free).desired_width(170.0))
+            .labelled_by(label.id)
+            .on_hover_text("parameters to fit, comma-separated section.key (real-valued ones)");
+    });
+    match cx.fitting {
+        Some((done, total)) => {
+            let frac = if total > 0 {
+                done as f32 / total as f32
+            } else {
+                0.0
+            };
+            ui.add(
+                egui::ProgressBar::new(frac).text(format!("{done} of at most {total} evaluations")),
+            );
+            if ui.button("Cancel fit").clicked() {
+                out.push(Command::CancelFit);
+            }
+        }
+        None => {
+            if ui
+                .button("Fit")
+                .on_hover_text("fit, then load the fitted design (Ctrl+Z: undo)")
+                .clicked()
+            {
+                out.push(Command::Fit {
+                    measurements: f.measurements.clone(),
+                    free: f.free.clone(),
+                });
+            }
+        }
+    }
+    if let Some((text, error)) = &f.last {
+        let text = RichText::new(text.as_str()).small();
+        ui.label(if *error {
+            text.color(ui.visuals().error_fg_color)
+        } else {
+            text
+        });
     }
 }
 

@@ -4,9 +4,12 @@
 //! that can block runs off the UI thread; answers come back as [`Event`]s, polled each frame.
 
 use super::recorder::Recording;
+use crate::model::params::Params;
+use crate::model::validate::Measurement;
 use crate::record::animation::RecordSpec;
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, Sender, channel};
 
 /// Which file dialog.
@@ -36,6 +39,45 @@ pub enum Event {
     },
     /// A recording ended: its summary, or why it did not.
     Recorded(Result<String, String>),
+    /// A fit ended: the fitted design and a one-line summary, or why there is none.
+    Fitted {
+        source: String,
+        result: Result<(Params, String), String>,
+    },
+}
+
+/// A fit to run off the UI thread (`peri fit`'s work).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitJob {
+    /// The starting design.
+    pub params: Params,
+    /// The free parameters' `section.key` names.
+    pub free: Vec<String>,
+    pub measured: Vec<Measurement>,
+    /// Where the measurements came from, for messages.
+    pub source: String,
+}
+
+impl FitJob {
+    /// Runs the fit (on any thread): `progress(done, total)` as in [`crate::model::fit::fit`].
+    pub fn run(
+        &self,
+        progress: &mut dyn FnMut(usize, usize) -> bool,
+    ) -> Result<(Params, String), String> {
+        let names: Vec<&str> = self.free.iter().map(String::as_str).collect();
+        let free = crate::model::fit::free_parameters(&names).map_err(|e| e.to_string())?;
+        crate::model::fit::fit(&self.params, &free, &self.measured, progress)
+            .map(|r| (r.params.clone(), r.summary()))
+            .map_err(|e| e.to_string())
+    }
+}
+
+/// Progress of a fit on its thread, and the flag that cancels it.
+#[derive(Default)]
+struct FitProgress {
+    done: AtomicUsize,
+    total: AtomicUsize,
+    cancel: AtomicBool,
 }
 
 /// The bytes of a file to write, made where the writing happens.
@@ -57,6 +99,11 @@ pub trait Platform {
     /// The recording in progress: frames done, frames in all, the target.
     fn recording(&self) -> Option<(usize, usize, PathBuf)>;
     fn cancel_recording(&mut self);
+    /// Starts a fit (an [`Event::Fitted`] follows), or says why it cannot start.
+    fn fit(&mut self, job: FitJob) -> Result<(), String>;
+    /// The fit in progress: model evaluations done, and the most it will make.
+    fn fitting(&self) -> Option<(usize, usize)>;
+    fn cancel_fit(&mut self);
     /// What finished since the last call.
     fn poll(&mut self) -> Vec<Event>;
     /// The local date and time as `YYYY-MM-DD HH:MM:SS`, and as `YYYYMMDD-HHMMSS` for file
@@ -75,6 +122,7 @@ pub struct Native {
     wake: Arc<dyn Fn() + Send + Sync>,
     dialog: bool,
     recording: Option<Recording>,
+    fitting: Option<Arc<FitProgress>>,
 }
 
 impl Native {
@@ -86,6 +134,7 @@ impl Native {
             wake,
             dialog: false,
             recording: None,
+            fitting: None,
         }
     }
 
@@ -179,6 +228,45 @@ impl Platform for Native {
         }
     }
 
+    fn fit(&mut self, job: FitJob) -> Result<(), String> {
+        if self.fitting.is_some() {
+            return Err("a fit is in progress".into());
+        }
+        let progress = Arc::new(FitProgress::default());
+        let (p, wake) = (Arc::clone(&progress), Arc::clone(&self.wake));
+        self.spawn(move || {
+            let result = job.run(&mut |done, total| {
+                p.done.store(done, Ordering::Relaxed);
+                p.total.store(total, Ordering::Relaxed);
+                if done % 16 == 0 {
+                    wake();
+                }
+                !p.cancel.load(Ordering::Relaxed)
+            });
+            Event::Fitted {
+                source: job.source,
+                result,
+            }
+        });
+        self.fitting = Some(progress);
+        Ok(())
+    }
+
+    fn fitting(&self) -> Option<(usize, usize)> {
+        self.fitting.as_ref().map(|p| {
+            (
+                p.done.load(Ordering::Relaxed),
+                p.total.load(Ordering::Relaxed),
+            )
+        })
+    }
+
+    fn cancel_fit(&mut self) {
+        if let Some(p) = &self.fitting {
+            p.cancel.store(true, Ordering::Relaxed);
+        }
+    }
+
     fn poll(&mut self) -> Vec<Event> {
         let mut out = Vec::new();
         if let Some(r) = &mut self.recording
@@ -190,6 +278,9 @@ impl Platform for Native {
         while let Ok(e) = self.rx.try_recv() {
             if matches!(e, Event::Chosen { .. }) {
                 self.dialog = false;
+            }
+            if matches!(e, Event::Fitted { .. }) {
+                self.fitting = None;
             }
             out.push(e);
         }

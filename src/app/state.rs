@@ -205,4 +205,32 @@ pub struct Jobs {
     pub saving: Option<(std::path::PathBuf, Params)>,
     /// Quit once the save in progress has succeeded (the close prompt's "Save").
     pub quit_after_save: bool,
+    /// The "Fit to measurements…" form.
+    pub fit: FitForm,
+}
+
+/// The "Fit to measurements…" form of the parameter section, as `peri fit` takes it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitForm {
+    pub open: bool,
+    /// The measurement CSV (`gait,step,x_mm,y_mm`).
+    pub measurements: String,
+    /// Free parameters, comma-separated `section.key`.
+    pub free: String,
+    /// The measurement file being read for a fit, and the free parameters to fit.
+    pub reading: Option<(std::path::PathBuf, Vec<String>)>,
+    /// The last fit's outcome (summary or why it failed).
+    pub last: Option<(String, bool)>,
+}
+
+impl Default for FitForm {
+    fn default() -> Self {
+        FitForm {
+            open: false,
+            measurements: "measurements.csv".into(),
+            free: crate::model::fit::DEFAULT_FREE.join(","),
+            reading: None,
+            last: None,
+        }
+    }
 }

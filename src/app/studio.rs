@@ -202,8 +202,9 @@ impl Studio {
             duration_s: duration,
             recording: self.platform.recording(),
             dialog_open: self.platform.dialog_open(),
+            fitting: self.platform.fitting(),
         };
-        if context.recording.is_some() {
+        if context.recording.is_some() || context.fitting.is_some() {
             ui.ctx()
                 .request_repaint_after(std::time::Duration::from_millis(100));
         }

@@ -247,6 +247,49 @@ impl FitReport {
     pub fn winning_start(&self) -> usize {
         self.refinements[self.winner].start
     }
+
+    /// RMS residual over the coordinates, mm, at the start (`None` where the model failed) and
+    /// at the fit.
+    pub fn rms_mm(&self) -> (Option<f64>, f64) {
+        let rms = |ssr: f64| (ssr / self.residuals as f64).sqrt();
+        (self.ssr_before.map(rms), rms(self.ssr_after))
+    }
+
+    /// One line for a status bar: every value with its error, the RMS residual before and
+    /// after, the winning start, and the weakly identifiable pairs.
+    pub fn summary(&self) -> String {
+        let values: Vec<String> = self
+            .fitted
+            .iter()
+            .map(|f| {
+                let unit = if f.spec.unit.is_empty() {
+                    String::new()
+                } else {
+                    format!(" {}", f.spec.unit)
+                };
+                match f.std_error {
+                    Some(se) => format!("{} = {:.4} ± {se:.2e}{unit}", f.spec.symbol, f.value),
+                    None => format!("{} = {:.4}{unit} (undetermined)", f.spec.symbol, f.value),
+                }
+            })
+            .collect();
+        let (before, after) = self.rms_mm();
+        let before = before.map_or("model failed".into(), |b| format!("{b:.3}"));
+        let mut text = format!(
+            "{}; RMS residual {before} mm, now {after:.3} mm (start {} of {}, {} evaluations)",
+            values.join(", "),
+            self.winning_start(),
+            self.starts.len(),
+            self.evaluations
+        );
+        for &(a, b, r) in &self.weak_pairs {
+            text.push_str(&format!(
+                "; {} and {} weakly identifiable (r = {r:.3})",
+                self.fitted[a].spec.symbol, self.fitted[b].spec.symbol
+            ));
+        }
+        text
+    }
 }
 
 /// One free parameter's map u ↦ p.

@@ -331,3 +331,116 @@ fn bad_measurements_are_refused() {
     );
     assert!(!out.exists());
 }
+
+mod window {
+    //! The window's "Fit to measurements…": the form, the job off the UI thread, the fitted
+    //! design loaded with one step of undo, cancel.
+    use super::*;
+    use egui_kittest::Harness;
+    use egui_kittest::kittest::Queryable;
+    use peri::app::Studio;
+    use peri::app::command::Command;
+    use peri::app::platform::{Event, FitJob, Native, Platform};
+    use peri::cli::validate::parse_measurements;
+    use std::sync::Arc;
+    use std::time::{Duration, Instant};
+
+    fn harness() -> Harness<'static, Studio> {
+        let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(|| {});
+        let studio = Studio::new(
+            Params::defaults(),
+            Box::new(Native::new(wake.clone())),
+            wake,
+        );
+        Harness::builder()
+            .with_size(egui::vec2(1280.0, 800.0))
+            .with_step_dt(1.0 / 60.0)
+            .build_ui_state(|ui, st: &mut Studio| st.ui(ui), studio)
+    }
+
+    fn step_until(h: &mut Harness<'_, Studio>, what: &str, done: impl Fn(&Studio) -> bool) {
+        let end = Instant::now() + Duration::from_secs(30);
+        while !done(h.state()) {
+            assert!(Instant::now() < end, "timed out waiting for {what}");
+            std::thread::sleep(Duration::from_millis(5));
+            h.step();
+        }
+        h.step();
+    }
+
+    #[test]
+    fn the_fit_button_loads_the_fitted_design_with_undo() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = temp(&dir, "m.csv", &measurements(&truth(), 0.0));
+        let mut h = harness();
+        h.get_by_label("Fit…").click();
+        h.step();
+        h.state_mut().jobs.fit.measurements = m.display().to_string();
+        h.step();
+        h.get_by_label("Fit").click();
+        step_until(&mut h, "the fit", |s| s.jobs.fit.last.is_some());
+        let s = h.state();
+        let (summary, error) = s.jobs.fit.last.clone().unwrap();
+        assert!(!error, "{summary}");
+        assert!(
+            summary.contains("k_t = 11.2000") && summary.contains("y0 = 33.0000"),
+            "{summary}"
+        );
+        assert!(summary.contains("weakly identifiable"), "{summary}");
+        assert!((s.design.params.drive.stiffness_nmm_per_rad - TRUE_KT).abs() < 1e-3);
+        assert!((s.design.params.bellows.preload_mm - TRUE_Y0).abs() < 1e-2);
+        assert!(s.status.as_ref().unwrap().0.contains("Ctrl+Z: undo"));
+        h.state_mut().execute(Command::Undo);
+        assert_eq!(h.state().design.params, Params::defaults());
+
+        // A bad free list and a missing file are said, and nothing loads.
+        h.state_mut().execute(Command::Fit {
+            measurements: m.display().to_string(),
+            free: "cell.sides".into(),
+        });
+        let (text, error) = h.state().jobs.fit.last.clone().unwrap();
+        assert!(
+            error && text.contains("`cell.sides` cannot be fitted"),
+            "{text}"
+        );
+        h.state_mut().execute(Command::Fit {
+            measurements: "/nonexistent/m.csv".into(),
+            free: "feet.mu".into(),
+        });
+        step_until(&mut h, "the refusal", |s| {
+            s.jobs
+                .fit
+                .last
+                .as_ref()
+                .is_some_and(|(t, _)| t.contains("/nonexistent/m.csv"))
+        });
+        assert!(h.state().jobs.fit.last.as_ref().unwrap().1);
+        assert_eq!(h.state().design.params, Params::defaults());
+    }
+
+    #[test]
+    fn a_fit_on_its_thread_reports_progress_and_cancels() {
+        let text = measurements(&truth(), 0.0);
+        let job = FitJob {
+            params: Params::defaults(),
+            free: vec![KT.into(), Y0.into()],
+            measured: parse_measurements("m.csv", &text).unwrap(),
+            source: "m.csv".into(),
+        };
+        let mut p = Native::new(Arc::new(|| {}));
+        p.fit(job.clone()).unwrap();
+        assert!(p.fit(job).is_err(), "one fit at a time");
+        assert!(p.fitting().is_some());
+        p.cancel_fit();
+        let end = Instant::now() + Duration::from_secs(30);
+        let result = loop {
+            assert!(Instant::now() < end, "timed out");
+            if let Some(Event::Fitted { result, .. }) = p.poll().into_iter().next() {
+                break result;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        };
+        assert_eq!(result, Err("cancelled".to_string()));
+        assert!(p.fitting().is_none());
+    }
+}
