@@ -70,9 +70,10 @@ pub const FAILED_RESIDUAL_MM: f64 = 1e4;
 pub const EDGE: f64 = 1e-4;
 
 /// Most model evaluations of a fit with `free` parameters: the starts, the refinements, the
-/// Jacobian for the standard errors and the before/after comparisons.
+/// optimum and its Jacobian for the standard errors (1 + 2p), and the comparisons before (the
+/// positions and `compare`'s errors, 2) and after (`compare`, 1).
 pub fn max_evaluations(free: usize) -> usize {
-    MAX_STARTS + REFINED_STARTS * LM_EVALUATIONS + 2 * free + 2
+    MAX_STARTS + REFINED_STARTS * LM_EVALUATIONS + 2 * free + 4
 }
 
 /// Why a fit could not be made.
@@ -635,7 +636,10 @@ pub fn fit(
         Err(e) => return Err(FitError::Measurements(e)),
     };
     let before_positions = match &before_errors {
-        Some(_) => ev.borrow().positions(start).ok(),
+        Some(_) => {
+            ev.borrow_mut().tick().map_err(cancelled)?;
+            ev.borrow().positions(start).ok()
+        }
         None => None,
     };
     let before = step_fits(

@@ -133,7 +133,7 @@ fn noise_free_measurements_give_back_the_true_values() {
     let win = v["winning_start"]["index"].as_u64().unwrap();
     assert!(win < 25);
     assert!(v["evaluations"].as_u64().unwrap() <= v["budget"].as_u64().unwrap());
-    assert_eq!(v["budget"], 64 + 3 * 200 + 2 * 2 + 2);
+    assert_eq!(v["budget"], 64 + 3 * 200 + 2 * 2 + 4);
     assert!(num(&v["wall_s"]) >= 0.0);
 
     // The written design loads everywhere `--params` does, with the fitted values.
