@@ -941,6 +941,28 @@ mod tests {
     }
 
     #[test]
+    fn trial_points_the_model_refuses_do_not_abort_the_fit() {
+        // A bellows just longer than its preload: the grid's shorter free lengths are below
+        // y0, a combination the parameter gate refuses; those starts count as failed.
+        let start = Params::defaults()
+            .with_value("bellows.free_length_mm", 35.0)
+            .unwrap();
+        let truth = start.with_value("bellows.preload_mm", 30.0).unwrap();
+        let free = free_parameters(&["bellows.preload_mm", "bellows.free_length_mm"]).unwrap();
+        let r = fit(&start, &free, &synthetic(&truth), &mut |_, _| true).unwrap();
+        assert!(
+            r.starts.iter().any(|(_, ssr)| ssr.is_none()),
+            "{:?}",
+            r.starts
+        );
+        assert!(r.starts.iter().any(|(_, ssr)| ssr.is_some()));
+        assert!((r.fitted[0].value - 30.0).abs() < 1e-3, "{:?}", r.fitted);
+        assert!(r.params.validate().is_ok());
+        assert!(r.fitted[1].value >= r.fitted[0].value);
+        assert!(r.evaluations <= r.budget);
+    }
+
+    #[test]
     fn bad_measurements_and_counts_are_refused() {
         let p = Params::defaults();
         let m = Measurement {
