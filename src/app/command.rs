@@ -214,11 +214,18 @@ impl Studio {
                     Err(e) => self.fit_failed(format!("cannot fit to {source}: {e}")),
                 }
             }
-            Event::Fitted { source, result } => match result {
+            Event::Fitted {
+                source,
+                measured,
+                result,
+            } => match result {
                 Ok((params, summary)) => {
                     let phi = self.design.phi_deg;
                     self.design
                         .load(params, phi, format!("the fit to {source}"));
+                    // The fit figure shows the fitted design against the measurements.
+                    self.view.plots.measurements = Some(measured);
+                    self.view.plots.tab = crate::figures::FigureId::Fit;
                     self.jobs.fit.last = Some((summary.clone(), false));
                     self.say(
                         format!("fitted to {source}: {summary} (Ctrl+Z: undo)"),

@@ -42,6 +42,7 @@ pub enum Event {
     /// A fit ended: the fitted design and a one-line summary, or why there is none.
     Fitted {
         source: String,
+        measured: Vec<Measurement>,
         result: Result<(Params, String), String>,
     },
 }
@@ -245,6 +246,7 @@ impl Platform for Native {
             });
             Event::Fitted {
                 source: job.source,
+                measured: job.measured,
                 result,
             }
         });

@@ -114,6 +114,8 @@ pub struct Plots {
     /// Where each panel of the figure shown was drawn: its frame on screen and the data
     /// bounds it spans (x, y), to find the data point under a screen position and back.
     pub drawn: Vec<(egui::Rect, [f64; 2], [f64; 2])>,
+    /// The measurements of the last fit, for the validation and fit figures.
+    pub measurements: Option<Vec<crate::model::validate::Measurement>>,
 }
 
 impl Default for Plots {
@@ -129,6 +131,7 @@ impl Default for Plots {
             save_dir: ".".into(),
             height: 360.0,
             drawn: Vec::new(),
+            measurements: None,
         }
     }
 }
@@ -152,6 +155,7 @@ impl Plots {
         s.friction_sweep = self.friction_sweep.clone();
         s.map = self.map.clone();
         s.turning_steps = self.turning_steps;
+        s.measurements = self.measurements.clone();
         s
     }
 }

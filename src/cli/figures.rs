@@ -20,7 +20,8 @@ pub struct Args {
     /// Only these figures, comma-separated (default: all).
     #[arg(long, value_name = "NAME,…", value_delimiter = ',')]
     pub only: Vec<String>,
-    /// Measured front-plate positions for the validation figure (the CSV `peri validate` reads).
+    /// Measured front-plate positions for the validation and fit figures (the CSV `peri
+    /// validate` reads).
     #[arg(long, value_name = "FILE.csv")]
     pub measurements: Option<PathBuf>,
     /// Gait of the expansion and torque figures.

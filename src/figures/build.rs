@@ -183,7 +183,7 @@ pub fn relevant(id: FigureId, inp: &FigureInputs) -> FigureInputs {
         FigureId::Paths => (k.phi_l_deg, k.phi_r_deg) = (inp.phi_l_deg, inp.phi_r_deg),
         FigureId::GaitExpansion | FigureId::Torque => k.gait = inp.gait,
         FigureId::FloorPath => k.cycles = inp.cycles,
-        FigureId::Validation => k.measurements = inp.measurements.clone(),
+        FigureId::Validation | FigureId::Fit => k.measurements = inp.measurements.clone(),
         FigureId::ParetoBellows => k.bellows_sweep = inp.bellows_sweep.clone(),
         FigureId::ParetoFriction => k.friction_sweep = inp.friction_sweep.clone(),
         FigureId::DesignMap => k.map = inp.map.clone(),
@@ -323,6 +323,7 @@ pub fn build(id: FigureId, inp: &FigureInputs, cancel: Cancel) -> Result<Figure,
         FigureId::Paths => paths(&robot, [inp.phi_l_deg, inp.phi_r_deg])?,
         FigureId::CellHeights => cell_heights(&robot),
         FigureId::Validation => validation(&robot, inp.measurements.as_deref())?,
+        FigureId::Fit => fit_residuals(&robot, inp.measurements.as_deref())?,
         FigureId::ParetoBellows => pareto(&inp.params, &inp.bellows_sweep, cancel)?,
         FigureId::ParetoFriction => pareto(&inp.params, &inp.friction_sweep, cancel)?,
         FigureId::Torque => torque(&robot, inp.gait)?,
@@ -819,6 +820,104 @@ fn validation(robot: &Robot, measured: Option<&[Measurement]>) -> Result<Parts, 
         caption,
         vec![exp, err],
     ))
+}
+
+/// The dynamic model's front-plate position per gait step against the measured one, and the
+/// residual |model − measured| in mm: what `peri fit` minimises (docs/model.md §11).
+fn fit_residuals(robot: &Robot, measured: Option<&[Measurement]>) -> Result<Parts, FigureError> {
+    let step_axis = || Axis::new("gait step", "step");
+    let mut ys = Panel::new(
+        "forward position y per step",
+        step_axis(),
+        Axis::new("y (mm)", "y_mm"),
+    );
+    let mut xs = Panel::new(
+        "lateral position x per step",
+        step_axis(),
+        Axis::new("x (mm)", "x_mm"),
+    );
+    let mut res = Panel::new(
+        "residual per step",
+        step_axis(),
+        Axis::new("|model − measured| (mm)", "residual_mm"),
+    );
+    let tables: Vec<_> = Gait::ALL
+        .into_iter()
+        .map(|g| Ok((g, robot.gait(g)?)))
+        .collect::<Result<_, TowerError>>()?;
+    for ((g, table), colour) in tables.iter().zip(pal::GAITS) {
+        let line = |f: &dyn Fn(&RobotPose) -> f64| {
+            table
+                .iter()
+                .enumerate()
+                .map(|(k, s)| [k as f64, f(&s.dynamic)])
+                .collect()
+        };
+        ys.series.push(Series::line(
+            format!("{}, model", g.name()),
+            colour,
+            line(&|p| p.y_mm),
+        ));
+        xs.series.push(Series::line(
+            format!("{}, model", g.name()),
+            colour,
+            line(&|p| p.x_mm),
+        ));
+        let Some(m) = measured else { continue };
+        let of_gait: Vec<(&Measurement, RobotPose)> = m
+            .iter()
+            .filter(|mm| mm.gait == *g)
+            .filter_map(|mm| table.get(mm.step).map(|s| (mm, s.dynamic)))
+            .collect();
+        if of_gait.is_empty() {
+            continue;
+        }
+        let pts = |f: &dyn Fn(&Measurement, &RobotPose) -> f64| {
+            of_gait
+                .iter()
+                .map(|(mm, p)| [mm.step as f64, f(mm, p)])
+                .collect()
+        };
+        let name = format!("{}, measured", g.name());
+        ys.series.push(Series::points(
+            name.clone(),
+            colour,
+            Shape::Diamond,
+            pts(&|mm, _| mm.y_mm),
+        ));
+        xs.series.push(Series::points(
+            name,
+            colour,
+            Shape::Diamond,
+            pts(&|mm, _| mm.x_mm),
+        ));
+        res.series.push(Series::points(
+            format!("{}, residual", g.name()),
+            colour,
+            Shape::Circle,
+            pts(&|mm, p| (p.x_mm - mm.x_mm).hypot(p.y_mm - mm.y_mm)),
+        ));
+    }
+    let caption = match measured {
+        Some(m) => {
+            let ssr: f64 = res
+                .series
+                .iter()
+                .flat_map(|s| s.xy().iter().map(|p| p[1] * p[1]))
+                .sum();
+            format!(
+                "The dynamic model against {} measured positions: RMS residual {:.3} mm over their x and y (what peri fit minimises).",
+                m.len(),
+                (ssr / (2 * m.len()).max(1) as f64).sqrt()
+            )
+        }
+        None => "No measurements given (peri figures --measurements FILE.csv, or a fit in the window, adds them): the dynamic model's positions only.".into(),
+    };
+    let mut panels = vec![ys, xs];
+    if !res.series.is_empty() {
+        panels.push(res);
+    }
+    Ok(("Model against measured positions".into(), caption, panels))
 }
 
 fn param_axis(key: &str) -> Axis {

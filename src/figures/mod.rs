@@ -21,6 +21,7 @@ pub enum FigureId {
     Paths,
     CellHeights,
     Validation,
+    Fit,
     ParetoBellows,
     ParetoFriction,
     Torque,
@@ -31,13 +32,14 @@ pub enum FigureId {
 }
 
 impl FigureId {
-    pub const ALL: [FigureId; 13] = [
+    pub const ALL: [FigureId; 14] = [
         FigureId::FreeTwist,
         FigureId::CellExpansion,
         FigureId::GaitExpansion,
         FigureId::Paths,
         FigureId::CellHeights,
         FigureId::Validation,
+        FigureId::Fit,
         FigureId::ParetoBellows,
         FigureId::ParetoFriction,
         FigureId::Torque,
@@ -56,6 +58,7 @@ impl FigureId {
             FigureId::Paths => "paths",
             FigureId::CellHeights => "cell_heights",
             FigureId::Validation => "validation",
+            FigureId::Fit => "fit",
             FigureId::ParetoBellows => "pareto_bellows",
             FigureId::ParetoFriction => "pareto_friction",
             FigureId::Torque => "torque",
@@ -75,6 +78,7 @@ impl FigureId {
             FigureId::Paths => "paths",
             FigureId::CellHeights => "cell heights",
             FigureId::Validation => "validation",
+            FigureId::Fit => "fit",
             FigureId::ParetoBellows => "Pareto k_b",
             FigureId::ParetoFriction => "Pareto μ",
             FigureId::Torque => "torque",

@@ -409,7 +409,7 @@ fn peri_figures_writes_every_figure() {
         .assert()
         .success();
     let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
-    assert!(err.contains("wrote 13 figures (svg)"), "{err}");
+    assert!(err.contains("wrote 14 figures (svg)"), "{err}");
     let mut names: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

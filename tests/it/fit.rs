@@ -332,6 +332,63 @@ fn bad_measurements_are_refused() {
     assert!(!out.exists());
 }
 
+#[test]
+fn the_fit_figure_shows_the_residuals() {
+    use peri::cli::validate::parse_measurements;
+    use peri::figures::{FigureId, FigureInputs, build};
+    let measured = parse_measurements("m.csv", &measurements(&truth(), 0.0)).unwrap();
+    let mut inputs = FigureInputs::new(Params::defaults());
+    inputs.measurements = Some(measured.clone());
+    let at_defaults = build(FigureId::Fit, &inputs, &|| false).unwrap();
+    assert_eq!(at_defaults.panels.len(), 3);
+    let residuals = |f: &peri::figures::Figure| -> Vec<f64> {
+        f.panels[2]
+            .series
+            .iter()
+            .flat_map(|s| s.xy().iter().map(|p| p[1]))
+            .collect()
+    };
+    assert_eq!(residuals(&at_defaults).len(), 12);
+    assert!(residuals(&at_defaults).iter().any(|r| *r > 0.1));
+    // The same RMS as `peri fit` reports before fitting.
+    assert!(
+        at_defaults
+            .caption
+            .contains("12 measured positions: RMS residual"),
+        "{}",
+        at_defaults.caption
+    );
+    inputs.params = truth();
+    let at_truth = build(FigureId::Fit, &inputs, &|| false).unwrap();
+    assert!(residuals(&at_truth).iter().all(|r| *r < 1e-9));
+    // Measured points lie on the model's lines at the true design.
+    let y = &at_truth.panels[0];
+    let line = y
+        .series
+        .iter()
+        .find(|s| s.name == "left, model")
+        .unwrap()
+        .xy();
+    let pts = y
+        .series
+        .iter()
+        .find(|s| s.name == "left, measured")
+        .unwrap()
+        .xy();
+    for p in pts {
+        assert!((line[p[0] as usize][1] - p[1]).abs() < 1e-9);
+    }
+    // Without measurements: the model alone.
+    inputs.measurements = None;
+    assert_eq!(
+        build(FigureId::Fit, &inputs, &|| false)
+            .unwrap()
+            .panels
+            .len(),
+        2
+    );
+}
+
 mod window {
     //! The window's "Fit to measurements…": the form, the job off the UI thread, the fitted
     //! design loaded with one step of undo, cancel.
@@ -342,6 +399,7 @@ mod window {
     use peri::app::command::Command;
     use peri::app::platform::{Event, FitJob, Native, Platform};
     use peri::cli::validate::parse_measurements;
+    use peri::figures::FigureId;
     use std::sync::Arc;
     use std::time::{Duration, Instant};
 
@@ -390,6 +448,21 @@ mod window {
         assert!((s.design.params.drive.stiffness_nmm_per_rad - TRUE_KT).abs() < 1e-3);
         assert!((s.design.params.bellows.preload_mm - TRUE_Y0).abs() < 1e-2);
         assert!(s.status.as_ref().unwrap().0.contains("Ctrl+Z: undo"));
+        // The fit figure shows the fitted design against the measurements: residuals near 0.
+        assert_eq!(s.view.plots.tab, FigureId::Fit);
+        assert_eq!(s.view.plots.measurements.as_ref().map(Vec::len), Some(12));
+        step_until(&mut h, "the fit figure", |s| {
+            s.sim.figure().is_some_and(|f| {
+                f.id == FigureId::Fit
+                    && f.figure.as_ref().is_ok_and(|fig| {
+                        fig.panels.len() == 3
+                            && fig.panels[2]
+                                .series
+                                .iter()
+                                .all(|r| r.xy().iter().all(|p| p[1] < 1e-3))
+                    })
+            })
+        });
         h.state_mut().execute(Command::Undo);
         assert_eq!(h.state().design.params, Params::defaults());
 
