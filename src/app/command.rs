@@ -63,6 +63,12 @@ pub enum Command {
         free: String,
     },
     CancelFit,
+    /// Export the current design and servo pose (`peri export`).
+    Export {
+        format: crate::export::ExportFormat,
+        palette: crate::export::Palette,
+        path: String,
+    },
     /// Write the figure shown as a file.
     SaveFigure {
         id: FigureId,
@@ -151,6 +157,23 @@ impl Studio {
             Command::SaveFigure { id, format, path } => self.save_figure(id, format, path),
             Command::Fit { measurements, free } => self.start_fit(&measurements, &free),
             Command::CancelFit => self.platform.cancel_fit(),
+            Command::Export {
+                format,
+                palette,
+                path,
+            } => {
+                let path = PathBuf::from(path.trim());
+                let (params, phi) = (self.design.params.clone(), self.design.phi_deg);
+                self.jobs.file_busy = Some(format!("exporting {}…", path.display()));
+                // Posed and written off the UI thread (a pose takes a tower run or two).
+                self.platform.write(
+                    path,
+                    Box::new(move || {
+                        crate::export::servo_file(format, palette, &params, phi)
+                            .map_err(|e| format!("cannot export this pose: {e}"))
+                    }),
+                );
+            }
         }
     }
 

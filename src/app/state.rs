@@ -211,6 +211,8 @@ pub struct Jobs {
     pub quit_after_save: bool,
     /// The "Fit to measurements…" form.
     pub fit: FitForm,
+    /// The export form: where the files go, the pattern's palette.
+    pub export: ExportForm,
 }
 
 /// The "Fit to measurements…" form of the parameter section, as `peri fit` takes it.
@@ -235,6 +237,22 @@ impl Default for FitForm {
             free: crate::model::fit::DEFAULT_FREE.join(","),
             reading: None,
             last: None,
+        }
+    }
+}
+
+/// Where exported files go and how the crease pattern is drawn.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExportForm {
+    pub dir: String,
+    pub palette: crate::export::Palette,
+}
+
+impl Default for ExportForm {
+    fn default() -> Self {
+        ExportForm {
+            dir: ".".into(),
+            palette: crate::export::Palette::OrigamiSimulator,
         }
     }
 }
