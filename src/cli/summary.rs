@@ -63,5 +63,5 @@ pub fn run(p: &Params, out: &mut impl Write) -> CliResult {
         m.forward_mm, m.curvature_per_m
     ))?;
     w(String::new())?;
-    w("More: peri --help (cell, pose, gait, trace, loop, sweep, map, figures, validate).".into())
+    w("More: peri --help (cell, pose, gait, trace, loop, sweep, map, figures, validate, fit, export, report).".into())
 }
