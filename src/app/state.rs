@@ -114,6 +114,8 @@ pub struct Plots {
     /// Where each panel of the figure shown was drawn: its frame on screen and the data
     /// bounds it spans (x, y), to find the data point under a screen position and back.
     pub drawn: Vec<(egui::Rect, [f64; 2], [f64; 2])>,
+    /// The measurements of the last fit, for the validation and fit figures.
+    pub measurements: Option<Vec<crate::model::validate::Measurement>>,
 }
 
 impl Default for Plots {
@@ -129,6 +131,7 @@ impl Default for Plots {
             save_dir: ".".into(),
             height: 360.0,
             drawn: Vec::new(),
+            measurements: None,
         }
     }
 }
@@ -152,6 +155,7 @@ impl Plots {
         s.friction_sweep = self.friction_sweep.clone();
         s.map = self.map.clone();
         s.turning_steps = self.turning_steps;
+        s.measurements = self.measurements.clone();
         s
     }
 }
@@ -205,8 +209,36 @@ pub struct Jobs {
     pub saving: Option<(std::path::PathBuf, Params)>,
     /// Quit once the save in progress has succeeded (the close prompt's "Save").
     pub quit_after_save: bool,
+    /// The "Fit to measurements…" form.
+    pub fit: FitForm,
     /// The export form: where the files go, the pattern's palette.
     pub export: ExportForm,
+}
+
+/// The "Fit to measurements…" form of the parameter section, as `peri fit` takes it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitForm {
+    pub open: bool,
+    /// The measurement CSV (`gait,step,x_mm,y_mm`).
+    pub measurements: String,
+    /// Free parameters, comma-separated `section.key`.
+    pub free: String,
+    /// The measurement file being read for a fit, and the free parameters to fit.
+    pub reading: Option<(std::path::PathBuf, Vec<String>)>,
+    /// The last fit's outcome (summary or why it failed).
+    pub last: Option<(String, bool)>,
+}
+
+impl Default for FitForm {
+    fn default() -> Self {
+        FitForm {
+            open: false,
+            measurements: "measurements.csv".into(),
+            free: crate::model::fit::DEFAULT_FREE.join(","),
+            reading: None,
+            last: None,
+        }
+    }
 }
 
 /// Where exported files go and how the crease pattern is drawn.

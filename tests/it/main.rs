@@ -12,6 +12,7 @@ mod drive;
 mod energy;
 mod export;
 mod figures;
+mod fit;
 mod friction;
 mod hostile_cli;
 mod hostile_params;
