@@ -1,6 +1,7 @@
-//! Model benchmarks: one cell expansion, a full Table-1 gait, a 256-point design sweep.
-//! Run with `cargo bench --bench model`. Targets (closing note of the model issue): a gait
-//! ≤ 1 ms on one core, the 256-point sweep ≤ 100 ms on 2 cores.
+//! Model benchmarks: one cell expansion, a full Table-1 gait, a 256-point design sweep, a fit of
+//! k_t and y0 to twelve measured positions. Run with `cargo bench --bench model`. Targets: a
+//! gait ≤ 1 ms on one core, the 256-point sweep ≤ 100 ms on 2 cores, the fit ≤ 1 s (its budget:
+//! at most 672 model evaluations).
 
 use peri::model::design::{sweep, sweep_values};
 use peri::model::params::Params;
@@ -37,4 +38,31 @@ fn sweep_256_bellows(b: divan::Bencher) {
     let p = Params::defaults();
     let values = sweep_values(0.0, 50.0, 256);
     b.bench(|| sweep(&p, "bellows.stiffness_n_per_m", divan::black_box(&values)).unwrap());
+}
+
+/// `peri fit`'s default: k_t and y0 fitted to steps 1–4 of the three gaits of a design with
+/// other values of both (from the defaults).
+#[divan::bench(sample_count = 10)]
+fn fit_kt_and_y0(b: divan::Bencher) {
+    use peri::model::fit::{DEFAULT_FREE, fit, free_parameters};
+    use peri::model::validate::Measurement;
+    let truth = Params::defaults()
+        .with_value("drive.stiffness_nmm_per_rad", 11.2)
+        .and_then(|p| p.with_value("bellows.preload_mm", 33.0))
+        .unwrap();
+    let robot = Robot::new(&truth);
+    let mut measured = Vec::new();
+    for g in Gait::ALL {
+        for (step, pose) in robot.gait(g).unwrap().iter().enumerate().skip(1) {
+            measured.push(Measurement {
+                gait: g,
+                step,
+                x_mm: pose.dynamic.x_mm,
+                y_mm: pose.dynamic.y_mm,
+            });
+        }
+    }
+    let free = free_parameters(&DEFAULT_FREE).unwrap();
+    let start = Params::defaults();
+    b.bench(|| fit(&start, &free, divan::black_box(&measured), &mut |_, _| true).unwrap());
 }
