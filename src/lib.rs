@@ -7,6 +7,7 @@ pub mod escape;
 pub mod export;
 pub mod figures;
 pub mod io;
+pub mod link;
 pub mod model;
 pub mod record;
 pub mod render;

@@ -52,6 +52,8 @@ pub enum Command {
         what: String,
     },
     Undo,
+    /// Copy the design's link to the clipboard (carried out where the UI context is).
+    CopyLink,
     /// Close the window: asks first when the design is unsaved.
     Close,
     /// Close without asking.
@@ -154,6 +156,10 @@ impl Studio {
                 }
             }
             Command::Quit => self.window.push(WindowRequest::Quit),
+            Command::CopyLink => self.say(
+                "copy the link from the window (the clipboard is the UI's)",
+                true,
+            ),
             Command::SaveFigure { id, format, path } => self.save_figure(id, format, path),
             Command::Fit { measurements, free } => self.start_fit(&measurements, &free),
             Command::CancelFit => self.platform.cancel_fit(),

@@ -732,4 +732,15 @@ fn file(ui: &mut Ui, d: &mut Design, cx: &PanelContext, out: &mut Vec<Command>) 
             ui.spinner();
         }
     });
+    if ui
+        .button("Copy link")
+        .on_hover_text(
+            "copy a link to this design — every parameter that differs from the defaults, the \
+             servo angles, gait and camera — to the clipboard (open it with `peri --link URL` \
+             or in the browser)",
+        )
+        .clicked()
+    {
+        out.push(Command::CopyLink);
+    }
 }

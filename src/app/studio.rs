@@ -61,6 +61,8 @@ pub struct Studio {
     pub status: Option<(String, bool)>,
     /// The graphics adapter, for the status bar and F1.
     pub adapter: String,
+    /// The site address "Copy link" puts before a design's fragment.
+    pub link_base: String,
     pub diag: Diagnostics,
     /// Requests for the window, taken after each frame.
     pub(super) window: Vec<WindowRequest>,
@@ -97,6 +99,7 @@ impl Studio {
             platform,
             status: None,
             adapter: String::new(),
+            link_base: crate::link::DEFAULT_BASE.to_string(),
             diag: Diagnostics::default(),
             window: Vec::new(),
             last_shot: (String::new(), 0),
@@ -107,6 +110,26 @@ impl Studio {
             shown_version: 0,
             panics_seen: 0,
         }
+    }
+
+    /// Shows what a design link holds besides the parameters: its servo angles, gait and
+    /// camera.
+    pub fn show_link(&mut self, link: &crate::link::Link) {
+        self.design.phi_deg = link.phi_deg;
+        self.design.gait = link.gait;
+        self.view.camera_preset = link.camera;
+        self.view.reframe = true;
+    }
+
+    /// The link to the design as it is now (parameters, servo angles, gait, camera).
+    pub fn link(&self) -> String {
+        let link = crate::link::Link {
+            params: self.design.params.clone(),
+            phi_deg: self.design.phi_deg,
+            gait: self.design.gait,
+            camera: self.view.camera_preset,
+        };
+        crate::link::url(&self.link_base, &link)
     }
 
     /// The newest snapshot.
@@ -287,7 +310,14 @@ impl Studio {
             self.close_prompt(ui.ctx(), &mut commands);
         }
         for c in commands {
-            self.execute(c);
+            if c == Command::CopyLink {
+                // The clipboard is egui's (the desktop's or the browser's).
+                let link = self.link();
+                ui.ctx().copy_text(link.clone());
+                self.say(format!("link copied: {link}"), false);
+            } else {
+                self.execute(c);
+            }
         }
         self.send();
         self.diag.frame_done(now);

@@ -136,6 +136,11 @@ pub struct Cli {
     /// Parameter file (TOML) read over the built-in defaults.
     #[arg(long, global = true, value_name = "FILE")]
     pub params: Option<PathBuf>,
+    /// A design link (a URL or its `#…` fragment, as the window's "Copy link" and the browser
+    /// make): its parameters instead of --params, and in the window its servo angles, gait and
+    /// camera.
+    #[arg(long, global = true, value_name = "URL", conflicts_with = "params")]
+    pub link: Option<String>,
     /// Override one parameter, e.g. --set feet.mu=0.4 (repeatable; applied after --params).
     #[arg(long = "set", global = true, value_name = "SECTION.KEY=VALUE")]
     pub sets: Vec<String>,
@@ -199,8 +204,21 @@ pub enum Command {
 }
 
 impl Cli {
-    /// Loads the parameters named by --params and --set.
+    /// The design link given, read.
+    pub fn link(&self) -> Result<Option<crate::link::Link>, CliError> {
+        self.link
+            .as_deref()
+            .map(|url| crate::link::parse(url).map_err(|e| CliError::Input(format!("--link: {e}"))))
+            .transpose()
+    }
+
+    /// Loads the parameters named by --params (or --link) and --set.
     pub fn load_params(&self) -> Result<Params, CliError> {
+        if let Some(link) = self.link()? {
+            let mut sets = crate::link::changed_parameters(&link.params);
+            sets.extend(self.sets.iter().cloned());
+            return Ok(Params::load(None, &sets)?);
+        }
         let text = match &self.params {
             Some(path) => Some(input::read_text("--params", path)?),
             None => None,
@@ -245,7 +263,7 @@ pub fn run(cli: &Cli) -> CliResult {
 
 fn run_command(cli: &Cli, params: &Params, out: &mut impl std::io::Write) -> CliResult {
     let Some(command) = &cli.command else {
-        return window(params, out);
+        return window(params, cli.link()?, out);
     };
     if let Command::Export(a) = command {
         return export::run(a, params, cli.format);
@@ -299,8 +317,12 @@ fn run_command(cli: &Cli, params: &Params, out: &mut impl std::io::Write) -> Cli
 }
 
 /// `peri` alone: the window; without a display, one line saying so and the overview.
-fn window(params: &Params, out: &mut impl std::io::Write) -> CliResult {
-    match crate::app::run(params.clone()) {
+fn window(
+    params: &Params,
+    link: Option<crate::link::Link>,
+    out: &mut impl std::io::Write,
+) -> CliResult {
+    match crate::app::run(params.clone(), link) {
         Ok(()) => Ok(()),
         Err(crate::app::WindowError::NoDisplay(why)) => {
             output::err_line(format_args!(

@@ -784,3 +784,58 @@ fn export_writes_the_current_design_and_pose_in_four_formats() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn copy_link_puts_the_design_on_the_clipboard_and_the_link_opens_it_again() {
+    use peri::link::{Link, parse};
+    let mut h = harness();
+    h.get_by_role_and_label(Role::Slider, K_B)
+        .set_value_accesskit(20.0);
+    h.state_mut().design.phi_deg = [100.0, 200.0];
+    h.state_mut().design.gait = peri::model::robot::Gait::Left;
+    h.state_mut().view.camera_preset = peri::scene::camera::CameraPreset::Top;
+    h.step();
+    h.get_by_label("Copy link").scroll_to_me();
+    for _ in 0..20 {
+        h.step();
+    }
+    h.get_by_label("Copy link").click();
+    h.step();
+    let copied: Vec<String> = h
+        .output()
+        .platform_output
+        .commands
+        .iter()
+        .filter_map(|c| match c {
+            egui::OutputCommand::CopyText(t) => Some(t.clone()),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(copied.len(), 1, "{copied:?}");
+    let url = &copied[0];
+    assert!(
+        url.starts_with("http://localhost:8000/#bellows.stiffness_n_per_m=20&"),
+        "{url}"
+    );
+    let link = parse(url).unwrap();
+    let s = h.state();
+    assert_eq!(
+        link,
+        Link {
+            params: s.design.params.clone(),
+            phi_deg: [100.0, 200.0],
+            gait: peri::model::robot::Gait::Left,
+            camera: peri::scene::camera::CameraPreset::Top,
+        }
+    );
+    assert!(
+        s.status
+            .as_ref()
+            .is_some_and(|(m, _)| m.contains(url.as_str()))
+    );
+    // Opened in another window: the same design, pose, gait and camera.
+    let mut other = harness();
+    other.state_mut().design.params = link.params.clone();
+    other.state_mut().show_link(&link);
+    assert_eq!(other.state().link(), *url);
+}

@@ -17,6 +17,7 @@ mod friction;
 mod hostile_cli;
 mod hostile_params;
 mod input;
+mod link;
 mod linkage;
 mod params;
 mod record;
