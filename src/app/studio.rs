@@ -121,6 +121,36 @@ impl Studio {
         self.view.reframe = true;
     }
 
+    /// Opens a design link (the browser's address at start, say): its design, servo angles,
+    /// gait and camera, undoable. A refused link loads the defaults and says why, under the
+    /// control of the key it refused (and in the status bar).
+    pub fn open_link(&mut self, text: &str) {
+        match crate::link::parse(text) {
+            Ok(link) => {
+                self.design
+                    .load(link.params.clone(), link.phi_deg, "the design link");
+                self.show_link(&link);
+                self.say("opened the design link", false);
+            }
+            Err(e) => {
+                let defaults = crate::link::Link::default();
+                self.design
+                    .load(defaults.params.clone(), defaults.phi_deg, "the defaults");
+                self.show_link(&defaults);
+                let typed = text
+                    .split(['#', '&'])
+                    .find(|part| part.split('=').next() == Some(e.key.as_str()))
+                    .map_or(String::new(), |part| {
+                        part.split_once('=').map_or("", |(_, v)| v).to_string()
+                    });
+                self.design
+                    .refused
+                    .insert(e.key.clone(), (typed, e.message.clone()));
+                self.say(format!("{e}; the defaults are shown"), true);
+            }
+        }
+    }
+
     /// The link to the design as it is now (parameters, servo angles, gait, camera).
     pub fn link(&self) -> String {
         let link = crate::link::Link {

@@ -839,3 +839,29 @@ fn copy_link_puts_the_design_on_the_clipboard_and_the_link_opens_it_again() {
     other.state_mut().show_link(&link);
     assert_eq!(other.state().link(), *url);
 }
+
+#[test]
+fn a_bad_link_shows_the_defaults_and_the_refusal_under_its_control() {
+    let mut h = harness();
+    h.state_mut()
+        .open_link("http://localhost:8000/#feet.mu=0.3&phi_l=100&phi_r=200&gait=right");
+    h.step();
+    assert_eq!(h.state().design.params.feet.mu, 0.3);
+    assert_eq!(h.state().design.phi_deg, [100.0, 200.0]);
+    assert_eq!(h.state().design.gait, peri::model::robot::Gait::Right);
+    h.state_mut().open_link("#feet.mu=7&phi_l=100");
+    h.step();
+    assert_eq!(h.state().design.params, Params::defaults());
+    assert_eq!(h.state().design.phi_deg, [0.0, 0.0]);
+    // Under μ: the parameter table's message, as `--set feet.mu=7` gives it.
+    let why = Params::load(None, &["feet.mu=7".to_string()])
+        .unwrap_err()
+        .to_string();
+    h.get_by_label(&why);
+    assert!(
+        h.state()
+            .status
+            .as_ref()
+            .is_some_and(|(m, err)| *err && m.contains("feet.mu"))
+    );
+}
