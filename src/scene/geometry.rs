@@ -428,15 +428,17 @@ pub fn body(r: &RobotShape, sink: &mut impl Sink) {
     bellows(r, &pl, sink);
 }
 
-/// Triangles and their parts, with shared vertices (exact duplicates merged), as the exports
-/// write them.
+/// Triangles and their parts, with shared vertices, as the exports write them: corners within
+/// a nanometre of each other are one vertex (the top polygon of a cell and the bottom one of
+/// the next, computed along different paths, differ in the last bits), so that the cells of a
+/// tower form one connected surface.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Solid {
     pub vertices: Vec<DVec3>,
     pub triangles: Vec<[u32; 3]>,
     /// The part of each triangle.
     pub parts: Vec<Part>,
-    index: std::collections::HashMap<[u64; 3], u32>,
+    index: std::collections::HashMap<[i64; 3], u32>,
 }
 
 impl Solid {
@@ -448,8 +450,7 @@ impl Solid {
     }
 
     fn vertex(&mut self, p: DVec3) -> u32 {
-        // -0.0 and 0.0 are the same point.
-        let key = (p + DVec3::ZERO).to_array().map(f64::to_bits);
+        let key = (p * 1e6).round().to_array().map(|c| c as i64);
         let next = self.vertices.len() as u32;
         let id = *self.index.entry(key).or_insert(next);
         if id == next {

@@ -126,6 +126,20 @@ fn assert_outward(shape: &RobotShape, solid: &Solid) {
 }
 
 #[test]
+fn the_cells_of_a_straight_tower_share_their_polygons() {
+    // At rest: 7 polygons of n corners per tower (each shared by the cells it joins), 8 corners
+    // per box, 49 rings of 24 around the bellows.
+    let solid = Solid::of(&rest());
+    assert_eq!(solid.vertices.len(), 2 * 7 * N + 6 * 8 + 49 * 24);
+    // Bent at the relief cuts (left gait): the polygons there are two, turned by β or ψ.
+    let bent = gait_scene(&robot(), Gait::Left, 4, false).unwrap().robot;
+    assert_eq!(
+        Solid::of(&bent).vertices.len(),
+        (2 * 7 + 2 * 2) * N + 6 * 8 + 49 * 24
+    );
+}
+
+#[test]
 fn every_triangle_faces_outward() {
     let state = gait_scene(&robot(), Gait::Forward, 3, false).unwrap();
     assert_outward(&state.robot, &Solid::of(&state.robot));
