@@ -4,7 +4,6 @@
 //! named it: the caller adds that.
 
 use std::io::{ErrorKind, Read};
-use std::os::unix::fs::OpenOptionsExt;
 use std::path::Path;
 
 /// The largest input file accepted, bytes (16 MiB).
@@ -56,8 +55,13 @@ fn read(path: &Path, regular_only: bool) -> Result<String, ReadError> {
     let mut options = std::fs::OpenOptions::new();
     options.read(true);
     if regular_only {
-        // Non-blocking open: a FIFO swapped in after a check must not block either.
-        options.custom_flags(libc::O_NONBLOCK);
+        // Non-blocking open: a FIFO swapped in after a check must not block either. (A
+        // browser, wasm32, has no file system: the open below fails there.)
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::OpenOptionsExt;
+            options.custom_flags(libc::O_NONBLOCK);
+        }
     }
     let file = options.open(path).map_err(read_error)?;
     let meta = file.metadata().map_err(read_error)?;

@@ -16,15 +16,20 @@ pub mod recorder;
 pub mod state;
 pub mod studio;
 pub mod view;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod window;
 
 pub use studio::Studio;
+#[cfg(not(target_arch = "wasm32"))]
 pub use window::WindowError;
 
+#[cfg(not(target_arch = "wasm32"))]
 use crate::model::params::Params;
+#[cfg(not(target_arch = "wasm32"))]
 use std::sync::Arc;
 
 /// Opens the window on `params` and runs until it is closed.
+#[cfg(not(target_arch = "wasm32"))]
 pub fn run(params: Params) -> Result<(), WindowError> {
     window::run(move |proxy| {
         let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(window::waker(proxy));

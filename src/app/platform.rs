@@ -3,13 +3,17 @@
 //! handler run unchanged where there are no threads or no file system (a browser). Everything
 //! that can block runs off the UI thread; answers come back as [`Event`]s, polled each frame.
 
+#[cfg(not(target_arch = "wasm32"))]
 use super::recorder::Recording;
 use crate::model::params::Params;
 use crate::model::validate::Measurement;
 use crate::record::animation::RecordSpec;
 use std::path::PathBuf;
+#[cfg(not(target_arch = "wasm32"))]
 use std::sync::Arc;
+#[cfg(not(target_arch = "wasm32"))]
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+#[cfg(not(target_arch = "wasm32"))]
 use std::sync::mpsc::{Receiver, Sender, channel};
 
 /// Which file dialog.
@@ -73,6 +77,7 @@ impl FitJob {
     }
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// Progress of a fit on its thread, and the flag that cancels it.
 #[derive(Default)]
 struct FitProgress {
@@ -115,6 +120,7 @@ pub trait Platform {
 /// Maximum size of a design file read from the window, bytes (as on the command line).
 pub const MAX_READ_BYTES: u64 = crate::io::MAX_INPUT_BYTES;
 
+#[cfg(not(target_arch = "wasm32"))]
 /// The desktop: threads for file I/O and dialogs, `record::animation` for recordings.
 pub struct Native {
     tx: Sender<Event>,
@@ -126,6 +132,7 @@ pub struct Native {
     fitting: Option<Arc<FitProgress>>,
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 impl Native {
     pub fn new(wake: Arc<dyn Fn() + Send + Sync>) -> Native {
         let (tx, rx) = channel();
@@ -157,6 +164,7 @@ impl Native {
     }
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 impl Platform for Native {
     fn read(&mut self, path: PathBuf) {
         self.spawn(move || {
@@ -294,6 +302,7 @@ impl Platform for Native {
     }
 }
 
+#[cfg(not(target_arch = "wasm32"))]
 /// The local date and time now (the C library's time zone), as shown and as used in file names.
 pub fn local_time_now() -> (String, String) {
     let t = std::time::SystemTime::now()
@@ -313,6 +322,24 @@ pub fn local_time_now() -> (String, String) {
         tm.tm_hour,
         tm.tm_min,
         tm.tm_sec,
+    );
+    (
+        format!("{y:04}-{mo:02}-{d:02} {h:02}:{mi:02}:{s:02}"),
+        format!("{y:04}{mo:02}{d:02}-{h:02}{mi:02}{s:02}"),
+    )
+}
+
+/// The local date and time now (the browser's time zone), as shown and as used in file names.
+#[cfg(target_arch = "wasm32")]
+pub fn local_time_now() -> (String, String) {
+    let t = js_sys::Date::new_0();
+    let (y, mo, d, h, mi, s) = (
+        t.get_full_year(),
+        t.get_month() + 1,
+        t.get_date(),
+        t.get_hours(),
+        t.get_minutes(),
+        t.get_seconds(),
     );
     (
         format!("{y:04}-{mo:02}-{d:02} {h:02}:{mi:02}:{s:02}"),

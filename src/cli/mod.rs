@@ -299,6 +299,7 @@ fn run_command(cli: &Cli, params: &Params, out: &mut impl std::io::Write) -> Cli
 }
 
 /// `peri` alone: the window; without a display, one line saying so and the overview.
+#[cfg(not(target_arch = "wasm32"))]
 fn window(params: &Params, out: &mut impl std::io::Write) -> CliResult {
     match crate::app::run(params.clone()) {
         Ok(()) => Ok(()),
@@ -311,6 +312,13 @@ fn window(params: &Params, out: &mut impl std::io::Write) -> CliResult {
         }
         Err(e) => Err(CliError::Input(format!("cannot open the window: {e}"))),
     }
+}
+
+/// In a browser the page is the window (see `crate::web`); this module is compiled there only
+/// because the app shares its parsers.
+#[cfg(target_arch = "wasm32")]
+fn window(_params: &Params, _out: &mut impl std::io::Write) -> CliResult {
+    Err(CliError::Input("no window in a wasm build".into()))
 }
 
 /// Exit status when stdout's reader went away (`peri … | head -1`): quietly, as a program

@@ -16,6 +16,9 @@ fn register_font() {
     ONCE.call_once(|| {
         // The embedded font is a valid TrueType file; should it ever fail to load, text
         // drawing reports the error instead of panicking.
+        // In a browser (wasm32) plotters measures text with the page's fonts and cannot
+        // rasterise it: there is nothing to register, and PNG figures with text are refused.
+        #[cfg(not(target_arch = "wasm32"))]
         let _ = plotters::style::register_font(
             FONT,
             FontStyle::Normal,

@@ -6,12 +6,11 @@
 //! temporary is kept in a registry; a SIGINT, SIGTERM or SIGHUP removes them (stopping the
 //! child processes writing them first) and exits with 128 + the signal number.
 
-use std::fs::{File, Permissions};
+use std::fs::File;
 use std::io::{self, Write};
-use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
 use std::process::Child;
-use std::sync::{Mutex, MutexGuard, Once, PoisonError};
+use std::sync::{Mutex, MutexGuard, PoisonError};
 
 /// Something to clean up when a signal ends the process.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -46,6 +45,7 @@ pub fn live_paths() -> Vec<PathBuf> {
 }
 
 /// Stops the registered processes, then removes the registered paths.
+#[cfg(not(target_arch = "wasm32"))]
 fn remove_all(registry: &mut Vec<Live>) {
     for item in registry.iter() {
         if let Live::Process(pid) = item
@@ -79,36 +79,41 @@ fn remove_all(registry: &mut Vec<Live>) {
 /// Installs (once) the handler of SIGINT, SIGTERM and SIGHUP: it removes the live temporaries
 /// and ends the process with status 128 + the signal (130, 143, 129).
 pub fn install_signal_handler() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
-        // A signal ignored when the process started (`nohup`, a shell's background job) stays
-        // ignored.
-        let handled: Vec<i32> = [SIGINT, SIGTERM, SIGHUP]
-            .into_iter()
-            .filter(|&s| !ignored(s))
-            .collect();
-        let Ok(mut signals) = signal_hook::iterator::Signals::new(handled) else {
-            return;
-        };
-        let spawned = std::thread::Builder::new()
-            .name("peri-signals".into())
-            .spawn(move || {
-                if let Some(sig) = signals.forever().next() {
-                    // Held until the end: no temporary is registered or renamed meanwhile.
-                    let mut registry = live();
-                    remove_all(&mut registry);
-                    let _ = writeln!(io::stderr(), "\ninterrupted: no output written");
-                    // SAFETY: `_exit` ends the process at once, without running atexit
-                    // handlers that might race with the graphics driver on other threads.
-                    unsafe { libc::_exit(128 + sig) };
-                }
-            });
-        drop(spawned);
-    });
+    // A browser (wasm32) has no signals.
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        static ONCE: std::sync::Once = std::sync::Once::new();
+        ONCE.call_once(|| {
+            use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+            // A signal ignored when the process started (`nohup`, a shell's background job) stays
+            // ignored.
+            let handled: Vec<i32> = [SIGINT, SIGTERM, SIGHUP]
+                .into_iter()
+                .filter(|&s| !ignored(s))
+                .collect();
+            let Ok(mut signals) = signal_hook::iterator::Signals::new(handled) else {
+                return;
+            };
+            let spawned = std::thread::Builder::new()
+                .name("peri-signals".into())
+                .spawn(move || {
+                    if let Some(sig) = signals.forever().next() {
+                        // Held until the end: no temporary is registered or renamed meanwhile.
+                        let mut registry = live();
+                        remove_all(&mut registry);
+                        let _ = writeln!(io::stderr(), "\ninterrupted: no output written");
+                        // SAFETY: `_exit` ends the process at once, without running atexit
+                        // handlers that might race with the graphics driver on other threads.
+                        unsafe { libc::_exit(128 + sig) };
+                    }
+                });
+            drop(spawned);
+        });
+    }
 }
 
 /// Whether `signal` is ignored now (SIG_IGN).
+#[cfg(not(target_arch = "wasm32"))]
 fn ignored(signal: i32) -> bool {
     // SAFETY: sigaction with a null new action only reads the current one into `old`, a
     // zeroed (valid) struct.
@@ -131,6 +136,23 @@ fn parent_dir(target: &Path) -> &Path {
     match target.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
+    }
+}
+
+/// Asks for `mode` (before the umask) where files have Unix modes.
+fn with_mode<'a, 'b, 'c>(
+    b: &'c mut tempfile::Builder<'a, 'b>,
+    mode: u32,
+) -> &'c mut tempfile::Builder<'a, 'b> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        b.permissions(std::fs::Permissions::from_mode(mode))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = mode;
+        b
     }
 }
 
@@ -228,8 +250,7 @@ impl TempFile {
         install_signal_handler();
         let prefix = format!(".{}.partial-", file_name(target));
         let mut registry = live();
-        let file = builder(&prefix)
-            .permissions(Permissions::from_mode(0o666))
+        let file = with_mode(&mut builder(&prefix), 0o666)
             .tempfile_in(parent_dir(target))
             .map_err(|e| for_target(e, target))?;
         let path = file.path().to_path_buf();
@@ -298,8 +319,7 @@ impl TempDir {
         install_signal_handler();
         let prefix = format!(".{}.partial-", file_name(target));
         let mut registry = live();
-        let dir = builder(&prefix)
-            .permissions(Permissions::from_mode(0o777))
+        let dir = with_mode(&mut builder(&prefix), 0o777)
             .tempdir_in(parent_dir(target))
             .map_err(|e| for_target(e, target))?;
         let path = dir.path().to_path_buf();
