@@ -3,7 +3,8 @@
 
 use crate::sim::Snapshot;
 use std::collections::VecDeque;
-use std::time::{Duration, Instant};
+use std::time::Duration;
+use web_time::Instant;
 
 /// How far back the statistics look.
 pub const WINDOW: Duration = Duration::from_secs(5);

@@ -16,7 +16,7 @@ use crate::model::params::Params;
 use crate::scene::SceneData;
 use crate::sim::{FigureRequest, Inputs, Sim, SimError, Snapshot};
 use std::sync::Arc;
-use std::time::Instant;
+use web_time::Instant;
 
 /// Every shortcut, as listed in the F1 overlay.
 pub const SHORTCUTS: &[(&str, &str)] = &[
@@ -88,7 +88,12 @@ impl Studio {
     ) -> Studio {
         let design = Design::new(params);
         let sent = design.inputs();
+        // A browser has no threads: there the shell runs the model between frames
+        // (`Studio::pump`).
+        #[cfg(not(target_arch = "wasm32"))]
         let sim = Sim::spawn(sent.clone(), move || wake());
+        #[cfg(target_arch = "wasm32")]
+        let sim = Sim::polled(sent.clone(), move || wake());
         Studio {
             sim,
             design,
@@ -107,6 +112,13 @@ impl Studio {
             shown_version: 0,
             panics_seen: 0,
         }
+    }
+
+    /// Runs the model's pending work on this thread for up to `budget` (a stage is never cut
+    /// short) where the simulation has no thread of its own; returns whether work remains.
+    /// With the thread (natively) it does nothing.
+    pub fn pump(&self, budget: std::time::Duration) -> bool {
+        self.sim.pump(budget)
     }
 
     /// The newest snapshot.

@@ -13,14 +13,22 @@
 //! Figures are computed after the snapshot, for the one figure shown: a sweep or a map first
 //! on a coarse grid, then on its full grid, each published as soon as it is done. A figure
 //! that depends only on what did not change is served from a cache.
+//!
+//! Where there are no threads (a browser), [`Sim::polled`] makes the same handle without one:
+//! the caller runs the work between frames with [`Sim::pump`], a stage at a time (the
+//! snapshot, then each figure pass) until its time budget is spent. Both modes run the same
+//! [`Worker`] stages, so they publish the same snapshots.
 
 use crate::analysis::{Answer, AnswerError, compute};
 use crate::figures::build::{FigureInputs, coarse, place_current, relevant};
 use crate::figures::{Figure, FigureError, FigureId};
+use std::collections::VecDeque;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
-use std::time::Instant;
+use std::time::Duration;
+// `std::time::Instant` itself natively; the browser's clock on wasm32, where std's panics.
+use web_time::Instant;
 
 pub use crate::analysis::{Inputs, MAX_CYCLES, TIMELINE_DT_S};
 
@@ -126,17 +134,69 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
-/// Handle to the simulation thread; dropping it stops the thread.
+/// Handle to the simulation thread (or, polled, to the work the caller runs); dropping it
+/// stops the thread.
 pub struct Sim {
     shared: Arc<Shared>,
     thread: Option<JoinHandle<()>>,
+    /// Without a thread: the work, run by [`Sim::pump`].
+    polled: Option<Mutex<Worker>>,
 }
 
 impl Sim {
     /// Starts the thread computing `inputs`; `notify` is called whenever something new is
     /// published.
     pub fn spawn(inputs: Inputs, notify: impl Fn() + Send + Sync + 'static) -> Sim {
-        let shared = Arc::new(Shared {
+        let shared = Self::shared(inputs, notify);
+        let worker = Arc::clone(&shared);
+        let thread = std::thread::Builder::new()
+            .name("peri-sim".into())
+            .spawn(move || run(&worker))
+            .expect("the OS can start one thread");
+        Sim {
+            shared,
+            thread: Some(thread),
+            polled: None,
+        }
+    }
+
+    /// The same handle without a thread (for a browser): nothing is computed until the caller
+    /// runs [`Sim::pump`]; `notify` is called whenever something new is published.
+    pub fn polled(inputs: Inputs, notify: impl Fn() + Send + Sync + 'static) -> Sim {
+        Sim {
+            shared: Self::shared(inputs, notify),
+            thread: None,
+            polled: Some(Mutex::new(Worker::default())),
+        }
+    }
+
+    /// Runs stages of the pending work on the caller's thread until none is left or `budget`
+    /// is spent; returns whether work remains (then call again next frame). A stage is not cut
+    /// short: one that takes longer than the budget overruns it. With a thread, does nothing.
+    pub fn pump(&self, budget: Duration) -> bool {
+        let Some(worker) = &self.polled else {
+            return false;
+        };
+        let end = Instant::now() + budget;
+        let mut worker = lock(worker);
+        loop {
+            worker.take(&self.shared);
+            if !worker.step(&self.shared) {
+                return false;
+            }
+            if Instant::now() >= end {
+                return worker.pending(&self.shared);
+            }
+        }
+    }
+
+    /// Whether this handle has no thread (its work runs in [`Sim::pump`]).
+    pub fn is_polled(&self) -> bool {
+        self.polled.is_some()
+    }
+
+    fn shared(inputs: Inputs, notify: impl Fn() + Send + Sync + 'static) -> Arc<Shared> {
+        Arc::new(Shared {
             inbox: Mutex::new(Inbox {
                 inputs,
                 figure: None,
@@ -149,16 +209,7 @@ impl Sim {
             wake: Condvar::new(),
             outbox: Mutex::new(Outbox::default()),
             notify: Box::new(notify),
-        });
-        let worker = Arc::clone(&shared);
-        let thread = std::thread::Builder::new()
-            .name("peri-sim".into())
-            .spawn(move || run(&worker))
-            .expect("the OS can start one thread");
-        Sim {
-            shared,
-            thread: Some(thread),
-        }
+        })
     }
 
     /// Changes what is wanted; the newest request wins. Returns its version.
@@ -237,8 +288,8 @@ impl Sim {
     }
 
     /// Waits (for tests and headless use) until a snapshot or error for `version` or newer is
-    /// published, or `timeout` passes. Returns whether it was.
-    pub fn wait_for(&self, version: u64, timeout: std::time::Duration) -> bool {
+    /// published, or `timeout` passes. Returns whether it was. Polled, it runs the work itself.
+    pub fn wait_for(&self, version: u64, timeout: Duration) -> bool {
         self.wait_until(timeout, |out| {
             out.latest.as_ref().is_some_and(|s| s.version >= version)
                 || out.error.as_ref().is_some_and(|e| e.version >= version)
@@ -246,7 +297,7 @@ impl Sim {
     }
 
     /// Waits until the full (not coarse) figure for `version` or newer is published.
-    pub fn wait_for_figure(&self, version: u64, timeout: std::time::Duration) -> bool {
+    pub fn wait_for_figure(&self, version: u64, timeout: Duration) -> bool {
         self.wait_until(timeout, |out| {
             out.figure
                 .as_ref()
@@ -255,13 +306,20 @@ impl Sim {
         })
     }
 
-    fn wait_until(&self, timeout: std::time::Duration, done: impl Fn(&Outbox) -> bool) -> bool {
+    fn wait_until(&self, timeout: Duration, done: impl Fn(&Outbox) -> bool) -> bool {
         let end = Instant::now() + timeout;
         while Instant::now() < end {
             if done(&lock(&self.shared.outbox)) {
                 return true;
             }
-            std::thread::sleep(std::time::Duration::from_millis(1));
+            if self.polled.is_some() {
+                if !self.pump(Duration::from_millis(1)) && !done(&lock(&self.shared.outbox)) {
+                    // Nothing left to run and still not done: it never will be.
+                    return false;
+                }
+            } else {
+                std::thread::sleep(Duration::from_millis(1));
+            }
         }
         false
     }
@@ -305,168 +363,246 @@ impl FigureCache {
     }
 }
 
-/// The thread's loop: wait for a request newer than the last one handled, compute it, publish.
+/// The thread's loop: wait for a request newer than the last one taken, run its stages.
 fn run(shared: &Shared) {
-    let mut handled = 0u64;
-    let mut last_good: Option<Inputs> = None;
-    let mut cache = FigureCache::default();
+    let mut worker = Worker::default();
     loop {
-        let (inputs, figure, version, requested_at, panic_now, fail_now) = {
+        {
             let mut inbox = lock(&shared.inbox);
-            while inbox.version == handled && !inbox.shutdown {
+            while inbox.version == worker.handled && !inbox.shutdown {
                 inbox = shared.wake.wait(inbox).unwrap_or_else(|p| p.into_inner());
             }
             if inbox.shutdown {
                 return;
             }
-            let panic_now = std::mem::take(&mut inbox.panic_next);
-            let fail_now = inbox.fail_next.take();
-            (
-                inbox.inputs.clone(),
-                inbox.figure.clone(),
-                inbox.version,
-                inbox.requested_at,
-                panic_now,
-                fail_now,
-            )
+        }
+        worker.take(shared);
+        while worker.step(shared) {}
+    }
+}
+
+/// The work on the requests, in stages: the snapshot, then the shown figure's passes. The
+/// thread runs them back to back; [`Sim::pump`] runs a few per frame.
+#[derive(Default)]
+struct Worker {
+    /// The newest request taken.
+    handled: u64,
+    last_good: Option<Inputs>,
+    cache: FigureCache,
+    job: Option<Job>,
+}
+
+/// One request, taken from the inbox, and how far its work has got.
+struct Job {
+    inputs: Inputs,
+    figure: Option<FigureRequest>,
+    version: u64,
+    requested_at: Instant,
+    panic_now: bool,
+    fail_now: Option<AnswerError>,
+    stage: Stage,
+}
+
+enum Stage {
+    Snapshot,
+    Figure(Box<FigurePasses>),
+}
+
+/// The figure's passes still to build (coarse first), with its request and cache key.
+struct FigurePasses {
+    req: FigureRequest,
+    key: FigureInputs,
+    passes: VecDeque<(FigureInputs, bool)>,
+}
+
+impl Worker {
+    /// Takes the newest request if it is newer than the last one taken (dropping the work on
+    /// an older one, which is superseded).
+    fn take(&mut self, shared: &Shared) {
+        let mut inbox = lock(&shared.inbox);
+        if inbox.version == self.handled || inbox.shutdown {
+            return;
+        }
+        self.handled = inbox.version;
+        self.job = Some(Job {
+            inputs: inbox.inputs.clone(),
+            figure: inbox.figure.clone(),
+            version: inbox.version,
+            requested_at: inbox.requested_at,
+            panic_now: std::mem::take(&mut inbox.panic_next),
+            fail_now: inbox.fail_next.take(),
+            stage: Stage::Snapshot,
+        });
+    }
+
+    /// Whether a stage is left to run, or a request to take.
+    fn pending(&self, shared: &Shared) -> bool {
+        self.job.is_some() || lock(&shared.inbox).version != self.handled
+    }
+
+    /// Runs the next stage of the current request; false when there is none.
+    fn step(&mut self, shared: &Shared) -> bool {
+        let Some(job) = self.job.take() else {
+            return false;
         };
-        handled = version;
+        let version = job.version;
         let superseded = || lock(&shared.inbox).version != version;
         let publish = |f: &dyn Fn(&mut Outbox)| {
             f(&mut lock(&shared.outbox));
             (shared.notify)();
         };
-        let result = catch_unwind(AssertUnwindSafe(|| {
-            if panic_now {
-                panic!("injected test panic");
-            }
-            if let Some(e) = fail_now.clone() {
-                return Err(e);
-            }
-            // A request that only changed the figure keeps the snapshot it has.
-            let current = lock(&shared.outbox).latest.clone();
-            if let Some(s) = current.filter(|s| s.inputs == inputs) {
-                return Ok(Some(s));
-            }
-            let t0 = Instant::now();
-            compute(&inputs, &superseded).map(|a| {
-                a.map(|answer| {
-                    Arc::new(Snapshot {
-                        version,
-                        requested_at,
-                        compute_s: t0.elapsed().as_secs_f64(),
-                        answer,
-                    })
-                })
-            })
-        }));
-        match result {
-            Ok(Ok(Some(snapshot))) => {
-                last_good = Some(inputs.clone());
-                publish(&|out| {
-                    out.computed += 1;
-                    if !out
-                        .latest
-                        .as_ref()
-                        .is_some_and(|l| Arc::ptr_eq(l, &snapshot))
-                    {
-                        out.latest = Some(Arc::clone(&snapshot));
+        match job.stage {
+            Stage::Snapshot => {
+                let inputs = &job.inputs;
+                let result = catch_unwind(AssertUnwindSafe(|| {
+                    if job.panic_now {
+                        panic!("injected test panic");
                     }
-                    out.error = None;
-                });
-            }
-            Ok(Ok(None)) => continue,
-            Ok(Err(e)) => {
-                publish(&|out| {
-                    out.computed += 1;
-                    out.error = Some(SimError::new(version, e.clone()));
-                });
-                continue;
-            }
-            Err(payload) => {
-                let message = panic_message(payload.as_ref());
-                publish(&|out| {
-                    out.computed += 1;
-                    out.panics.push(message.clone());
-                    out.error = Some(SimError {
-                        version,
-                        message: format!(
-                            "the simulation failed ({message}); it goes on with the last good inputs"
-                        ),
-                        fields: Vec::new(),
-                    });
-                });
-                // Go on from the last good inputs, as a new request so it is computed.
-                // (Without a last good state there is nothing to go back to: wait for the UI.)
-                let mut inbox = lock(&shared.inbox);
-                if inbox.version == version
-                    && let Some(good) = &last_good
-                {
-                    inbox.inputs = good.clone();
-                    inbox.version += 1;
+                    if let Some(e) = job.fail_now.clone() {
+                        return Err(e);
+                    }
+                    // A request that only changed the figure keeps the snapshot it has.
+                    let current = lock(&shared.outbox).latest.clone();
+                    if let Some(s) = current.filter(|s| s.inputs == *inputs) {
+                        return Ok(Some(s));
+                    }
+                    let t0 = Instant::now();
+                    compute(inputs, &superseded).map(|a| {
+                        a.map(|answer| {
+                            Arc::new(Snapshot {
+                                version,
+                                requested_at: job.requested_at,
+                                compute_s: t0.elapsed().as_secs_f64(),
+                                answer,
+                            })
+                        })
+                    })
+                }));
+                match result {
+                    Ok(Ok(Some(snapshot))) => {
+                        self.last_good = Some(inputs.clone());
+                        publish(&|out| {
+                            out.computed += 1;
+                            if !out
+                                .latest
+                                .as_ref()
+                                .is_some_and(|l| Arc::ptr_eq(l, &snapshot))
+                            {
+                                out.latest = Some(Arc::clone(&snapshot));
+                            }
+                            out.error = None;
+                        });
+                    }
+                    Ok(Ok(None)) => return true,
+                    Ok(Err(e)) => {
+                        publish(&|out| {
+                            out.computed += 1;
+                            out.error = Some(SimError::new(version, e.clone()));
+                        });
+                        return true;
+                    }
+                    Err(payload) => {
+                        let message = panic_message(payload.as_ref());
+                        publish(&|out| {
+                            out.computed += 1;
+                            out.panics.push(message.clone());
+                            out.error = Some(SimError {
+                                version,
+                                message: format!(
+                                    "the simulation failed ({message}); it goes on with the last good inputs"
+                                ),
+                                fields: Vec::new(),
+                            });
+                        });
+                        // Go on from the last good inputs, as a new request so it is computed.
+                        // (Without a last good state there is nothing to go back to: wait for
+                        // the UI.)
+                        let mut inbox = lock(&shared.inbox);
+                        if inbox.version == version
+                            && let Some(good) = &self.last_good
+                        {
+                            inbox.inputs = good.clone();
+                            inbox.version += 1;
+                        }
+                        return true;
+                    }
                 }
-                continue;
+                let Some(req) = job.figure.clone() else {
+                    return true;
+                };
+                let mut settings = req.settings.clone();
+                settings.params = job.inputs.params.clone();
+                settings.phi_l_deg = job.inputs.phi_l_deg;
+                settings.phi_r_deg = job.inputs.phi_r_deg;
+                settings.gait = job.inputs.gait;
+                settings.cycles = job.inputs.cycles;
+                let key = relevant(req.id, &settings);
+                if let Some(fig) = self.cache.get(req.id, &key) {
+                    let mut fig = (*fig).clone();
+                    place_current(&mut fig, &settings);
+                    let snap = FigureSnapshot {
+                        version,
+                        id: req.id,
+                        figure: Ok(Arc::new(fig)),
+                        coarse: false,
+                        requested_at: job.requested_at,
+                        compute_s: 0.0,
+                    };
+                    publish(&|out| out.figure = Some(Arc::new(snap.clone())));
+                    return true;
+                }
+                let passes = coarse(req.id, &settings)
+                    .map(|c| (c, true))
+                    .into_iter()
+                    .chain([(settings, false)])
+                    .collect();
+                self.job = Some(Job {
+                    stage: Stage::Figure(Box::new(FigurePasses { req, key, passes })),
+                    ..job
+                });
             }
-        }
-        let Some(req) = figure else { continue };
-        let mut settings = req.settings;
-        settings.params = inputs.params.clone();
-        settings.phi_l_deg = inputs.phi_l_deg;
-        settings.phi_r_deg = inputs.phi_r_deg;
-        settings.gait = inputs.gait;
-        settings.cycles = inputs.cycles;
-        let key = relevant(req.id, &settings);
-        let passes: Vec<(FigureInputs, bool)> = match cache.get(req.id, &key) {
-            Some(fig) => {
-                let mut fig = (*fig).clone();
-                place_current(&mut fig, &settings);
-                let snap = FigureSnapshot {
+            Stage::Figure(mut work) => {
+                let FigurePasses { req, key, passes } = &mut *work;
+                let Some((pass, is_coarse)) = passes.pop_front() else {
+                    return true;
+                };
+                if superseded() {
+                    return true;
+                }
+                let t0 = Instant::now();
+                let built = catch_unwind(AssertUnwindSafe(|| {
+                    crate::figures::build(req.id, &pass, &superseded)
+                }))
+                .unwrap_or_else(|p| {
+                    Err(FigureError::Input {
+                        message: format!("the figure failed ({})", panic_message(p.as_ref())),
+                        fields: Vec::new(),
+                    })
+                });
+                if built == Err(FigureError::Cancelled) {
+                    return true;
+                }
+                let figure = built.map(Arc::new);
+                if let (Ok(f), false) = (&figure, is_coarse) {
+                    self.cache.put(req.id, key.clone(), Arc::clone(f));
+                }
+                let snap = Arc::new(FigureSnapshot {
                     version,
                     id: req.id,
-                    figure: Ok(Arc::new(fig)),
-                    coarse: false,
-                    requested_at,
-                    compute_s: 0.0,
-                };
-                publish(&|out| out.figure = Some(Arc::new(snap.clone())));
-                continue;
+                    figure,
+                    coarse: is_coarse,
+                    requested_at: job.requested_at,
+                    compute_s: t0.elapsed().as_secs_f64(),
+                });
+                publish(&|out| out.figure = Some(Arc::clone(&snap)));
+                if !passes.is_empty() {
+                    self.job = Some(Job {
+                        stage: Stage::Figure(work),
+                        ..job
+                    });
+                }
             }
-            None => coarse(req.id, &settings)
-                .map(|c| (c, true))
-                .into_iter()
-                .chain([(settings.clone(), false)])
-                .collect(),
-        };
-        for (pass, is_coarse) in passes {
-            if superseded() {
-                break;
-            }
-            let t0 = Instant::now();
-            let built = catch_unwind(AssertUnwindSafe(|| {
-                crate::figures::build(req.id, &pass, &superseded)
-            }))
-            .unwrap_or_else(|p| {
-                Err(FigureError::Input {
-                    message: format!("the figure failed ({})", panic_message(p.as_ref())),
-                    fields: Vec::new(),
-                })
-            });
-            if built == Err(FigureError::Cancelled) {
-                break;
-            }
-            let figure = built.map(Arc::new);
-            if let (Ok(f), false) = (&figure, is_coarse) {
-                cache.put(req.id, key.clone(), Arc::clone(f));
-            }
-            let snap = Arc::new(FigureSnapshot {
-                version,
-                id: req.id,
-                figure,
-                coarse: is_coarse,
-                requested_at,
-                compute_s: t0.elapsed().as_secs_f64(),
-            });
-            publish(&|out| out.figure = Some(Arc::clone(&snap)));
         }
+        true
     }
 }

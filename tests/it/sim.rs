@@ -115,3 +115,80 @@ fn a_panic_is_reported_and_the_thread_goes_on_with_the_last_good_inputs() {
     assert_eq!((s.inputs.phi_l_deg, s.inputs.phi_r_deg), (75.0, 150.0));
     assert!(sim.error().is_none());
 }
+
+/// Without a thread (the browser's mode): nothing happens until the caller pumps, and then the
+/// same snapshots come out as from the thread.
+#[test]
+fn a_polled_sim_answers_only_when_pumped_with_the_threads_snapshots() {
+    let polled = Sim::polled(Inputs::default(), || {});
+    assert!(polled.is_polled());
+    assert!(polled.latest().is_none());
+    let v = polled.request(|i| {
+        i.phi_l_deg = 100.0;
+        i.phi_r_deg = 200.0;
+    });
+    assert!(polled.latest().is_none(), "computed without being pumped");
+    while polled.pump(Duration::from_millis(5)) {}
+    let p = polled.latest().expect("a snapshot once pumped");
+    assert_eq!(p.version, v);
+    assert!(!polled.pump(Duration::from_millis(5)), "nothing left to do");
+
+    let (threaded, _) = spawn();
+    assert!(!threaded.pump(Duration::from_millis(5)));
+    let v = threaded.request(|i| {
+        i.phi_l_deg = 100.0;
+        i.phi_r_deg = 200.0;
+    });
+    assert!(threaded.wait_for(v, WAIT));
+    assert_eq!(threaded.latest().unwrap().answer, p.answer);
+}
+
+/// Latest wins when polled too: a burst between two frames is one computation.
+#[test]
+fn a_polled_sim_coalesces_a_burst_between_pumps() {
+    let sim = Sim::polled(Inputs::default(), || {});
+    let mut last = 0;
+    for i in 0..500 {
+        last = sim.request(|inp| inp.phi_r_deg = (i % 300) as f64);
+    }
+    assert!(sim.wait_for(last, WAIT));
+    assert_eq!(sim.computed(), 1);
+    assert_eq!(sim.latest().unwrap().inputs.phi_r_deg, (499 % 300) as f64);
+    // Errors and panics are reported as from the thread.
+    let v = sim.request(|i| i.params.plate.mass_kg = 0.0);
+    assert!(sim.wait_for(v, WAIT));
+    assert_eq!(sim.error().unwrap().fields, ["plate.mass_kg"]);
+    sim.inject_panic();
+    while sim.pump(Duration::from_millis(5)) {}
+    assert_eq!(sim.panics(), ["injected test panic"]);
+}
+
+/// A figure is a stage of its own after the snapshot: a small budget gives the coarse pass of
+/// a map in one pump and the full pass in a later one, with the snapshot published first.
+#[test]
+fn a_polled_sim_runs_a_figure_a_pass_per_stage() {
+    use peri::figures::FigureId;
+    use peri::figures::build::FigureInputs;
+    use peri::sim::FigureRequest;
+    let sim = Sim::polled(Inputs::default(), || {});
+    let mut settings = FigureInputs::new(Params::defaults());
+    settings.map.steps = (48, 48);
+    let v = sim.request_figure(Some(FigureRequest {
+        id: FigureId::DesignMap,
+        settings,
+    }));
+    // The snapshot stage, then the coarse pass, then the full pass: one stage per pump when
+    // the budget is spent at once.
+    assert!(sim.pump(Duration::ZERO));
+    assert_eq!(sim.latest().unwrap().version, v);
+    assert!(sim.figure().is_none());
+    assert!(sim.pump(Duration::ZERO));
+    assert!(sim.figure().unwrap().coarse);
+    assert!(!sim.pump(Duration::ZERO));
+    let f = sim.figure().unwrap();
+    assert!(!f.coarse && f.version == v && f.figure.is_ok());
+    // Asked again, it comes from the cache.
+    let v = sim.request(|i| i.phi_l_deg = 120.0);
+    assert!(sim.wait_for_figure(v, WAIT));
+    assert_eq!(sim.figure().unwrap().compute_s, 0.0);
+}
