@@ -13,3 +13,5 @@ pub mod render;
 pub mod report;
 pub mod scene;
 pub mod sim;
+#[cfg(target_arch = "wasm32")]
+pub mod web;

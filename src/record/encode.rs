@@ -250,7 +250,8 @@ impl FrameSink for Mp4Sink {
     }
 
     fn finish(mut self: Box<Self>) -> io::Result<()> {
-        drop(self.child.stdin.take());
+        // Closing ffmpeg's input (dropping it) ends its stream.
+        self.child.stdin = None;
         let status = self.child.wait();
         drop(self.guard.take());
         let status = status?;

@@ -165,6 +165,12 @@ impl Headless {
         &self.display_view
     }
 
+    /// The colour target's own (sRGB) view, for a UI that samples it like its other
+    /// textures (egui's are sRGB too).
+    pub fn color_view(&self) -> &wgpu::TextureView {
+        &self.view
+    }
+
     /// Renders one frame into the colour target without reading it back (a window shows it).
     pub fn draw(&mut self, scene: &SceneData, camera: &Camera) {
         let encoder = self.encode(scene, camera, false);

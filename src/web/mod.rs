@@ -1,0 +1,223 @@
+//! Peri Studio in a browser: the same [`Studio`] (panels, plots, the wgpu 3D view) on a
+//! `<canvas id="peri">`, started by `web/index.html` through [`start`].
+//!
+//! The shell is eframe's web runner, not winit's web backend with egui-winit as natively.
+//! eframe's runner is made for egui in a page: it follows the canvas's size and the device
+//! pixel ratio, gives text fields the browser's IME and clipboard through its hidden text
+//! agent (egui-winit on the web has known problems with both), schedules frames with
+//! `requestAnimationFrame` only when egui asks for one, and picks WebGPU where the browser
+//! offers an adapter, else WebGL2 (egui-wgpu's detection). eframe 0.37 matches our egui 0.37
+//! and is a dependency only of the wasm32 build, so the desktop window is unchanged.
+//!
+//! The model has no thread here: each frame runs its pending work first, for at most
+//! [`PUMP_BUDGET`] ([`Studio::pump`]), then lays out the UI, then draws the 3D view into a
+//! texture on eframe's device that the UI shows under itself where the layout left room.
+
+mod platform;
+
+pub use platform::{Web, download};
+
+use crate::app::Studio;
+use crate::app::command::WindowRequest;
+use crate::model::params::Params;
+use crate::render::{GpuContext, Headless};
+use crate::scene::SceneData;
+use crate::scene::camera::Camera;
+use std::sync::Arc;
+use std::time::Duration;
+use wasm_bindgen::JsCast;
+use wasm_bindgen::prelude::*;
+
+/// The model's share of a frame: with the UI's own work (a few ms) a frame stays under 50 ms
+/// unless one stage (a snapshot, a figure pass) takes longer by itself.
+pub const PUMP_BUDGET: Duration = Duration::from_millis(25);
+
+/// The page's entry point (wasm-bindgen calls it when the module is loaded).
+#[wasm_bindgen(start)]
+pub fn start() {
+    std::panic::set_hook(Box::new(|info| {
+        web_sys::console::error_1(&format!("Peri Studio: {info}").into());
+        show_message(&format!("Peri Studio stopped: {info}"));
+    }));
+    wasm_bindgen_futures::spawn_local(async {
+        if let Err(e) = run().await {
+            show_message(&format!("Peri Studio cannot start in this browser: {e}"));
+        }
+    });
+}
+
+async fn run() -> Result<(), String> {
+    let document = web_sys::window()
+        .and_then(|w| w.document())
+        .ok_or("no document")?;
+    let canvas: web_sys::HtmlCanvasElement = document
+        .get_element_by_id("peri")
+        .ok_or("the page has no <canvas id=\"peri\">")?
+        .dyn_into()
+        .map_err(|_| "#peri is not a canvas")?;
+    let options = eframe::WebOptions {
+        // The UI has flat colours; the native window does not dither either.
+        dithering: false,
+        ..Default::default()
+    };
+    eframe::WebRunner::new()
+        .start(
+            canvas,
+            options,
+            Box::new(|cc| Ok(Box::new(WebApp::new(cc)?) as Box<dyn eframe::App>)),
+        )
+        .await
+        .map_err(|e| e.as_string().unwrap_or_else(|| format!("{e:?}")))?;
+    hide_message();
+    Ok(())
+}
+
+/// Shows `text` in the page's `#message` element (plain HTML, readable without WebGL).
+pub fn show_message(text: &str) {
+    if let Some(el) = web_sys::window()
+        .and_then(|w| w.document())
+        .and_then(|d| d.get_element_by_id("message"))
+    {
+        el.set_text_content(Some(text));
+        let _ = el.set_attribute("style", "display:block");
+    }
+}
+
+fn hide_message() {
+    if let Some(el) = web_sys::window()
+        .and_then(|w| w.document())
+        .and_then(|d| d.get_element_by_id("message"))
+    {
+        let _ = el.set_attribute("style", "display:none");
+    }
+}
+
+/// The studio with its 3D view on eframe's device.
+struct WebApp {
+    studio: Studio,
+    render_state: egui_wgpu::RenderState,
+    view3d: Headless,
+    /// The 3D view's texture as egui knows it (re-registered when the view is resized).
+    texture: Option<(egui::TextureId, (u32, u32))>,
+    scene: SceneData,
+    /// What the 3D target holds, to skip drawing it again.
+    drawn: Option<(SceneData, Camera, (u32, u32))>,
+}
+
+impl WebApp {
+    fn new(cc: &eframe::CreationContext<'_>) -> Result<WebApp, String> {
+        let rs = cc
+            .wgpu_render_state
+            .clone()
+            .ok_or("no WebGPU or WebGL2 device")?;
+        let ctx = GpuContext {
+            adapter: rs.adapter.clone(),
+            device: rs.device.clone(),
+            queue: rs.queue.clone(),
+            info: rs.adapter.get_info(),
+        };
+        let adapter = ctx.describe();
+        let view3d = Headless::with_context(ctx, 64, 64).map_err(|e| e.to_string())?;
+        let egui_ctx = cc.egui_ctx.clone();
+        let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(move || egui_ctx.request_repaint());
+        let platform = Box::new(Web::new(Arc::clone(&wake)));
+        let mut studio = Studio::new(Params::defaults(), platform, wake);
+        studio.adapter = adapter;
+        Ok(WebApp {
+            studio,
+            render_state: rs,
+            view3d,
+            texture: None,
+            scene: SceneData::default(),
+            drawn: None,
+        })
+    }
+
+    /// Draws the 3D view at the size the layout left for it, under the UI (into the shape
+    /// reserved at `slot`).
+    fn view(&mut self, ctx: &egui::Context, slot: egui::layers::ShapeIdx) {
+        if self.studio.build_scene(&mut self.scene) {
+            ctx.request_repaint();
+        }
+        let Some(area) = self.studio.view_area() else {
+            return;
+        };
+        let max = self
+            .view3d
+            .ctx
+            .max_texture_side()
+            .min(crate::render::headless::MAX_SIDE);
+        let (w, h) = (area.px.0.clamp(1, max), area.px.1.clamp(1, max));
+        if self.view3d.size() != (w, h) && self.view3d.resize(w, h).is_ok() {
+            ctx.request_repaint();
+        }
+        let camera = self.studio.view.camera;
+        let size = self.view3d.size();
+        let same = self
+            .drawn
+            .as_ref()
+            .is_some_and(|(s, c, z)| *z == size && *c == camera && *s == self.scene);
+        if !same {
+            self.view3d.draw(&self.scene, &camera);
+            self.drawn = Some((self.scene.clone(), camera, size));
+        }
+        // egui samples its own textures as sRGB; the target's own view is sRGB too.
+        let device = &self.render_state.device;
+        let mut renderer = self.render_state.renderer.write();
+        let view = self.view3d.color_view();
+        let id = match self.texture {
+            Some((id, z)) if z == size => id,
+            Some((id, _)) => {
+                renderer.update_egui_texture_from_wgpu_texture(
+                    device,
+                    view,
+                    wgpu::FilterMode::Linear,
+                    id,
+                );
+                id
+            }
+            None => renderer.register_native_texture(device, view, wgpu::FilterMode::Linear),
+        };
+        self.texture = Some((id, size));
+        let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+        ctx.layer_painter(egui::LayerId::background()).set(
+            slot,
+            egui::Shape::image(id, area.rect, uv, egui::Color32::WHITE),
+        );
+    }
+
+    fn requests(&mut self) {
+        for request in self.studio.take_window_requests() {
+            match request {
+                WindowRequest::Quit => self
+                    .studio
+                    .say("a browser tab is closed by the browser", false),
+                // The read-back waits for the GPU (`Headless::render_into` blocks on
+                // `map_async`), which the page's only thread cannot do: it needs an
+                // asynchronous read-back first.
+                WindowRequest::Screenshot(_) => self.studio.say(
+                    "screenshots are saved by the desktop window for now (`peri render` \
+                     draws the same view)",
+                    true,
+                ),
+            }
+        }
+    }
+}
+
+impl eframe::App for WebApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        if self.studio.pump(PUMP_BUDGET) {
+            ui.ctx().request_repaint();
+        }
+        // The 3D view goes under everything the UI draws: its place is taken first.
+        let slot = ui
+            .ctx()
+            .layer_painter(egui::LayerId::background())
+            .add(egui::Shape::Noop);
+        self.studio.ui(ui);
+        let ctx = ui.ctx().clone();
+        self.view(&ctx, slot);
+        self.requests();
+    }
+}
