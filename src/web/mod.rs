@@ -207,17 +207,39 @@ impl WebApp {
 
 impl eframe::App for WebApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let t0 = web_time::Instant::now();
         if self.studio.pump(PUMP_BUDGET) {
             ui.ctx().request_repaint();
         }
+        let t1 = web_time::Instant::now();
         // The 3D view goes under everything the UI draws: its place is taken first.
         let slot = ui
             .ctx()
             .layer_painter(egui::LayerId::background())
             .add(egui::Shape::Noop);
         self.studio.ui(ui);
+        let t2 = web_time::Instant::now();
         let ctx = ui.ctx().clone();
         self.view(&ctx, slot);
         self.requests();
+        let t3 = web_time::Instant::now();
+        // A frame over the 50 ms the page may stall is named in the console, with its parts
+        // (the model's stage, the UI, the 3D view), so that a slow stage can be found.
+        if t3 - t0 > SLOW_FRAME {
+            let ms = |d: Duration| d.as_secs_f64() * 1e3;
+            web_sys::console::warn_1(
+                &format!(
+                    "Peri Studio: slow frame {:.0} ms (model {:.0}, UI {:.0}, 3D view {:.0})",
+                    ms(t3 - t0),
+                    ms(t1 - t0),
+                    ms(t2 - t1),
+                    ms(t3 - t2)
+                )
+                .into(),
+            );
+        }
     }
 }
+
+/// The longest a frame may keep the page's thread.
+const SLOW_FRAME: Duration = Duration::from_millis(50);
