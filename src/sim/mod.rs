@@ -172,19 +172,23 @@ impl Sim {
 
     /// Runs stages of the pending work on the caller's thread until none is left or `budget`
     /// is spent; returns whether work remains (then call again next frame). A stage is not cut
-    /// short: one that takes longer than the budget overruns it. With a thread, does nothing.
+    /// short: one that takes longer than the budget overruns it. After the first stage, the
+    /// next starts only if a stage as long as the last one still fits. With a thread, does
+    /// nothing.
     pub fn pump(&self, budget: Duration) -> bool {
         let Some(worker) = &self.polled else {
             return false;
         };
-        let end = Instant::now() + budget;
+        let start = Instant::now();
         let mut worker = lock(worker);
         loop {
+            let t0 = Instant::now();
             worker.take(&self.shared);
             if !worker.step(&self.shared) {
                 return false;
             }
-            if Instant::now() >= end {
+            let now = Instant::now();
+            if now - start + (now - t0) >= budget {
                 return worker.pending(&self.shared);
             }
         }
