@@ -17,7 +17,11 @@ ap.add_argument("--url", default="http://localhost:8000/")
 ap.add_argument("--driver", default="http://127.0.0.1:9515")
 ap.add_argument("--out", default="/tmp/peri-web.png")
 ap.add_argument("--chromium", default="/usr/bin/chromium")
+ap.add_argument("--webgpu", action="store_true",
+                help="offer WebGPU on SwiftShader's Vulkan (else the page falls back to WebGL2)")
 a = ap.parse_args()
+webgpu = ["--enable-unsafe-webgpu", "--use-webgpu-adapter=swiftshader",
+          "--enable-features=Vulkan"] if a.webgpu else []
 
 
 def call(method, path, body=None):
@@ -32,7 +36,7 @@ caps = {"capabilities": {"alwaysMatch": {
     "goog:chromeOptions": {"binary": a.chromium, "args": [
         # Software WebGL2 in headless Chrome needs both SwiftShader flags.
         "--headless=new", "--no-sandbox", "--use-angle=swiftshader",
-        "--enable-unsafe-swiftshader", "--window-size=1280,800"]},
+        "--enable-unsafe-swiftshader", "--window-size=1280,800"] + webgpu},
     "goog:loggingPrefs": {"browser": "ALL"}}}}
 session = call("POST", "/session", caps)["sessionId"]
 console = []
