@@ -50,6 +50,10 @@ pub fn svg(fig: &Figure, size: (u32, u32)) -> Result<String, String> {
 
 /// The figure as a PNG image.
 pub fn png(fig: &Figure, size: (u32, u32)) -> Result<Vec<u8>, String> {
+    // plotters' text on wasm32 can only be measured, not drawn: it would panic.
+    if cfg!(target_arch = "wasm32") {
+        return Err("PNG figures are drawn by the desktop build; in the browser save SVG".into());
+    }
     register_font();
     let (w, h) = size;
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
