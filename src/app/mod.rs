@@ -16,17 +16,22 @@ pub mod recorder;
 pub mod state;
 pub mod studio;
 pub mod view;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod window;
 
 pub use studio::Studio;
+#[cfg(not(target_arch = "wasm32"))]
 pub use window::WindowError;
 
+#[cfg(not(target_arch = "wasm32"))]
 use crate::model::params::Params;
+#[cfg(not(target_arch = "wasm32"))]
 use std::sync::Arc;
 
 /// Opens the window on `params` (showing the servo angles, gait and camera of `link`, if
 /// given) and runs until it is closed. `PERI_LINK_BASE` sets the site address "Copy link"
 /// puts before the design.
+#[cfg(not(target_arch = "wasm32"))]
 pub fn run(params: Params, link: Option<crate::link::Link>) -> Result<(), WindowError> {
     window::run(move |proxy| {
         let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(window::waker(proxy));

@@ -317,6 +317,7 @@ fn run_command(cli: &Cli, params: &Params, out: &mut impl std::io::Write) -> Cli
 }
 
 /// `peri` alone: the window; without a display, one line saying so and the overview.
+#[cfg(not(target_arch = "wasm32"))]
 fn window(
     params: &Params,
     link: Option<crate::link::Link>,
@@ -333,6 +334,17 @@ fn window(
         }
         Err(e) => Err(CliError::Input(format!("cannot open the window: {e}"))),
     }
+}
+
+/// In a browser the page is the window (see `crate::web`); this module is compiled there only
+/// because the app shares its parsers.
+#[cfg(target_arch = "wasm32")]
+fn window(
+    _params: &Params,
+    _link: Option<crate::link::Link>,
+    _out: &mut impl std::io::Write,
+) -> CliResult {
+    Err(CliError::Input("no window in a wasm build".into()))
 }
 
 /// Exit status when stdout's reader went away (`peri … | head -1`): quietly, as a program
