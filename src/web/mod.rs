@@ -102,6 +102,10 @@ struct WebApp {
     scene: SceneData,
     /// What the 3D target holds, to skip drawing it again.
     drawn: Option<(SceneData, Camera, (u32, u32))>,
+    /// The fragment last written into the address bar.
+    fragment: String,
+    /// Frames drawn (for the page's `peri_state()`).
+    frames: u64,
 }
 
 impl WebApp {
@@ -123,6 +127,18 @@ impl WebApp {
         let platform = Box::new(Web::new(Arc::clone(&wake)));
         let mut studio = Studio::new(Params::defaults(), platform, wake);
         studio.adapter = adapter;
+        // A design link: the page's address says which design to show; "Copy link" gives
+        // this page's address with the design's fragment.
+        let location = web_sys::window().map(|w| w.location());
+        let href = location
+            .as_ref()
+            .and_then(|l| l.href().ok())
+            .unwrap_or_default();
+        studio.link_base = href.split('#').next().unwrap_or_default().to_string();
+        let hash = location.and_then(|l| l.hash().ok()).unwrap_or_default();
+        if !hash.trim_start_matches('#').is_empty() {
+            studio.open_link(&hash);
+        }
         Ok(WebApp {
             studio,
             render_state: rs,
@@ -130,7 +146,54 @@ impl WebApp {
             texture: None,
             scene: SceneData::default(),
             drawn: None,
+            fragment: hash.trim_start_matches('#').to_string(),
+            frames: 0,
         })
+    }
+
+    /// Keeps the address bar's fragment on the design, replacing the history entry rather
+    /// than adding one per edit (Back leaves the page, not the last slider move).
+    fn follow_address(&mut self) {
+        let link = self.studio.link();
+        let fragment = link.split_once('#').map_or("", |(_, f)| f);
+        if fragment == self.fragment {
+            return;
+        }
+        if let Some(history) = web_sys::window().and_then(|w| w.history().ok()) {
+            let url = format!("#{fragment}");
+            let _ = history.replace_state_with_url(&JsValue::NULL, "", Some(&url));
+        }
+        self.fragment = fragment.to_string();
+    }
+
+    /// What the page's `peri_state()` returns (tests and the console): frames drawn, the
+    /// servo angles, the heading of the pose the newest snapshot shows, the design's link, the
+    /// status line and the refused keys.
+    fn publish_state(&self) {
+        let snap = self.studio.snapshot();
+        let refused: serde_json::Map<String, serde_json::Value> = self
+            .studio
+            .design
+            .refused
+            .iter()
+            .map(|(k, (_, why))| (k.clone(), why.clone().into()))
+            .collect();
+        let state = serde_json::json!({
+            "frames": self.frames,
+            "phi_deg": self.studio.design.phi_deg,
+            "snapshot_phi_deg": snap.as_ref().map(|s| [s.inputs.phi_l_deg, s.inputs.phi_r_deg]),
+            "heading_deg": snap.as_ref().map(|s| s.pose.dynamic.heading_rad.to_degrees()),
+            "link": self.studio.link(),
+            "status": self.studio.status.as_ref().map(|(m, _)| m.clone()),
+            "refused": refused,
+            "adapter": self.studio.adapter,
+            "view_rect": self.studio.view_area().map(|a| {
+                [a.rect.min.x, a.rect.min.y, a.rect.max.x, a.rect.max.y]
+            }),
+        });
+        if let Some(w) = web_sys::window() {
+            let _ = js_sys::Reflect::set(&w, &"peri_state_json".into(), &state.to_string().into());
+        }
     }
 
     /// Draws the 3D view at the size the layout left for it, under the UI (into the shape
@@ -222,6 +285,9 @@ impl eframe::App for WebApp {
         let ctx = ui.ctx().clone();
         self.view(&ctx, slot);
         self.requests();
+        self.follow_address();
+        self.frames += 1;
+        self.publish_state();
         let t3 = web_time::Instant::now();
         // A frame over the 50 ms the page may stall is named in the console, with its parts
         // (the model's stage, the UI, the 3D view), so that a slow stage can be found.

@@ -28,4 +28,6 @@ mod scene;
 mod shaders;
 mod sim;
 mod snapshots;
+mod web_e2e;
+mod webdriver;
 mod window_e2e;

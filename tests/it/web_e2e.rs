@@ -1,0 +1,200 @@
+//! The site (`web/build.sh` → `target/web`) in the distribution's headless Chromium with
+//! software WebGL (SwiftShader), driven through chromedriver with real input events: the robot
+//! is drawn, a design link sets the pose, dragging φR changes the view, a bad link is refused.
+
+use crate::webdriver::{Browser, StaticServer};
+use serde_json::Value;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// The built site; the tests need it (CI builds it first).
+fn site() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/web");
+    for f in ["index.html", "peri.js", "peri_bg.wasm"] {
+        assert!(
+            dir.join(f).is_file(),
+            "{} is missing: build the site first with web/build.sh",
+            dir.join(f).display()
+        );
+    }
+    dir
+}
+
+fn state(b: &Browser) -> Value {
+    b.eval("return window.peri_state ? window.peri_state() : null")
+}
+
+/// Waits until `done` holds of the page's state; returns it.
+fn wait_state(b: &Browser, what: &str, secs: u64, done: impl Fn(&Value) -> bool) -> Value {
+    let end = Instant::now() + Duration::from_secs(secs);
+    loop {
+        let s = state(b);
+        if !s.is_null() && done(&s) {
+            return s;
+        }
+        let message = b.eval("const m = document.getElementById('message'); return m && m.style.display !== 'none' ? m.textContent : null");
+        assert!(
+            Instant::now() < end,
+            "timed out waiting for {what}: state {s}, page message {message}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// The 3D view's rectangle in the screenshot (CSS pixels: the page's pixel ratio is 1).
+fn view_rect(s: &Value) -> [u32; 4] {
+    let r: Vec<u32> = s["view_rect"]
+        .as_array()
+        .expect("the view's place")
+        .iter()
+        .map(|v| v.as_f64().unwrap().max(0.0) as u32)
+        .collect();
+    [r[0], r[1], r[2], r[3]]
+}
+
+/// Pixels of the cells' blue (folded) and orange/green (driven, deployed) colours inside `r`.
+fn robot_pixels((w, _, px): &(u32, u32, Vec<u8>), r: [u32; 4]) -> usize {
+    let mut n = 0;
+    for y in r[1]..r[3] {
+        for x in r[0]..r[2].min(*w) {
+            let i = 4 * (y * w + x) as usize;
+            let Some(p) = px.get(i..i + 3) else { continue };
+            let (r, g, b) = (p[0] as i32, p[1] as i32, p[2] as i32);
+            let blue = b > r + 40 && b > g;
+            let orange = r > b + 60 && g > b + 20;
+            let green = g > r + 30 && g > b + 20;
+            n += usize::from(blue || orange || green);
+        }
+    }
+    n
+}
+
+/// Share of the pixels inside `r` that differ (a channel by more than 24/255).
+fn changed(a: &(u32, u32, Vec<u8>), b: &(u32, u32, Vec<u8>), r: [u32; 4]) -> f64 {
+    let (mut n, mut total) = (0, 0);
+    for y in r[1]..r[3].min(a.1).min(b.1) {
+        for x in r[0]..r[2].min(a.0).min(b.0) {
+            let (i, j) = (4 * (y * a.0 + x) as usize, 4 * (y * b.0 + x) as usize);
+            total += 1;
+            if (0..3).any(|c| a.2[i + c].abs_diff(b.2[j + c]) > 24) {
+                n += 1;
+            }
+        }
+    }
+    n as f64 / total.max(1) as f64
+}
+
+/// A JSON array of numbers.
+fn nums(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .map(|a| a.iter().filter_map(Value::as_f64).collect())
+        .unwrap_or_default()
+}
+
+fn heading(s: &Value) -> f64 {
+    s["heading_deg"].as_f64().unwrap_or(f64::NAN)
+}
+
+#[test]
+fn the_page_draws_the_robot_opens_a_link_and_follows_the_slider() {
+    let server = StaticServer::start(&site());
+    let b = Browser::start(1280, 800);
+    let t0 = Instant::now();
+    b.goto(&server.url(""));
+    let first = wait_state(&b, "the first frame with a pose", 120, |s| {
+        s["frames"].as_u64() > Some(1) && s["heading_deg"].is_number() && s["view_rect"].is_array()
+    });
+    eprintln!(
+        "web: first frame with a pose {:.2} s after load; adapter {}",
+        t0.elapsed().as_secs_f64(),
+        first["adapter"]
+    );
+    // At rest: no heading, and the robot in the 3D view.
+    assert_eq!(heading(&first), 0.0, "{first}");
+    let rect = view_rect(&first);
+    let wait_drawn = |what: &str| {
+        let end = Instant::now() + Duration::from_secs(60);
+        loop {
+            let shot = b.screenshot();
+            if robot_pixels(&shot, rect) > 500 {
+                return shot;
+            }
+            assert!(
+                Instant::now() < end,
+                "{what}: no robot in the 3D view {rect:?}"
+            );
+            std::thread::sleep(Duration::from_millis(200));
+        }
+    };
+    let rest = wait_drawn("at rest");
+
+    // A design link turns the servos: φR = 2 φL turns left.
+    b.goto(&server.url("index.html#phi_l=100&phi_r=200"));
+    let linked = wait_state(&b, "the link's pose", 120, |s| {
+        nums(&s["snapshot_phi_deg"]) == [100.0, 200.0]
+    });
+    assert!(heading(&linked) > 5.0, "{linked}");
+    assert!(
+        linked["link"]
+            .as_str()
+            .unwrap()
+            .ends_with("#phi_l=100&phi_r=200&gait=forward&camera=iso"),
+        "{linked}"
+    );
+    let turned = wait_drawn("the link's pose");
+    assert!(
+        changed(&rest, &turned, rect) > 0.01,
+        "the link's pose looks like the rest pose"
+    );
+
+    // Drag φR's slider (the left panel's second slider) to its left end with the mouse.
+    let frames0 = state(&b)["frames"].as_u64().unwrap();
+    let t = Instant::now();
+    b.drag((100.0, 102.0), (10.0, 102.0), 20);
+    let dragged = wait_state(&b, "φR to follow the drag", 60, |s| {
+        s["phi_deg"][1].as_f64().is_some_and(|r| r < 150.0)
+            && nums(&s["snapshot_phi_deg"]) == nums(&s["phi_deg"])
+    });
+    let frames = dragged["frames"].as_u64().unwrap() - frames0;
+    eprintln!(
+        "web: drag and answer: {frames} frames in {:.2} s ({:.1} fps)",
+        t.elapsed().as_secs_f64(),
+        frames as f64 / t.elapsed().as_secs_f64()
+    );
+    assert!(heading(&dragged) < heading(&linked), "{dragged}");
+    let end = Instant::now() + Duration::from_secs(60);
+    loop {
+        let shot = b.screenshot();
+        if changed(&turned, &shot, rect) > 0.01 && robot_pixels(&shot, rect) > 500 {
+            break;
+        }
+        assert!(
+            Instant::now() < end,
+            "dragging φR did not change the 3D view"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+#[test]
+fn a_bad_link_shows_the_defaults_and_says_which_key_was_refused() {
+    let server = StaticServer::start(&site());
+    let b = Browser::start(1280, 800);
+    b.goto(&server.url("index.html#feet.mu=7&phi_l=100"));
+    let s = wait_state(&b, "the refusal", 120, |s| {
+        s["refused"]["feet.mu"].is_string()
+    });
+    assert!(
+        s["refused"]["feet.mu"]
+            .as_str()
+            .unwrap()
+            .contains("out of range"),
+        "{s}"
+    );
+    assert_eq!(
+        nums(&s["phi_deg"]),
+        [0.0, 0.0],
+        "the defaults, not half the link: {s}"
+    );
+    assert!(s["status"].as_str().unwrap().contains("feet.mu"), "{s}");
+}
