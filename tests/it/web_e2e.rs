@@ -198,3 +198,26 @@ fn a_bad_link_shows_the_defaults_and_says_which_key_was_refused() {
     );
     assert!(s["status"].as_str().unwrap().contains("feet.mu"), "{s}");
 }
+
+#[test]
+fn without_webgl_or_webgpu_the_page_says_so_in_plain_html() {
+    let server = StaticServer::start(&site());
+    let b = Browser::start_with(1280, 800, &["--disable-3d-apis", "--disable-webgpu"]);
+    b.goto(&server.url(""));
+    let end = Instant::now() + Duration::from_secs(60);
+    let text = loop {
+        let m = b.eval(
+            "const m = document.getElementById('message'); \
+             return m && m.style.display !== 'none' ? m.textContent : null",
+        );
+        let text = m.as_str().unwrap_or_default().to_string();
+        if text.contains("needs WebGL2 or WebGPU") {
+            break text;
+        }
+        assert!(Instant::now() < end, "no message without WebGL: {m}");
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    eprintln!("web: without WebGL: {text}");
+    assert!(!text.contains("Loading"), "{text}");
+    assert!(state(&b).is_null(), "the studio did not start");
+}

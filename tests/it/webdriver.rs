@@ -80,6 +80,11 @@ pub struct Browser {
 impl Browser {
     /// Starts chromedriver and a headless Chromium of `width`×`height` CSS pixels.
     pub fn start(width: u32, height: u32) -> Browser {
+        Browser::start_with(width, height, &[])
+    }
+
+    /// The same with more command-line switches for Chromium.
+    pub fn start_with(width: u32, height: u32, switches: &[&str]) -> Browser {
         let port = free_port();
         let driver = Command::new("chromedriver")
             .arg(format!("--port={port}"))
@@ -92,15 +97,19 @@ impl Browser {
             assert!(Instant::now() < end, "chromedriver did not start");
             std::thread::sleep(Duration::from_millis(50));
         }
+        let mut args: Vec<String> = [
+            "--headless=new",
+            "--no-sandbox",
+            "--disable-dev-shm-usage",
+            "--use-angle=swiftshader",
+            "--enable-unsafe-swiftshader",
+        ]
+        .map(String::from)
+        .to_vec();
+        args.push(format!("--window-size={width},{height}"));
+        args.extend(switches.iter().map(|s| s.to_string()));
         let caps = json!({"capabilities": {"alwaysMatch": {
-            "goog:chromeOptions": {
-                "binary": "/usr/bin/chromium",
-                "args": [
-                    "--headless=new", "--no-sandbox", "--disable-dev-shm-usage",
-                    "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-                    format!("--window-size={width},{height}"),
-                ],
-            },
+            "goog:chromeOptions": { "binary": "/usr/bin/chromium", "args": args },
         }}});
         let (code, body) = http(port, "POST", "/session", Some(&caps)).unwrap();
         let v: Value = serde_json::from_slice(&body).unwrap();
