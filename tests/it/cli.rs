@@ -1,21 +1,9 @@
 //! Every subcommand end to end through the real binary: output shape, exact values where the
 //! model fixes them, determinism, and bad input (message and exit code 2).
 
-use crate::common::{peri, rejects};
+use crate::common::{peri, peri_json, rejects};
 use predicates::prelude::*;
-use serde_json::Value;
 use std::io::Write;
-
-fn json(args: &[&str]) -> Value {
-    let out = peri()
-        .args(args)
-        .assert()
-        .success()
-        .get_output()
-        .stdout
-        .clone();
-    serde_json::from_slice(&out).unwrap_or_else(|e| panic!("{args:?}: not JSON: {e}"))
-}
 
 fn stdout(args: &[&str]) -> String {
     String::from_utf8(
@@ -43,7 +31,7 @@ fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
 
 #[test]
 fn cell_prints_the_derived_numbers() {
-    let v = json(&["cell"]);
+    let v = peri_json(&["cell"]);
     let keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
     assert_eq!(
         keys,
@@ -75,7 +63,7 @@ fn cell_prints_the_derived_numbers() {
 
 #[test]
 fn cell_curve_has_rows_from_zero_to_the_stroke() {
-    let v = json(&["cell", "--curve", "--samples", "50"]);
+    let v = peri_json(&["cell", "--curve", "--samples", "50"]);
     let curve = v["curve"].as_array().unwrap();
     assert_eq!(curve.len(), 51);
     assert_eq!(
@@ -100,7 +88,7 @@ fn loop_gives_exact_straight_and_closed_form_poses() {
         stdout(&["loop", "--left", "24,24,24", "--right", "24,24,24"]),
         "{\n  \"x_mm\": 0.0,\n  \"y_mm\": 72.0,\n  \"heading_deg\": 0.0,\n  \"beta_deg\": 0.0,\n  \"residual_mm\": 0.0\n}\n"
     );
-    let v = json(&[
+    let v = peri_json(&[
         "loop",
         "--left",
         "24,24,24",
@@ -117,8 +105,8 @@ fn loop_gives_exact_straight_and_closed_form_poses() {
 
 #[test]
 fn pose_has_both_models_and_mirrors() {
-    let a = json(&["pose", "--phi-l", "100", "--phi-r", "200"]);
-    let b = json(&["pose", "--phi-l", "200", "--phi-r", "100"]);
+    let a = peri_json(&["pose", "--phi-l", "100", "--phi-r", "200"]);
+    let b = peri_json(&["pose", "--phi-l", "200", "--phi-r", "100"]);
     for model in ["dynamic", "kinematic"] {
         let (p, q) = (&a[model], &b[model]);
         assert_eq!(p["x_mm"].as_f64().unwrap(), -q["x_mm"].as_f64().unwrap());
@@ -139,7 +127,7 @@ fn pose_has_both_models_and_mirrors() {
         .map(|x| x.as_f64().unwrap())
         .collect();
     assert_eq!(cells, [0.0, 0.0, 5.920466, 5.920466, 0.0, 0.0]);
-    let straight = json(&["pose", "--phi-l", "150", "--phi-r", "150"]);
+    let straight = peri_json(&["pose", "--phi-l", "150", "--phi-r", "150"]);
     assert_eq!(straight["dynamic"]["heading_deg"], 0.0);
     assert_eq!(straight["dynamic"]["x_mm"], 0.0);
 }
@@ -169,7 +157,7 @@ fn gait_rows_have_the_table_1_angles() {
         ]
         .map(|(a, b)| (a.to_string(), b.to_string()))
     );
-    let v = json(&["gait", "--preset", "forward"]);
+    let v = peri_json(&["gait", "--preset", "forward"]);
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 5);
     assert_eq!(rows[4]["kin_y_mm"], 23.681864, "four full strokes");
@@ -178,7 +166,7 @@ fn gait_rows_have_the_table_1_angles() {
 
 #[test]
 fn gait_cycles_compose_the_same_motion() {
-    let v = json(&["gait", "--preset", "left", "--cycles", "4"]);
+    let v = peri_json(&["gait", "--preset", "left", "--cycles", "4"]);
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 4);
     let h: Vec<f64> = rows
@@ -192,7 +180,7 @@ fn gait_cycles_compose_the_same_motion() {
         );
     }
     assert_eq!(rows[0]["cycle"], 1);
-    let f = json(&["gait", "--preset", "forward", "--cycles", "3"]);
+    let f = peri_json(&["gait", "--preset", "forward", "--cycles", "3"]);
     let y: Vec<f64> = f["rows"]
         .as_array()
         .unwrap()
@@ -226,7 +214,7 @@ fn trace_columns_and_end_state() {
     );
     // After 50° the left tower works on the second cell of the order (cell 4).
     assert_eq!(last[7], "4");
-    let v = json(&["trace", "--preset", "forward", "--dt-ms", "10"]);
+    let v = peri_json(&["trace", "--preset", "forward", "--dt-ms", "10"]);
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.last().unwrap()["phi_l_deg"], 200.0);
 }
@@ -248,7 +236,7 @@ fn output_is_deterministic() {
 
 #[test]
 fn sweep_rows_and_pareto_marks() {
-    let v = json(&[
+    let v = peri_json(&[
         "sweep",
         "--param",
         "bellows.stiffness_n_per_m",
@@ -295,7 +283,7 @@ fn sweep_rows_and_pareto_marks() {
 
 #[test]
 fn validate_reports_both_models() {
-    let kin = json(&["gait", "--preset", "forward"]);
+    let kin = peri_json(&["gait", "--preset", "forward"]);
     let mut text = String::from("gait,step,x_mm,y_mm\n");
     for r in kin["rows"].as_array().unwrap() {
         text += &format!(
@@ -304,7 +292,7 @@ fn validate_reports_both_models() {
         );
     }
     let path = temp_file("kin.csv", &text);
-    let v = json(&["validate", "--measurements", path.to_str().unwrap()]);
+    let v = peri_json(&["validate", "--measurements", path.to_str().unwrap()]);
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 5);
     // Measurements equal to the kinematic model: its error is zero, the dynamic one is not.
@@ -324,9 +312,9 @@ fn validate_reports_both_models() {
 #[test]
 fn params_file_and_set_change_the_model() {
     let path = temp_file("p.toml", "[cell]\nradius_mm = 12.0\n");
-    let v = json(&["cell", "--params", path.to_str().unwrap()]);
+    let v = peri_json(&["cell", "--params", path.to_str().unwrap()]);
     assert_eq!(v["edge_mm"], 12.0);
-    let v = json(&["cell", "--set", "cell.radius_mm=10"]);
+    let v = peri_json(&["cell", "--set", "cell.radius_mm=10"]);
     assert_eq!(v["edge_mm"], 10.0);
 }
 
@@ -561,7 +549,7 @@ fn a_one_point_sweep_must_not_ignore_to() {
         ],
         &["--steps = 1", "--to = 0.9"],
     );
-    let v = json(&[
+    let v = peri_json(&[
         "sweep", "--param", "feet.mu", "--from", "0.2", "--to", "0.2", "--steps", "1",
     ]);
     assert_eq!(v["rows"].as_array().unwrap().len(), 1);

@@ -1,6 +1,6 @@
 //! `peri fit`: parameters recovered from measurements the model itself made, and refusals.
 
-use crate::common::{peri, rejects};
+use crate::common::{peri, peri_json, rejects};
 use peri::model::params::Params;
 use peri::model::robot::{GAIT_STEPS, Gait, Robot};
 use serde_json::Value;
@@ -57,21 +57,10 @@ fn temp(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {
     path
 }
 
-fn run_json(args: &[&str]) -> Value {
-    let out = peri()
-        .args(args)
-        .assert()
-        .success()
-        .get_output()
-        .stdout
-        .clone();
-    serde_json::from_slice(&out).unwrap()
-}
-
 fn fit_json(measurements: &Path, extra: &[&str]) -> Value {
     let mut args = vec!["fit", "--measurements", measurements.to_str().unwrap()];
     args.extend_from_slice(extra);
-    run_json(&args)
+    peri_json(&args)
 }
 
 fn row<'a>(v: &'a Value, key: &str) -> &'a Value {
@@ -144,7 +133,7 @@ fn noise_free_measurements_give_back_the_true_values() {
     assert!((p.value_of(KT).unwrap() - num(&kt["fitted"])).abs() < 1e-6);
     assert!((p.value_of(Y0).unwrap() - num(&y0["fitted"])).abs() < 1e-6);
     assert_eq!(p.feet.mu, 0.51);
-    let s = run_json(&[
+    let s = peri_json(&[
         "--params",
         out.to_str().unwrap(),
         "--format",
@@ -165,7 +154,7 @@ fn noise_free_measurements_give_back_the_true_values() {
         .assert()
         .success();
     // Validating the fitted design against the same file: errors near zero.
-    let val = run_json(&[
+    let val = peri_json(&[
         "--params",
         out.to_str().unwrap(),
         "validate",
@@ -289,7 +278,7 @@ fn bad_measurements_are_refused() {
         &["1 measured point(s) for 2 free parameter(s)", "one.csv"],
     );
     // The same file fits one parameter.
-    let v = run_json(&["fit", "--measurements", one, "--free", "feet.mu"]);
+    let v = peri_json(&["fit", "--measurements", one, "--free", "feet.mu"]);
     assert_eq!(v["dof"], 1);
     // parse_measurements' messages.
     let bad = temp(&dir, "bad.csv", "gait,step,x,y\nforward,1,0,5\n");

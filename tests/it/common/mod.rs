@@ -27,6 +27,18 @@ pub fn peri() -> assert_cmd::Command {
     assert_cmd::Command::cargo_bin("peri").unwrap()
 }
 
+/// Runs `peri args`, expecting success, and reads its stdout as JSON.
+pub fn peri_json(args: &[&str]) -> serde_json::Value {
+    let out = peri()
+        .args(args)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    serde_json::from_slice(&out).unwrap_or_else(|e| panic!("{args:?}: not JSON: {e}"))
+}
+
 /// Runs `peri args` and checks that it is refused: exit code 2, nothing on stdout, and every
 /// needle in the message on stderr (which never reports a panic).
 pub fn rejects(args: &[&str], needles: &[&str]) {
