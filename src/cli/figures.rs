@@ -90,16 +90,7 @@ fn prepare_dir(dir: &Path) -> Result<(), CliError> {
         Ok(m) if m.file_type().is_symlink() && dir.is_dir() => Ok(()),
         Ok(_) => Err(bad("exists and is not a directory".into())),
         Err(_) => {
-            let parent = match dir.parent() {
-                Some(p) if !p.as_os_str().is_empty() => p,
-                _ => Path::new("."),
-            };
-            if !parent.is_dir() {
-                return Err(bad(format!(
-                    "the directory {} does not exist",
-                    crate::escape::path(parent)
-                )));
-            }
+            super::render::existing_parent(dir).map_err(bad)?;
             std::fs::create_dir(dir).map_err(|e| bad(format!("cannot create it: {e}")))
         }
     }

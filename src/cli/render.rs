@@ -81,6 +81,22 @@ pub fn check_out(path: &Path, extensions: &[&str]) -> Result<(), CliError> {
     check_out_target(path, Target::File)
 }
 
+/// The folder an output path goes into (`.` for a bare name), if it exists; else why not.
+pub fn existing_parent(path: &Path) -> Result<&Path, String> {
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if parent.is_dir() {
+        Ok(parent)
+    } else {
+        Err(format!(
+            "the directory {} does not exist",
+            escape::path(parent)
+        ))
+    }
+}
+
 /// Checks that an output file or directory can be written there.
 pub fn check_out_target(path: &Path, kind: Target) -> Result<(), CliError> {
     check_target(path, kind).map_err(|why| {

@@ -48,16 +48,7 @@ fn check(out: &Path) -> Result<(PathBuf, String), CliError> {
     if out.is_dir() {
         return Err(bad("is a directory; expected a file ending in .md".into()));
     }
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    if !parent.is_dir() {
-        return Err(bad(format!(
-            "the directory {} does not exist",
-            crate::escape::path(parent)
-        )));
-    }
+    let parent = super::render::existing_parent(out).map_err(bad)?;
     let dir = parent.join(&stem);
     if dir.exists() && !dir.is_dir() {
         return Err(bad(format!(

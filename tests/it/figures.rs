@@ -342,18 +342,7 @@ fn svg_is_deterministic_and_parses_as_xml() {
         let a = file::svg(&f, size).unwrap();
         let b = file::svg(&fig(id, &inputs), size).unwrap();
         assert_eq!(a, b, "{}: same inputs, same bytes", id.name());
-        let mut reader = quick_xml::Reader::from_str(&a);
-        let mut elements = 0;
-        loop {
-            match reader.read_event() {
-                Ok(quick_xml::events::Event::Eof) => break,
-                Ok(quick_xml::events::Event::Start(_) | quick_xml::events::Event::Empty(_)) => {
-                    elements += 1
-                }
-                Ok(_) => {}
-                Err(e) => panic!("{}: not XML: {e}", id.name()),
-            }
-        }
+        let elements = crate::common::xml_elements(&a, id.name());
         assert!(elements > 50, "{}: {elements} elements", id.name());
         assert!(a.contains(&format!("width=\"{}\"", size.0)));
         assert!(a.contains(&f.title));

@@ -29,18 +29,7 @@ fn svg_links(md: &str) -> Vec<String> {
 fn assert_svg(path: &Path) {
     let text = std::fs::read_to_string(path)
         .unwrap_or_else(|e| panic!("{}: {e} ({REGENERATE})", path.display()));
-    let mut reader = quick_xml::Reader::from_str(&text);
-    let mut elements = 0;
-    loop {
-        match reader.read_event() {
-            Ok(quick_xml::events::Event::Eof) => break,
-            Ok(quick_xml::events::Event::Start(_) | quick_xml::events::Event::Empty(_)) => {
-                elements += 1
-            }
-            Ok(_) => {}
-            Err(e) => panic!("{}: not XML: {e}", path.display()),
-        }
-    }
+    let elements = crate::common::xml_elements(&text, &path.display().to_string());
     assert!(elements > 50, "{}: {elements} elements", path.display());
     assert!(text.starts_with("<svg"), "{}", path.display());
 }

@@ -56,3 +56,19 @@ pub fn assert_no_live_temporaries_in(dir: &std::path::Path) {
     let live = peri::record::atomic::live_paths();
     assert!(live.iter().all(|p| !p.starts_with(dir)), "{live:?}");
 }
+
+/// Counts the elements of an XML text (an SVG), failing with `what` where it is not XML.
+pub fn xml_elements(text: &str, what: &str) -> usize {
+    let mut reader = quick_xml::Reader::from_str(text);
+    let mut elements = 0;
+    loop {
+        match reader.read_event() {
+            Ok(quick_xml::events::Event::Eof) => return elements,
+            Ok(quick_xml::events::Event::Start(_) | quick_xml::events::Event::Empty(_)) => {
+                elements += 1
+            }
+            Ok(_) => {}
+            Err(e) => panic!("{what}: not XML: {e}"),
+        }
+    }
+}
