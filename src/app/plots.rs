@@ -18,7 +18,7 @@ use crate::figures::{
     Corner, Cursor, Figure, FigureId, Heatmap, Item, Mark, Panel, Pick, Rgb, Shape, Stroke,
 };
 use crate::model::params::{PARAMS, ParamSpec};
-use crate::sim::{FigureSnapshot, Snapshot};
+use crate::sim::{FigureProgress, FigureSnapshot, Snapshot};
 use egui::{Color32, Ui};
 use egui_plot::{
     Bar, BarChart, Legend, Line, LineStyle, MarkerShape, Plot, PlotPoint, PlotPoints, Points, VLine,
@@ -36,10 +36,10 @@ pub fn ui(
     view: &mut ViewState,
     design: &Design,
     snap: Option<&Snapshot>,
-    figure: Option<&FigureSnapshot>,
+    (figure, progress): (Option<&FigureSnapshot>, Option<FigureProgress>),
     out: &mut Vec<Command>,
 ) {
-    contents(ui, view, design, snap, figure, out);
+    contents(ui, view, design, snap, (figure, progress), out);
     let rest = ui.available_size();
     if rest.y > 0.0 {
         ui.allocate_space(egui::vec2(0.0, rest.y));
@@ -51,7 +51,7 @@ fn contents(
     view: &mut ViewState,
     design: &Design,
     snap: Option<&Snapshot>,
-    figure: Option<&FigureSnapshot>,
+    (figure, progress): (Option<&FigureSnapshot>, Option<FigureProgress>),
     out: &mut Vec<Command>,
 ) {
     ui.horizontal_wrapped(|ui| {
@@ -68,8 +68,28 @@ fn contents(
         settings(ui, view, design);
     });
     let shown = figure.filter(|f| f.id == tab);
+    // The designs the pass under way has evaluated (a sweep, a map): it is redrawn as they
+    // come in.
+    let designs = progress
+        .filter(|p| p.id == tab && p.total > 0 && shown.is_none_or(|f| f.version <= p.version))
+        .map(|p| {
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(100));
+            (p.done, p.total)
+        });
     let Some(f) = shown else {
-        ui.label("computing…");
+        match designs {
+            Some((done, total)) => {
+                ui.add(
+                    egui::ProgressBar::new(done as f32 / total as f32)
+                        .desired_width(240.0)
+                        .text(format!("computing… {done} of {total} designs")),
+                );
+            }
+            None => {
+                ui.label("computing…");
+            }
+        }
         return;
     };
     let fig = match &f.figure {
@@ -87,8 +107,9 @@ fn contents(
     };
     let mut caption = fig.caption.clone();
     if f.coarse {
+        let done = designs.map_or(String::new(), |(d, t)| format!(" {d} of {t} designs"));
         caption = format!(
-            "coarse first pass ({COARSE_MAP} per axis or fewer designs), refining… {caption}"
+            "coarse first pass ({COARSE_MAP} per axis or fewer designs), refining…{done} {caption}"
         );
     }
     ui.add(egui::Label::new(egui::RichText::new(caption).small()).truncate())

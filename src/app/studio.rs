@@ -156,6 +156,25 @@ impl Studio {
         }
     }
 
+    /// The plot panel's figure as JSON (for a page's test hook): its tab's file name, whether
+    /// a figure for it is shown and whether that is a coarse pass, and the designs evaluated
+    /// by the pass under way (`[done, total]`, or null).
+    pub fn figure_state(&self) -> serde_json::Value {
+        let tab = self.view.plots.tab;
+        let shown = self.sim.figure().filter(|f| f.id == tab);
+        let progress = self
+            .sim
+            .figure_progress()
+            .filter(|p| p.id == tab)
+            .map(|p| [p.done, p.total]);
+        serde_json::json!({
+            "tab": tab.name(),
+            "shown": shown.as_ref().is_some_and(|f| f.figure.is_ok()),
+            "coarse": shown.as_ref().is_some_and(|f| f.coarse),
+            "progress": progress,
+        })
+    }
+
     /// The link to the design as it is now (parameters, servo angles, gait, camera).
     pub fn link(&self) -> String {
         let link = crate::link::Link {
@@ -318,7 +337,7 @@ impl Studio {
                         &mut self.view,
                         &self.design,
                         snapshot.as_deref(),
-                        self.sim.figure().as_deref(),
+                        (self.sim.figure().as_deref(), self.sim.figure_progress()),
                         &mut commands,
                     )
                 });

@@ -9,7 +9,8 @@ use super::{
     Shape,
 };
 use crate::model::design::{
-    MapError, SweepError, design_map, sweep_values, sweep_with_progress, turning_map,
+    MapError, MetricsMemo, SweepError, design_map_resumable, sweep_resumable, sweep_values,
+    turning_map,
 };
 use crate::model::drive::{free_twist_curve, free_twist_summary};
 use crate::model::params::{PARAMS, ParamError, ParamSpec, Params};
@@ -289,6 +290,7 @@ impl From<SweepError> for FigureError {
     fn from(e: SweepError) -> Self {
         match e {
             SweepError::Param(p) => p.into(),
+            SweepError::Cancelled => FigureError::Cancelled,
             SweepError::Model { ref source, .. } => FigureError::Input {
                 fields: source.fields().iter().map(|s| s.to_string()).collect(),
                 message: e.to_string(),
@@ -314,6 +316,18 @@ type Cancel<'a> = &'a (dyn Fn() -> bool + Sync);
 
 /// Computes one figure. `cancel` is asked between pieces of work.
 pub fn build(id: FigureId, inp: &FigureInputs, cancel: Cancel) -> Result<Figure, FigureError> {
+    build_resumable(id, inp, cancel, &MetricsMemo::default())
+}
+
+/// As `build`, keeping the metrics of the designs a sweep, map or sensitivity figure evaluates
+/// in `memo`: after [`FigureError::Cancelled`], the same call with the same memo goes on where
+/// it stopped (one memo per figure and inputs).
+pub fn build_resumable(
+    id: FigureId,
+    inp: &FigureInputs,
+    cancel: Cancel,
+    memo: &MetricsMemo,
+) -> Result<Figure, FigureError> {
     inp.params.validate()?;
     let robot = Robot::new(&inp.params);
     let (title, caption, panels) = match id {
@@ -324,13 +338,13 @@ pub fn build(id: FigureId, inp: &FigureInputs, cancel: Cancel) -> Result<Figure,
         FigureId::CellHeights => cell_heights(&robot),
         FigureId::Validation => validation(&robot, inp.measurements.as_deref())?,
         FigureId::Fit => fit_residuals(&robot, inp.measurements.as_deref())?,
-        FigureId::ParetoBellows => pareto(&inp.params, &inp.bellows_sweep, cancel)?,
-        FigureId::ParetoFriction => pareto(&inp.params, &inp.friction_sweep, cancel)?,
+        FigureId::ParetoBellows => pareto(&inp.params, &inp.bellows_sweep, cancel, memo)?,
+        FigureId::ParetoFriction => pareto(&inp.params, &inp.friction_sweep, cancel, memo)?,
         FigureId::Torque => torque(&robot, inp.gait)?,
         FigureId::FloorPath => floor_path(&robot, inp.cycles)?,
         FigureId::TurningMap => turning(&robot, inp, cancel)?,
-        FigureId::DesignMap => design(&inp.params, &inp.map, cancel)?,
-        FigureId::Sensitivity => sensitivity(&inp.params, cancel)?,
+        FigureId::DesignMap => design(&inp.params, &inp.map, cancel, memo)?,
+        FigureId::Sensitivity => sensitivity(&inp.params, cancel, memo)?,
     };
     Ok(Figure {
         id,
@@ -933,12 +947,14 @@ fn k_axis() -> Axis {
     Axis::new("turning curvature κ (1/m)", "curvature_per_m")
 }
 
-fn pareto(p: &Params, spec: &SweepSpec, cancel: Cancel) -> Result<Parts, FigureError> {
+fn pareto(
+    p: &Params,
+    spec: &SweepSpec,
+    cancel: Cancel,
+    memo: &MetricsMemo,
+) -> Result<Parts, FigureError> {
     let values = sweep_values(spec.range.0, spec.range.1, spec.steps);
-    if cancel() {
-        return Err(FigureError::Cancelled);
-    }
-    let points = sweep_with_progress(p, &spec.key, &values, &|| {})?;
+    let points = sweep_resumable(p, &spec.key, &values, &|| {}, cancel, memo)?;
     if cancel() {
         return Err(FigureError::Cancelled);
     }
@@ -1244,10 +1260,22 @@ fn turning(robot: &Robot, inp: &FigureInputs, cancel: Cancel) -> Result<Parts, F
     ))
 }
 
-fn design(p: &Params, spec: &MapSpec, cancel: Cancel) -> Result<Parts, FigureError> {
+fn design(
+    p: &Params,
+    spec: &MapSpec,
+    cancel: Cancel,
+    memo: &MetricsMemo,
+) -> Result<Parts, FigureError> {
     spec.check(p)?;
     let (xs, ys) = (spec.xs(), spec.ys());
-    let map = design_map(p, (&spec.x_key, &xs), (&spec.y_key, &ys), &|| {}, cancel)?;
+    let map = design_map_resumable(
+        p,
+        (&spec.x_key, &xs),
+        (&spec.y_key, &ys),
+        &|| {},
+        cancel,
+        memo,
+    )?;
     let here = [
         p.value_of(&spec.x_key).unwrap_or(f64::NAN),
         p.value_of(&spec.y_key).unwrap_or(f64::NAN),
@@ -1309,8 +1337,11 @@ fn design(p: &Params, spec: &MapSpec, cancel: Cancel) -> Result<Parts, FigureErr
 }
 
 /// Relative change of D and κ, %, for −10 % and +10 % of every real parameter.
-fn sensitivity(p: &Params, cancel: Cancel) -> Result<Parts, FigureError> {
-    let base = Robot::new(p).metrics()?;
+fn sensitivity(p: &Params, cancel: Cancel, memo: &MetricsMemo) -> Result<Parts, FigureError> {
+    // Memo indices: 0 the design itself, 1 + 2j + i parameter j at −10 % (i = 0) or +10 %.
+    let real = |s: &&ParamSpec| matches!(s.field, crate::model::params::Field::Real { .. });
+    memo.expect(1 + 2 * PARAMS.iter().filter(real).count());
+    let base = memo.metrics(0, p)?;
     struct Row {
         label: String,
         d: [f64; 2],
@@ -1318,7 +1349,7 @@ fn sensitivity(p: &Params, cancel: Cancel) -> Result<Parts, FigureError> {
     }
     let mut rows = Vec::new();
     let mut skipped = Vec::new();
-    for spec in PARAMS {
+    for (j, spec) in PARAMS.iter().enumerate() {
         if !matches!(spec.field, crate::model::params::Field::Real { .. }) {
             continue;
         }
@@ -1343,7 +1374,7 @@ fn sensitivity(p: &Params, cancel: Cancel) -> Result<Parts, FigureError> {
             if v == 0.0 {
                 continue;
             }
-            let m = Robot::new(&q).metrics()?;
+            let m = memo.metrics(1 + 2 * j + i, &q)?;
             let rel = |a: f64, b: f64| {
                 if b != 0.0 {
                     100.0 * (a - b) / b.abs()

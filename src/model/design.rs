@@ -4,6 +4,8 @@ use super::params::{ParamError, Params};
 use super::robot::{DesignMetrics, Robot};
 use super::tower::TowerError;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, PoisonError};
 
 /// Why a sweep point could not be computed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -16,6 +18,52 @@ pub enum SweepError {
         value: f64,
         source: TowerError,
     },
+    #[error("abandoned: the inputs changed")]
+    Cancelled,
+}
+
+/// The metrics of the designs of one batch (a sweep, a map) computed so far, by their index in
+/// the batch. A batch cut short by its `cancel` and started again with the same memo computes
+/// only the designs still missing: this is how a browser page, which has one thread, spreads a
+/// map over many frames. One memo serves one batch: the same designs at the same indices.
+#[derive(Debug, Default)]
+pub struct MetricsMemo {
+    slots: Mutex<Vec<Option<Result<DesignMetrics, TowerError>>>>,
+    done: AtomicUsize,
+    total: AtomicUsize,
+}
+
+impl MetricsMemo {
+    /// The metrics of design `i` of the batch, `p`: kept from an earlier attempt, or computed
+    /// now and kept.
+    pub fn metrics(&self, i: usize, p: &Params) -> Result<DesignMetrics, TowerError> {
+        let lock = || self.slots.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(Some(kept)) = lock().get(i) {
+            return kept.clone();
+        }
+        let m = Robot::new(p).metrics();
+        let mut slots = lock();
+        if slots.len() <= i {
+            slots.resize(i + 1, None);
+        }
+        if slots[i].replace(m.clone()).is_none() {
+            self.done.fetch_add(1, Ordering::Relaxed);
+        }
+        m
+    }
+
+    /// Says how many designs the batch has (for [`MetricsMemo::progress`]).
+    pub fn expect(&self, total: usize) {
+        self.total.store(total, Ordering::Relaxed);
+    }
+
+    /// Designs computed so far and designs expected.
+    pub fn progress(&self) -> (usize, usize) {
+        (
+            self.done.load(Ordering::Relaxed),
+            self.total.load(Ordering::Relaxed),
+        )
+    }
 }
 
 /// One point of a sweep.
@@ -49,16 +97,35 @@ pub fn sweep_with_progress(
     values: &[f64],
     done: &(dyn Fn() + Sync),
 ) -> Result<Vec<SweepPoint>, SweepError> {
+    sweep_resumable(base, key, values, done, &|| false, &MetricsMemo::default())
+}
+
+/// As `sweep_with_progress`, keeping each design's metrics in `memo` and giving up
+/// (`SweepError::Cancelled`) once `cancel` says so; called again with the same memo it goes on
+/// where it stopped.
+pub fn sweep_resumable(
+    base: &Params,
+    key: &str,
+    values: &[f64],
+    done: &(dyn Fn() + Sync),
+    cancel: &(dyn Fn() -> bool + Sync),
+    memo: &MetricsMemo,
+) -> Result<Vec<SweepPoint>, SweepError> {
     // Validate every value before spending time on any.
     let designs: Vec<Params> = values
         .iter()
         .map(|&v| base.with_value(key, v))
         .collect::<Result<_, _>>()?;
+    memo.expect(designs.len());
     let metrics: Vec<DesignMetrics> = designs
         .par_iter()
         .zip(values.par_iter())
-        .map(|(p, &v)| {
-            let metrics = Robot::new(p).metrics();
+        .enumerate()
+        .map(|(i, (p, &v))| {
+            if cancel() {
+                return Err(SweepError::Cancelled);
+            }
+            let metrics = memo.metrics(i, p);
             done();
             metrics.map_err(|source| SweepError::Model {
                 key: key.to_string(),
@@ -136,23 +203,38 @@ pub struct DesignMap {
 /// design is validated before any is computed.
 pub fn design_map(
     base: &Params,
+    x: (&str, &[f64]),
+    y: (&str, &[f64]),
+    done: &(dyn Fn() + Sync),
+    cancel: &(dyn Fn() -> bool + Sync),
+) -> Result<DesignMap, MapError> {
+    design_map_resumable(base, x, y, done, cancel, &MetricsMemo::default())
+}
+
+/// As `design_map`, keeping each design's metrics in `memo`: called again with the same memo
+/// after a cancel it goes on where it stopped.
+pub fn design_map_resumable(
+    base: &Params,
     (x_key, xs): (&str, &[f64]),
     (y_key, ys): (&str, &[f64]),
     done: &(dyn Fn() + Sync),
     cancel: &(dyn Fn() -> bool + Sync),
+    memo: &MetricsMemo,
 ) -> Result<DesignMap, MapError> {
     let designs: Vec<(f64, f64, Params)> = ys
         .iter()
         .flat_map(|&y| xs.iter().map(move |&x| (x, y)))
         .map(|(x, y)| Ok((x, y, base.with_value(x_key, x)?.with_value(y_key, y)?)))
         .collect::<Result<_, ParamError>>()?;
+    memo.expect(designs.len());
     let metrics: Vec<DesignMetrics> = designs
         .par_iter()
-        .map(|(x, y, p)| {
+        .enumerate()
+        .map(|(i, (x, y, p))| {
             if cancel() {
                 return Err(MapError::Cancelled);
             }
-            let m = Robot::new(p).metrics();
+            let m = memo.metrics(i, p);
             done();
             m.map_err(|source| MapError::Model {
                 x_key: x_key.to_string(),

@@ -3,6 +3,7 @@
 use super::RenderError;
 
 /// A device to render with, and what it is.
+#[derive(Clone)]
 pub struct GpuContext {
     pub adapter: wgpu::Adapter,
     pub device: wgpu::Device,

@@ -16,12 +16,16 @@
 //!
 //! Where there are no threads (a browser), [`Sim::polled`] makes the same handle without one:
 //! the caller runs the work between frames with [`Sim::pump`], a stage at a time (the
-//! snapshot, then each figure pass) until its time budget is spent. Both modes run the same
-//! [`Worker`] stages, so they publish the same snapshots.
+//! snapshot, then each figure pass) until its time budget is spent. A figure pass that
+//! evaluates many designs (a sweep, a map, the sensitivity bars) stops when the budget is
+//! spent and goes on at the next pump from the designs it kept ([`MetricsMemo`]), so no frame
+//! waits for a whole map. Both modes run the same [`Worker`] stages, so they publish the same
+//! snapshots.
 
 use crate::analysis::{Answer, AnswerError, compute};
-use crate::figures::build::{FigureInputs, coarse, place_current, relevant};
+use crate::figures::build::{FigureInputs, build_resumable, coarse, place_current, relevant};
 use crate::figures::{Figure, FigureError, FigureId};
+use crate::model::design::MetricsMemo;
 use std::collections::VecDeque;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
@@ -118,6 +122,28 @@ struct Outbox {
     panics: Vec<String>,
     /// Requests computed to the end (published or failed), and requests abandoned or skipped.
     computed: u64,
+    /// The figure pass being computed, with the designs it has evaluated so far.
+    progress: Option<Progress>,
+}
+
+/// A figure pass under way.
+#[derive(Clone)]
+struct Progress {
+    id: FigureId,
+    version: u64,
+    memo: Arc<MetricsMemo>,
+}
+
+/// How far the figure pass under way has got: for a progress bar under a map or sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FigureProgress {
+    pub id: FigureId,
+    /// The request it computes.
+    pub version: u64,
+    /// Designs evaluated and designs in the pass (0 of 0 for a figure that evaluates no
+    /// designs).
+    pub done: usize,
+    pub total: usize,
 }
 
 struct Shared {
@@ -181,6 +207,7 @@ impl Sim {
         };
         let start = Instant::now();
         let mut worker = lock(worker);
+        worker.deadline = Some(start + budget);
         loop {
             let t0 = Instant::now();
             worker.take(&self.shared);
@@ -260,6 +287,19 @@ impl Sim {
     /// The newest figure published (possibly of an older request, or a coarse pass).
     pub fn figure(&self) -> Option<Arc<FigureSnapshot>> {
         lock(&self.shared.outbox).figure.clone()
+    }
+
+    /// The figure pass being computed, if one is under way.
+    pub fn figure_progress(&self) -> Option<FigureProgress> {
+        lock(&self.shared.outbox).progress.as_ref().map(|p| {
+            let (done, total) = p.memo.progress();
+            FigureProgress {
+                id: p.id,
+                version: p.version,
+                done,
+                total,
+            }
+        })
     }
 
     /// The error of the newest request, if it failed (cleared by the next success).
@@ -394,7 +434,14 @@ struct Worker {
     last_good: Option<Inputs>,
     cache: FigureCache,
     job: Option<Job>,
+    /// Polled: when the caller's time budget ends (a figure pass stops there and goes on at
+    /// the next pump). With a thread: none, a pass runs to its end.
+    deadline: Option<Instant>,
 }
+
+/// The least a sliced figure pass runs per pump, so that it gets on even when the budget was
+/// spent before it started.
+const MIN_SLICE: Duration = Duration::from_millis(5);
 
 /// One request, taken from the inbox, and how far its work has got.
 struct Job {
@@ -412,11 +459,15 @@ enum Stage {
     Figure(Box<FigurePasses>),
 }
 
-/// The figure's passes still to build (coarse first), with its request and cache key.
+/// The figure's passes still to build (coarse first), with its request and cache key, and
+/// what the pass under way has computed so far.
 struct FigurePasses {
     req: FigureRequest,
     key: FigureInputs,
     passes: VecDeque<(FigureInputs, bool)>,
+    memo: Arc<MetricsMemo>,
+    /// Time spent on the pass under way, over all its slices.
+    spent: Duration,
 }
 
 impl Worker {
@@ -561,21 +612,41 @@ impl Worker {
                     .chain([(settings, false)])
                     .collect();
                 self.job = Some(Job {
-                    stage: Stage::Figure(Box::new(FigurePasses { req, key, passes })),
+                    stage: Stage::Figure(Box::new(FigurePasses {
+                        req,
+                        key,
+                        passes,
+                        memo: Arc::default(),
+                        spent: Duration::ZERO,
+                    })),
                     ..job
                 });
             }
             Stage::Figure(mut work) => {
-                let FigurePasses { req, key, passes } = &mut *work;
+                let deadline = self.deadline.map(|d| d.max(Instant::now() + MIN_SLICE));
+                let FigurePasses {
+                    req,
+                    key,
+                    passes,
+                    memo,
+                    spent,
+                } = &mut *work;
                 let Some((pass, is_coarse)) = passes.pop_front() else {
                     return true;
                 };
                 if superseded() {
                     return true;
                 }
+                let progress = Progress {
+                    id: req.id,
+                    version,
+                    memo: Arc::clone(memo),
+                };
+                lock(&shared.outbox).progress = Some(progress);
                 let t0 = Instant::now();
+                let out_of_time = || deadline.is_some_and(|d| Instant::now() >= d);
                 let built = catch_unwind(AssertUnwindSafe(|| {
-                    crate::figures::build(req.id, &pass, &superseded)
+                    build_resumable(req.id, &pass, &|| superseded() || out_of_time(), memo)
                 }))
                 .unwrap_or_else(|p| {
                     Err(FigureError::Input {
@@ -583,9 +654,20 @@ impl Worker {
                         fields: Vec::new(),
                     })
                 });
+                *spent += t0.elapsed();
                 if built == Err(FigureError::Cancelled) {
+                    if !superseded() {
+                        // Out of time: the next pump goes on from the designs kept.
+                        passes.push_front((pass, is_coarse));
+                        self.job = Some(Job {
+                            stage: Stage::Figure(work),
+                            ..job
+                        });
+                    }
                     return true;
                 }
+                let compute_s = std::mem::take(spent).as_secs_f64();
+                *memo = Arc::default();
                 let figure = built.map(Arc::new);
                 if let (Ok(f), false) = (&figure, is_coarse) {
                     self.cache.put(req.id, key.clone(), Arc::clone(f));
@@ -596,9 +678,12 @@ impl Worker {
                     figure,
                     coarse: is_coarse,
                     requested_at: job.requested_at,
-                    compute_s: t0.elapsed().as_secs_f64(),
+                    compute_s,
                 });
-                publish(&|out| out.figure = Some(Arc::clone(&snap)));
+                publish(&|out| {
+                    out.figure = Some(Arc::clone(&snap));
+                    out.progress = None;
+                });
                 if !passes.is_empty() {
                     self.job = Some(Job {
                         stage: Stage::Figure(work),

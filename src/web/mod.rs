@@ -12,6 +12,12 @@
 //! The model has no thread here: each frame runs its pending work first, for at most
 //! [`PUMP_BUDGET`] ([`Studio::pump`]), then lays out the UI, then draws the 3D view into a
 //! texture on eframe's device that the UI shows under itself where the layout left room.
+//!
+//! On a software rasteriser (SwiftShader, where a browser has no GPU) the frame rate is set by
+//! the pixels the browser's GPU process shades, not by this page's thread: while the scene
+//! moves, the 3D view is drawn at half its size without multisampling (a quarter of the
+//! pixels) and shown stretched; once it has been still for [`SETTLE`] it is drawn again at
+//! full size with multisampling.
 
 mod platform;
 
@@ -92,20 +98,77 @@ fn hide_message() {
     }
 }
 
+/// How long the scene stays still before a software rasteriser draws it again at full size
+/// with multisampling (as the desktop window does).
+const SETTLE: Duration = Duration::from_millis(150);
+
+/// The 3D view's scale while the scene moves on a software rasteriser.
+const MOVING_SCALE: f32 = 0.5;
+
+/// The address bar follows the design at most this often (Chrome throttles a page that
+/// replaces its history entry on every frame, and each replacement costs a few ms).
+const ADDRESS_EVERY: Duration = Duration::from_millis(400);
+
+/// A 3D target and its texture as egui knows it (re-registered when it is resized).
+struct Target {
+    headless: Headless,
+    texture: Option<(egui::TextureId, (u32, u32))>,
+}
+
+impl Target {
+    /// The target's texture id for egui, registering it (again) if it was resized.
+    fn texture_id(&mut self, rs: &egui_wgpu::RenderState) -> egui::TextureId {
+        let size = self.headless.size();
+        let mut renderer = rs.renderer.write();
+        let view = self.headless.color_view();
+        let id = match self.texture {
+            Some((id, z)) if z == size => id,
+            Some((id, _)) => {
+                renderer.update_egui_texture_from_wgpu_texture(
+                    &rs.device,
+                    view,
+                    wgpu::FilterMode::Linear,
+                    id,
+                );
+                id
+            }
+            None => renderer.register_native_texture(&rs.device, view, wgpu::FilterMode::Linear),
+        };
+        self.texture = Some((id, size));
+        id
+    }
+}
+
+/// What a target holds, to skip drawing it again.
+#[derive(Clone, PartialEq)]
+struct Drawn {
+    scene: SceneData,
+    camera: Camera,
+    /// The view's full size in pixels.
+    size: (u32, u32),
+    /// Drawn into the moving target (small, no multisampling), at this time.
+    moving_at: Option<web_time::Instant>,
+}
+
 /// The studio with its 3D view on eframe's device.
 struct WebApp {
     studio: Studio,
     render_state: egui_wgpu::RenderState,
-    view3d: Headless,
-    /// The 3D view's texture as egui knows it (re-registered when the view is resized).
-    texture: Option<(egui::TextureId, (u32, u32))>,
+    /// The view at full size with multisampling.
+    still: Target,
+    /// On a software rasteriser: the view while the scene moves (made on first use).
+    moving: Option<Target>,
+    cpu: bool,
     scene: SceneData,
-    /// What the 3D target holds, to skip drawing it again.
-    drawn: Option<(SceneData, Camera, (u32, u32))>,
-    /// The fragment last written into the address bar.
+    drawn: Option<Drawn>,
+    /// The fragment last written into the address bar, and when.
     fragment: String,
-    /// Frames drawn (for the page's `peri_state()`).
+    fragment_at: Option<web_time::Instant>,
+    /// Frames drawn, and the longest and the slow ones (over [`SLOW_FRAME`]) of the page's
+    /// thread (for the page's `peri_state()`).
     frames: u64,
+    longest_frame: Duration,
+    slow_frames: u64,
 }
 
 impl WebApp {
@@ -121,6 +184,7 @@ impl WebApp {
             info: rs.adapter.get_info(),
         };
         let adapter = ctx.describe();
+        let cpu = ctx.info.device_type == wgpu::DeviceType::Cpu;
         let view3d = Headless::with_context(ctx, 64, 64).map_err(|e| e.to_string())?;
         let egui_ctx = cc.egui_ctx.clone();
         let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(move || egui_ctx.request_repaint());
@@ -142,23 +206,40 @@ impl WebApp {
         Ok(WebApp {
             studio,
             render_state: rs,
-            view3d,
-            texture: None,
+            still: Target {
+                headless: view3d,
+                texture: None,
+            },
+            moving: None,
+            cpu,
             scene: SceneData::default(),
             drawn: None,
             fragment: hash.trim_start_matches('#').to_string(),
+            fragment_at: None,
             frames: 0,
+            longest_frame: Duration::ZERO,
+            slow_frames: 0,
         })
     }
 
     /// Keeps the address bar's fragment on the design, replacing the history entry rather
-    /// than adding one per edit (Back leaves the page, not the last slider move).
-    fn follow_address(&mut self) {
+    /// than adding one per edit (Back leaves the page, not the last slider move), at most once
+    /// per [`ADDRESS_EVERY`] (the last edit of a drag is written when that time is up).
+    fn follow_address(&mut self, ctx: &egui::Context) {
         let link = self.studio.link();
         let fragment = link.split_once('#').map_or("", |(_, f)| f);
         if fragment == self.fragment {
             return;
         }
+        let now = web_time::Instant::now();
+        if let Some(wait) = self
+            .fragment_at
+            .and_then(|at| (at + ADDRESS_EVERY).checked_duration_since(now))
+        {
+            ctx.request_repaint_after(wait);
+            return;
+        }
+        self.fragment_at = Some(now);
         if let Some(history) = web_sys::window().and_then(|w| w.history().ok()) {
             let url = format!("#{fragment}");
             let _ = history.replace_state_with_url(&JsValue::NULL, "", Some(&url));
@@ -166,9 +247,10 @@ impl WebApp {
         self.fragment = fragment.to_string();
     }
 
-    /// What the page's `peri_state()` returns (tests and the console): frames drawn, the
-    /// servo angles, the heading of the pose the newest snapshot shows, the design's link, the
-    /// status line and the refused keys.
+    /// What the page's `peri_state()` returns (tests and the console): frames drawn (with the
+    /// longest and the slow ones), the servo angles, the heading of the pose the newest
+    /// snapshot shows, the design's link, the status line, the refused keys and the figure
+    /// shown (with the progress of a pass under way).
     fn publish_state(&self) {
         let snap = self.studio.snapshot();
         let refused: serde_json::Map<String, serde_json::Value> = self
@@ -190,6 +272,9 @@ impl WebApp {
             "view_rect": self.studio.view_area().map(|a| {
                 [a.rect.min.x, a.rect.min.y, a.rect.max.x, a.rect.max.y]
             }),
+            "longest_frame_ms": self.longest_frame.as_secs_f64() * 1e3,
+            "slow_frames": self.slow_frames,
+            "figure": self.studio.figure_state(),
         });
         if let Some(w) = web_sys::window() {
             let _ = js_sys::Reflect::set(&w, &"peri_state_json".into(), &state.to_string().into());
@@ -206,42 +291,60 @@ impl WebApp {
             return;
         };
         let max = self
-            .view3d
+            .still
+            .headless
             .ctx
             .max_texture_side()
             .min(crate::render::headless::MAX_SIDE);
-        let (w, h) = (area.px.0.clamp(1, max), area.px.1.clamp(1, max));
-        if self.view3d.size() != (w, h) && self.view3d.resize(w, h).is_ok() {
-            ctx.request_repaint();
-        }
+        let size = (area.px.0.clamp(1, max), area.px.1.clamp(1, max));
         let camera = self.studio.view.camera;
-        let size = self.view3d.size();
-        let same = self
+        let now = web_time::Instant::now();
+        let changed = self
             .drawn
             .as_ref()
-            .is_some_and(|(s, c, z)| *z == size && *c == camera && *s == self.scene);
-        if !same {
-            self.view3d.draw(&self.scene, &camera);
-            self.drawn = Some((self.scene.clone(), camera, size));
+            .is_none_or(|d| d.size != size || d.camera != camera || d.scene != self.scene);
+        let settled = self
+            .drawn
+            .as_ref()
+            .and_then(|d| d.moving_at)
+            .is_some_and(|t| now >= t + SETTLE);
+        if self.cpu && self.moving.is_none() {
+            let headless = Headless::with_context(self.still.headless.ctx.clone(), 1, 1);
+            self.moving = headless.ok().map(|headless| Target {
+                headless,
+                texture: None,
+            });
         }
-        // egui samples its own textures as sRGB; the target's own view is sRGB too.
-        let device = &self.render_state.device;
-        let mut renderer = self.render_state.renderer.write();
-        let view = self.view3d.color_view();
-        let id = match self.texture {
-            Some((id, z)) if z == size => id,
-            Some((id, _)) => {
-                renderer.update_egui_texture_from_wgpu_texture(
-                    device,
-                    view,
-                    wgpu::FilterMode::Linear,
-                    id,
-                );
-                id
-            }
-            None => renderer.register_native_texture(device, view, wgpu::FilterMode::Linear),
+        let fast = changed && self.moving.is_some();
+        if let (true, Some(moving)) = (fast, &mut self.moving) {
+            let small = |v: u32| ((v as f32 * MOVING_SCALE).round() as u32).max(1);
+            // A size the device refuses keeps the old one (the view is stretched to fit).
+            let _ = moving.headless.resize(small(size.0), small(size.1));
+            moving.headless.draw_fast(&self.scene, &camera);
+            ctx.request_repaint_after(SETTLE);
+        } else if changed || settled {
+            let _ = self.still.headless.resize(size.0, size.1);
+            self.still.headless.draw(&self.scene, &camera);
+        }
+        if changed || settled {
+            self.drawn = Some(Drawn {
+                scene: self.scene.clone(),
+                camera,
+                size,
+                moving_at: fast.then_some(now),
+            });
+        }
+        let target = match (&self.drawn, &mut self.moving) {
+            (
+                Some(Drawn {
+                    moving_at: Some(_), ..
+                }),
+                Some(m),
+            ) => m,
+            _ => &mut self.still,
         };
-        self.texture = Some((id, size));
+        // egui samples its own textures as sRGB; the target's own view is sRGB too.
+        let id = target.texture_id(&self.render_state);
         let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
         ctx.layer_painter(egui::LayerId::background()).set(
             slot,
@@ -285,13 +388,15 @@ impl eframe::App for WebApp {
         let ctx = ui.ctx().clone();
         self.view(&ctx, slot);
         self.requests();
-        self.follow_address();
+        self.follow_address(&ctx);
         self.frames += 1;
         self.publish_state();
         let t3 = web_time::Instant::now();
+        self.longest_frame = self.longest_frame.max(t3 - t0);
         // A frame over the 50 ms the page may stall is named in the console, with its parts
         // (the model's stage, the UI, the 3D view), so that a slow stage can be found.
         if t3 - t0 > SLOW_FRAME {
+            self.slow_frames += 1;
             let ms = |d: Duration| d.as_secs_f64() * 1e3;
             web_sys::console::warn_1(
                 &format!(

@@ -163,30 +163,56 @@ fn a_polled_sim_coalesces_a_burst_between_pumps() {
     assert_eq!(sim.panics(), ["injected test panic"]);
 }
 
-/// A figure is a stage of its own after the snapshot: a small budget gives the coarse pass of
-/// a map in one pump and the full pass in a later one, with the snapshot published first.
+/// A figure comes after the snapshot, coarse pass first; a pass over many designs is sliced:
+/// each pump evaluates some designs and stops at its budget, the next goes on from the designs
+/// kept (the progress only grows), and the figure is the one built in one go.
 #[test]
-fn a_polled_sim_runs_a_figure_a_pass_per_stage() {
+fn a_polled_sim_slices_a_map_over_many_pumps() {
     use peri::figures::FigureId;
-    use peri::figures::build::FigureInputs;
+    use peri::figures::build::{FigureInputs, build};
     use peri::sim::FigureRequest;
     let sim = Sim::polled(Inputs::default(), || {});
     let mut settings = FigureInputs::new(Params::defaults());
-    settings.map.steps = (48, 48);
+    settings.map.steps = (40, 40);
     let v = sim.request_figure(Some(FigureRequest {
         id: FigureId::DesignMap,
-        settings,
+        settings: settings.clone(),
     }));
-    // The snapshot stage, then the coarse pass, then the full pass: one stage per pump when
-    // the budget is spent at once.
+    // The snapshot is a stage of its own: a spent budget runs it alone.
     assert!(sim.pump(Duration::ZERO));
     assert_eq!(sim.latest().unwrap().version, v);
     assert!(sim.figure().is_none());
-    assert!(sim.pump(Duration::ZERO));
-    assert!(sim.figure().unwrap().coarse);
-    assert!(!sim.pump(Duration::ZERO));
+    let budget = Duration::from_millis(10);
+    let (mut pumps, mut last, mut coarse_seen) = (0, (0, 0), false);
+    while sim.pump(budget) {
+        pumps += 1;
+        let f = sim.figure();
+        coarse_seen |= f.as_ref().is_some_and(|f| f.coarse);
+        if let Some(p) = sim.figure_progress() {
+            assert_eq!((p.id, p.version), (FigureId::DesignMap, v));
+            assert!(p.done <= p.total, "{p:?}");
+            if p.total == last.1 {
+                assert!(p.done >= last.0, "progress went back: {last:?} then {p:?}");
+            }
+            last = (p.done, p.total);
+        }
+        assert!(pumps < 100_000, "the map never finished");
+    }
+    assert!(coarse_seen, "the coarse pass was published first");
+    assert!(
+        pumps >= 10,
+        "1600 designs in {budget:?} slices took only {pumps} pumps"
+    );
+    assert!(sim.figure_progress().is_none(), "no pass left under way");
     let f = sim.figure().unwrap();
-    assert!(!f.coarse && f.version == v && f.figure.is_ok());
+    assert!(!f.coarse && f.version == v);
+    assert!(f.compute_s > 0.0);
+    let whole = build(FigureId::DesignMap, &settings, &|| false).unwrap();
+    assert_eq!(
+        *f.figure.clone().unwrap(),
+        whole,
+        "sliced ≠ built in one go"
+    );
     // Asked again, it comes from the cache.
     let v = sim.request(|i| i.phi_l_deg = 120.0);
     assert!(sim.wait_for_figure(v, WAIT));
