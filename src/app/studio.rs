@@ -186,11 +186,17 @@ impl Studio {
         crate::link::url(&self.link_base, &link)
     }
 
-    /// Runs the model's pending work on this thread for up to `budget` (a stage is never cut
-    /// short) where the simulation has no thread of its own; returns whether work remains.
-    /// With the thread (natively) it does nothing.
+    /// Runs the model's pending work on this thread for up to `budget` where the simulation
+    /// has no thread of its own (a snapshot is not cut short; a map or sweep stops at the
+    /// budget and goes on next time); returns whether work remains. With the thread
+    /// (natively) it does nothing.
     pub fn pump(&self, budget: std::time::Duration) -> bool {
         self.sim.pump(budget)
+    }
+
+    /// Without a thread: a handle that runs the model's work between frames.
+    pub fn pumper(&self) -> Option<crate::sim::Pumper> {
+        self.sim.pumper()
     }
 
     /// The newest snapshot.

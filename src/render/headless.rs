@@ -6,6 +6,7 @@ use super::context::GpuContext;
 use super::renderer::Renderer;
 use crate::scene::SceneData;
 use crate::scene::camera::Camera;
+use std::sync::{Arc, Mutex, PoisonError};
 
 /// Colour format of offscreen frames (sRGB-encoded RGBA8, as PNG expects).
 pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -26,6 +27,12 @@ pub struct DisplayView {
 
 /// Largest accepted image side, px.
 pub const MAX_SIDE: u32 = 8192;
+
+/// A frame on its way back from the GPU (see [`Headless::start_read`]).
+pub struct PendingRead {
+    mapped: Arc<Mutex<Option<Result<(), wgpu::BufferAsyncError>>>>,
+    size: (u32, u32),
+}
 
 /// An offscreen renderer of a fixed size.
 pub struct Headless {
@@ -226,8 +233,22 @@ impl Headless {
         camera: &Camera,
         out: &mut [u8],
     ) -> Result<(), RenderError> {
+        let pending = self.start_read(scene, camera);
+        self.ctx
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Device(e.to_string()))?;
+        self.finish_read(&pending, out).unwrap_or_else(|| {
+            Err(RenderError::Device(
+                "the read-back did not finish after waiting for the GPU".into(),
+            ))
+        })
+    }
+
+    /// Renders one frame and starts copying it back without waiting for the GPU (a browser
+    /// page cannot wait): [`Headless::finish_read`] on a later frame gives the pixels.
+    pub fn start_read(&mut self, scene: &SceneData, camera: &Camera) -> PendingRead {
         let mut encoder = self.encode(scene, camera, false);
-        let ctx = &self.ctx;
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.texture,
@@ -249,29 +270,70 @@ impl Headless {
                 depth_or_array_layers: 1,
             },
         );
-        ctx.queue.submit([encoder.finish()]);
-        let slice = self.readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        ctx.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| RenderError::Device(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| RenderError::Device(e.to_string()))?
-            .map_err(|e| RenderError::Device(e.to_string()))?;
-        {
-            let data = slice
-                .get_mapped_range()
-                .map_err(|e| RenderError::Device(e.to_string()))?;
-            let row = (self.width * 4) as usize;
-            for (y, dst) in out.chunks_exact_mut(row).enumerate() {
-                let start = y * self.padded_row as usize;
-                dst.copy_from_slice(&data[start..start + row]);
-            }
+        self.ctx.queue.submit([encoder.finish()]);
+        let mapped = Arc::new(Mutex::new(None));
+        let m = Arc::clone(&mapped);
+        self.readback
+            .slice(..)
+            .map_async(wgpu::MapMode::Read, move |r| {
+                *m.lock().unwrap_or_else(PoisonError::into_inner) = Some(r);
+            });
+        PendingRead {
+            mapped,
+            size: self.size(),
         }
+    }
+
+    /// The pixels of a read-back started by [`Headless::start_read`], RGBA8 rows top to
+    /// bottom, into `out` (`width × height × 4` bytes): `None` while they are on their way
+    /// (it polls the device, never waits). The target must not be resized in between.
+    pub fn finish_read(
+        &mut self,
+        pending: &PendingRead,
+        out: &mut [u8],
+    ) -> Option<Result<(), RenderError>> {
+        let _ = self.ctx.device.poll(wgpu::PollType::Poll);
+        let mapped = pending
+            .mapped
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .take()?;
+        Some(self.copy_mapped(pending, mapped, out))
+    }
+
+    fn copy_mapped(
+        &mut self,
+        pending: &PendingRead,
+        mapped: Result<(), wgpu::BufferAsyncError>,
+        out: &mut [u8],
+    ) -> Result<(), RenderError> {
+        mapped.map_err(|e| RenderError::Device(e.to_string()))?;
+        let result = if pending.size != self.size() {
+            Err(RenderError::Device(
+                "the view was resized while its pixels were read back".into(),
+            ))
+        } else if out.len() != (self.width * self.height * 4) as usize {
+            Err(RenderError::Device(format!(
+                "a {}x{} image needs {} bytes, not {}",
+                self.width,
+                self.height,
+                self.width * self.height * 4,
+                out.len()
+            )))
+        } else {
+            let slice = self.readback.slice(..);
+            slice
+                .get_mapped_range()
+                .map(|data| {
+                    let row = (self.width * 4) as usize;
+                    for (y, dst) in out.chunks_exact_mut(row).enumerate() {
+                        let start = y * self.padded_row as usize;
+                        dst.copy_from_slice(&data[start..start + row]);
+                    }
+                })
+                .map_err(|e| RenderError::Device(e.to_string()))
+        };
         self.readback.unmap();
-        Ok(())
+        result
     }
 }

@@ -165,8 +165,42 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 pub struct Sim {
     shared: Arc<Shared>,
     thread: Option<JoinHandle<()>>,
-    /// Without a thread: the work, run by [`Sim::pump`].
-    polled: Option<Mutex<Worker>>,
+    /// Without a thread: the work, run by [`Sim::pump`] (or a [`Pumper`]).
+    polled: Option<Arc<Mutex<Worker>>>,
+}
+
+/// Runs a polled [`Sim`]'s work from elsewhere on the same thread, e.g. a browser timer
+/// between frames while the page waits for its GPU.
+#[derive(Clone)]
+pub struct Pumper {
+    shared: Arc<Shared>,
+    worker: Arc<Mutex<Worker>>,
+}
+
+impl Pumper {
+    /// As [`Sim::pump`].
+    pub fn pump(&self, budget: Duration) -> bool {
+        pump(&self.shared, &self.worker, budget)
+    }
+}
+
+/// Runs stages of the pending work until none is left or `budget` is spent (see
+/// [`Sim::pump`]).
+fn pump(shared: &Shared, worker: &Mutex<Worker>, budget: Duration) -> bool {
+    let start = Instant::now();
+    let mut worker = lock(worker);
+    worker.deadline = Some(start + budget);
+    loop {
+        let t0 = Instant::now();
+        worker.take(shared);
+        if !worker.step(shared) {
+            return false;
+        }
+        let now = Instant::now();
+        if now - start + (now - t0) >= budget {
+            return worker.pending(shared);
+        }
+    }
 }
 
 impl Sim {
@@ -192,7 +226,7 @@ impl Sim {
         Sim {
             shared: Self::shared(inputs, notify),
             thread: None,
-            polled: Some(Mutex::new(Worker::default())),
+            polled: Some(Arc::new(Mutex::new(Worker::default()))),
         }
     }
 
@@ -202,23 +236,17 @@ impl Sim {
     /// next starts only if a stage as long as the last one still fits. With a thread, does
     /// nothing.
     pub fn pump(&self, budget: Duration) -> bool {
-        let Some(worker) = &self.polled else {
-            return false;
-        };
-        let start = Instant::now();
-        let mut worker = lock(worker);
-        worker.deadline = Some(start + budget);
-        loop {
-            let t0 = Instant::now();
-            worker.take(&self.shared);
-            if !worker.step(&self.shared) {
-                return false;
-            }
-            let now = Instant::now();
-            if now - start + (now - t0) >= budget {
-                return worker.pending(&self.shared);
-            }
-        }
+        self.polled
+            .as_ref()
+            .is_some_and(|worker| pump(&self.shared, worker, budget))
+    }
+
+    /// Without a thread: a handle that runs the same work (see [`Pumper`]).
+    pub fn pumper(&self) -> Option<Pumper> {
+        self.polled.as_ref().map(|worker| Pumper {
+            shared: Arc::clone(&self.shared),
+            worker: Arc::clone(worker),
+        })
     }
 
     /// Whether this handle has no thread (its work runs in [`Sim::pump`]).

@@ -12,6 +12,9 @@
 //! The model has no thread here: each frame runs its pending work first, for at most
 //! [`PUMP_BUDGET`] ([`Studio::pump`]), then lays out the UI, then draws the 3D view into a
 //! texture on eframe's device that the UI shows under itself where the layout left room.
+//! While work remains (a map, a sweep), timer tasks of the same budget run it between frames
+//! too ([`pump_between_frames`]): the page's thread is mostly idle while the browser's GPU
+//! process draws a frame, and input is still handled between two tasks.
 //!
 //! On a software rasteriser (SwiftShader, where a browser has no GPU) the frame rate is set by
 //! the pixels the browser's GPU process shades, not by this page's thread: while the scene
@@ -26,10 +29,12 @@ pub use platform::{Web, download};
 use crate::app::Studio;
 use crate::app::command::WindowRequest;
 use crate::model::params::Params;
+use crate::render::headless::PendingRead;
 use crate::render::{GpuContext, Headless};
 use crate::scene::SceneData;
 use crate::scene::camera::Camera;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
@@ -150,6 +155,15 @@ struct Drawn {
     moving_at: Option<web_time::Instant>,
 }
 
+/// A screenshot (Ctrl+P) on its way back from the GPU: the file it is downloaded as, and
+/// what was drawn (for the scale bar's label).
+struct Shot {
+    pending: PendingRead,
+    path: std::path::PathBuf,
+    scene: SceneData,
+    camera: Camera,
+}
+
 /// The studio with its 3D view on eframe's device.
 struct WebApp {
     studio: Studio,
@@ -169,6 +183,10 @@ struct WebApp {
     frames: u64,
     longest_frame: Duration,
     slow_frames: u64,
+    /// Whether a timer task runs the model's work between frames.
+    pumping: Arc<AtomicBool>,
+    /// A screenshot (Ctrl+P) on its way back from the GPU, to be downloaded as this file.
+    shot: Option<Box<Shot>>,
 }
 
 impl WebApp {
@@ -219,6 +237,8 @@ impl WebApp {
             frames: 0,
             longest_frame: Duration::ZERO,
             slow_frames: 0,
+            pumping: Arc::default(),
+            shot: None,
         })
     }
 
@@ -352,20 +372,71 @@ impl WebApp {
         );
     }
 
+    /// Downloads the screenshot under way once its pixels are back (as `peri render` writes
+    /// it: the view at its size in pixels, with the scale bar's label).
+    fn screenshot(&mut self, ctx: &egui::Context) {
+        let Some(shot) = &self.shot else {
+            return;
+        };
+        let still = &mut self.still.headless;
+        let (w, h) = still.size();
+        let mut rgba = vec![0u8; (w * h * 4) as usize];
+        let Some(read) = still.finish_read(&shot.pending, &mut rgba) else {
+            ctx.request_repaint();
+            return;
+        };
+        let name = shot
+            .path
+            .file_name()
+            .map_or("peri-screenshot.png".into(), |n| {
+                n.to_string_lossy().into_owned()
+            });
+        let result = read.map_err(|e| e.to_string()).and_then(|()| {
+            crate::record::overlay::scale_label(&mut rgba, w, h, &shot.scene, &shot.camera);
+            let mut png = Vec::new();
+            crate::record::png::encode(&mut png, w, h, &rgba).map_err(|e| e.to_string())?;
+            download(&name, &png)
+        });
+        match result {
+            Ok(()) => self
+                .studio
+                .say(format!("screenshot: {name} ({w}x{h}), downloaded"), false),
+            Err(e) => self.studio.say(format!("screenshot failed: {e}"), true),
+        }
+        self.shot = None;
+    }
+
     fn requests(&mut self) {
         for request in self.studio.take_window_requests() {
             match request {
                 WindowRequest::Quit => self
                     .studio
                     .say("a browser tab is closed by the browser", false),
-                // The read-back waits for the GPU (`Headless::render_into` blocks on
-                // `map_async`), which the page's only thread cannot do: it needs an
-                // asynchronous read-back first.
-                WindowRequest::Screenshot(_) => self.studio.say(
-                    "screenshots are saved by the desktop window for now (`peri render` \
-                     draws the same view)",
-                    true,
-                ),
+                // The page cannot wait for the GPU: the view is drawn and its pixels are
+                // picked up on a later frame ([`WebApp::screenshot`]).
+                WindowRequest::Screenshot(path) => {
+                    let Some(size) = self.drawn.as_ref().map(|d| d.size) else {
+                        self.studio.say("no view to take a screenshot of yet", true);
+                        continue;
+                    };
+                    if self.shot.is_some() {
+                        self.studio.say("a screenshot is being taken", false);
+                        continue;
+                    }
+                    let still = &mut self.still.headless;
+                    if let Err(e) = still.resize(size.0, size.1) {
+                        self.studio.say(format!("screenshot failed: {e}"), true);
+                        continue;
+                    }
+                    let camera = self.studio.view.camera;
+                    let pending = still.start_read(&self.scene, &camera);
+                    self.shot = Some(Box::new(Shot {
+                        pending,
+                        path,
+                        scene: self.scene.clone(),
+                        camera,
+                    }));
+                }
             }
         }
     }
@@ -375,7 +446,13 @@ impl eframe::App for WebApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let t0 = web_time::Instant::now();
         if self.studio.pump(PUMP_BUDGET) {
-            ui.ctx().request_repaint();
+            let between = self
+                .studio
+                .pumper()
+                .is_some_and(|pumper| pump_between_frames(pumper, Arc::clone(&self.pumping)));
+            if !between {
+                ui.ctx().request_repaint();
+            }
         }
         let t1 = web_time::Instant::now();
         // The 3D view goes under everything the UI draws: its place is taken first.
@@ -388,6 +465,7 @@ impl eframe::App for WebApp {
         let ctx = ui.ctx().clone();
         self.view(&ctx, slot);
         self.requests();
+        self.screenshot(&ctx);
         self.follow_address(&ctx);
         self.frames += 1;
         self.publish_state();
@@ -410,6 +488,36 @@ impl eframe::App for WebApp {
             );
         }
     }
+}
+
+/// Runs the model's work in timer tasks of [`PUMP_BUDGET`] until none is left (what they
+/// publish asks for a frame), unless such a task is already on its way (`pumping`). Returns
+/// whether one is (else the frames must go on with the work).
+fn pump_between_frames(pumper: crate::sim::Pumper, pumping: Arc<AtomicBool>) -> bool {
+    if pumping.swap(true, Ordering::SeqCst) {
+        return true;
+    }
+    fn arm(pumper: crate::sim::Pumper, pumping: Arc<AtomicBool>) -> bool {
+        let done = Arc::clone(&pumping);
+        let task = Closure::once_into_js(move || {
+            if pumper.pump(PUMP_BUDGET) {
+                // If no task can be armed, the next frame's pump goes on (a publication
+                // asked for one, and the progress bar asks every 100 ms).
+                arm(pumper, pumping);
+            } else {
+                pumping.store(false, Ordering::SeqCst);
+            }
+        });
+        let armed = web_sys::window().is_some_and(|w| {
+            w.set_timeout_with_callback_and_timeout_and_arguments_0(task.unchecked_ref(), 0)
+                .is_ok()
+        });
+        if !armed {
+            done.store(false, Ordering::SeqCst);
+        }
+        armed
+    }
+    arm(pumper, pumping)
 }
 
 /// The longest a frame may keep the page's thread.

@@ -221,3 +221,57 @@ fn without_webgl_or_webgpu_the_page_says_so_in_plain_html() {
     assert!(!text.contains("Loading"), "{text}");
     assert!(state(&b).is_null(), "the studio did not start");
 }
+
+/// Ctrl+P in the page: the 3D view is drawn, read back from the GPU over the next frames
+/// (the page cannot wait for it) and downloaded as a PNG of the view's size in pixels.
+#[test]
+fn ctrl_p_downloads_the_view_as_a_png() {
+    let server = StaticServer::start(&site());
+    let downloads = tempfile::tempdir().unwrap();
+    let b = Browser::start_downloading(1280, 800, downloads.path());
+    b.goto(&server.url("index.html#phi_l=100&phi_r=200"));
+    let s = wait_state(&b, "the link's pose", 120, |s| {
+        nums(&s["snapshot_phi_deg"]) == [100.0, 200.0] && s["view_rect"].is_array()
+    });
+    let rect = view_rect(&s);
+    b.ctrl("p");
+    let said = wait_state(&b, "the screenshot", 60, |s| {
+        s["status"]
+            .as_str()
+            .is_some_and(|m| m.starts_with("screenshot"))
+    });
+    let status = said["status"].as_str().unwrap();
+    assert!(status.ends_with("downloaded"), "{status}");
+    let end = Instant::now() + Duration::from_secs(30);
+    let png = loop {
+        let done: Vec<PathBuf> = std::fs::read_dir(downloads.path())
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "png"))
+            .collect();
+        if let [one] = done.as_slice() {
+            break one.clone();
+        }
+        assert!(Instant::now() < end, "no PNG downloaded: {done:?}");
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let name = png.file_name().unwrap().to_string_lossy().into_owned();
+    assert!(
+        name.starts_with("peri-screenshot-") && status.contains(&name),
+        "{name} / {status}"
+    );
+    let img = image::open(&png).unwrap().to_rgba8();
+    let (w, h) = (img.width(), img.height());
+    // The view's size in pixels (the page's pixel ratio is 1), as the status says.
+    let (rw, rh) = (rect[2] - rect[0], rect[3] - rect[1]);
+    assert!(
+        w.abs_diff(rw) <= 1 && h.abs_diff(rh) <= 1,
+        "{w}x{h} for a view of {rw}x{rh}"
+    );
+    assert!(status.contains(&format!("({w}x{h})")), "{status}");
+    let shot = (w, h, img.into_raw());
+    assert!(
+        robot_pixels(&shot, [0, 0, w, h]) > 500,
+        "no robot in the downloaded PNG"
+    );
+}

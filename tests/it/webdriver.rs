@@ -85,6 +85,15 @@ impl Browser {
 
     /// The same with more command-line switches for Chromium.
     pub fn start_with(width: u32, height: u32, switches: &[&str]) -> Browser {
+        Browser::start_full(width, height, switches, None)
+    }
+
+    /// The same, saving downloads into `downloads` without asking.
+    pub fn start_downloading(width: u32, height: u32, downloads: &Path) -> Browser {
+        Browser::start_full(width, height, &[], Some(downloads))
+    }
+
+    fn start_full(width: u32, height: u32, switches: &[&str], downloads: Option<&Path>) -> Browser {
         let port = free_port();
         let driver = Command::new("chromedriver")
             .arg(format!("--port={port}"))
@@ -108,9 +117,14 @@ impl Browser {
         .to_vec();
         args.push(format!("--window-size={width},{height}"));
         args.extend(switches.iter().map(|s| s.to_string()));
-        let caps = json!({"capabilities": {"alwaysMatch": {
-            "goog:chromeOptions": { "binary": "/usr/bin/chromium", "args": args },
-        }}});
+        let mut options = json!({ "binary": "/usr/bin/chromium", "args": args });
+        if let Some(dir) = downloads {
+            options["prefs"] = json!({
+                "download.default_directory": dir.display().to_string(),
+                "download.prompt_for_download": false,
+            });
+        }
+        let caps = json!({"capabilities": {"alwaysMatch": { "goog:chromeOptions": options }}});
         let (code, body) = http(port, "POST", "/session", Some(&caps)).unwrap();
         let v: Value = serde_json::from_slice(&body).unwrap();
         assert_eq!(code, 200, "no session: {v}");
@@ -150,6 +164,22 @@ impl Browser {
         let png = b64(self.call("GET", "/screenshot", None).as_str().unwrap());
         let img = image::load_from_memory(&png).unwrap().to_rgba8();
         (img.width(), img.height(), img.into_raw())
+    }
+
+    /// Presses `key` (a character, or a WebDriver key code such as `\u{e009}` for Control)
+    /// with Control held.
+    pub fn ctrl(&self, key: &str) {
+        let ctrl = "\u{e009}";
+        self.call(
+            "POST",
+            "/actions",
+            Some(
+                json!({"actions": [{"type": "key", "id": "keyboard", "actions": [
+                    {"type": "keyDown", "value": ctrl}, {"type": "keyDown", "value": key},
+                    {"type": "keyUp", "value": key}, {"type": "keyUp", "value": ctrl},
+                ]}]}),
+            ),
+        );
     }
 
     /// A real left-button drag with the mouse from `from` to `to` (CSS pixels of the
