@@ -31,6 +31,8 @@ pub struct PanelContext {
     pub duration_s: f64,
     /// The recording in progress: frames done, in all, the target.
     pub recording: Option<(usize, usize, PathBuf)>,
+    /// What recordings cannot be made here (see `Platform::record_note`).
+    pub record_note: Option<&'static str>,
     pub dialog_open: bool,
     /// The fit in progress: evaluations done, the most it will make.
     pub fitting: Option<(usize, usize)>,
@@ -556,8 +558,14 @@ fn record(ui: &mut Ui, d: &Design, jobs: &mut Jobs, cx: &PanelContext, out: &mut
         let label = ui.label("file");
         ui.add(egui::TextEdit::singleline(&mut f.out).desired_width(170.0))
             .labelled_by(label.id)
-            .on_hover_text("FILE.gif, FILE.mp4 (needs ffmpeg) or DIR/ for numbered PNG files");
+            .on_hover_text(
+                cx.record_note
+                    .unwrap_or("FILE.gif, FILE.mp4 (needs ffmpeg) or DIR/ for numbered PNG files"),
+            );
     });
+    if let Some(note) = cx.record_note {
+        ui.add(egui::Label::new(RichText::new(note).small().weak()).wrap());
+    }
     ui.horizontal_wrapped(|ui| {
         ui.add(
             egui::DragValue::new(&mut f.width)

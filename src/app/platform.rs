@@ -105,6 +105,11 @@ pub trait Platform {
     /// The recording in progress: frames done, frames in all, the target.
     fn recording(&self) -> Option<(usize, usize, PathBuf)>;
     fn cancel_recording(&mut self);
+    /// What recordings this platform cannot make, said under the recording form (none
+    /// natively).
+    fn record_note(&self) -> Option<&'static str> {
+        None
+    }
     /// Starts a fit (an [`Event::Fitted`] follows), or says why it cannot start.
     fn fit(&mut self, job: FitJob) -> Result<(), String>;
     /// The fit in progress: model evaluations done, and the most it will make.

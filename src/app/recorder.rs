@@ -2,7 +2,7 @@
 //! `peri record`, on a background thread with its own headless device, with progress shown in
 //! the window and a cancel button. A failed or cancelled recording leaves no file.
 
-use crate::record::animation::{RecordError, RecordSpec, record};
+use crate::record::animation::{RecordError, RecordSpec, RecordSummary, record};
 use crate::scene::camera::CameraChoice;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -35,6 +35,45 @@ impl Default for RecordForm {
     }
 }
 
+/// A refused recording's message, naming the fields as the form labels them ("file", not the
+/// command line's `--out`).
+pub fn refusal(e: RecordError) -> String {
+    match e {
+        RecordError::Input(i) => i.as_arguments(|f| {
+            match f {
+                "out" => "file",
+                "size" => "width × height",
+                other => other,
+            }
+            .to_string()
+        }),
+        other => other.to_string(),
+    }
+}
+
+/// What the status line says when a recording ends: "`done` FILE (frames, size, length)" or
+/// why there is no file.
+pub fn outcome(result: Result<RecordSummary, RecordError>, done: &str) -> Result<String, String> {
+    match result {
+        Ok(s) => Ok(format!(
+            "{done} {} ({} frames, {}x{}{}, {:.2} s at {} fps)",
+            s.out.display(),
+            s.frames,
+            s.written_size.0,
+            s.written_size.1,
+            if s.written_size != (s.width, s.height) {
+                format!(": {}x{} padded to even sides for MP4", s.width, s.height)
+            } else {
+                String::new()
+            },
+            s.seconds,
+            s.fps
+        )),
+        Err(RecordError::Cancelled) => Err("recording cancelled; no file written".into()),
+        Err(e) => Err(format!("recording failed: {e}")),
+    }
+}
+
 /// Progress shared with the recording thread.
 #[derive(Debug, Default)]
 struct Progress {
@@ -54,18 +93,7 @@ impl Recording {
     /// Checks the spec (the same messages as `peri record`) and starts the thread; `wake` asks
     /// the window for a frame when there is progress to show.
     pub fn start(spec: RecordSpec, wake: Arc<dyn Fn() + Send + Sync>) -> Result<Recording, String> {
-        spec.check().map_err(|e| match e {
-            // Named as the form labels them ("file", not the command line's `--out`).
-            crate::record::animation::RecordError::Input(i) => i.as_arguments(|f| {
-                match f {
-                    "out" => "file",
-                    "size" => "width × height",
-                    other => other,
-                }
-                .to_string()
-            }),
-            other => other.to_string(),
-        })?;
+        spec.check().map_err(refusal)?;
         let progress = Arc::new(Mutex::new(Progress::default()));
         let cancel = Arc::new(AtomicBool::new(false));
         let (p, c) = (Arc::clone(&progress), Arc::clone(&cancel));
@@ -79,26 +107,7 @@ impl Recording {
                     }
                     wake();
                 };
-                let result = match record(&spec, None, &report, &c) {
-                    Ok(s) => Ok(format!(
-                        "recorded {} ({} frames, {}x{}{}, {:.2} s at {} fps)",
-                        s.out.display(),
-                        s.frames,
-                        s.written_size.0,
-                        s.written_size.1,
-                        if s.written_size != (s.width, s.height) {
-                            format!(": {}x{} padded to even sides for MP4", s.width, s.height)
-                        } else {
-                            String::new()
-                        },
-                        s.seconds,
-                        s.fps
-                    )),
-                    Err(RecordError::Cancelled) => {
-                        Err("recording cancelled; no file written".into())
-                    }
-                    Err(e) => Err(format!("recording failed: {e}")),
-                };
+                let result = outcome(record(&spec, None, &report, &c), "recorded");
                 wake();
                 result
             })

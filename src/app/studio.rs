@@ -291,6 +291,7 @@ impl Studio {
             error: self.sim_error(),
             duration_s: duration,
             recording: self.platform.recording(),
+            record_note: self.platform.record_note(),
             dialog_open: self.platform.dialog_open(),
             fitting: self.platform.fitting(),
         };

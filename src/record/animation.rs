@@ -231,6 +231,17 @@ impl RecordSpec {
     /// for MP4, the target, `WGPU_BACKEND`, then the frame count (from the gait's duration,
     /// before the crawl is sampled).
     pub fn check(&self) -> Result<RecordPlan, RecordError> {
+        self.check_with(true)
+    }
+
+    /// As `check`, for a GIF made in memory (a browser's download): the same checks of the
+    /// design, size, frame rate and length, without the file system's (the target, ffmpeg,
+    /// `WGPU_BACKEND`); any other kind of output is refused.
+    pub fn check_download(&self) -> Result<RecordPlan, RecordError> {
+        self.check_with(false)
+    }
+
+    fn check_with(&self, files: bool) -> Result<RecordPlan, RecordError> {
         use Part::{Field, Settings, Text};
         self.params
             .validate()
@@ -280,6 +291,13 @@ impl RecordSpec {
             );
             input("out", vec![Field("out"), Text(why)])
         })?;
+        if !files && kind != OutputKind::Gif {
+            let why = format!(
+                " = {shown}: here a recording is a GIF download (FILE.gif); MP4 (ffmpeg) and \
+                 PNG sequences are recorded by the desktop app or `peri record`"
+            );
+            return Err(input("out", vec![Field("out"), Text(why)]));
+        }
         if kind == OutputKind::Gif && !GIF_FPS.contains(&fps) {
             let allowed: Vec<String> = GIF_FPS.iter().map(u32::to_string).collect();
             return Err(input(
@@ -298,7 +316,7 @@ impl RecordSpec {
                 ],
             ));
         }
-        if kind == OutputKind::Mp4 && !ffmpeg_available() {
+        if files && kind == OutputKind::Mp4 && !ffmpeg_available() {
             let why = " ….mp4 needs ffmpeg on PATH (Debian/Ubuntu: apt-get install ffmpeg); or \
                        record a .gif or a PNG directory";
             return Err(input("out", vec![Field("out"), Text(why.into())]));
@@ -307,7 +325,7 @@ impl RecordSpec {
             OutputKind::PngDir => Target::Dir,
             OutputKind::Gif | OutputKind::Mp4 => Target::File,
         };
-        if target == Target::File && out.is_dir() {
+        if files && target == Target::File && out.is_dir() {
             return Err(input(
                 "out",
                 vec![
@@ -321,11 +339,13 @@ impl RecordSpec {
                 ],
             ));
         }
-        check_target(out, target).map_err(|why| {
-            let why = format!(" = {shown}: cannot write there: {why}");
-            input("out", vec![Field("out"), Text(why)])
-        })?;
-        crate::render::context::backends_from_env()?;
+        if files {
+            check_target(out, target).map_err(|why| {
+                let why = format!(" = {shown}: cannot write there: {why}");
+                input("out", vec![Field("out"), Text(why)])
+            })?;
+            crate::render::context::backends_from_env()?;
+        }
         let dt_s = 1.0 / (fps as f64 * slowdown);
         let robot = Robot::new(&self.params);
         let frames = frame_count(expansion_s(&robot, self.gait)?, cycles, dt_s);
@@ -355,13 +375,13 @@ impl RecordSpec {
 }
 
 /// The camera of each frame: one for the whole crawl, or one following the robot.
-enum Cameras {
+pub(crate) enum Cameras {
     Fixed(Camera),
     Follow(Follow),
 }
 
 impl Cameras {
-    fn at(&self, i: usize) -> Camera {
+    pub(crate) fn at(&self, i: usize) -> Camera {
         match self {
             Cameras::Fixed(c) => *c,
             Cameras::Follow(f) => f.camera(i),

@@ -9,3 +9,4 @@ pub mod atomic;
 pub mod encode;
 pub mod overlay;
 pub mod png;
+pub mod stepped;

@@ -228,49 +228,78 @@ impl<'a> Crawl<'a> {
 
     /// As `follow`, from a builder with other angles or smoothing.
     pub fn follow_with(&self, mut builder: FollowBuilder) -> Follow {
-        let mut data = SceneData::default();
-        let mut state: Option<SceneState> = None;
-        for f in self.frames() {
-            let s = state.get_or_insert_with(|| SceneState {
-                robot: f.robot.clone(),
-                ghost: None,
-                trace_mm: Vec::new(),
-            });
-            // The body's heading: halfway between the back and the front plate's.
-            let heading = f.robot.back.heading_rad + 0.5 * f.robot.psi_rad;
-            s.robot = f.robot;
-            super::build(s, &mut data);
-            let points = data
-                .opaque
-                .iter()
-                .chain(&data.translucent)
-                .map(|v| Vec3::from_array(v.position));
-            builder.add(f.t_s, heading, points);
+        let mut scratch = Scratch::default();
+        for i in 0..self.len() {
+            self.add_to_follow(i, &mut builder, &mut scratch);
         }
         builder.finish()
+    }
+
+    /// Adds frame `i` to a following camera's builder (what `follow_with` does for every
+    /// frame; a caller that cannot wait for all of them does a few at a time).
+    pub fn add_to_follow(&self, i: usize, builder: &mut FollowBuilder, scratch: &mut Scratch) {
+        let Some(f) = self.frame(i) else {
+            return;
+        };
+        // The body's heading: halfway between the back and the front plate's.
+        let heading = f.robot.back.heading_rad + 0.5 * f.robot.psi_rad;
+        let data = scratch.build(f.robot);
+        let points = data
+            .opaque
+            .iter()
+            .chain(&data.translucent)
+            .map(|v| Vec3::from_array(v.position));
+        builder.add(f.t_s, heading, points);
     }
 
     /// What a fixed camera must frame to show the whole crawl: the robot in every fourth
     /// frame and the last, and the front plate's whole path.
     pub fn view_bounds(&self) -> Bounds {
-        let n = self.len();
         let mut bounds = Bounds::EMPTY;
-        let mut data = SceneData::default();
-        let mut state: Option<SceneState> = None;
-        for (i, f) in self.frames().enumerate() {
-            bounds.add(Vec3::new(f.front_mm[0] as f32, f.front_mm[1] as f32, 0.0));
-            if i % 4 == 0 || i + 1 == n {
-                let s = state.get_or_insert_with(|| SceneState {
-                    robot: f.robot.clone(),
-                    ghost: None,
-                    trace_mm: Vec::new(),
-                });
-                s.robot = f.robot;
-                super::build(s, &mut data);
-                bounds = bounds.union(&data.robot_bounds.unwrap_or(Bounds::EMPTY));
-            }
+        let mut scratch = Scratch::default();
+        for i in 0..self.len() {
+            self.add_to_bounds(i, &mut bounds, &mut scratch);
         }
         bounds
+    }
+
+    /// Adds what frame `i` contributes to `view_bounds`.
+    pub fn add_to_bounds(&self, i: usize, bounds: &mut Bounds, scratch: &mut Scratch) {
+        let Some(f) = self.frame(i) else {
+            return;
+        };
+        bounds.add(Vec3::new(f.front_mm[0] as f32, f.front_mm[1] as f32, 0.0));
+        if i.is_multiple_of(4) || i + 1 == self.len() {
+            let data = scratch.build(f.robot);
+            *bounds = bounds.union(&data.robot_bounds.unwrap_or(Bounds::EMPTY));
+        }
+    }
+}
+
+/// Buffers reused from frame to frame when frames' scenes are built one after another.
+#[derive(Default)]
+pub struct Scratch {
+    data: SceneData,
+    state: Option<SceneState>,
+}
+
+impl Scratch {
+    /// The scene of `robot` alone (no ghost, no trace).
+    fn build(&mut self, robot: RobotShape) -> &SceneData {
+        match &mut self.state {
+            Some(s) => s.robot = robot,
+            None => {
+                self.state = Some(SceneState {
+                    robot,
+                    ghost: None,
+                    trace_mm: Vec::new(),
+                })
+            }
+        }
+        if let Some(s) = &self.state {
+            super::build(s, &mut self.data);
+        }
+        &self.data
     }
 }
 

@@ -24,11 +24,13 @@
 
 mod platform;
 
-pub use platform::{Web, download};
+pub use platform::{Recordings, Web, download};
 
 use crate::app::Studio;
 use crate::app::command::WindowRequest;
 use crate::model::params::Params;
+use crate::record::animation::RecordError;
+use crate::record::stepped::SteppedGif;
 use crate::render::headless::PendingRead;
 use crate::render::{GpuContext, Headless};
 use crate::scene::SceneData;
@@ -187,6 +189,9 @@ struct WebApp {
     pumping: Arc<AtomicBool>,
     /// A screenshot (Ctrl+P) on its way back from the GPU, to be downloaded as this file.
     shot: Option<Box<Shot>>,
+    /// The recordings the studio asks for, and the one being made.
+    recordings: Recordings,
+    recording: Option<Box<SteppedGif>>,
 }
 
 impl WebApp {
@@ -207,6 +212,7 @@ impl WebApp {
         let egui_ctx = cc.egui_ctx.clone();
         let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(move || egui_ctx.request_repaint());
         let platform = Box::new(Web::new(Arc::clone(&wake)));
+        let recordings = platform.recordings();
         let mut studio = Studio::new(Params::defaults(), platform, wake);
         studio.adapter = adapter;
         // A design link: the page's address says which design to show; "Copy link" gives
@@ -239,6 +245,8 @@ impl WebApp {
             slow_frames: 0,
             pumping: Arc::default(),
             shot: None,
+            recordings,
+            recording: None,
         })
     }
 
@@ -406,6 +414,57 @@ impl WebApp {
         self.shot = None;
     }
 
+    /// Makes the recording asked for, a little each frame: the GIF is downloaded when its
+    /// last frame is in (each frame waits for its read-back from the GPU).
+    fn record(&mut self, ctx: &egui::Context) {
+        if let Some(spec) = self.recordings.take_request() {
+            match SteppedGif::new(spec, self.still.headless.ctx.clone()) {
+                Ok(r) => self.recording = Some(Box::new(r)),
+                Err(e) => self
+                    .recordings
+                    .finish(Err(crate::app::recorder::refusal(e))),
+            }
+        }
+        let Some(r) = &mut self.recording else {
+            return;
+        };
+        if self.recordings.cancelled() {
+            self.recording = None;
+            self.recordings.finish(crate::app::recorder::outcome(
+                Err(RecordError::Cancelled),
+                "",
+            ));
+            return;
+        }
+        match r.step(RECORD_BUDGET) {
+            Ok(None) => {
+                let (done, total) = r.progress();
+                self.recordings.progress(done, total);
+                ctx.request_repaint();
+            }
+            Ok(Some((bytes, summary))) => {
+                let name = summary
+                    .out
+                    .file_name()
+                    .map_or("peri-crawl.gif".into(), |n| {
+                        n.to_string_lossy().into_owned()
+                    });
+                let result = download(&name, &bytes)
+                    .map_err(|e| format!("recording failed: cannot download {name}: {e}"))
+                    .and_then(|()| {
+                        crate::app::recorder::outcome(Ok(summary), "recorded and downloaded")
+                    });
+                self.recording = None;
+                self.recordings.finish(result);
+            }
+            Err(e) => {
+                self.recording = None;
+                self.recordings
+                    .finish(crate::app::recorder::outcome(Err(e), ""));
+            }
+        }
+    }
+
     fn requests(&mut self) {
         for request in self.studio.take_window_requests() {
             match request {
@@ -466,6 +525,7 @@ impl eframe::App for WebApp {
         self.view(&ctx, slot);
         self.requests();
         self.screenshot(&ctx);
+        self.record(&ctx);
         self.follow_address(&ctx);
         self.frames += 1;
         self.publish_state();
@@ -519,6 +579,9 @@ fn pump_between_frames(pumper: crate::sim::Pumper, pumping: Arc<AtomicBool>) -> 
     }
     arm(pumper, pumping)
 }
+
+/// A recording's share of a frame (a frame's encoding is not cut short).
+const RECORD_BUDGET: Duration = Duration::from_millis(15);
 
 /// The longest a frame may keep the page's thread.
 const SLOW_FRAME: Duration = Duration::from_millis(50);

@@ -1,5 +1,7 @@
 //! The browser's side of [`Platform`]: files come from a file picker and leave as downloads,
-//! there are no threads, and recording (ffmpeg, files on disk) stays on the desktop.
+//! and there are no threads. A recording is a GIF made in memory a frame at a time by the
+//! page ([`crate::record::stepped`], driven through [`Recordings`]) and downloaded; MP4
+//! (ffmpeg) and PNG sequences stay on the desktop.
 
 use crate::app::platform::{Content, DialogKind, Event, FitJob, Platform};
 use crate::record::animation::RecordSpec;
@@ -17,6 +19,50 @@ struct Shared {
     events: Vec<Event>,
     /// The text of each file picked so far, by name: the path field names them.
     files: HashMap<PathBuf, String>,
+    /// A recording asked for and not started yet; the one under way (frames done, in all,
+    /// the file); whether it is to be cancelled.
+    record_request: Option<RecordSpec>,
+    recording: Option<(usize, usize, PathBuf)>,
+    cancel: bool,
+}
+
+/// The page's end of the recordings: it takes the requests, reports progress and the outcome.
+#[derive(Clone)]
+pub struct Recordings {
+    shared: Rc<RefCell<Shared>>,
+    wake: Arc<dyn Fn() + Send + Sync>,
+}
+
+impl Recordings {
+    /// The recording asked for, if one is (it is then under way, at 0 frames).
+    pub fn take_request(&self) -> Option<RecordSpec> {
+        let mut s = self.shared.borrow_mut();
+        let spec = s.record_request.take()?;
+        s.recording = Some((0, 0, spec.out.clone()));
+        s.cancel = false;
+        Some(spec)
+    }
+
+    /// Whether the user cancelled the recording under way.
+    pub fn cancelled(&self) -> bool {
+        self.shared.borrow().cancel
+    }
+
+    pub fn progress(&self, done: usize, total: usize) {
+        if let Some(r) = &mut self.shared.borrow_mut().recording {
+            (r.0, r.1) = (done, total);
+        }
+    }
+
+    /// The recording ended: what the status line says.
+    pub fn finish(&self, result: Result<String, String>) {
+        let mut s = self.shared.borrow_mut();
+        s.recording = None;
+        s.cancel = false;
+        s.events.push(Event::Recorded(result));
+        drop(s);
+        (self.wake)();
+    }
 }
 
 /// The browser platform.
@@ -33,6 +79,14 @@ impl Web {
             shared: Rc::default(),
             wake,
             dialog: false,
+        }
+    }
+
+    /// The page's handle on the recordings this platform is asked for.
+    pub fn recordings(&self) -> Recordings {
+        Recordings {
+            shared: Rc::clone(&self.shared),
+            wake: Arc::clone(&self.wake),
         }
     }
 
@@ -195,19 +249,35 @@ impl Platform for Web {
         self.dialog
     }
 
-    fn record(&mut self, _spec: RecordSpec) -> Result<(), String> {
-        Err(
-            "recordings are made on the desktop (`peri record`, or the desktop window); \
-             the browser can save a screenshot"
-                .into(),
-        )
+    fn record(&mut self, spec: RecordSpec) -> Result<(), String> {
+        let mut s = self.shared.borrow_mut();
+        if s.recording.is_some() || s.record_request.is_some() {
+            return Err("a recording is in progress".into());
+        }
+        spec.check_download()
+            .map_err(crate::app::recorder::refusal)?;
+        s.record_request = Some(spec);
+        drop(s);
+        (self.wake)();
+        Ok(())
     }
 
     fn recording(&self) -> Option<(usize, usize, PathBuf)> {
-        None
+        let s = self.shared.borrow();
+        s.recording
+            .clone()
+            .or_else(|| s.record_request.as_ref().map(|r| (0, 0, r.out.clone())))
     }
 
-    fn cancel_recording(&mut self) {}
+    fn cancel_recording(&mut self) {
+        self.shared.borrow_mut().cancel = true;
+    }
+
+    fn record_note(&self) -> Option<&'static str> {
+        Some(
+            "here a recording is a GIF download; MP4 (ffmpeg) and PNG frames are made by the desktop app",
+        )
+    }
 
     fn fit(&mut self, _job: FitJob) -> Result<(), String> {
         // A fit takes seconds of model evaluations: on the page's only thread it would freeze

@@ -7,6 +7,7 @@ use peri::model::robot::{Gait, Robot};
 use peri::record::animation::{RecordError, RecordSpec, record};
 use peri::record::encode::OutputKind;
 use peri::record::overlay;
+use peri::render::GpuContext;
 use peri::scene::anim::Crawl;
 use peri::scene::camera::{Camera, CameraChoice, CameraPreset};
 use peri::scene::{SceneData, SceneState, build};
@@ -551,4 +552,80 @@ fn failed_saves_name_the_target_not_a_temporary() {
         format!("cannot write {}: disk full", target.display())
     );
     assert_eq!(entries(&d), ["afile"]);
+}
+
+/// All frames of a GIF, RGBA, with their delays (1/100 s).
+fn gif_frames(bytes: &[u8]) -> (u32, u32, Vec<(u16, Vec<u8>)>) {
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut dec = options.read_info(bytes).unwrap();
+    let (w, h) = (dec.width() as u32, dec.height() as u32);
+    let mut frames = Vec::new();
+    while let Some(f) = dec.read_next_frame().unwrap() {
+        assert_eq!((f.width as u32, f.height as u32), (w, h), "whole frames");
+        frames.push((f.delay, f.buffer.to_vec()));
+    }
+    (w, h, frames)
+}
+
+/// The browser's recording, made a step at a time in memory: the same frames as `record`
+/// makes for the same spec (every frame, its delay, the picture within the two palettes'
+/// difference), spread over many steps (each frame waits for its read-back).
+#[test]
+fn a_stepped_gif_has_the_frames_record_makes() {
+    use peri::record::stepped::SteppedGif;
+    use std::time::Duration;
+    let d = tmpdir("stepped");
+    for camera in [CameraChoice::Iso, CameraChoice::Follow] {
+        let mut s = spec(d.join("whole.gif"));
+        (s.width, s.height, s.camera, s.overlay) = (160, 100, camera, true);
+        let whole = record(&s, None, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+        let (w0, h0, reference) = gif_frames(&std::fs::read(&whole.out).unwrap());
+        std::fs::remove_file(&whole.out).unwrap();
+
+        let mut stepped = SteppedGif::new(s.clone(), GpuContext::headless().unwrap()).unwrap();
+        assert_eq!(stepped.progress(), (0, 9));
+        let mut steps = 0;
+        let (bytes, summary) = loop {
+            steps += 1;
+            assert!(steps < 20_000, "it never finished");
+            if let Some(done) = stepped.step(Duration::from_millis(2)).unwrap() {
+                break done;
+            }
+            // A page's next frame comes a few ms later.
+            std::thread::sleep(Duration::from_millis(1));
+        };
+        assert!(steps > 9, "{camera:?}: {steps} steps for 9 frames");
+        assert_eq!(stepped.progress(), (9, 9));
+        assert_eq!(
+            (summary.frames, summary.width, summary.height),
+            (9, 160, 100)
+        );
+        assert_eq!(summary.kind, OutputKind::Gif);
+        let (w, h, frames) = gif_frames(&bytes);
+        assert_eq!((w, h), (w0, h0));
+        assert_eq!(frames.len(), reference.len(), "{camera:?}");
+        for (k, ((delay, px), (delay0, px0))) in frames.iter().zip(&reference).enumerate() {
+            assert_eq!((*delay, *delay0), (10, 10), "1/10 s a frame");
+            // Two quantisations of one picture: nearly every pixel within a few levels.
+            let far = px
+                .chunks_exact(4)
+                .zip(px0.chunks_exact(4))
+                .filter(|(a, b)| (0..3).any(|c| a[c].abs_diff(b[c]) > 40))
+                .count();
+            assert!(
+                far * 100 < px.len() / 4,
+                "{camera:?} frame {k}: {far} of {} pixels differ",
+                px.len() / 4
+            );
+        }
+    }
+    // Only a GIF download: MP4 and PNG sequences are the desktop's.
+    for out in ["crawl.mp4", "frames/"] {
+        let e = SteppedGif::new(spec(PathBuf::from(out)), GpuContext::headless().unwrap())
+            .err()
+            .unwrap();
+        assert_eq!(e.field(), Some("out"), "{out}");
+        assert!(e.to_string().contains("GIF download"), "{e}");
+    }
 }
