@@ -15,9 +15,11 @@ if [ "$want" != "$have" ]; then
     exit 1
 fi
 # The library as a cdylib for this build only: natively it stays an rlib (no shared library
-# linked on every build). No debug info in the page.
-CARGO_PROFILE_RELEASE_DEBUG=0 cargo rustc --release --lib --target wasm32-unknown-unknown \
-    --crate-type cdylib
+# linked on every build). No debug info in the page; whole-program (fat) LTO makes the module
+# about 0.9 MB smaller (0.4 MB gzipped) for a longer link — CARGO_PROFILE_RELEASE_LTO=false
+# ./web/build.sh for quick rebuilds while working on the page.
+CARGO_PROFILE_RELEASE_DEBUG=0 CARGO_PROFILE_RELEASE_LTO="${CARGO_PROFILE_RELEASE_LTO:-fat}" \
+    cargo rustc --release --lib --target wasm32-unknown-unknown --crate-type cdylib
 mkdir -p "$out"
 wasm-bindgen --target web --no-typescript --out-dir "$out" --out-name peri \
     "$target_dir/wasm32-unknown-unknown/release/peri.wasm"
