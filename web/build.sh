@@ -23,7 +23,7 @@ CARGO_PROFILE_RELEASE_DEBUG=0 CARGO_PROFILE_RELEASE_LTO="${CARGO_PROFILE_RELEASE
 mkdir -p "$out"
 wasm-bindgen --target web --no-typescript --out-dir "$out" --out-name peri \
     "$target_dir/wasm32-unknown-unknown/release/peri.wasm"
-cp web/index.html "$out/"
+cp web/index.html web/fit-worker.js "$out/"
 wasm=$(wc -c < "$out/peri_bg.wasm")
 gz=$(gzip -9 -c "$out/peri_bg.wasm" | wc -c)
 echo "build.sh: $out/peri_bg.wasm: $wasm bytes ($gz gzipped)"

@@ -2,7 +2,7 @@
 //! ([`Studio::execute`]) after the panels have been laid out: files through the
 //! [`super::platform::Platform`], the GPU and the event loop through the window.
 
-use super::platform::{DialogKind, Event, FitJob};
+use super::platform::{Content, DialogKind, Event, FitJob};
 use super::studio::Studio;
 use crate::figures::{FigureId, csv, file};
 use crate::model::params::Params;
@@ -380,6 +380,24 @@ impl Studio {
         };
         let path = PathBuf::from(path.trim());
         self.jobs.file_busy = Some(format!("saving {}…", path.display()));
+        let path = if format == FigureFormat::Png {
+            // A browser draws the SVG itself (plotters cannot draw text there).
+            let svg_fig = fig.clone();
+            let svg: Content = Box::new(move || {
+                file::svg(&svg_fig, file::default_size(&svg_fig))
+                    .map(String::into_bytes)
+                    .map_err(|e| format!("cannot draw {}: {e}", id.name()))
+            });
+            match self
+                .platform
+                .write_svg_as_png(path, svg, file::default_size(&fig))
+            {
+                Some((path, _)) => path,
+                None => return,
+            }
+        } else {
+            path
+        };
         // Drawn on the writing thread: a PNG of a map takes longer than a frame.
         self.platform.write(
             path,

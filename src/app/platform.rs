@@ -77,6 +77,89 @@ impl FitJob {
     }
 }
 
+/// A fit job and its outcome as JSON, for a fit run elsewhere (a browser's web worker, which
+/// is another instance of this program: the same [`FitJob::run`]).
+impl FitJob {
+    pub fn to_json(&self) -> String {
+        let measured: Vec<serde_json::Value> = self
+            .measured
+            .iter()
+            .map(|m| {
+                serde_json::json!({
+                    "gait": m.gait.name(), "step": m.step, "x_mm": m.x_mm, "y_mm": m.y_mm,
+                })
+            })
+            .collect();
+        serde_json::json!({
+            "params": self.params, "free": self.free, "measured": measured,
+            "source": self.source,
+        })
+        .to_string()
+    }
+
+    pub fn from_json(text: &str) -> Result<FitJob, String> {
+        #[derive(serde::Deserialize)]
+        struct Wire {
+            params: Params,
+            free: Vec<String>,
+            measured: Vec<WireMeasurement>,
+            source: String,
+        }
+        #[derive(serde::Deserialize)]
+        struct WireMeasurement {
+            gait: String,
+            step: usize,
+            x_mm: f64,
+            y_mm: f64,
+        }
+        let w: Wire = serde_json::from_str(text).map_err(|e| format!("a fit job: {e}"))?;
+        let measured = w
+            .measured
+            .into_iter()
+            .map(|m| {
+                let gait = crate::model::robot::Gait::from_name(&m.gait)
+                    .ok_or_else(|| format!("a fit job: unknown gait {:?}", m.gait))?;
+                Ok(Measurement {
+                    gait,
+                    step: m.step,
+                    x_mm: m.x_mm,
+                    y_mm: m.y_mm,
+                })
+            })
+            .collect::<Result<_, String>>()?;
+        Ok(FitJob {
+            params: w.params,
+            free: w.free,
+            measured,
+            source: w.source,
+        })
+    }
+
+    /// [`FitJob::run`]'s outcome as JSON: `{"params": …, "summary": …}` or `{"error": …}`.
+    pub fn outcome_json(outcome: &Result<(Params, String), String>) -> String {
+        match outcome {
+            Ok((params, summary)) => serde_json::json!({ "params": params, "summary": summary }),
+            Err(e) => serde_json::json!({ "error": e }),
+        }
+        .to_string()
+    }
+
+    pub fn outcome_from_json(text: &str) -> Result<(Params, String), String> {
+        let v: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| format!("the fit's answer: {e}"))?;
+        if let Some(e) = v.get("error") {
+            return Err(e.as_str().unwrap_or("the fit failed").to_string());
+        }
+        let params: Params = serde_json::from_value(v["params"].clone())
+            .map_err(|e| format!("the fit's answer: {e}"))?;
+        params
+            .validate()
+            .map_err(|e| format!("the fit's answer: {e}"))?;
+        let summary = v["summary"].as_str().unwrap_or_default().to_string();
+        Ok((params, summary))
+    }
+}
+
 #[cfg(not(target_arch = "wasm32"))]
 /// Progress of a fit on its thread, and the flag that cancels it.
 #[derive(Default)]
@@ -96,6 +179,19 @@ pub trait Platform {
     /// Starts writing what `content` makes (e.g. a figure drawn as PNG, which takes a while)
     /// to `path` atomically, off the UI thread (an [`Event::Wrote`] follows).
     fn write(&mut self, path: PathBuf, content: Content);
+    /// Where this platform rasterises SVG itself (a browser), writes the image the SVG
+    /// document `svg` makes, at `size` pixels, to `path` as a PNG and returns `None` (an
+    /// [`Event::Wrote`] follows). Elsewhere (the desktop draws PNG figures with plotters) it
+    /// hands `path` and `svg` back unused.
+    fn write_svg_as_png(
+        &mut self,
+        path: PathBuf,
+        svg: Content,
+        size: (u32, u32),
+    ) -> Option<(PathBuf, Content)> {
+        let _ = size;
+        Some((path, svg))
+    }
     /// Opens a file dialog (an [`Event::Chosen`] follows); false if one is open already.
     fn dialog(&mut self, kind: DialogKind, current: &str) -> bool;
     /// Whether a dialog is open.

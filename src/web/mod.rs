@@ -52,6 +52,10 @@ pub fn start() {
         web_sys::console::error_1(&format!("Peri Studio: {info}").into());
         show_message(&format!("Peri Studio stopped: {info}"));
     }));
+    if web_sys::window().is_none() {
+        // A worker (`web/fit-worker.js`): it only runs fits, through `peri_fit`.
+        return;
+    }
     wasm_bindgen_futures::spawn_local(async {
         if let Err(e) = run().await {
             show_message(&format!("Peri Studio cannot start in this browser: {e}"));
@@ -83,6 +87,25 @@ async fn run() -> Result<(), String> {
         .map_err(|e| e.as_string().unwrap_or_else(|| format!("{e:?}")))?;
     hide_message();
     Ok(())
+}
+
+/// The fit worker's work (`web/fit-worker.js`): runs the job (JSON, `FitJob::to_json`),
+/// calling `progress(done, total)` after each model evaluation, and returns the outcome as
+/// JSON (`FitJob::outcome_json`). The page stops it by terminating the worker.
+#[wasm_bindgen]
+pub fn peri_fit(job: &str, progress: &js_sys::Function) -> String {
+    use crate::app::platform::FitJob;
+    let outcome = FitJob::from_json(job).and_then(|job| {
+        job.run(&mut |done, total| {
+            let _ = progress.call2(
+                &JsValue::NULL,
+                &(done as f64).into(),
+                &(total as f64).into(),
+            );
+            true
+        })
+    });
+    FitJob::outcome_json(&outcome)
 }
 
 /// Shows `text` in the page's `#message` element (plain HTML, readable without WebGL).

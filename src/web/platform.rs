@@ -4,6 +4,8 @@
 //! (ffmpeg) and PNG sequences stay on the desktop.
 
 use crate::app::platform::{Content, DialogKind, Event, FitJob, Platform};
+use crate::model::params::Params;
+use crate::model::validate::Measurement;
 use crate::record::animation::RecordSpec;
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -24,6 +26,36 @@ struct Shared {
     record_request: Option<RecordSpec>,
     recording: Option<(usize, usize, PathBuf)>,
     cancel: bool,
+    /// The fit under way in its worker: the worker, its progress (evaluations done, the most
+    /// it will make), and what the outcome is reported with.
+    fit: Option<FitRun>,
+}
+
+struct FitRun {
+    worker: web_sys::Worker,
+    progress: (usize, usize),
+    source: String,
+    measured: Vec<Measurement>,
+}
+
+impl Shared {
+    /// The fit ended (or was stopped): its worker is terminated and `result` reported.
+    fn fit_ended(&mut self, result: Result<(Params, String), String>) {
+        if let Some(run) = self.fit.take() {
+            run.worker.terminate();
+            self.events.push(Event::Fitted {
+                source: run.source,
+                measured: run.measured,
+                result,
+            });
+        }
+    }
+}
+
+/// What a file picker is for: a design to open, or a file the app asked to read.
+enum Pick {
+    Open,
+    Read(PathBuf),
 }
 
 /// The page's end of the recordings: it takes the requests, reports progress and the outcome.
@@ -95,8 +127,10 @@ impl Web {
         (self.wake)();
     }
 
-    /// Shows the browser's file picker; the chosen file is read, then announced.
-    fn pick(&self) -> Result<(), String> {
+    /// Shows the browser's file picker; the chosen file is read, then announced (as the
+    /// design chosen with Open…, or as the text of the file the app asked for).
+    fn pick(&self, purpose: Pick) -> Result<(), String> {
+        let purpose = Rc::new(purpose);
         let document = web_sys::window()
             .and_then(|w| w.document())
             .ok_or("no document")?;
@@ -106,36 +140,49 @@ impl Web {
             .dyn_into()
             .map_err(|_| "not an input element")?;
         input.set_type("file");
-        input.set_accept(".toml,.csv,text/plain");
+        input.set_accept(match *purpose {
+            Pick::Open => ".toml,text/plain",
+            Pick::Read(_) => ".csv,.toml,text/plain",
+        });
         let chosen = {
-            let (shared, wake, input2) = (
+            let (shared, wake, input2, purpose) = (
                 Rc::clone(&self.shared),
                 Arc::clone(&self.wake),
                 input.clone(),
+                Rc::clone(&purpose),
             );
             Closure::<dyn FnMut()>::new(move || {
                 let file = input2.files().and_then(|f| f.get(0));
-                let (shared, wake) = (Rc::clone(&shared), Arc::clone(&wake));
+                let (shared, wake, purpose) =
+                    (Rc::clone(&shared), Arc::clone(&wake), Rc::clone(&purpose));
                 wasm_bindgen_futures::spawn_local(async move {
-                    let event = match file {
-                        None => Event::Chosen {
-                            kind: DialogKind::Open,
-                            path: None,
-                        },
-                        Some(file) => {
-                            let path = PathBuf::from(file.name());
-                            match wasm_bindgen_futures::JsFuture::from(file.text()).await {
-                                Ok(text) => {
-                                    let text = text.as_string().unwrap_or_default();
-                                    shared.borrow_mut().files.insert(path.clone(), text);
-                                    Event::Chosen {
-                                        kind: DialogKind::Open,
-                                        path: Some(path),
-                                    }
-                                }
-                                Err(e) => Event::Read {
-                                    path,
-                                    result: Err(js_err(e)),
+                    let event = match (file, &*purpose) {
+                        (None, _) => nothing_picked(&purpose),
+                        (Some(file), _) => {
+                            let picked = PathBuf::from(file.name());
+                            let text = wasm_bindgen_futures::JsFuture::from(file.text())
+                                .await
+                                .map(|t| t.as_string().unwrap_or_default())
+                                .map_err(js_err);
+                            if let Ok(text) = &text {
+                                shared
+                                    .borrow_mut()
+                                    .files
+                                    .insert(picked.clone(), text.clone());
+                            }
+                            match (&*purpose, text) {
+                                (Pick::Open, Ok(_)) => Event::Chosen {
+                                    kind: DialogKind::Open,
+                                    path: Some(picked),
+                                },
+                                (Pick::Open, Err(e)) => Event::Read {
+                                    path: picked,
+                                    result: Err(e),
+                                },
+                                // The text under the name asked for (the field keeps it).
+                                (Pick::Read(path), result) => Event::Read {
+                                    path: path.clone(),
+                                    result,
                                 },
                             }
                         }
@@ -148,10 +195,7 @@ impl Web {
         let cancelled = {
             let (shared, wake) = (Rc::clone(&self.shared), Arc::clone(&self.wake));
             Closure::<dyn FnMut()>::new(move || {
-                shared.borrow_mut().events.push(Event::Chosen {
-                    kind: DialogKind::Open,
-                    path: None,
-                });
+                shared.borrow_mut().events.push(nothing_picked(&purpose));
                 wake();
             })
         };
@@ -169,6 +213,20 @@ impl Web {
     }
 }
 
+/// What the app hears when the picker was closed without a file.
+fn nothing_picked(purpose: &Pick) -> Event {
+    match purpose {
+        Pick::Open => Event::Chosen {
+            kind: DialogKind::Open,
+            path: None,
+        },
+        Pick::Read(path) => Event::Read {
+            path: path.clone(),
+            result: Err("no file was picked".into()),
+        },
+    }
+}
+
 /// A JavaScript error as text.
 fn js_err(e: JsValue) -> String {
     e.as_string().unwrap_or_else(|| format!("{e:?}"))
@@ -176,12 +234,92 @@ fn js_err(e: JsValue) -> String {
 
 /// Offers `bytes` to the user as a download named `name`.
 pub fn download(name: &str, bytes: &[u8]) -> Result<(), String> {
+    let parts = js_sys::Array::of1(&js_sys::Uint8Array::from(bytes));
+    let blob = web_sys::Blob::new_with_u8_array_sequence(&parts).map_err(js_err)?;
+    download_blob(name, &blob)
+}
+
+/// Draws the SVG document `svg` at `w` × `h` pixels with the browser (an image on a canvas;
+/// plotters cannot draw text on wasm32) and downloads it as the PNG `name`; `done` hears how
+/// it went (later: the image loads and the PNG is encoded asynchronously).
+fn rasterise(
+    svg: &[u8],
+    (w, h): (u32, u32),
+    name: &str,
+    done: impl FnOnce(Result<(), String>) + 'static,
+) -> Result<(), String> {
     let document = web_sys::window()
         .and_then(|w| w.document())
         .ok_or("no document")?;
-    let parts = js_sys::Array::of1(&js_sys::Uint8Array::from(bytes));
-    let blob = web_sys::Blob::new_with_u8_array_sequence(&parts).map_err(js_err)?;
+    let parts = js_sys::Array::of1(&js_sys::Uint8Array::from(svg));
+    let options = web_sys::BlobPropertyBag::new();
+    options.set_type("image/svg+xml");
+    let blob =
+        web_sys::Blob::new_with_u8_array_sequence_and_options(&parts, &options).map_err(js_err)?;
     let url = web_sys::Url::create_object_url_with_blob(&blob).map_err(js_err)?;
+    let image = web_sys::HtmlImageElement::new().map_err(js_err)?;
+    let canvas: web_sys::HtmlCanvasElement = document
+        .create_element("canvas")
+        .map_err(js_err)?
+        .dyn_into()
+        .map_err(|_| "not a canvas")?;
+    canvas.set_width(w);
+    canvas.set_height(h);
+    let done = Rc::new(RefCell::new(Some(done)));
+    let finish = {
+        let (done, url) = (Rc::clone(&done), url.clone());
+        move |result: Result<(), String>| {
+            let _ = web_sys::Url::revoke_object_url(&url);
+            if let Some(done) = done.borrow_mut().take() {
+                done(result);
+            }
+        }
+    };
+    let finish = Rc::new(finish);
+    let loaded = {
+        let (image2, finish, name) = (image.clone(), Rc::clone(&finish), name.to_string());
+        Closure::once_into_js(move || {
+            let drawn = (|| -> Result<(), String> {
+                let ctx: web_sys::CanvasRenderingContext2d = canvas
+                    .get_context("2d")
+                    .map_err(js_err)?
+                    .ok_or("no 2D canvas")?
+                    .dyn_into()
+                    .map_err(|_| "not a 2D context")?;
+                ctx.draw_image_with_html_image_element(&image2, 0.0, 0.0)
+                    .map_err(js_err)?;
+                let finish = Rc::clone(&finish);
+                let encoded = Closure::once_into_js(move |png: Option<web_sys::Blob>| {
+                    let result = png
+                        .ok_or_else(|| "the browser could not encode the PNG".to_string())
+                        .and_then(|png| download_blob(&name, &png));
+                    finish(result);
+                });
+                canvas
+                    .to_blob_with_type(encoded.unchecked_ref(), "image/png")
+                    .map_err(js_err)
+            })();
+            if let Err(e) = drawn {
+                finish(Err(e));
+            }
+        })
+    };
+    let failed = {
+        let finish = Rc::clone(&finish);
+        Closure::once_into_js(move || finish(Err("the browser could not draw the SVG".into())))
+    };
+    image.set_onload(Some(loaded.unchecked_ref()));
+    image.set_onerror(Some(failed.unchecked_ref()));
+    image.set_src(&url);
+    Ok(())
+}
+
+/// Offers `blob` to the user as a download named `name`.
+fn download_blob(name: &str, blob: &web_sys::Blob) -> Result<(), String> {
+    let document = web_sys::window()
+        .and_then(|w| w.document())
+        .ok_or("no document")?;
+    let url = web_sys::Url::create_object_url_with_blob(blob).map_err(js_err)?;
     let a: web_sys::HtmlAnchorElement = document
         .create_element("a")
         .map_err(js_err)?
@@ -203,11 +341,20 @@ fn file_name(path: &std::path::Path) -> String {
 
 impl Platform for Web {
     fn read(&mut self, path: PathBuf) {
+        // A page reads only the files the user hands it: one picked before under this name,
+        // else the picker asks for it now.
         let text = self.shared.borrow().files.get(&path).cloned();
-        let result = text.ok_or_else(|| {
-            "in the browser a file is read only once it is picked with Open…".to_string()
-        });
-        self.push(Event::Read { path, result });
+        if let Some(text) = text {
+            self.push(Event::Read {
+                path,
+                result: Ok(text),
+            });
+        } else if let Err(e) = self.pick(Pick::Read(path.clone())) {
+            self.push(Event::Read {
+                path,
+                result: Err(e),
+            });
+        }
     }
 
     fn write(&mut self, path: PathBuf, content: Content) {
@@ -216,12 +363,38 @@ impl Platform for Web {
         self.push(Event::Wrote { path, result });
     }
 
+    fn write_svg_as_png(
+        &mut self,
+        path: PathBuf,
+        svg: Content,
+        (w, h): (u32, u32),
+    ) -> Option<(PathBuf, Content)> {
+        let (name, asked) = (file_name(&path), path.clone());
+        let result = svg().and_then(|bytes| {
+            let (shared, wake) = (Rc::clone(&self.shared), Arc::clone(&self.wake));
+            rasterise(&bytes, (w, h), &name, move |result| {
+                shared
+                    .borrow_mut()
+                    .events
+                    .push(Event::Wrote { path, result });
+                wake();
+            })
+        });
+        if let Err(e) = result {
+            self.push(Event::Wrote {
+                path: asked,
+                result: Err(e),
+            });
+        }
+        None
+    }
+
     fn dialog(&mut self, kind: DialogKind, current: &str) -> bool {
         if self.dialog {
             return false;
         }
         match kind {
-            DialogKind::Open => match self.pick() {
+            DialogKind::Open => match self.pick(Pick::Open) {
                 Ok(()) => self.dialog = true,
                 Err(e) => self.push(Event::Read {
                     path: PathBuf::from(current),
@@ -279,17 +452,70 @@ impl Platform for Web {
         )
     }
 
-    fn fit(&mut self, _job: FitJob) -> Result<(), String> {
-        // A fit takes seconds of model evaluations: on the page's only thread it would freeze
-        // the page until it is time-sliced like the simulation.
-        Err("fitting runs on the desktop for now (`peri fit`)".into())
+    fn fit(&mut self, job: FitJob) -> Result<(), String> {
+        // Seconds of model evaluations in one call of the fit's solver, which cannot be cut
+        // into slices: it runs in a worker (another instance of this module, no shared
+        // memory, so no cross-origin isolation is needed), which the page can stop.
+        if self.shared.borrow().fit.is_some() {
+            return Err("a fit is in progress".into());
+        }
+        let options = web_sys::WorkerOptions::new();
+        options.set_type(web_sys::WorkerType::Module);
+        let worker =
+            web_sys::Worker::new_with_options("fit-worker.js", &options).map_err(js_err)?;
+        let on_message = {
+            let (shared, wake) = (Rc::clone(&self.shared), Arc::clone(&self.wake));
+            Closure::<dyn FnMut(web_sys::MessageEvent)>::new(move |e: web_sys::MessageEvent| {
+                let data = e.data();
+                let field = |k: &str| js_sys::Reflect::get(&data, &k.into()).ok();
+                let mut s = shared.borrow_mut();
+                if let Some(p) = field("progress").filter(|v| v.is_object()) {
+                    let p = js_sys::Array::from(&p);
+                    let n = |i| p.get(i).as_f64().unwrap_or(0.0) as usize;
+                    if let Some(run) = &mut s.fit {
+                        run.progress = (n(0), n(1));
+                    }
+                } else {
+                    let answer = field("answer")
+                        .and_then(|a| a.as_string())
+                        .unwrap_or_default();
+                    s.fit_ended(FitJob::outcome_from_json(&answer));
+                }
+                drop(s);
+                wake();
+            })
+        };
+        let on_error = {
+            let (shared, wake) = (Rc::clone(&self.shared), Arc::clone(&self.wake));
+            Closure::<dyn FnMut(web_sys::ErrorEvent)>::new(move |e: web_sys::ErrorEvent| {
+                let why = format!("the fit's worker failed: {}", e.message());
+                shared.borrow_mut().fit_ended(Err(why));
+                wake();
+            })
+        };
+        // The page's garbage collector owns the handlers from here on.
+        worker.set_onmessage(Some(on_message.into_js_value().unchecked_ref()));
+        worker.set_onerror(Some(on_error.into_js_value().unchecked_ref()));
+        worker
+            .post_message(&JsValue::from_str(&job.to_json()))
+            .map_err(js_err)?;
+        self.shared.borrow_mut().fit = Some(FitRun {
+            worker,
+            progress: (0, 0),
+            source: job.source,
+            measured: job.measured,
+        });
+        Ok(())
     }
 
     fn fitting(&self) -> Option<(usize, usize)> {
-        None
+        self.shared.borrow().fit.as_ref().map(|f| f.progress)
     }
 
-    fn cancel_fit(&mut self) {}
+    fn cancel_fit(&mut self) {
+        self.shared.borrow_mut().fit_ended(Err("cancelled".into()));
+        (self.wake)();
+    }
 
     fn poll(&mut self) -> Vec<Event> {
         let events = std::mem::take(&mut self.shared.borrow_mut().events);

@@ -506,3 +506,44 @@ mod window {
         assert!(p.fitting().is_none());
     }
 }
+
+/// A fit job and its outcome as JSON (what the page posts to its fit worker and hears back):
+/// both round-trip exactly, and a broken or invalid answer is refused, not loaded.
+#[test]
+fn a_fit_job_and_its_outcome_round_trip_as_json() {
+    use peri::app::platform::FitJob;
+    let source = "measured.csv";
+    let measured =
+        peri::cli::validate::parse_measurements(source, &measurements(&truth(), 0.0)).unwrap();
+    let job = FitJob {
+        params: Params::defaults().with_value("feet.mu", 0.3).unwrap(),
+        free: vec![KT.into(), Y0.into()],
+        measured,
+        source: source.into(),
+    };
+    assert_eq!(FitJob::from_json(&job.to_json()).unwrap(), job);
+    let ok = Ok((truth(), "k_t = 11.2".to_string()));
+    assert_eq!(FitJob::outcome_from_json(&FitJob::outcome_json(&ok)), ok);
+    let failed: Result<(Params, String), String> = Err("no measurements".into());
+    assert_eq!(
+        FitJob::outcome_from_json(&FitJob::outcome_json(&failed)),
+        failed
+    );
+    assert!(
+        FitJob::from_json("{")
+            .unwrap_err()
+            .starts_with("a fit job:")
+    );
+    let bad_gait = job.to_json().replace("\"left\"", "\"sideways\"");
+    assert!(
+        FitJob::from_json(&bad_gait)
+            .unwrap_err()
+            .contains("sideways"),
+        "{bad_gait}"
+    );
+    // An answer with a design outside the parameter table is refused.
+    let out_of_range = FitJob::outcome_json(&ok).replace("\"mu\":0.51", "\"mu\":7.0");
+    assert_ne!(out_of_range, FitJob::outcome_json(&ok));
+    let e = FitJob::outcome_from_json(&out_of_range).unwrap_err();
+    assert!(e.contains("feet.mu"), "{e}");
+}

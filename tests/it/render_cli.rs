@@ -394,8 +394,19 @@ fn concurrent_recordings_to_one_target_do_not_share_a_temporary() {
 
 /// Starts a long recording, waits for its temporary, sends `signal` and returns the status.
 fn interrupt(d: &Path, out: &str, signal: i32) -> std::process::ExitStatus {
+    use std::os::unix::process::CommandExt;
     let bin = assert_cmd::cargo::cargo_bin("peri");
-    let mut child = std::process::Command::new(bin)
+    let mut command = std::process::Command::new(bin);
+    // SAFETY: between fork and exec only async-signal-safe calls: the signal's default action
+    // back, whatever this test run inherited (a shell's background job ignores SIGINT, and
+    // `peri` keeps a signal ignored at its start ignored).
+    unsafe {
+        command.pre_exec(move || {
+            libc::signal(signal, libc::SIG_DFL);
+            Ok(())
+        });
+    }
+    let mut child = command
         .env("XDG_RUNTIME_DIR", std::env::temp_dir())
         .args([
             "record",

@@ -275,3 +275,124 @@ fn ctrl_p_downloads_the_view_as_a_png() {
         "no robot in the downloaded PNG"
     );
 }
+
+/// Fit… in the page runs in a web worker, another instance of the page's module: the job the
+/// page posts (as JSON) gives back the desktop's fitted design, with progress on the way.
+#[test]
+fn a_fit_runs_in_a_web_worker_and_agrees_with_the_desktop() {
+    use peri::app::platform::FitJob;
+    use peri::model::params::Params;
+    use peri::model::robot::{GAIT_STEPS, Gait, Robot};
+    use peri::model::validate::Measurement;
+    const KT: &str = "drive.stiffness_nmm_per_rad";
+    const Y0: &str = "bellows.preload_mm";
+    let truth = Params::defaults()
+        .with_value(KT, 11.2)
+        .and_then(|p| p.with_value(Y0, 33.0))
+        .unwrap();
+    let robot = Robot::new(&truth);
+    let measured: Vec<Measurement> = Gait::ALL
+        .into_iter()
+        .flat_map(|gait| {
+            let poses = robot.gait(gait).unwrap();
+            (1..=GAIT_STEPS)
+                .map(|step| Measurement {
+                    gait,
+                    step,
+                    x_mm: poses[step].dynamic.x_mm,
+                    y_mm: poses[step].dynamic.y_mm,
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let job = FitJob {
+        params: Params::defaults(),
+        free: vec![KT.into(), Y0.into()],
+        measured,
+        source: "synthetic.csv".into(),
+    };
+    let (desktop, _) = job.run(&mut |_, _| true).unwrap();
+
+    let server = StaticServer::start(&site());
+    let b = Browser::start(1280, 800);
+    b.goto(&server.url(""));
+    wait_state(&b, "the page", 120, |s| s["frames"].as_u64() > Some(1));
+    let v = b.eval_async(
+        "const [job, done] = arguments;
+         const w = new Worker('fit-worker.js', { type: 'module' });
+         let progress = 0;
+         w.onmessage = (e) => {
+           if (e.data.progress) { progress += 1; return; }
+           w.terminate();
+           done({ answer: e.data.answer, progress });
+         };
+         w.onerror = (e) => done({ error: String(e.message) });
+         w.postMessage(job);",
+        &[serde_json::json!(job.to_json())],
+        120,
+    );
+    let answer = v["answer"].as_str().unwrap_or_else(|| panic!("{v}"));
+    let (page, summary) = FitJob::outcome_from_json(answer).unwrap();
+    for key in [KT, Y0] {
+        let (a, b) = (page.value_of(key).unwrap(), desktop.value_of(key).unwrap());
+        assert!(
+            (a - b).abs() <= 1e-6 * b.abs(),
+            "{key}: {a} in the page's worker, {b} on the desktop ({summary})"
+        );
+    }
+    assert!(
+        v["progress"].as_u64() >= Some(1),
+        "no progress from the worker: {v}"
+    );
+}
+
+/// A figure saved as PNG in the page: the browser draws the figure's SVG (plotters cannot
+/// draw text on wasm32) and the PNG is downloaded at the figure's size, text included.
+#[test]
+fn a_figure_is_downloaded_as_a_png_drawn_by_the_browser() {
+    let server = StaticServer::start(&site());
+    let downloads = tempfile::tempdir().unwrap();
+    let b = Browser::start_downloading(1280, 800, downloads.path());
+    b.goto(&server.url(""));
+    // The plot panel opens on the turning map (two panels: 1240 × 500 px as a file).
+    wait_state(&b, "the turning map", 120, |s| {
+        s["figure"]["tab"] == "turning_map" && s["figure"]["shown"] == true
+    });
+    // "png" in the panel's "save as" row (its place in a 1280 × 800 window).
+    b.click(418.0, 331.0);
+    let said = wait_state(&b, "the PNG figure", 60, |s| {
+        s["status"]
+            .as_str()
+            .is_some_and(|m| m.contains("turning_map.png"))
+    });
+    let end = Instant::now() + Duration::from_secs(30);
+    let png = downloads.path().join("turning_map.png");
+    while !png.is_file() {
+        assert!(
+            Instant::now() < end,
+            "no PNG downloaded; status {}",
+            said["status"]
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    let img = image::open(&png).unwrap().to_rgba8();
+    assert_eq!((img.width(), img.height()), (1240, 500));
+    let px: Vec<&[u8]> = img.as_raw().chunks_exact(4).collect();
+    // Text and axes (near black), the heat map's colours, a white background.
+    let dark = px
+        .iter()
+        .filter(|p| p[0] < 60 && p[1] < 60 && p[2] < 60)
+        .count();
+    let colour = px
+        .iter()
+        .filter(|p| p[0].abs_diff(p[2]) > 80 || p[1].abs_diff(p[2]) > 80)
+        .count();
+    let white = px
+        .iter()
+        .filter(|p| p[0] > 245 && p[1] > 245 && p[2] > 245)
+        .count();
+    assert!(dark > 2000, "{dark} dark pixels: no text or axes");
+    assert!(colour > 50_000, "{colour} coloured pixels: no heat map");
+    assert!(white > px.len() / 5, "{white} white pixels: no background");
+}

@@ -158,6 +158,17 @@ impl Browser {
         )
     }
 
+    /// Runs `script` with `args` (`arguments[0]`, …) and waits up to `secs` for it to call
+    /// its last argument, `arguments[arguments.length - 1]`, with the value returned.
+    pub fn eval_async(&self, script: &str, args: &[Value], secs: u64) -> Value {
+        self.call("POST", "/timeouts", Some(json!({ "script": secs * 1000 })));
+        self.call(
+            "POST",
+            "/execute/async",
+            Some(json!({ "script": script, "args": args })),
+        )
+    }
+
     /// The viewport as RGBA pixels (width, height, data).
     pub fn screenshot(&self) -> (u32, u32, Vec<u8>) {
         use base64_decode as b64;
@@ -179,6 +190,22 @@ impl Browser {
                     {"type": "keyUp", "value": key}, {"type": "keyUp", "value": ctrl},
                 ]}]}),
             ),
+        );
+    }
+
+    /// A real left-button click at (`x`, `y`) (CSS pixels of the viewport).
+    pub fn click(&self, x: f64, y: f64) {
+        self.call(
+            "POST",
+            "/actions",
+            Some(json!({"actions": [{
+                "type": "pointer", "id": "mouse", "parameters": {"pointerType": "mouse"},
+                "actions": [
+                    {"type": "pointerMove", "duration": 0, "x": x as i64, "y": y as i64},
+                    {"type": "pointerDown", "button": 0},
+                    {"type": "pointerUp", "button": 0},
+                ],
+            }]})),
         );
     }
 

@@ -35,8 +35,16 @@ fn start_xvfb() -> Option<(Guard, String)> {
     if !have("Xvfb") {
         return None;
     }
+    // A display number of this call's own: two tests of this process starting servers at once
+    // must not both find the first one's server answering on the same number (the second
+    // would lose its display when the first test ends and stops it).
+    static CALLS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     for n in 0..20 {
-        let display = format!(":{}", 140 + (std::process::id() % 50) + n * 50);
+        let display = format!(
+            ":{}",
+            140 + (std::process::id() % 50) + (n * 8 + call % 8) * 50
+        );
         let child = Command::new("Xvfb")
             .args([
                 display.as_str(),
