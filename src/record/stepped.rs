@@ -14,7 +14,7 @@ use super::encode::OutputKind;
 use super::overlay;
 use crate::model::robot::{Robot, TraceSample};
 use crate::render::headless::PendingRead;
-use crate::render::{GpuContext, Headless};
+use crate::render::{Headless, RenderError};
 use crate::scene::anim::{Crawl, Scratch};
 use crate::scene::camera::{Camera, CameraPreset, Follow};
 use crate::scene::mesh::Bounds;
@@ -92,14 +92,18 @@ pub struct SteppedGif {
 
 impl SteppedGif {
     /// Checks `spec` as for a download (`RecordSpec::check_download`: a GIF), samples the
-    /// crawl and makes the frames' target on `ctx`.
-    pub fn new(spec: RecordSpec, ctx: GpuContext) -> Result<SteppedGif, RecordError> {
+    /// crawl and has `target` make the frames' target of `width` × `height` pixels (e.g.
+    /// `Headless::sibling` of a view's, which compiles no shader again).
+    pub fn new(
+        spec: RecordSpec,
+        target: impl FnOnce(u32, u32) -> Result<Headless, RenderError>,
+    ) -> Result<SteppedGif, RecordError> {
         let plan = spec.check_download()?;
         debug_assert_eq!(plan.kind, OutputKind::Gif);
         let robot = Box::new(Robot::new(&spec.params));
         let rows = robot.trace(&spec.gait.schedule_rad(), plan.dt_s)?;
         let (w, h) = (spec.width, spec.height);
-        let target = Headless::with_context(ctx, w, h)?;
+        let target = target(w, h)?;
         let (gw, gh) = (w as u16, h as u16);
         let failed = |e: gif::EncodingError| RecordError::Failure(format!("GIF: {e}"));
         let mut gif = gif::Encoder::new(Vec::new(), gw, gh, &[]).map_err(failed)?;

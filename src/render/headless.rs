@@ -91,6 +91,27 @@ impl Headless {
         })
     }
 
+    /// Another `width` × `height` target on the same device with this one's pipelines (none
+    /// compiled again), e.g. a recording's beside a window's view.
+    pub fn sibling(&self, width: u32, height: u32) -> Result<Headless, RenderError> {
+        let ctx = self.ctx.clone();
+        check_size(width, height, ctx.max_texture_side())?;
+        let (texture, view, readback, padded_row, display_view) =
+            Self::targets(&ctx, width, height);
+        Ok(Headless {
+            renderer: self.renderer.sibling(&ctx),
+            fast: self.fast.as_ref().map(|f| f.sibling(&ctx)),
+            ctx,
+            width,
+            height,
+            texture,
+            view,
+            readback,
+            padded_row,
+            display_view,
+        })
+    }
+
     /// The colour target (also bindable as a texture, so a window can show it), its view and
     /// the read-back buffer of a `width` × `height` frame.
     fn targets(

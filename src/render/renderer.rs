@@ -108,6 +108,7 @@ pub struct Renderer {
     lines: wgpu::RenderPipeline,
     mesh_overlay: wgpu::RenderPipeline,
     lines_overlay: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
     uniform: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     last_uniform: Option<FrameUniform>,
@@ -130,16 +131,59 @@ const MESH_ATTRS: [wgpu::VertexAttribute; 3] =
 const LINE_ATTRS: [wgpu::VertexAttribute; 2] =
     wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
 
+/// A frame's uniform buffer and its bind group (one per renderer: each draws its own frames).
+fn frame_uniform(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+) -> (wgpu::Buffer, wgpu::BindGroup) {
+    let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("frame uniform"),
+        size: std::mem::size_of::<FrameUniform>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("frame"),
+        layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: uniform.as_entire_binding(),
+        }],
+    });
+    (uniform, bind_group)
+}
+
 impl Renderer {
+    /// A renderer with the same pipelines (no shader compiled again: in a browser that takes
+    /// hundreds of ms) and buffers of its own, for another target of the same format.
+    pub fn sibling(&self, ctx: &GpuContext) -> Renderer {
+        let (uniform, bind_group) = frame_uniform(&ctx.device, &self.layout);
+        Renderer {
+            format: self.format,
+            samples: self.samples,
+            mesh_opaque: self.mesh_opaque.clone(),
+            mesh_blend: self.mesh_blend.clone(),
+            lines: self.lines.clone(),
+            mesh_overlay: self.mesh_overlay.clone(),
+            lines_overlay: self.lines_overlay.clone(),
+            layout: self.layout.clone(),
+            uniform,
+            bind_group,
+            last_uniform: None,
+            opaque: GrowableBuffer::new("opaque triangles"),
+            marks: GrowableBuffer::new("floor marks"),
+            translucent: GrowableBuffer::new("translucent triangles"),
+            line_buf: GrowableBuffer::new("lines"),
+            overlay: GrowableBuffer::new("overlay triangles"),
+            overlay_lines: GrowableBuffer::new("overlay lines"),
+            targets: None,
+            stats: UploadStats::default(),
+        }
+    }
+
     /// Pipelines for a colour target of `format` with `samples` MSAA samples.
     pub fn new(ctx: &GpuContext, format: wgpu::TextureFormat, samples: u32) -> Renderer {
         let device = &ctx.device;
-        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("frame uniform"),
-            size: std::mem::size_of::<FrameUniform>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("frame"),
             entries: &[wgpu::BindGroupLayoutEntry {
@@ -153,14 +197,7 @@ impl Renderer {
                 count: None,
             }],
         });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame"),
-            layout: &layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniform.as_entire_binding(),
-            }],
-        });
+        let (uniform, bind_group) = frame_uniform(device, &layout);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("peri"),
             bind_group_layouts: &[Some(&layout)],
@@ -251,6 +288,7 @@ impl Renderer {
             lines: line_pipeline("lines", Layer::Opaque),
             mesh_overlay: mesh_pipeline("mesh overlay", Layer::Overlay),
             lines_overlay: line_pipeline("lines overlay", Layer::Overlay),
+            layout,
             uniform,
             bind_group,
             last_uniform: None,

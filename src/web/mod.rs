@@ -360,7 +360,7 @@ impl WebApp {
             .and_then(|d| d.moving_at)
             .is_some_and(|t| now >= t + SETTLE);
         if self.cpu && self.moving.is_none() {
-            let headless = Headless::with_context(self.still.headless.ctx.clone(), 1, 1);
+            let headless = self.still.headless.sibling(1, 1);
             self.moving = headless.ok().map(|headless| Target {
                 headless,
                 texture: None,
@@ -441,7 +441,8 @@ impl WebApp {
     /// last frame is in (each frame waits for its read-back from the GPU).
     fn record(&mut self, ctx: &egui::Context) {
         if let Some(spec) = self.recordings.take_request() {
-            match SteppedGif::new(spec, self.still.headless.ctx.clone()) {
+            let still = &self.still.headless;
+            match SteppedGif::new(spec, |w, h| still.sibling(w, h)) {
                 Ok(r) => self.recording = Some(Box::new(r)),
                 Err(e) => self
                     .recordings

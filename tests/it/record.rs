@@ -583,7 +583,9 @@ fn a_stepped_gif_has_the_frames_record_makes() {
         let (w0, h0, reference) = gif_frames(&std::fs::read(&whole.out).unwrap());
         std::fs::remove_file(&whole.out).unwrap();
 
-        let mut stepped = SteppedGif::new(s.clone(), GpuContext::headless().unwrap()).unwrap();
+        let view =
+            peri::render::Headless::with_context(GpuContext::headless().unwrap(), 64, 64).unwrap();
+        let mut stepped = SteppedGif::new(s.clone(), |w, h| view.sibling(w, h)).unwrap();
         assert_eq!(stepped.progress(), (0, 9));
         let mut steps = 0;
         let (bytes, summary) = loop {
@@ -622,9 +624,11 @@ fn a_stepped_gif_has_the_frames_record_makes() {
     }
     // Only a GIF download: MP4 and PNG sequences are the desktop's.
     for out in ["crawl.mp4", "frames/"] {
-        let e = SteppedGif::new(spec(PathBuf::from(out)), GpuContext::headless().unwrap())
-            .err()
-            .unwrap();
+        let e = SteppedGif::new(spec(PathBuf::from(out)), |_, _| {
+            panic!("no target is made for a refused spec")
+        })
+        .err()
+        .unwrap();
         assert_eq!(e.field(), Some("out"), "{out}");
         assert!(e.to_string().contains("GIF download"), "{e}");
     }
