@@ -107,9 +107,9 @@ fn contents(
     };
     let mut caption = fig.caption.clone();
     if f.coarse {
-        let done = designs.map_or(String::new(), |(d, t)| format!(" {d} of {t} designs"));
+        let done = designs.map_or(String::new(), |(d, t)| format!(" ({d} of {t} designs)"));
         caption = format!(
-            "coarse first pass ({COARSE_MAP} per axis or fewer designs), refining…{done} {caption}"
+            "coarse first pass ({COARSE_MAP} per axis or fewer designs), refining{done}… {caption}"
         );
     }
     ui.add(egui::Label::new(egui::RichText::new(caption).small()).truncate())
