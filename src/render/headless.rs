@@ -75,12 +75,21 @@ impl Headless {
         check_size(width, height, ctx.max_texture_side())?;
         let samples = ctx.msaa_samples(OFFSCREEN_FORMAT);
         let renderer = Renderer::new(&ctx, OFFSCREEN_FORMAT, samples);
+        Ok(Self::with_renderers(ctx, (renderer, None), width, height))
+    }
+
+    fn with_renderers(
+        ctx: GpuContext,
+        (renderer, fast): (Renderer, Option<Renderer>),
+        width: u32,
+        height: u32,
+    ) -> Headless {
         let (texture, view, readback, padded_row, display_view) =
             Self::targets(&ctx, width, height);
-        Ok(Headless {
+        Headless {
             ctx,
             renderer,
-            fast: None,
+            fast,
             width,
             height,
             texture,
@@ -88,7 +97,7 @@ impl Headless {
             readback,
             padded_row,
             display_view,
-        })
+        }
     }
 
     /// Another `width` × `height` target on the same device with this one's pipelines (none
@@ -96,20 +105,11 @@ impl Headless {
     pub fn sibling(&self, width: u32, height: u32) -> Result<Headless, RenderError> {
         let ctx = self.ctx.clone();
         check_size(width, height, ctx.max_texture_side())?;
-        let (texture, view, readback, padded_row, display_view) =
-            Self::targets(&ctx, width, height);
-        Ok(Headless {
-            renderer: self.renderer.sibling(&ctx),
-            fast: self.fast.as_ref().map(|f| f.sibling(&ctx)),
-            ctx,
-            width,
-            height,
-            texture,
-            view,
-            readback,
-            padded_row,
-            display_view,
-        })
+        let renderers = (
+            self.renderer.sibling(&ctx),
+            self.fast.as_ref().map(|f| f.sibling(&ctx)),
+        );
+        Ok(Self::with_renderers(ctx, renderers, width, height))
     }
 
     /// The colour target (also bindable as a texture, so a window can show it), its view and

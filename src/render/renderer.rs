@@ -103,12 +103,7 @@ pub struct UploadStats {
 pub struct Renderer {
     format: wgpu::TextureFormat,
     samples: u32,
-    mesh_opaque: wgpu::RenderPipeline,
-    mesh_blend: wgpu::RenderPipeline,
-    lines: wgpu::RenderPipeline,
-    mesh_overlay: wgpu::RenderPipeline,
-    lines_overlay: wgpu::RenderPipeline,
-    layout: wgpu::BindGroupLayout,
+    pipes: Pipelines,
     uniform: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     last_uniform: Option<FrameUniform>,
@@ -130,6 +125,17 @@ const MESH_ATTRS: [wgpu::VertexAttribute; 3] =
     wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
 const LINE_ATTRS: [wgpu::VertexAttribute; 2] =
     wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
+
+/// The compiled pipelines and the frame uniform's layout (shared by sibling renderers).
+#[derive(Clone)]
+struct Pipelines {
+    mesh_opaque: wgpu::RenderPipeline,
+    mesh_blend: wgpu::RenderPipeline,
+    lines: wgpu::RenderPipeline,
+    mesh_overlay: wgpu::RenderPipeline,
+    lines_overlay: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+}
 
 /// A frame's uniform buffer and its bind group (one per renderer: each draws its own frames).
 fn frame_uniform(
@@ -157,16 +163,21 @@ impl Renderer {
     /// A renderer with the same pipelines (no shader compiled again: in a browser that takes
     /// hundreds of ms) and buffers of its own, for another target of the same format.
     pub fn sibling(&self, ctx: &GpuContext) -> Renderer {
-        let (uniform, bind_group) = frame_uniform(&ctx.device, &self.layout);
+        Self::with_pipelines(ctx, self.format, self.samples, self.pipes.clone())
+    }
+
+    /// A renderer drawing with `pipes`, with buffers of its own.
+    fn with_pipelines(
+        ctx: &GpuContext,
+        format: wgpu::TextureFormat,
+        samples: u32,
+        pipes: Pipelines,
+    ) -> Renderer {
+        let (uniform, bind_group) = frame_uniform(&ctx.device, &pipes.layout);
         Renderer {
-            format: self.format,
-            samples: self.samples,
-            mesh_opaque: self.mesh_opaque.clone(),
-            mesh_blend: self.mesh_blend.clone(),
-            lines: self.lines.clone(),
-            mesh_overlay: self.mesh_overlay.clone(),
-            lines_overlay: self.lines_overlay.clone(),
-            layout: self.layout.clone(),
+            format,
+            samples,
+            pipes,
             uniform,
             bind_group,
             last_uniform: None,
@@ -197,7 +208,6 @@ impl Renderer {
                 count: None,
             }],
         });
-        let (uniform, bind_group) = frame_uniform(device, &layout);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("peri"),
             bind_group_layouts: &[Some(&layout)],
@@ -280,27 +290,15 @@ impl Renderer {
         let line_stride = std::mem::size_of::<LineVertex>();
         let mesh_pipeline = |label, layer| make(label, &mesh, mesh_stride, &MESH_ATTRS, tri, layer);
         let line_pipeline = |label, layer| make(label, &line, line_stride, &LINE_ATTRS, seg, layer);
-        Renderer {
-            format,
-            samples,
+        let pipes = Pipelines {
             mesh_opaque: mesh_pipeline("mesh opaque", Layer::Opaque),
             mesh_blend: mesh_pipeline("mesh translucent", Layer::Translucent),
             lines: line_pipeline("lines", Layer::Opaque),
             mesh_overlay: mesh_pipeline("mesh overlay", Layer::Overlay),
             lines_overlay: line_pipeline("lines overlay", Layer::Overlay),
             layout,
-            uniform,
-            bind_group,
-            last_uniform: None,
-            opaque: GrowableBuffer::new("opaque triangles"),
-            marks: GrowableBuffer::new("floor marks"),
-            translucent: GrowableBuffer::new("translucent triangles"),
-            line_buf: GrowableBuffer::new("lines"),
-            overlay: GrowableBuffer::new("overlay triangles"),
-            overlay_lines: GrowableBuffer::new("overlay lines"),
-            targets: None,
-            stats: UploadStats::default(),
-        }
+        };
+        Self::with_pipelines(ctx, format, samples, pipes)
     }
 
     fn ensure_targets(&mut self, ctx: &GpuContext, size: (u32, u32)) {
@@ -404,13 +402,17 @@ impl Renderer {
         });
         pass.set_bind_group(0, &self.bind_group, &[]);
         let draws: [(&wgpu::RenderPipeline, &GrowableBuffer, usize); 6] = [
-            (&self.mesh_opaque, &self.opaque, scene.opaque.len()),
-            (&self.mesh_opaque, &self.marks, scene.marks.len()),
-            (&self.lines, &self.line_buf, scene.lines.len()),
-            (&self.mesh_blend, &self.translucent, scene.translucent.len()),
-            (&self.mesh_overlay, &self.overlay, scene.overlay.len()),
+            (&self.pipes.mesh_opaque, &self.opaque, scene.opaque.len()),
+            (&self.pipes.mesh_opaque, &self.marks, scene.marks.len()),
+            (&self.pipes.lines, &self.line_buf, scene.lines.len()),
             (
-                &self.lines_overlay,
+                &self.pipes.mesh_blend,
+                &self.translucent,
+                scene.translucent.len(),
+            ),
+            (&self.pipes.mesh_overlay, &self.overlay, scene.overlay.len()),
+            (
+                &self.pipes.lines_overlay,
                 &self.overlay_lines,
                 scene.overlay_lines.len(),
             ),
