@@ -222,6 +222,24 @@ fn without_webgl_or_webgpu_the_page_says_so_in_plain_html() {
     assert!(state(&b).is_null(), "the studio did not start");
 }
 
+/// The one PNG the browser has downloaded into `dir` (waits up to 30 s for it: Chrome writes
+/// a `.crdownload` first and renames it when done).
+fn downloaded_png(dir: &std::path::Path) -> PathBuf {
+    let end = Instant::now() + Duration::from_secs(30);
+    loop {
+        let done: Vec<PathBuf> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "png"))
+            .collect();
+        if let [one] = done.as_slice() {
+            return one.clone();
+        }
+        assert!(Instant::now() < end, "no PNG downloaded: {done:?}");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
 /// Ctrl+P in the page: the 3D view is drawn, read back from the GPU over the next frames
 /// (the page cannot wait for it) and downloaded as a PNG of the view's size in pixels.
 #[test]
@@ -242,19 +260,7 @@ fn ctrl_p_downloads_the_view_as_a_png() {
     });
     let status = said["status"].as_str().unwrap();
     assert!(status.ends_with("downloaded"), "{status}");
-    let end = Instant::now() + Duration::from_secs(30);
-    let png = loop {
-        let done: Vec<PathBuf> = std::fs::read_dir(downloads.path())
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .filter(|p| p.extension().is_some_and(|x| x == "png"))
-            .collect();
-        if let [one] = done.as_slice() {
-            break one.clone();
-        }
-        assert!(Instant::now() < end, "no PNG downloaded: {done:?}");
-        std::thread::sleep(Duration::from_millis(100));
-    };
+    let png = downloaded_png(downloads.path());
     let name = png.file_name().unwrap().to_string_lossy().into_owned();
     assert!(
         name.starts_with("peri-screenshot-") && status.contains(&name),
@@ -365,16 +371,12 @@ fn a_figure_is_downloaded_as_a_png_drawn_by_the_browser() {
             .as_str()
             .is_some_and(|m| m.contains("turning_map.png"))
     });
-    let end = Instant::now() + Duration::from_secs(30);
-    let png = downloads.path().join("turning_map.png");
-    while !png.is_file() {
-        assert!(
-            Instant::now() < end,
-            "no PNG downloaded; status {}",
-            said["status"]
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
+    let png = downloaded_png(downloads.path());
+    assert!(
+        png.ends_with("turning_map.png"),
+        "{png:?}; status {}",
+        said["status"]
+    );
     std::thread::sleep(Duration::from_millis(300));
     let img = image::open(&png).unwrap().to_rgba8();
     assert_eq!((img.width(), img.height()), (1240, 500));
