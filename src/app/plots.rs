@@ -21,7 +21,8 @@ use crate::model::params::{PARAMS, ParamSpec};
 use crate::sim::{FigureProgress, FigureSnapshot, Snapshot};
 use egui::{Color32, Ui};
 use egui_plot::{
-    Bar, BarChart, Legend, Line, LineStyle, MarkerShape, Plot, PlotPoint, PlotPoints, Points, VLine,
+    Bar, BarChart, Legend, Line, LineStyle, MarkerShape, Plot, PlotImage, PlotPoint, PlotPoints,
+    Points, VLine,
 };
 
 fn colour(c: Rgb) -> Color32 {
@@ -244,7 +245,7 @@ fn draw(
                         out,
                     );
                     if let Some(h) = panel.heatmap() {
-                        colour_bar(ui, h, bar, height);
+                        colour_bar(ui, h, bar, height, (fig.id.name(), k));
                     }
                 });
             });
@@ -316,6 +317,9 @@ fn draw_panel(
     // the cross, the colour bar the values).
     if panel.heatmap().is_none() {
         plot = plot.legend(Legend::default().position(corner).background_alpha(0.8));
+    } else {
+        // The map is an image, which egui_plot paints before its grid: no grid over the cells.
+        plot = plot.show_grid(false);
     }
     let response = plot.show(ui, |p| {
         for s in &panel.series {
@@ -363,7 +367,7 @@ fn draw_panel(
                     .horizontal()
                     .color(c),
                 ),
-                Item::Heatmap(h) => heatmap(p, h, &s.name),
+                Item::Heatmap(h) => heatmap(p, h, &s.name, (fig.id.name(), k)),
             }
         }
         for m in &panel.marks {
@@ -578,17 +582,33 @@ fn mark(p: &mut egui_plot::PlotUi<'_>, m: &Mark) {
     }
 }
 
-fn heatmap(p: &mut egui_plot::PlotUi<'_>, h: &Heatmap, name: &str) {
+/// A heat map drawn as one image, a texel per cell, sampled without filtering: two triangles
+/// where egui_plot's heat map draws two per cell (a 32 × 32 map is 2048), and the browser's
+/// software rasterizer pays for every triangle each frame. The texture is uploaded again only
+/// when the colours change.
+fn heatmap(p: &mut egui_plot::PlotUi<'_>, h: &Heatmap, name: &str, id: (&str, usize)) {
     let (w, hh) = h.cell_size();
-    let map = h.clone();
-    p.heatmap(
-        egui_plot::Heatmap::new(h.values.clone(), h.x.len().max(1))
-            .at(PlotPoint::new(h.x[0] - w / 2.0, h.y[0] - hh / 2.0))
-            .tile_size(w as f32, hh as f32)
-            .custom_mapping(Box::new(move |v| colour(map.colour(v))))
-            .show_labels(false)
-            .name(name),
+    let (nx, ny) = (h.x.len(), h.y.len());
+    if nx == 0 || ny == 0 || h.values.len() != nx * ny {
+        return;
+    }
+    // Image rows run downwards, the map's upwards.
+    let pixels = (0..ny)
+        .rev()
+        .flat_map(|iy| (0..nx).map(move |ix| colour(h.colour(h.value_at(ix, iy)))))
+        .collect();
+    let texture = p.ctx().load_texture_cached(
+        name,
+        egui::Id::unique(("heat map", id)),
+        egui::ColorImage::new([nx, ny], pixels),
+        egui::TextureOptions::NEAREST,
     );
+    let centre = PlotPoint::new(
+        (h.x[0] + h.x[nx - 1]) / 2.0,
+        (h.y[0] + h.y[ny - 1]) / 2.0,
+    );
+    let size = egui::vec2((w * nx as f64) as f32, (hh * ny as f64) as f32);
+    p.image(PlotImage::new(name, texture.id(), centre, size));
     // The outlined cells (the Pareto-optimal designs).
     for (k, _) in h.outlined.iter().enumerate().filter(|(_, o)| **o) {
         let (x, y) = (h.x[k % h.x.len()], h.y[k / h.x.len()]);
@@ -609,8 +629,9 @@ fn heatmap(p: &mut egui_plot::PlotUi<'_>, h: &Heatmap, name: &str) {
     }
 }
 
-/// The colour bar of a heat map, from the definition's steps, with its range and unit.
-fn colour_bar(ui: &mut Ui, h: &Heatmap, width: f32, height: f32) {
+/// The colour bar of a heat map, from the definition's steps, with its range and unit. The
+/// steps are the texels of one image, as the map's cells are (see [`heatmap`]).
+fn colour_bar(ui: &mut Ui, h: &Heatmap, width: f32, height: f32, id: (&str, usize)) {
     let (rect, _) = ui.allocate_exact_size(egui::vec2(width, height), egui::Sense::hover());
     let painter = ui.painter_at(rect);
     let steps = h.colour_bar(48);
@@ -620,19 +641,16 @@ fn colour_bar(ui: &mut Ui, h: &Heatmap, width: f32, height: f32) {
         egui::pos2(rect.left() + 4.0, top),
         egui::pos2(rect.left() + 18.0, bottom.max(top + 10.0)),
     );
-    let n = steps.len() as f32;
-    for (i, (_, c)) in steps.iter().enumerate() {
-        let y1 = bar.bottom() - bar.height() * i as f32 / n;
-        let y0 = bar.bottom() - bar.height() * (i + 1) as f32 / n;
-        painter.rect_filled(
-            egui::Rect::from_min_max(
-                egui::pos2(bar.left(), y0),
-                egui::pos2(bar.right(), y1 + 0.5),
-            ),
-            0.0,
-            colour(*c),
-        );
-    }
+    // The high end at the top.
+    let pixels = steps.iter().rev().map(|(_, c)| colour(*c)).collect();
+    let texture = ui.ctx().load_texture_cached(
+        "colour bar",
+        egui::Id::unique(("colour bar", id)),
+        egui::ColorImage::new([1, steps.len()], pixels),
+        egui::TextureOptions::NEAREST,
+    );
+    let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+    painter.image(texture.id(), bar, uv, Color32::WHITE);
     let text = ui.visuals().text_color();
     let font = egui::FontId::proportional(11.0);
     // About three significant digits: the bar is narrow.

@@ -128,6 +128,9 @@ fn hide_message() {
     }
 }
 
+/// The strip under the 3D view's toolbar.
+const TOOLBAR_FILL: egui::Color32 = egui::Color32::from_gray(16);
+
 /// How long the scene stays still before a software rasteriser draws it again at full size
 /// with multisampling (as the desktop window does).
 const SETTLE: Duration = Duration::from_millis(150);
@@ -397,9 +400,18 @@ impl WebApp {
         // egui samples its own textures as sRGB; the target's own view is sRGB too.
         let id = target.texture_id(&self.render_state);
         let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+        // The toolbar above the view on the dark strip it had when the page was cleared dark
+        // (the page is now cleared to the panels' colour, see `unfilled_panels`).
+        let strip = egui::Rect::from_min_max(
+            egui::pos2(area.rect.left(), ctx.content_rect().top()),
+            egui::pos2(area.rect.right(), area.rect.top()),
+        );
         ctx.layer_painter(egui::LayerId::background()).set(
             slot,
-            egui::Shape::image(id, area.rect, uv, egui::Color32::WHITE),
+            egui::Shape::Vec(vec![
+                egui::Shape::rect_filled(strip, 0.0, TOOLBAR_FILL),
+                egui::Shape::image(id, area.rect, uv, egui::Color32::WHITE),
+            ]),
         );
     }
 
@@ -526,8 +538,19 @@ impl WebApp {
 }
 
 impl eframe::App for WebApp {
+    /// The panels' own colour: they are not filled in the page (see [`unfilled_panels`]).
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        let theme = if visuals.dark_mode {
+            egui::Visuals::dark()
+        } else {
+            egui::Visuals::light()
+        };
+        theme.panel_fill.to_normalized_gamma_f32()
+    }
+
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let t0 = web_time::Instant::now();
+        unfilled_panels(ui);
         if self.studio.pump(PUMP_BUDGET) {
             let between = self
                 .studio
@@ -571,6 +594,18 @@ impl eframe::App for WebApp {
                 .into(),
             );
         }
+    }
+}
+
+/// Has egui leave its panels unfilled; the page is cleared to their colour instead
+/// ([`WebApp::clear_color`]), so the picture is the same. In software WebGL every fragment and
+/// triangle costs the browser's GPU process CPU time; the side and bottom panels cover three
+/// quarters of the page, and not filling them took dragging a slider from about 14.5 to 17.5
+/// frames/s in headless Chromium on SwiftShader.
+fn unfilled_panels(ui: &egui::Ui) {
+    if ui.style().visuals.panel_fill != egui::Color32::TRANSPARENT {
+        ui.ctx()
+            .all_styles_mut(|s| s.visuals.panel_fill = egui::Color32::TRANSPARENT);
     }
 }
 
