@@ -603,10 +603,7 @@ fn heatmap(p: &mut egui_plot::PlotUi<'_>, h: &Heatmap, name: &str, id: (&str, us
         egui::ColorImage::new([nx, ny], pixels),
         egui::TextureOptions::NEAREST,
     );
-    let centre = PlotPoint::new(
-        (h.x[0] + h.x[nx - 1]) / 2.0,
-        (h.y[0] + h.y[ny - 1]) / 2.0,
-    );
+    let centre = PlotPoint::new((h.x[0] + h.x[nx - 1]) / 2.0, (h.y[0] + h.y[ny - 1]) / 2.0);
     let size = egui::vec2((w * nx as f64) as f32, (hh * ny as f64) as f32);
     p.image(PlotImage::new(name, texture.id(), centre, size));
     // The outlined cells (the Pareto-optimal designs).

@@ -865,3 +865,54 @@ fn a_bad_link_shows_the_defaults_and_the_refusal_under_its_control() {
             .is_some_and(|(m, err)| *err && m.contains("feet.mu"))
     );
 }
+
+#[test]
+fn a_heat_map_is_one_texture_of_its_cells_and_its_colour_bar_another() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    let fig = figure(&mut h, FigureId::TurningMap);
+    h.step();
+    let maps: Vec<_> = fig
+        .panels
+        .iter()
+        .flat_map(|p| &p.series)
+        .filter_map(|s| match &s.item {
+            Item::Heatmap(m) => Some((s.name.clone(), [m.x.len(), m.y.len()])),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(maps.len(), 2, "the turning map has two panels");
+    let textures: Vec<_> = h
+        .ctx
+        .tex_manager()
+        .read()
+        .allocated()
+        .map(|(_, meta)| (meta.name.clone(), meta.size, meta.options))
+        .collect();
+    let nearest = egui::TextureOptions::NEAREST;
+    for (name, size) in &maps {
+        assert_eq!(size, &[32, 32], "{name}");
+        assert!(
+            textures.contains(&(name.clone(), *size, nearest)),
+            "no {size:?} texture named {name:?} sampled without filtering: {textures:?}"
+        );
+    }
+    let bars = textures
+        .iter()
+        .filter(|(n, s, o)| n == "colour bar" && *s == [1, 48] && *o == nearest)
+        .count();
+    assert_eq!(bars, 2, "{textures:?}");
+    // Drawn again with the same colours, neither is uploaded again.
+    h.step();
+    let ids: Vec<_> = h
+        .ctx
+        .tex_manager()
+        .read()
+        .allocated()
+        .filter(|(_, m)| m.name == "colour bar" || maps.iter().any(|(n, _)| *n == m.name))
+        .map(|(id, _)| *id)
+        .collect();
+    assert_eq!(ids.len(), 4);
+    let uploaded: Vec<_> = h.output().textures_delta.set.keys().copied().collect();
+    assert!(ids.iter().all(|id| !uploaded.contains(id)), "{uploaded:?}");
+}

@@ -127,6 +127,22 @@ fn the_page_draws_the_robot_opens_a_link_and_follows_the_slider() {
         }
     };
     let rest = wait_drawn("at rest");
+    // The panels show egui's panel grey (the page leaves them unfilled and is cleared to it),
+    // and the strip of the view's toolbar stays dark.
+    let at = |(w, _, px): &(u32, u32, Vec<u8>), x: u32, y: u32| {
+        let i = 4 * (y * w + x) as usize;
+        [px[i], px[i + 1], px[i + 2]]
+    };
+    let panel = at(&rest, 250, 300);
+    assert!(
+        panel == [248; 3] || panel == [27; 3],
+        "panel colour {panel:?}"
+    );
+    let strip = at(&rest, rect[2] - 3, rect[1] - 2);
+    assert!(
+        strip.iter().all(|c| c.abs_diff(16) <= 2),
+        "toolbar strip {strip:?}"
+    );
 
     // A design link turns the servos: φR = 2 φL turns left.
     b.goto(&server.url("index.html#phi_l=100&phi_r=200"));
