@@ -8,9 +8,12 @@ SwiftShader draws) and of the page's renderer process.
 
 Starts its own static server and chromedriver (`apt-get install chromium chromium-driver`).
 Each run loads the page afresh, waits for the first frame with a pose, lets the first passes of
-the plot panel finish, then drags φL back and forth with WebDriver pointer moves (25 ms apart);
-the frame rate is the page's frames (`peri_state().frames`) over the drag's wall time. The
-machine's speed varies from minute to minute, so give several runs and read the median.
+the plot panel finish, then drags φL back and forth along its slider twice: with WebDriver
+pointer moves (25 ms apart; each waits for the browser to take it) and with mouse events
+dispatched in the page every 8 ms for 5 s (as a 125 Hz mouse sends them, whether or not a frame
+is drawn). The frame rate is the page's frames (`peri_state().frames`) over the drag's wall
+time. The machine's speed varies from minute to minute, so give several runs and read the
+median.
 """
 import argparse, functools, http.server, json, os, re, socket, statistics, subprocess
 import threading, time, urllib.request
@@ -69,8 +72,27 @@ def chromium_cpu():
     return out
 
 
+# A drag of φL's slider by mouse events at 125 Hz for 5 s; returns [frames, seconds].
+MOUSE = """const done = arguments[arguments.length - 1];
+const c = document.getElementById('peri');
+const x = i => 16 + Math.abs((3 * i) % 216 - 108);
+const pointer = (type, i, buttons) => new PointerEvent(type, {clientX: x(i), clientY: 53,
+  button: 0, buttons, bubbles: true, pointerType: 'mouse', isPrimary: true, pointerId: 1});
+c.dispatchEvent(pointer('pointerdown', 0, 1));
+let i = 0;
+const f0 = window.peri_state().frames, t0 = performance.now();
+const timer = setInterval(() => { i++; c.dispatchEvent(new MouseEvent('mousemove',
+  {clientX: x(i), clientY: 53, buttons: 1, bubbles: true})); }, 8);
+setTimeout(() => {
+  clearInterval(timer);
+  const frames = window.peri_state().frames - f0, s = (performance.now() - t0) / 1e3;
+  c.dispatchEvent(pointer('pointerup', i, 0));
+  done([frames, s]);
+}, 5000);"""
+
+
 def run():
-    caps = {"capabilities": {"alwaysMatch": {"goog:chromeOptions": {
+    caps = {"capabilities": {"alwaysMatch": {"timeouts": {"script": 60000}, "goog:chromeOptions": {
         "binary": a.chromium, "args": ["--headless=new", "--no-sandbox", "--use-angle=swiftshader",
                                        "--enable-unsafe-swiftshader", "--window-size=1280,800"]}}}}
     s = call("POST", "/session", caps)["sessionId"]
@@ -88,8 +110,9 @@ def run():
         # φL's slider: the first control of the left panel.
         moves = [{"type": "pointerMove", "duration": 0, "x": 14, "y": 53},
                  {"type": "pointerDown", "button": 0}]
-        moves += [{"type": "pointerMove", "duration": 25, "x": 14 + (3 * i) % 240, "y": 53}
-                  for i in range(a.moves)]
+        # Back and forth inside the slider (16..124 px): every move changes the angle.
+        moves += [{"type": "pointerMove", "duration": 25, "x": 16 + abs((3 * i) % 216 - 108),
+                   "y": 53} for i in range(a.moves)]
         moves.append({"type": "pointerUp", "button": 0})
         f0 = ev("return window.peri_state().frames")
         c0, t1 = chromium_cpu(), time.time()
@@ -101,7 +124,8 @@ def run():
         hz = os.sysconf("SC_CLK_TCK")
         ms = lambda kind: sum(t - c0[p][1] for p, (k, t) in c1.items()
                               if k == kind and p in c0) * 1e3 / hz / max(frames, 1)
-        return first, frames / (t2 - t1), ms("gpu-process"), ms("renderer")
+        mouse = call("POST", f"/session/{s}/execute/async", {"script": MOUSE, "args": []})
+        return first, frames / (t2 - t1), ms("gpu-process"), ms("renderer"), mouse[0] / mouse[1]
     finally:
         call("DELETE", f"/session/{s}")
 
@@ -117,12 +141,14 @@ try:
     for i in range(a.runs):
         r = run()
         results.append(r)
-        print(f"run {i + 1}: first frame {r[0]:.2f} s, dragging {r[1]:.1f} frames/s "
-              f"(CPU per frame: GPU process {r[2]:.0f} ms, page {r[3]:.0f} ms)", flush=True)
-    med = [statistics.median(r[k] for r in results) for k in range(4)]
-    print(f"median of {a.runs}: first frame {med[0]:.2f} s, dragging {med[1]:.1f} frames/s "
-          f"(GPU process {med[2]:.0f} ms, page {med[3]:.0f} ms per frame); "
-          f"range {min(r[1] for r in results):.1f}–{max(r[1] for r in results):.1f} frames/s")
+        print(f"run {i + 1}: first frame {r[0]:.2f} s, dragging {r[1]:.1f} frames/s by WebDriver "
+              f"(CPU per frame: GPU process {r[2]:.0f} ms, page {r[3]:.0f} ms), "
+              f"{r[4]:.1f} frames/s by 125 Hz mouse events", flush=True)
+    med = [statistics.median(r[k] for r in results) for k in range(5)]
+    span = lambda k: f"{min(r[k] for r in results):.1f}–{max(r[k] for r in results):.1f}"
+    print(f"median of {a.runs}: first frame {med[0]:.2f} s; dragging {med[1]:.1f} frames/s by "
+          f"WebDriver ({span(1)}; GPU process {med[2]:.0f} ms, page {med[3]:.0f} ms per frame), "
+          f"{med[4]:.1f} by mouse events ({span(4)})")
 finally:
     driver.terminate()
     server.shutdown()
