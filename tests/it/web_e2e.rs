@@ -256,14 +256,21 @@ fn downloaded_png(dir: &std::path::Path) -> PathBuf {
     }
 }
 
+/// The page at `at` (of the site's address), in a 1280 × 800 browser that downloads into a
+/// directory of its own.
+fn downloading_page(at: &str) -> (StaticServer, tempfile::TempDir, Browser) {
+    let server = StaticServer::start(&site());
+    let downloads = tempfile::tempdir().unwrap();
+    let b = Browser::start_downloading(1280, 800, downloads.path());
+    b.goto(&server.url(at));
+    (server, downloads, b)
+}
+
 /// Ctrl+P in the page: the 3D view is drawn, read back from the GPU over the next frames
 /// (the page cannot wait for it) and downloaded as a PNG of the view's size in pixels.
 #[test]
 fn ctrl_p_downloads_the_view_as_a_png() {
-    let server = StaticServer::start(&site());
-    let downloads = tempfile::tempdir().unwrap();
-    let b = Browser::start_downloading(1280, 800, downloads.path());
-    b.goto(&server.url("index.html#phi_l=100&phi_r=200"));
+    let (_server, downloads, b) = downloading_page("index.html#phi_l=100&phi_r=200");
     let s = wait_state(&b, "the link's pose", 120, |s| {
         nums(&s["snapshot_phi_deg"]) == [100.0, 200.0] && s["view_rect"].is_array()
     });
@@ -372,10 +379,7 @@ fn a_fit_runs_in_a_web_worker_and_agrees_with_the_desktop() {
 /// draw text on wasm32) and the PNG is downloaded at the figure's size, text included.
 #[test]
 fn a_figure_is_downloaded_as_a_png_drawn_by_the_browser() {
-    let server = StaticServer::start(&site());
-    let downloads = tempfile::tempdir().unwrap();
-    let b = Browser::start_downloading(1280, 800, downloads.path());
-    b.goto(&server.url(""));
+    let (_server, downloads, b) = downloading_page("");
     // The plot panel opens on the turning map (two panels: 1240 × 500 px as a file).
     wait_state(&b, "the turning map", 120, |s| {
         s["figure"]["tab"] == "turning_map" && s["figure"]["shown"] == true
