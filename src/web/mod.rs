@@ -375,7 +375,6 @@ impl WebApp {
             // A size the device refuses keeps the old one (the view is stretched to fit).
             let _ = moving.headless.resize(small(size.0), small(size.1));
             moving.headless.draw_fast(&self.scene, &camera);
-            ctx.request_repaint_after(SETTLE);
         } else if changed || settled {
             let _ = self.still.headless.resize(size.0, size.1);
             self.still.headless.draw(&self.scene, &camera);
@@ -387,6 +386,11 @@ impl WebApp {
                 size,
                 moving_at: fast.then_some(now),
             });
+        }
+        // Wake to draw the still view, asked again every frame until then: eframe forgets a
+        // delayed repaint when it runs a frame for another reason first (a resize, a click).
+        if let Some(t) = self.drawn.as_ref().and_then(|d| d.moving_at) {
+            ctx.request_repaint_after((t + SETTLE).saturating_duration_since(now));
         }
         let target = match (&self.drawn, &mut self.moving) {
             (

@@ -8,6 +8,7 @@ mod app_ui;
 mod calibration;
 mod cell;
 mod cli;
+mod damage;
 mod drive;
 mod energy;
 mod export;

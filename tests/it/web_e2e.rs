@@ -192,6 +192,107 @@ fn the_page_draws_the_robot_opens_a_link_and_follows_the_slider() {
     }
 }
 
+/// The page draws again only what changed from one frame to the next (on a software
+/// rasterizer; see vendor/README.md). After sliders were dragged, buttons hovered and the view
+/// settled, the page must look exactly as it does drawn whole (after a resize, which draws
+/// everything): nothing left behind where the knobs, the numbers or the robot were. The view
+/// must also settle after the resize (drawn again still, at full size), with no event after it.
+#[test]
+fn a_page_drawn_in_pieces_looks_as_it_does_drawn_whole() {
+    let server = StaticServer::start(&site());
+    let b = Browser::start(1280, 800);
+    b.goto(&server.url(""));
+    wait_state(&b, "the first frame with a pose", 120, |s| {
+        s["frames"].as_u64() > Some(1) && s["view_rect"].is_array()
+    });
+    // The window's size (with the browser's frame) and the viewport's, for the resize below.
+    let window = b.call("GET", "/window/rect", None);
+    let (ww, wh) = (
+        window["width"].as_i64().unwrap(),
+        window["height"].as_i64().unwrap(),
+    );
+    // Settled: the pose of the servos' angles shown, the plot's map finished, the view still.
+    let settled = || {
+        wait_state(&b, "the page to settle", 120, |s| {
+            s["snapshot_phi_deg"].is_array()
+                && nums(&s["snapshot_phi_deg"]) == nums(&s["phi_deg"])
+                && s["figure"]["shown"] == true
+                && s["figure"]["coarse"] == false
+                && s["figure"]["progress"].is_null()
+        });
+        std::thread::sleep(Duration::from_millis(1500));
+        b.screenshot()
+    };
+    b.drag((20.0, 53.0), (90.0, 53.0), 20);
+    b.drag((100.0, 102.0), (40.0, 102.0), 20);
+    // Hover the toolbar's buttons (each lights up, then goes back).
+    for x in [330, 400, 470, 540] {
+        b.call(
+            "POST",
+            "/actions",
+            Some(serde_json::json!({"actions": [{
+                "type": "pointer", "id": "mouse", "parameters": {"pointerType": "mouse"},
+                "actions": [{"type": "pointerMove", "duration": 100, "x": x, "y": 10}],
+            }]})),
+        );
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    b.drag((60.0, 53.0), (75.0, 53.0), 10);
+    // Nothing hovered or focused: a click on the left panel's empty grey.
+    b.click(250.0, 300.0);
+    let pieces = settled();
+    let frames = state(&b)["frames"].as_u64().unwrap();
+    for width in [ww + 1, ww] {
+        b.call(
+            "POST",
+            "/window/rect",
+            Some(serde_json::json!({"width": width, "height": wh})),
+        );
+        std::thread::sleep(Duration::from_millis(1000));
+    }
+    let whole = settled();
+    assert!(
+        state(&b)["frames"].as_u64().unwrap() > frames,
+        "no frame drawn after the resize"
+    );
+    assert_eq!((pieces.0, pieces.1), (whole.0, whole.1));
+    let (w, h) = (pieces.0, pieces.1);
+    let (mut n, mut bounds) = (0, [u32::MAX, u32::MAX, 0, 0]);
+    for y in 0..h {
+        for x in 0..w {
+            let i = 4 * (y * w + x) as usize;
+            if (0..3).any(|c| pieces.2[i + c].abs_diff(whole.2[i + c]) > 24) {
+                n += 1;
+                bounds = [
+                    bounds[0].min(x),
+                    bounds[1].min(y),
+                    bounds[2].max(x),
+                    bounds[3].max(y),
+                ];
+            }
+        }
+    }
+    eprintln!("web: drawn in pieces vs. whole: {n} pixels differ");
+    if n > 0 {
+        let dir = tempfile::Builder::new()
+            .prefix("peri-pieces-")
+            .tempdir()
+            .unwrap()
+            .keep();
+        for (name, (w, h, px)) in [("pieces.png", &pieces), ("whole.png", &whole)] {
+            image::RgbaImage::from_raw(*w, *h, px.clone())
+                .unwrap()
+                .save(dir.join(name))
+                .unwrap();
+        }
+        panic!(
+            "{n} pixels differ between the page drawn in pieces and drawn whole, within \
+             {bounds:?} (x0, y0, x1, y1); both are in {}",
+            dir.display()
+        );
+    }
+}
+
 #[test]
 fn a_bad_link_shows_the_defaults_and_says_which_key_was_refused() {
     let server = StaticServer::start(&site());
