@@ -20,7 +20,8 @@
 //! the pixels the browser's GPU process shades, not by this page's thread: while the scene
 //! moves, the 3D view is drawn at half its size without multisampling (a quarter of the
 //! pixels) and shown stretched; once it has been still for [`SETTLE`] it is drawn again at
-//! full size with multisampling.
+//! full size with multisampling. There, eframe's painter (patched, `vendor/eframe`) also
+//! draws each frame again only where it changed, over the last frame, which it keeps.
 
 mod platform;
 
