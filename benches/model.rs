@@ -17,7 +17,7 @@ fn main() {
 fn single_cell_expansion(b: divan::Bencher) {
     let m = TowerModel::new(&Params::defaults());
     b.bench(|| {
-        let mut s = m.rest_state();
+        let mut s = m.rest_state().unwrap();
         m.advance(&mut s, divan::black_box(50f64.to_radians()), None)
             .unwrap();
         s.x[0]

@@ -98,7 +98,7 @@ impl Answer {
     pub fn front_path_mm(&self, expanded: &RobotPose) -> Vec<[f64; 2]> {
         let rest_front = FloorPose {
             x_mm: 0.0,
-            y_mm: self.robot.rest_length_mm(),
+            y_mm: self.robot.settled_length_mm(),
             heading_rad: 0.0,
         };
         let front = |b: FloorPose| {

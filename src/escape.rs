@@ -37,6 +37,21 @@ pub fn message(s: &str) -> Cow<'_, str> {
     escaped(s, |c| c == '\n')
 }
 
+/// The most characters of one user-given value a message echoes.
+pub const SHOWN_CHARS: usize = 60;
+
+/// A user-given value (a key, a number, a link's value) as a message echoes it: quoted, control
+/// characters escaped, and at most [`SHOWN_CHARS`] characters of it, saying how many more there
+/// were (a 1 MB value must not fill a status line or a terminal).
+pub fn shown(s: &str) -> String {
+    let n = s.chars().count();
+    if n <= SHOWN_CHARS {
+        return format!("{s:?}");
+    }
+    let head: String = s.chars().take(SHOWN_CHARS).collect();
+    format!("{head:?}… ({} more characters)", n - SHOWN_CHARS)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -49,5 +64,14 @@ mod tests {
         assert_eq!(text("a\rb\nc\td\u{7f}"), "a\\rb\\nc\\td\\u{7f}");
         assert_eq!(path(Path::new("/tmp/x\u{1b}.png")), "/tmp/x\\u{1b}.png");
         assert_eq!(message("one\ntwo\u{1b}"), "one\ntwo\\u{1b}");
+    }
+
+    #[test]
+    fn an_echoed_value_is_quoted_escaped_and_bounded() {
+        assert_eq!(shown("0x1"), "\"0x1\"");
+        assert_eq!(shown("a\u{1b}b"), "\"a\\u{1b}b\"");
+        let long = shown(&"9".repeat(1_000_000));
+        assert!(long.len() < 120, "{long}");
+        assert!(long.ends_with("(999940 more characters)"), "{long}");
     }
 }

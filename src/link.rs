@@ -8,7 +8,7 @@
 //! written in their shortest exact form, so every value reads back exactly. Pure: text in,
 //! text out.
 
-use crate::model::params::{Field, PARAMS, ParamError, Params, fmt_num};
+use crate::model::params::{Field, PARAMS, ParamError, Params, fmt_num, normalise_key};
 use crate::model::robot::{Gait, Robot};
 use crate::scene::camera::CameraPreset;
 
@@ -48,6 +48,10 @@ pub const DEFAULT_BASE: &str = "http://localhost:8000/";
 
 /// The keys a link has besides the parameters.
 const VIEW_KEYS: [&str; 4] = ["phi_l", "phi_r", "gait", "camera"];
+
+/// The longest fragment a design link may have, bytes: every parameter changed, written out in
+/// full, takes about 1 kB.
+pub const MAX_FRAGMENT_BYTES: usize = 16 * 1024;
 
 /// Characters written as they are; everything else is percent-encoded (UTF-8 bytes).
 fn plain(c: char) -> bool {
@@ -156,20 +160,46 @@ pub fn parse(text: &str) -> Result<Link, LinkError> {
         None if text.contains("://") => "",
         None => text,
     };
+    if frag.len() > MAX_FRAGMENT_BYTES {
+        return Err(refuse(
+            "link",
+            format!(
+                "the link's fragment is {} bytes; a design link is at most {MAX_FRAGMENT_BYTES}",
+                frag.len()
+            ),
+        ));
+    }
     let mut sets: Vec<(String, String)> = Vec::new();
     let mut view: Vec<(String, String)> = Vec::new();
+    let mut seen = std::collections::HashSet::new();
     for part in frag.split('&').filter(|p| !p.is_empty()) {
         let (k, v) = part.split_once('=').unwrap_or((part, ""));
-        let key = decode_text(k)
-            .ok_or_else(|| refuse("link", format!("{part:?}: a malformed %-escape in the key")))?;
+        let key = decode_text(k).ok_or_else(|| {
+            refuse(
+                "link",
+                format!(
+                    "{}: a malformed %-escape in the key",
+                    crate::escape::shown(part)
+                ),
+            )
+        })?;
         let value = decode_text(v).ok_or_else(|| {
             refuse(
                 &key,
-                format!("{key} = {v:?}: a malformed %-escape in the value"),
+                format!(
+                    "{} = {}: a malformed %-escape in the value",
+                    crate::escape::shown(&key),
+                    crate::escape::shown(v)
+                ),
             )
         })?;
-        if sets.iter().chain(&view).any(|(seen, _)| *seen == key) {
-            return Err(refuse(&key, format!("{key} is given twice")));
+        // One spelling per key (`feet.mu` and `feet.mu%20` are one key), each given once.
+        let key = normalise_key(&key);
+        if !seen.insert(key.clone()) {
+            return Err(refuse(
+                &key,
+                format!("{} is given twice", crate::escape::shown(&key)),
+            ));
         }
         if VIEW_KEYS.contains(&key.as_str()) {
             view.push((key, value));
@@ -187,11 +217,8 @@ pub fn parse(text: &str) -> Result<Link, LinkError> {
     for (key, value) in &view {
         match key.as_str() {
             "phi_l" | "phi_r" => {
-                let deg: f64 = value.trim().parse().map_err(|_| {
-                    refuse(
-                        key,
-                        format!("{key} = {value:?}: expected a number of degrees"),
-                    )
+                let deg = crate::model::number::parse(value).map_err(|e| {
+                    refuse(key, format!("{key}: expected a number of degrees: {e}"))
                 })?;
                 robot.servo_rad(key, deg).map_err(|e| refuse(key, e))?;
                 link.phi_deg[usize::from(key == "phi_r")] = deg;
@@ -200,7 +227,10 @@ pub fn parse(text: &str) -> Result<Link, LinkError> {
                 link.gait = Gait::from_name(value).ok_or_else(|| {
                     refuse(
                         key,
-                        format!("gait = {value:?}: expected forward, left or right"),
+                        format!(
+                            "gait = {}: expected forward, left or right",
+                            crate::escape::shown(value)
+                        ),
                     )
                 })?;
             }
@@ -211,7 +241,10 @@ pub fn parse(text: &str) -> Result<Link, LinkError> {
                     .ok_or_else(|| {
                         refuse(
                             key,
-                            format!("camera = {value:?}: expected top, iso or side"),
+                            format!(
+                                "camera = {}: expected top, iso or side",
+                                crate::escape::shown(value)
+                            ),
                         )
                     })?;
             }

@@ -525,7 +525,7 @@ impl Ctx<'_> {
             resistance_mn: f64,
         }
         let mut rows = Vec::new();
-        let mut s: TowerState = tower.rest_state();
+        let mut s: TowerState = tower.rest_state()?;
         for (k, &(phi, _)) in Gait::Forward.schedule_rad().iter().enumerate() {
             let (pos0, y0) = (s.pos, s.x[0]);
             let mut steps = Vec::new();

@@ -229,7 +229,7 @@ impl Studio {
                 let source = path.display().to_string();
                 let job = result
                     .and_then(|text| {
-                        crate::cli::validate::parse_measurements(&source, &text)
+                        crate::model::validate::parse_measurements(&source, &text)
                             .map_err(|e| e.to_string())
                     })
                     .map(|measured| FitJob {

@@ -15,20 +15,10 @@ pub enum Typed {
     },
 }
 
-/// Parses a typed number as a whole: a finite decimal (`0.51`, `-3`, `1e-3`), nothing else.
+/// Parses a typed number as a whole, in the one number syntax of files, `--set` and links
+/// ([`crate::model::number::parse`]).
 pub fn parse_number(text: &str) -> Result<f64, String> {
-    let t = text.trim();
-    if t.is_empty() {
-        return Err("empty: type a number".into());
-    }
-    match t.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => Err(format!("{}: not a finite number", shown(t))),
-        Err(_) => Err(format!(
-            "{}: not a number (use a decimal point, e.g. 1.5)",
-            shown(t)
-        )),
-    }
+    crate::model::number::parse(text).map_err(|e| e.to_string())
 }
 
 /// Parses a typed whole number.
@@ -43,14 +33,7 @@ pub fn parse_whole(text: &str) -> Result<u64, String> {
     Ok(v as u64)
 }
 
-/// User text as messages show it: quoted, control characters escaped, at most 40 characters.
-pub fn shown(text: &str) -> String {
-    let mut t: String = text.chars().take(40).collect();
-    if text.chars().count() > 40 {
-        t.push('…');
-    }
-    format!("{t:?}")
-}
+pub use crate::escape::shown;
 
 /// A value as a box shows it: at most six significant digits, exponent form for very large or
 /// small magnitudes (a bounded width whatever the value).
@@ -124,7 +107,7 @@ mod tests {
         assert_eq!(format_value(200.0), "200");
         assert!(format_value(1e308).len() <= 12);
         assert!(format_value(1e-300).len() <= 12);
-        assert!(shown(&"9".repeat(400)).chars().count() <= 44);
+        assert!(shown(&"9".repeat(400)).chars().count() <= 100);
         assert_eq!(shown("a\u{1b}b"), "\"a\\u{1b}b\"");
     }
 }

@@ -256,6 +256,11 @@ impl Studio {
     /// commands they gave, then what the design now asks of the simulation thread.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let now = Instant::now();
+        // egui closes the window on Ctrl+Q by itself, unsaved changes or not; Ctrl+Q is this
+        // studio's own shortcut (Command::Close: it asks first).
+        if ui.ctx().options(|o| !o.quit_shortcuts.is_empty()) {
+            ui.ctx().options_mut(|o| o.quit_shortcuts.clear());
+        }
         for e in self.platform.poll() {
             self.handle(e);
         }

@@ -461,7 +461,10 @@ impl App {
             }
         }
         if close {
-            event_loop.exit();
+            // A close asked for from inside the UI goes through the same prompt as every other
+            // way out (egui's own quit shortcut is switched off in `Studio::ui`).
+            studio.execute(Command::Close);
+            gfx.window.request_redraw();
         }
     }
 }

@@ -3,11 +3,11 @@
 
 use super::input::read_text;
 use super::render::parse_size;
-use super::validate::parse_measurements;
 use super::{CliError, CliResult, Format};
 use crate::figures::{FigureError, FigureId, FigureInputs, build, csv, file};
 use crate::model::params::Params;
 use crate::model::robot::Gait;
+use crate::model::validate::parse_measurements;
 use crate::record::atomic::write_file;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};

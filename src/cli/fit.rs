@@ -2,11 +2,11 @@
 
 use super::input::read_text;
 use super::output::{r6, rows};
-use super::validate::parse_measurements;
 use super::{CliError, CliResult, Format};
 use crate::escape;
 use crate::model::fit::{DEFAULT_FREE, FitError, FitReport, StepFit, fit, free_parameters};
 use crate::model::params::Params;
+use crate::model::validate::parse_measurements;
 use serde::Serialize;
 use serde_json::{Map, Value, json};
 use std::io::Write;
@@ -85,7 +85,7 @@ pub fn fitted_toml(report: &FitReport, measurements: &str, saved_at: &str) -> St
     for f in &report.fitted {
         let se = f
             .std_error
-            .map_or("undetermined".to_string(), |s| format!("{s:.3e}"));
+            .map_or("undefined".to_string(), |s| format!("{s:.3e}"));
         let unit = if f.spec.unit.is_empty() {
             String::new()
         } else {
@@ -97,6 +97,9 @@ pub fn fitted_toml(report: &FitReport, measurements: &str, saved_at: &str) -> St
             f.value,
             f.start
         ));
+    }
+    if let Some(why) = &report.uncertainty {
+        text.push_str(&format!("# {why}.\n"));
     }
     text.push_str(&format!(
         "# RMS residual {:.3e} mm over {} coordinates.\n\n",
@@ -227,6 +230,8 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
         max_pct(&report.after).map(r6).into(),
     );
     extra.insert("sigma_mm".into(), r6(report.sigma_mm).into());
+    // Why `std_error` is null (naming the parameters), or null where the errors are given.
+    extra.insert("std_error_note".into(), report.uncertainty.clone().into());
     extra.insert("residuals".into(), report.residuals.into());
     extra.insert("dof".into(), report.dof.into());
     extra.insert(
@@ -280,6 +285,9 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
             report.budget,
             wall_s
         ));
+        if let Some(why) = &report.uncertainty {
+            super::output::err_line(format_args!("{why}"));
+        }
         for &(i, j, r) in &report.weak_pairs {
             super::output::err_line(format_args!(
                 "weakly identifiable: {} and {} (correlation {r:.3})",

@@ -47,6 +47,12 @@ impl From<crate::model::params::ParamError> for CliError {
     }
 }
 
+impl From<crate::model::validate::MeasurementError> for CliError {
+    fn from(e: crate::model::validate::MeasurementError) -> Self {
+        CliError::Input(e.to_string())
+    }
+}
+
 impl From<crate::model::tower::TowerError> for CliError {
     /// Every model failure is about the input: the parameters were valid, but the move they
     /// describe ran out of its work budget, or a servo target is out of range. The message

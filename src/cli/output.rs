@@ -136,8 +136,4 @@ pub fn object<T: Serialize>(format: Format, value: &T, out: &mut impl Write) -> 
     }
 }
 
-/// A user-given string as messages show it: quoted, with control characters escaped (an ESC
-/// in an argument must not colour the terminal).
-pub fn shown(s: &str) -> String {
-    format!("{s:?}")
-}
+pub use crate::escape::shown;

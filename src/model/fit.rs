@@ -219,6 +219,9 @@ pub struct FitReport {
     /// Correlation matrix of the fitted parameters (free-parameter order); `None` where JᵀJ is
     /// singular.
     pub correlation: Option<Vec<Vec<f64>>>,
+    /// Why the standard errors (and the correlation) are undefined, naming the parameters;
+    /// `None` where they are given.
+    pub uncertainty: Option<String>,
     /// Pairs (i, j, r) with |r| > [`WEAK_CORRELATION`]: weakly identifiable together.
     pub weak_pairs: Vec<(usize, usize, f64)>,
     /// Every measurement at the starting design and at the fitted one.
@@ -283,6 +286,9 @@ impl FitReport {
             self.starts.len(),
             self.evaluations
         );
+        if let Some(why) = &self.uncertainty {
+            text.push_str(&format!("; {why}"));
+        }
         for &(a, b, r) in &self.weak_pairs {
             text.push_str(&format!(
                 "; {} and {} weakly identifiable (r = {r:.3})",
@@ -742,10 +748,20 @@ pub fn fit(
     let ssr = r.norm_squared();
     let dof = m - p;
     let sigma2 = ssr / dof as f64;
+    let uncertainty = why_undetermined(&j, free);
     let cov_u = (j.transpose() * &j)
         .try_inverse()
+        .filter(|_| uncertainty.is_none())
         .map(|inv| inv * sigma2)
         .filter(|c| c.iter().all(|v| v.is_finite()) && (0..p).all(|i| c[(i, i)] >= 0.0));
+    let uncertainty = match (&uncertainty, &cov_u) {
+        (None, None) => Some(format!(
+            "standard errors undefined: the measurements do not determine {} together (JᵀJ \
+             is singular)",
+            symbols(free)
+        )),
+        _ => uncertainty,
+    };
     let params = ev
         .borrow()
         .params_at(&u)
@@ -804,6 +820,7 @@ pub fn fit(
         params,
         fitted,
         correlation,
+        uncertainty,
         weak_pairs,
         before,
         after,
@@ -817,6 +834,56 @@ pub fn fit(
         winner,
         evaluations,
         budget,
+    })
+}
+
+/// The symbols of `free`, for messages: "k_t and y0", "k_t, y0 and μ".
+fn symbols(free: &[&ParamSpec]) -> String {
+    let names: Vec<String> = free
+        .iter()
+        .map(|s| format!("{} (`{}`)", s.symbol, s.name()))
+        .collect();
+    match names.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+        None => String::new(),
+    }
+}
+
+/// Why the linearised standard errors are undefined at the optimum with Jacobian `j` (rows:
+/// residuals, columns: free parameters), or `None`:
+/// - a free parameter that moves no residual has no effect on these measurements;
+/// - with no more informative residuals (rows some parameter moves) than free parameters the
+///   fit passes through them exactly, and what is left over says nothing about the scatter.
+fn why_undetermined(j: &DMatrix<f64>, free: &[&ParamSpec]) -> Option<String> {
+    let biggest = j.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+    let moves = |v: f64| v.abs() > 1e-12 * biggest && v != 0.0;
+    let idle: Vec<&ParamSpec> = (0..j.ncols())
+        .filter(|&c| !j.column(c).iter().any(|&v| moves(v)))
+        .map(|c| free[c])
+        .collect();
+    if !idle.is_empty() {
+        let (verb, also) = if idle.len() == 1 {
+            ("has", "it")
+        } else {
+            ("have", "them")
+        };
+        return Some(format!(
+            "standard errors undefined: {} {verb} no effect on these measurements (leave \
+             {also} out of the free parameters)",
+            symbols(&idle)
+        ));
+    }
+    let informative = (0..j.nrows())
+        .filter(|&r| j.row(r).iter().any(|&v| moves(v)))
+        .count();
+    (informative <= j.ncols()).then(|| {
+        format!(
+            "standard errors undefined: the fit is exactly determined ({informative} \
+             residuals that the free parameters move, for {} free parameters: nothing is \
+             left to estimate the scatter from); measure more steps",
+            j.ncols()
+        )
     })
 }
 

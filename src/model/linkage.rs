@@ -74,7 +74,34 @@ const SAMPLES: usize = 720;
 /// parallelogram and β is free: ψ minimises |V|, and β = ψ/2 (equal stiffness at the relief
 /// joints). When no ψ closes the loop, β = ψ/2 is kept and ψ minimises the residual, which is
 /// returned with the pose.
+///
+/// Mirror symmetry is exact: swapping the towers gives the mirrored pose bit for bit, because
+/// the pair is always solved in one order (the tower with the lexicographically smaller links
+/// on the left) and mirrored back when it came the other way round. Solving both orders
+/// separately differs by rounding, and near |ψ| = 180° (where ±π meet) by up to 1e-5 mm.
 pub fn solve_loop(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f64)>) -> LoopPose {
+    let swapped = left
+        .iter()
+        .zip(&right)
+        .map(|(a, b)| a.total_cmp(b))
+        .find(|o| o.is_ne())
+        .is_some_and(|o| o.is_gt());
+    if !swapped {
+        return solve_in_order(l, left, right, prev);
+    }
+    let m = solve_in_order(l, right, left, prev.map(|(b, p)| (-b, -p)));
+    LoopPose {
+        beta_rad: -m.beta_rad,
+        psi_rad: -m.psi_rad,
+        residual_mm: m.residual_mm,
+        left_mm: [-m.right_mm[0], m.right_mm[1]],
+        right_mm: [-m.left_mm[0], m.left_mm[1]],
+        centroid_mm: [-m.centroid_mm[0], m.centroid_mm[1]],
+    }
+}
+
+/// [`solve_loop`] for the pair in the order given.
+fn solve_in_order(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f64)>) -> LoopPose {
     let d = [right[0] - left[0], right[1] - left[1], right[2] - left[2]];
     let (d1, d2, d3) = (d[0], d[1], d[2]);
     let scale = l.abs().max(1.0);

@@ -5,6 +5,7 @@ pub mod drive;
 pub mod fit;
 pub mod kresling;
 pub mod linkage;
+pub mod number;
 pub mod ode;
 pub mod params;
 pub mod robot;

@@ -6,6 +6,7 @@
 //! [`Params::validate`] is the one gate: a `Params` it accepts can be given to every constructor
 //! and solver of the model (docs/model.md §2–§7), which then finish in bounded time.
 
+use super::number::{self, NumberError};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use toml::{Table, Value};
@@ -543,11 +544,14 @@ impl ParamSpec {
             (Field::Real { set, .. }, Value::Float(f)) => set(p, *f),
             (Field::Real { set, .. }, Value::Integer(i)) => set(p, *i as f64),
             (Field::Real { .. }, _) => return Err(type_err("a number")),
-            (Field::Integer { set, min, max, .. }, Value::Integer(i)) => {
-                if *i < min as i64 || *i > max as i64 {
-                    return Err(self.range_err(*i as f64));
+            // An integer is a number without a fractional part, however it is written (`5`,
+            // `5.0`, `5e0`), as everywhere a number is read.
+            (Field::Integer { set, min, max, .. }, v) if whole(v).is_some() => {
+                let i = whole(v).unwrap_or_default();
+                if i < min as f64 || i > max as f64 {
+                    return Err(self.range_err(i));
                 }
-                set(p, *i as u32)
+                set(p, i as u32)
             }
             (Field::Integer { .. }, _) => return Err(type_err("an integer")),
             (Field::Order { set, .. }, Value::Array(items)) => {
@@ -557,10 +561,8 @@ impl ParamSpec {
                 }
                 let mut out = [0u32; CELLS_PER_TOWER];
                 for (slot, item) in out.iter_mut().zip(items) {
-                    match item {
-                        Value::Integer(i) if (1..=CELLS_PER_TOWER as i64).contains(i) => {
-                            *slot = *i as u32
-                        }
+                    match whole(item) {
+                        Some(i) if (1.0..=CELLS_PER_TOWER as f64).contains(&i) => *slot = i as u32,
                         _ => return Err(type_err(expected)),
                     }
                 }
@@ -713,10 +715,61 @@ fn lookup(section: &str, key: &str) -> Result<&'static ParamSpec, ParamError> {
 }
 
 fn parse_table(text: &str, source_name: &str) -> Result<Table, ParamError> {
-    text.parse::<Table>().map_err(|e| ParamError::Syntax {
+    let table = text.parse::<Table>().map_err(|e| ParamError::Syntax {
         source_name: source_name.to_string(),
         message: e.to_string().trim().replace('\n', "\n  "),
-    })
+    })?;
+    check_number_literals(text)?;
+    Ok(table)
+}
+
+/// The value of a TOML number without a fractional part.
+fn whole(v: &Value) -> Option<f64> {
+    match v {
+        Value::Integer(i) => Some(*i as f64),
+        Value::Float(f) if f.is_finite() && f.fract() == 0.0 => Some(*f),
+        _ => None,
+    }
+}
+
+/// Holds a file's numbers to the one number syntax ([`number::parse`]) that `--set`, links and
+/// the window use: TOML also reads `0x10`, `1_000` and `+inf`, which are refused here as they
+/// are everywhere else. Numbers are checked as written, through the spans of the values; a
+/// document of another shape is left to `apply_table`, which names what is wrong with it.
+fn check_number_literals(text: &str) -> Result<(), ParamError> {
+    type Doc = std::collections::BTreeMap<
+        String,
+        std::collections::BTreeMap<String, toml::Spanned<Value>>,
+    >;
+    let Ok(doc) = toml::from_str::<Doc>(text) else {
+        return Ok(());
+    };
+    for (section, entries) in &doc {
+        for (key, value) in entries {
+            let raw = text.get(value.span()).unwrap_or("").trim();
+            let items: Vec<&str> = match value.get_ref() {
+                Value::Integer(_) | Value::Float(_) => vec![raw],
+                Value::Array(_) => raw
+                    .trim_start_matches('[')
+                    .trim_end_matches(']')
+                    .split(',')
+                    .map(str::trim)
+                    .filter(|item| !item.is_empty())
+                    .collect(),
+                _ => continue,
+            };
+            for item in items {
+                if let Err(e) = number::parse(item) {
+                    return Err(ParamError::Type {
+                        field: format!("{section}.{key}"),
+                        value: crate::escape::shown(raw),
+                        expected: format!("a number ({})", e.why()),
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Applies a parsed document's values to `p`.
@@ -745,20 +798,30 @@ fn apply_table(p: &mut Params, user: &Table) -> Result<(), ParamError> {
     Ok(())
 }
 
-/// Parses one `section.key=value` override. The value is exactly one TOML value: a bare word
-/// that is not valid TOML is rejected rather than guessed at, and so is anything after the value
-/// (another key, a table header).
+/// The one form of a parameter key wherever it is written (`--set`, a design link): white space
+/// around the section and the key dropped, `" feet . mu "` → `"feet.mu"`. Two spellings of one
+/// key are the same key (a link that gives `feet.mu` and `feet.mu+` gives it twice).
+pub fn normalise_key(raw: &str) -> String {
+    match raw.split_once('.') {
+        Some((section, key)) => format!("{}.{}", section.trim(), key.trim()),
+        None => raw.trim().to_string(),
+    }
+}
+
+/// Parses one `section.key=value` override. The key is normalised as every key is (white space
+/// around its parts is dropped: [`normalise_key`]); the value is one number in the one number
+/// syntax ([`number::parse`]: no hexadecimal, separators, comments or text after it), or for
+/// the snap order a bracketed list of them.
 fn parse_set(arg: &str) -> Result<(&'static ParamSpec, Value), ParamError> {
     let err = |why: &str| ParamError::SetSyntax {
         arg: arg.to_string(),
         why: why.to_string(),
     };
     let (lhs, rhs) = arg.split_once('=').ok_or_else(|| err("no `=`"))?;
+    let lhs = normalise_key(lhs);
     let (section, key) = lhs
-        .trim()
         .split_once('.')
         .ok_or_else(|| err("the key has no section"))?;
-    let (section, key) = (section.trim(), key.trim());
     if section.is_empty() || key.is_empty() {
         return Err(err("empty section or key"));
     }
@@ -767,30 +830,40 @@ fn parse_set(arg: &str) -> Result<(&'static ParamSpec, Value), ParamError> {
     if rhs.is_empty() {
         return Err(err("empty value"));
     }
-    let type_err = |expected: String| ParamError::Type {
+    let type_err = |expected: &str, why: &str| ParamError::Type {
         field: spec.name(),
-        value: rhs.to_string(),
-        expected,
+        value: crate::escape::shown(rhs),
+        expected: format!("{expected} ({why})"),
     };
-    let expected = match spec.field {
-        Field::Order { .. } => "a list like [3, 4, 2, 5, 1, 6]".to_string(),
-        Field::Integer { .. } => "an integer".to_string(),
-        Field::Real { .. } => "a number".to_string(),
-    };
-    match format!("v = {rhs}").parse::<Table>() {
-        Ok(mut t) if t.len() == 1 => t.remove("v").map(|v| (spec, v)).ok_or_else(|| {
-            // The single key is not `v`: the value text itself contained `=`.
-            type_err(format!("{expected}, one value only"))
-        }),
-        Ok(_) => Err(type_err(format!(
-            "{expected}, one value only (the text after it is not part of a value)"
-        ))),
-        Err(_) => match rhs.parse::<f64>() {
-            // TOML has no literal for a number that overflows to infinity (e.g. 1e999).
-            Ok(v) if !v.is_finite() => Err(spec.range_err(v)),
-            _ => Err(type_err(expected)),
+    let value = match spec.field {
+        Field::Real { .. } => match number::parse(rhs) {
+            Ok(v) => Value::Float(v),
+            Err(NumberError::Overflow(_)) => return Err(spec.range_err(f64::INFINITY)),
+            Err(e) => return Err(type_err("a number", e.why())),
         },
-    }
+        Field::Integer { .. } => match number::parse_whole(rhs) {
+            Ok(v) if v.abs() < 1e15 => Value::Integer(v as i64),
+            Ok(v) => return Err(spec.range_err(v)),
+            Err(e) => return Err(type_err("an integer", e.why())),
+        },
+        Field::Order { .. } => {
+            let expected = "a permutation of 1..6 in square brackets, e.g. [3, 4, 2, 5, 1, 6]";
+            let inner = rhs
+                .strip_prefix('[')
+                .and_then(|r| r.strip_suffix(']'))
+                .ok_or_else(|| type_err(expected, "in square brackets"))?;
+            let items = inner
+                .split(',')
+                .map(|item| match number::parse_whole(item) {
+                    Ok(v) if v.abs() < 1e15 => Ok(Value::Integer(v as i64)),
+                    Ok(_) => Err(type_err(expected, "cell numbers 1 to 6")),
+                    Err(e) => Err(type_err(expected, e.why())),
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            Value::Array(items)
+        }
+    };
+    Ok((spec, value))
 }
 
 /// A number as messages show it: exactly (the shortest form that reads back as the same

@@ -223,13 +223,32 @@ impl Robot {
         [0, 1, 2].map(|j| 2.0 * h1 + cells[2 * j] + cells[2 * j + 1])
     }
 
-    /// Length of a tower at rest, mm.
+    /// Length of a folded tower, mm: the kinematic model's rest.
     pub fn rest_length_mm(&self) -> f64 {
         CELLS_PER_TOWER as f64 * self.tower.cell().h1_mm
     }
 
-    /// Solves the loop for two towers' cell extensions.
+    /// Distance of the front-plate centroid from the back plate at the settled rest, mm: the
+    /// dynamic model's rest, from which its positions are measured.
+    pub fn settled_length_mm(&self) -> f64 {
+        self.rest_length_mm() + self.tower.settled_mm()
+    }
+
+    /// The dynamic model's pose for two towers' cell extensions: the centroid's displacement
+    /// from the settled rest (docs/model.md §5).
     pub fn pose(&self, left: &CellSet, right: &CellSet, prev: Option<&RobotPose>) -> RobotPose {
+        self.pose_from(self.settled_length_mm(), left, right, prev)
+    }
+
+    /// Solves the loop for two towers' cell extensions; positions from a centroid at `rest_mm`
+    /// ahead of the back plate.
+    fn pose_from(
+        &self,
+        rest_mm: f64,
+        left: &CellSet,
+        right: &CellSet,
+        prev: Option<&RobotPose>,
+    ) -> RobotPose {
         let (ll, lr) = (self.links_mm(&left.ext_mm), self.links_mm(&right.ext_mm));
         let solved = solve_loop(
             self.spacing_mm,
@@ -239,7 +258,7 @@ impl Robot {
         );
         RobotPose {
             x_mm: solved.centroid_mm[0],
-            y_mm: solved.centroid_mm[1] - self.rest_length_mm(),
+            y_mm: solved.centroid_mm[1] - rest_mm,
             heading_rad: solved.psi_rad,
             beta_rad: solved.beta_rad,
             residual_mm: solved.residual_mm,
@@ -260,13 +279,19 @@ impl Robot {
     /// Kinematic pose at servo angles (rad).
     pub fn kinematic_pose(&self, phi_l: f64, phi_r: f64, prev: Option<&RobotPose>) -> RobotPose {
         let t = &self.tower;
-        self.pose(&t.kinematic_cells(phi_l), &t.kinematic_cells(phi_r), prev)
+        self.pose_from(
+            self.rest_length_mm(),
+            &t.kinematic_cells(phi_l),
+            &t.kinematic_cells(phi_r),
+            prev,
+        )
     }
 
     /// Drives both servos from rest straight to (φL, φR) and holds until the plate rests.
     pub fn pose_pair(&self, phi_l: f64, phi_r: f64) -> Result<PosePair, TowerError> {
         let t = &self.tower;
-        let (mut l, mut r) = (t.rest_state(), t.rest_state());
+        let mut l = t.rest_state()?;
+        let mut r = l.clone();
         t.advance(&mut l, phi_l, None)?;
         t.advance(&mut r, phi_r, None)?;
         Ok(PosePair {
@@ -283,7 +308,8 @@ impl Robot {
         mut trace: Option<(&mut Vec<TraceStep>, &mut Vec<TraceStep>)>,
     ) -> Result<Vec<(TowerState, TowerState)>, TowerError> {
         let t = &self.tower;
-        let (mut l, mut r) = (t.rest_state(), t.rest_state());
+        let mut l = t.rest_state()?;
+        let mut r = l.clone();
         let mut out = Vec::with_capacity(schedule.len());
         for &(pl, pr) in schedule {
             let start = l.t_s.max(r.t_s);
@@ -321,7 +347,7 @@ impl Robot {
     /// A tower's motion does not depend on the other tower's, so gaits are assembled from
     /// independent runs (and a run shared by both towers or by two gaits is done once).
     pub fn tower_run(&self, targets: &[f64]) -> Result<Vec<TowerState>, TowerError> {
-        let mut s = self.tower.rest_state();
+        let mut s = self.tower.rest_state()?;
         targets
             .iter()
             .map(|&phi| {
@@ -363,11 +389,15 @@ impl Robot {
         schedule: &[(f64, f64)],
         states: &[(TowerState, TowerState)],
     ) -> Vec<PosePair> {
-        let folded = self.tower.kinematic_cells(0.0);
-        let rest = self.pose(&folded, &folded, None);
+        let settled = self
+            .tower
+            .cells(&self.tower.rest_state().unwrap_or_else(|_| {
+                // Unreachable: `states` came from runs that started at the settled rest.
+                self.tower.folded_state()
+            }));
         let mut out = vec![PosePair {
-            dynamic: rest,
-            kinematic: rest,
+            dynamic: self.pose(&settled, &settled, None),
+            kinematic: self.kinematic_pose(0.0, 0.0, None),
         }];
         for (k, (l, r)) in states.iter().enumerate() {
             let prev = out[k];
@@ -446,7 +476,8 @@ impl Robot {
 
     /// Rigid motion of the body over one cycle, in the back plate's frame.
     pub fn cycle_transform(&self, expanded: &RobotPose) -> FloorPose {
-        // T = F_exp ∘ F_rest⁻¹ with F_rest a pure translation by the rest length along +Y.
+        // T = F_exp ∘ F_rest⁻¹ with F_rest a pure translation by the settled rest length along
+        // +Y (the contraction returns the body to its settled rest).
         let front = FloorPose {
             x_mm: expanded.solved.centroid_mm[0],
             y_mm: expanded.solved.centroid_mm[1],
@@ -454,7 +485,7 @@ impl Robot {
         };
         let back_to_rest = FloorPose {
             x_mm: 0.0,
-            y_mm: -self.rest_length_mm(),
+            y_mm: -self.settled_length_mm(),
             heading_rad: 0.0,
         };
         front.compose(&back_to_rest)
@@ -499,11 +530,11 @@ impl Robot {
 /// Samples a tower's recorded steps at `t`, advancing the cursor `i` (times are increasing).
 fn sample_at(tower: &TowerModel, steps: &[TraceStep], i: &mut usize, t: f64) -> TowerSample {
     if steps.is_empty() {
-        let rest = tower.rest_state();
+        let rest = tower.rest_state().unwrap_or_else(|_| tower.folded_state());
         return TowerSample {
             t_s: t,
             phi_rad: 0.0,
-            y_mm: 0.0,
+            y_mm: rest.x[0],
             v_mm_s: 0.0,
             active_cell: tower.order[0] + 1,
             stuck: true,

@@ -79,7 +79,7 @@ pub struct CellSet {
 pub type Vec4 = [f64; 4];
 
 /// Constants of one tower's half-plate model, derived from `Params`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TowerModel {
     pub drive: Drive,
     /// Deployment order as 0-based cell indices.
@@ -96,6 +96,9 @@ pub struct TowerModel {
     pub omega_rad_s: f64,
     pub tol: Tolerances,
     pub budget: Budget,
+    /// Where every run starts: the assembled robot at rest before any servo turns
+    /// ([`TowerModel::rest_state`]), or why it never comes to rest.
+    settled: Result<TowerState, TowerError>,
 }
 
 /// Default integrator tolerances (also used by the SciPy baseline).
@@ -246,7 +249,7 @@ impl TowerModel {
             settle_s,
             period_s,
         };
-        TowerModel {
+        let mut model = TowerModel {
             drive: Drive {
                 cell,
                 kt_nmm_per_rad: p.drive.stiffness_nmm_per_rad,
@@ -259,7 +262,30 @@ impl TowerModel {
             omega_rad_s,
             tol: TOLERANCES,
             budget,
-        }
+            settled: Err(TowerError::NoRest {
+                settle_s: 0.0,
+                hint: String::new(),
+            }),
+        };
+        model.settled = model.settle();
+        model
+    }
+
+    /// The assembled robot before any servo turns (docs/model.md §5, "Settled rest"): where the
+    /// preloaded bellows pushes harder than the feet hold (K y0 > μN) the plate slides forward,
+    /// stretching the first cell of the order with the servo at 0, until the cell's force and
+    /// friction balance the bellows. That state, with the clock and the work integrals at zero,
+    /// is where every run starts; elsewhere it is the folded tower itself.
+    fn settle(&self) -> Result<TowerState, TowerError> {
+        let mut s = self.folded_state();
+        self.advance(&mut s, 0.0, None)?;
+        Ok(TowerState {
+            t_s: 0.0,
+            x: [s.x[0], 0.0, 0.0, 0.0],
+            stuck: true,
+            lost_mj: 0.0,
+            ..s
+        })
     }
 
     /// What to change when a move runs out of budget.
@@ -292,8 +318,20 @@ impl TowerModel {
         CELLS_PER_TOWER as f64 * self.cell().twist_rad()
     }
 
-    /// The tower at rest, all cells folded.
-    pub fn rest_state(&self) -> TowerState {
+    /// The tower at rest where every run starts: settled under the bellows before the servo
+    /// turns (see `settle`), or the error that keeps it from settling.
+    pub fn rest_state(&self) -> Result<TowerState, TowerError> {
+        self.settled.clone()
+    }
+
+    /// How far the settled rest stands forward of the folded tower, y_s, mm (0 where the feet
+    /// hold the plate against the bellows, K y0 ≤ μN, or where it never settles).
+    pub fn settled_mm(&self) -> f64 {
+        self.settled.as_ref().map_or(0.0, |s| s.x[0])
+    }
+
+    /// Every cell folded, at t = 0, before settling.
+    pub fn folded_state(&self) -> TowerState {
         TowerState {
             t_s: 0.0,
             phi_rad: 0.0,

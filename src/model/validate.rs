@@ -2,6 +2,7 @@
 
 use super::robot::{GAIT_STEPS, Gait, PosePair, Robot};
 use super::tower::TowerError;
+use crate::io::LineNumbers;
 
 /// One measured position: gait, Table-1 step and the front-plate centroid, mm.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -24,12 +25,153 @@ pub struct StepError {
 /// Why a comparison could not be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ValidateError {
-    #[error("no measurement has a positive forward expansion y_mm, so errors cannot be scaled")]
+    #[error(
+        "no measurement has a forward expansion y_mm of at least {MIN_EXPANSION_MM} mm, so \
+         errors (% of the largest one) cannot be scaled"
+    )]
     NoExpansion,
     #[error("{} step {step} does not exist; a Table-1 gait has steps 0..={max}", gait.name())]
     NoSuchStep { gait: Gait, step: usize, max: usize },
     #[error(transparent)]
     Model(#[from] TowerError),
+}
+
+/// The smallest largest-measured forward expansion that errors are scaled by, mm (1 µm, finer
+/// than a camera resolves; below it the percentages overflow).
+pub const MIN_EXPANSION_MM: f64 = 1e-3;
+
+/// A measurement file that cannot be read: the message names the file, the line, the column
+/// and what is allowed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct MeasurementError(pub String);
+
+const COLUMNS: [&str; 4] = ["gait", "step", "x_mm", "y_mm"];
+
+/// Parses measurement CSV text; errors name the physical line (LF, CRLF or CR endings, blank
+/// lines counted) and the column.
+/// The largest measured coordinate accepted, mm: 10 m, far beyond any position a top-view camera
+/// of a tabletop robot records, and small enough that every error stays finite.
+pub const MAX_MEASURED_MM: f64 = 1e4;
+
+pub fn parse_measurements(name: &str, text: &str) -> Result<Vec<Measurement>, MeasurementError> {
+    // The csv reader's own line count skips blank lines and lone CRs, so the line is counted
+    // here from the record's byte offset. That offset is where the reader started looking for
+    // the record, i.e. before the line breaks of any blank lines it skipped: a record starts at
+    // the first byte after it that is not a line break.
+    let bytes = text.as_bytes();
+    let mut lines = LineNumbers::new(bytes);
+    let mut line_of = |pos: Option<&csv::Position>| {
+        pos.map(|p| {
+            let from = usize::try_from(p.byte())
+                .unwrap_or(usize::MAX)
+                .min(bytes.len());
+            let start = bytes[from..]
+                .iter()
+                .position(|b| !matches!(b, b'\r' | b'\n'))
+                .map_or(bytes.len(), |k| from + k);
+            lines.line_of(start)
+        })
+        .unwrap_or(0)
+    };
+    let bad = |line: u64, col: usize, why: String| {
+        MeasurementError(format!(
+            "{name}: line {line}, column {col} ({}): {why}",
+            COLUMNS.get(col - 1).unwrap_or(&"?")
+        ))
+    };
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let headers = rdr
+        .headers()
+        .map_err(|e| MeasurementError(format!("{name}: line {}: {e}", line_of(e.position()))))?
+        .clone();
+    let header_line = line_of(headers.position());
+    let got: Vec<&str> = headers.iter().collect();
+    if got != COLUMNS {
+        return Err(MeasurementError(format!(
+            "{name}: line {header_line}: header is {:?}; expected exactly {}",
+            got.join(","),
+            COLUMNS.join(",")
+        )));
+    }
+    let mut out: Vec<Measurement> = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| {
+            let line = line_of(e.position());
+            MeasurementError(format!("{name}: line {line}: {e}"))
+        })?;
+        let line = line_of(rec.position());
+        if rec.len() != 4 {
+            return Err(bad(
+                line,
+                rec.len().clamp(1, 4),
+                format!("{} fields; expected 4", rec.len()),
+            ));
+        }
+        let gait = Gait::from_name(&rec[0]).ok_or_else(|| {
+            bad(
+                line,
+                1,
+                format!(
+                    "`{}` is not a gait; expected forward, left or right",
+                    &rec[0]
+                ),
+            )
+        })?;
+        let step: usize = rec[1]
+            .parse()
+            .ok()
+            .filter(|s| *s <= GAIT_STEPS)
+            .ok_or_else(|| {
+                bad(
+                    line,
+                    2,
+                    format!(
+                        "`{}` is not a step; expected an integer 0..={GAIT_STEPS}",
+                        &rec[1]
+                    ),
+                )
+            })?;
+        let num = |col: usize| -> Result<f64, MeasurementError> {
+            rec[col]
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite() && v.abs() <= MAX_MEASURED_MM)
+                .ok_or_else(|| {
+                    bad(
+                        line,
+                        col + 1,
+                        format!(
+                            "{} is not a number of mm within ±{MAX_MEASURED_MM}",
+                            crate::escape::shown(&rec[col])
+                        ),
+                    )
+                })
+        };
+        let (x_mm, y_mm) = (num(2)?, num(3)?);
+        if out.iter().any(|m| m.gait == gait && m.step == step) {
+            return Err(bad(
+                line,
+                1,
+                format!("{} step {step} is measured twice", gait.name()),
+            ));
+        }
+        out.push(Measurement {
+            gait,
+            step,
+            x_mm,
+            y_mm,
+        });
+    }
+    if out.is_empty() {
+        return Err(MeasurementError(format!(
+            "{name}: no measurements after the header"
+        )));
+    }
+    Ok(out)
 }
 
 /// Per-step errors, in the order of the measurements. Any input is answered: steps beyond
@@ -46,7 +188,7 @@ pub fn compare(robot: &Robot, measured: &[Measurement]) -> Result<Vec<StepError>
         .iter()
         .map(|m| m.y_mm)
         .fold(f64::NEG_INFINITY, f64::max);
-    if y_max.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+    if !(y_max >= MIN_EXPANSION_MM) {
         return Err(ValidateError::NoExpansion);
     }
     let mut tables: Vec<(Gait, Vec<PosePair>)> = Vec::new();

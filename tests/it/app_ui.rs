@@ -197,7 +197,7 @@ fn an_invalid_typed_value_is_refused_with_the_models_message() {
     for (typed, shown) in [
         ("1,5", "\"1,5\": not a number"),
         ("0x10", "\"0x10\": not a number"),
-        ("NaN", "\"NaN\": not a finite number"),
+        ("NaN", "\"NaN\": not a number"),
     ] {
         type_into(&mut h, MU, typed);
         h.get_by_label_contains(shown);
@@ -211,7 +211,7 @@ fn an_invalid_typed_value_is_refused_with_the_models_message() {
     h.get_by_label_contains("phi_r = 1e308: allowed");
     // Cycles: a whole number in range, else refused as typed.
     for (typed, shown) in [
-        ("NaN", "cycles = \"NaN\": not a finite number"),
+        ("NaN", "cycles = \"NaN\": not a number"),
         ("-1", "cycles = \"-1\": not a whole number"),
         ("5000", "cycles = 5000: allowed 1..=1000"),
     ] {
@@ -290,6 +290,32 @@ fn esc_in_a_text_field_cancels_typing_and_never_closes() {
     h.get_by_label("Discard and close").click();
     h.step();
     assert_eq!(h.state_mut().take_window_requests(), [WindowRequest::Quit]);
+}
+
+/// Typed into μ and applied with Enter, the design is unsaved: Ctrl+Q (egui's own quit shortcut
+/// as much as the studio's) asks to save, discard or cancel and never closes the window by itself.
+#[test]
+fn ctrl_q_after_typing_a_value_asks_before_closing() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    type_into(&mut h, MU, "0.7");
+    h.step();
+    assert_eq!(h.state().design.params.feet.mu, 0.7);
+    assert!(h.state().design.unsaved());
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Q);
+    h.step();
+    let asks_to_close = |h: &Harness<'_, Studio>| {
+        h.output()
+            .viewport_output
+            .values()
+            .any(|v| v.commands.contains(&egui::ViewportCommand::Close))
+    };
+    assert!(!asks_to_close(&h), "Ctrl+Q asked the window to close");
+    h.step();
+    assert!(!asks_to_close(&h));
+    h.get_by_label("Save changes?");
+    assert!(h.state_mut().take_window_requests().is_empty());
+    assert_eq!(h.state().design.params.feet.mu, 0.7, "the design is kept");
 }
 
 #[test]

@@ -29,7 +29,7 @@ fn forward_expansion_is_60_to_90_percent_of_kinematic_with_growing_shortfall() {
 fn every_forward_cell_snaps() {
     // "Snaps": most (> 50 %) of a step's extension happens within 5° of servo rotation.
     let m = TowerModel::new(&Params::defaults());
-    let mut s = m.rest_state();
+    let mut s = m.rest_state().unwrap();
     for k in 1..=4 {
         let mut steps = Vec::new();
         let y_start = s.x[0];

@@ -433,7 +433,18 @@ fn bad_input_is_rejected_with_exit_code_2() {
     let flat = temp_file("flat.csv", "gait,step,x_mm,y_mm\nforward,0,0,0\n");
     rejects(
         &["validate", "--measurements", flat.to_str().unwrap()],
-        &["positive forward expansion"],
+        &["forward expansion y_mm of at least 0.001 mm"],
+    );
+    // A denormal expansion would scale errors to infinity; a huge coordinate is no measurement.
+    let tiny = temp_file("tiny.csv", "gait,step,x_mm,y_mm\nforward,1,0,1e-320\n");
+    rejects(
+        &["validate", "--measurements", tiny.to_str().unwrap()],
+        &["forward expansion y_mm of at least 0.001 mm"],
+    );
+    let huge = temp_file("huge.csv", "gait,step,x_mm,y_mm\nforward,1,0,1e308\n");
+    rejects(
+        &["validate", "--measurements", huge.to_str().unwrap()],
+        &["line 2, column 4 (y_mm)", "\"1e308\"", "within ±10000"],
     );
     let toml = temp_file("bad.toml", "[cell]\nsides = \n");
     rejects(
@@ -556,15 +567,18 @@ fn a_one_point_sweep_must_not_ignore_to() {
 }
 
 #[test]
-fn a_set_value_is_one_value_and_overflow_is_not_finite() {
+fn a_set_value_is_one_number_and_overflow_is_out_of_range() {
     rejects(
         &["--set", "feet.mu=5\n[feet]\nmu=99", "cell"],
-        &["feet.mu", "one value"],
+        &["feet.mu", "expected a number"],
     );
     rejects(
         &["--set", "feet.mu=1e999", "cell"],
-        &["feet.mu", "not finite"],
+        &["feet.mu", "out of range"],
     );
+    for bad in ["feet.mu=0.3#junk", "feet.mu=0x1", "feet.mu=1_00"] {
+        rejects(&["--set", bad, "cell"], &["feet.mu", "expected a number"]);
+    }
 }
 
 #[test]
@@ -771,5 +785,54 @@ fn an_unreachable_display_is_named_plainly() {
         assert!(!err.contains(".rs:") && !err.contains("cargo"), "{err}");
         assert!(!o.stderr.contains(&0x1b), "{err}");
         assert!(err.contains("peri render"), "{err}");
+    }
+}
+
+/// A stiff bellows (K y0 > μN) settles the assembled robot before any servo turns: that state
+/// is the rest of every command. `pose` at (0°, 0°), `gait` step 0 and a trace's first sample
+/// all say (0, 0); the settled stretch shows in the cells (2.446 mm at 50 N/m, 9.9 at 600).
+#[test]
+fn a_stiff_bellows_settles_once_and_every_command_starts_there() {
+    for (kb, stretch) in [("50", 2.4455), ("600", 9.9012)] {
+        let set = format!("bellows.stiffness_n_per_m={kb}");
+        let pose = peri_json(&["--set", &set, "pose", "--phi-l", "0", "--phi-r", "0"]);
+        let d = &pose["dynamic"];
+        assert_eq!(
+            (d["x_mm"].as_f64(), d["y_mm"].as_f64()),
+            (Some(0.0), Some(0.0)),
+            "{kb}: {d}"
+        );
+        let cell = d["left"]["cells_mm"][2].as_f64().unwrap();
+        assert!(
+            (cell - stretch).abs() < 1e-3,
+            "{kb}: the first cell of the order: {cell}"
+        );
+        let gait = peri_json(&["--set", &set, "gait", "--preset", "left"]);
+        let step0 = &gait["rows"][0];
+        assert_eq!(
+            (step0["dyn_x_mm"].as_f64(), step0["dyn_y_mm"].as_f64()),
+            (Some(0.0), Some(0.0)),
+            "{kb}: {step0}"
+        );
+        let trace = peri_json(&["--set", &set, "trace", "--preset", "forward"]);
+        let first = &trace["rows"][0];
+        assert_eq!(
+            (first["y_mm"].as_f64(), first["v_l_mm_s"].as_f64()),
+            (Some(0.0), Some(0.0))
+        );
+        // Each step of a gait is its expansion from the settled rest: the pose at the gait's
+        // own first angles, driven straight there, is that step (one servo move either way).
+        let one = peri_json(&["--set", &set, "pose", "--phi-l", "25", "--phi-r", "50"]);
+        let step1 = &gait["rows"][1];
+        assert_eq!(
+            one["dynamic"]["y_mm"].as_f64(),
+            step1["dyn_y_mm"].as_f64(),
+            "{kb}"
+        );
+        assert_eq!(
+            one["dynamic"]["x_mm"].as_f64(),
+            step1["dyn_x_mm"].as_f64(),
+            "{kb}"
+        );
     }
 }

@@ -10,7 +10,7 @@ fn balance(p: &Params, rtol: f64, targets_deg: &[f64]) -> (f64, f64, f64, f64) {
     let mut m = TowerModel::new(p);
     m.tol.rtol = rtol;
     m.tol.atol = rtol;
-    let mut s = m.rest_state();
+    let mut s = m.rest_state().unwrap();
     let e0 = m.stored_energy_mj(&s);
     for &t in targets_deg {
         m.advance(&mut s, t.to_radians(), None)

@@ -182,6 +182,45 @@ fn noisy_measurements_give_the_true_values_within_their_errors() {
     assert!(num(&v["sigma_mm"]) > 0.01);
 }
 
+/// Standard errors are given only where they are defined, and where not the fit says why,
+/// naming the parameter: an exactly determined fit (two forward steps, whose x no parameter
+/// moves, for two free parameters) and a free parameter that moves no residual.
+#[test]
+fn undefined_standard_errors_say_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let all = measurements(&truth(), 0.0);
+    let two: String = all.lines().take(3).map(|l| format!("{l}\n")).collect();
+    assert!(
+        two.ends_with("forward,2,0,") || two.contains("forward,2,"),
+        "{two}"
+    );
+    let m = temp(&dir, "two.csv", &two);
+    let v = fit_json(&m, &[]);
+    for key in [KT, Y0] {
+        assert!(row(&v, key)["std_error"].is_null(), "{v}");
+    }
+    let note = v["std_error_note"]
+        .as_str()
+        .unwrap_or_else(|| panic!("{v}"));
+    assert!(note.contains("exactly determined"), "{note}");
+    assert!(v["correlation"]["matrix"].is_null());
+
+    let m = temp(&dir, "all.csv", &all);
+    let v = fit_json(&m, &["--free", "feet.mu,bellows.free_length_mm"]);
+    let note = v["std_error_note"]
+        .as_str()
+        .unwrap_or_else(|| panic!("{v}"));
+    assert!(
+        note.contains("bellows.free_length_mm") && note.contains("no effect"),
+        "{note}"
+    );
+    assert!(!note.contains("feet.mu"), "{note}");
+    // Where they are defined there is no note.
+    let v = fit_json(&m, &["--free", "feet.mu"]);
+    assert!(v["std_error_note"].is_null(), "{v}");
+    assert!(row(&v, "feet.mu")["std_error"].is_number());
+}
+
 #[test]
 fn friction_alone_is_fitted_and_csv_lists_the_parameters() {
     let dir = tempfile::tempdir().unwrap();
@@ -298,7 +337,17 @@ fn bad_measurements_are_refused() {
     );
     rejects(
         &["fit", "--measurements", flat.to_str().unwrap()],
-        &["no measurement has a positive forward expansion"],
+        &["no measurement has a forward expansion y_mm of at least"],
+    );
+    // Measurements of 1e308 are not fitted ("RMS inf, converged"): refused, naming the cell.
+    let huge = temp(
+        &dir,
+        "huge.csv",
+        "gait,step,x_mm,y_mm\nforward,1,0,1e308\nforward,2,0,1e308\n",
+    );
+    rejects(
+        &["fit", "--measurements", huge.to_str().unwrap()],
+        &["line 2, column 4 (y_mm)", "within ±10000"],
     );
     rejects(
         &["fit", "--measurements", "/nonexistent/m.csv"],
@@ -323,8 +372,8 @@ fn bad_measurements_are_refused() {
 
 #[test]
 fn the_fit_figure_shows_the_residuals() {
-    use peri::cli::validate::parse_measurements;
     use peri::figures::{FigureId, FigureInputs, build};
+    use peri::model::validate::parse_measurements;
     let measured = parse_measurements("m.csv", &measurements(&truth(), 0.0)).unwrap();
     let mut inputs = FigureInputs::new(Params::defaults());
     inputs.measurements = Some(measured.clone());
@@ -387,8 +436,8 @@ mod window {
     use peri::app::Studio;
     use peri::app::command::Command;
     use peri::app::platform::{Event, FitJob, Native, Platform};
-    use peri::cli::validate::parse_measurements;
     use peri::figures::FigureId;
+    use peri::model::validate::parse_measurements;
     use std::sync::Arc;
     use std::time::{Duration, Instant};
 
@@ -514,7 +563,7 @@ fn a_fit_job_and_its_outcome_round_trip_as_json() {
     use peri::app::platform::FitJob;
     let source = "measured.csv";
     let measured =
-        peri::cli::validate::parse_measurements(source, &measurements(&truth(), 0.0)).unwrap();
+        peri::model::validate::parse_measurements(source, &measurements(&truth(), 0.0)).unwrap();
     let job = FitJob {
         params: Params::defaults().with_value("feet.mu", 0.3).unwrap(),
         free: vec![KT.into(), Y0.into()],

@@ -10,7 +10,7 @@ fn a_drive_below_mu_n_never_moves_the_plate() {
     let mut p = Params::defaults();
     p.feet.mu = 10.0;
     let m = TowerModel::new(&p);
-    let mut s = m.rest_state();
+    let mut s = m.rest_state().unwrap();
     for k in 1..=6 {
         m.advance(&mut s, (50.0 * k as f64).to_radians(), None)
             .unwrap();

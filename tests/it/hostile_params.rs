@@ -140,7 +140,7 @@ fn corners_of_the_ranges_finish() {
     eprintln!("slowest gait at a corner: {:.3} s for {}", worst.0, worst.1);
 }
 
-/// The right gait is the mirror image of the left one (x and headings change sign), and the
+/// The right gait is the mirror image of the left one (x and headings change sign, exactly), and the
 /// pose `gait` gives after step k is where a trace of steps 1..=k ends. Both fail when the
 /// vector loop's continuation lands next to its root instead of on it.
 fn check_mirror_and_trace_ends(p: &Params) {
@@ -151,10 +151,10 @@ fn check_mirror_and_trace_ends(p: &Params) {
     );
     for (k, (a, b)) in left.iter().zip(&right).enumerate() {
         for (m, n) in [(a.dynamic, b.dynamic), (a.kinematic, b.kinematic)] {
+            // Exactly: the towers' runs are the same computation, and the loop is solved in
+            // one order for both gaits.
             assert!(
-                (m.x_mm + n.x_mm).abs() < 1e-9
-                    && (m.y_mm - n.y_mm).abs() < 1e-9
-                    && (m.heading_rad + n.heading_rad).abs() < 1e-11,
+                m.x_mm == -n.x_mm && m.y_mm == n.y_mm && m.heading_rad == -n.heading_rad,
                 "step {k}: left (x, y, ψ) = ({}, {}, {}), right ({}, {}, {})\n{p:?}",
                 m.x_mm,
                 m.y_mm,

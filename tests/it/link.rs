@@ -140,13 +140,56 @@ fn bad_links_are_refused_with_the_key_and_the_table_s_message() {
     let e = refused("#feet.mu=0.3&feet.mu=0.4");
     assert_eq!(
         (e.key.as_str(), e.message.as_str()),
-        ("feet.mu", "feet.mu is given twice")
+        ("feet.mu", "\"feet.mu\" is given twice")
     );
+    // Another spelling of the same key is the same key: a space after it, written as `+` or
+    // `%20`, or before it.
+    for twice in [
+        "#feet.mu=0.3&feet.mu+=0.9",
+        "#feet.mu=0.3&feet.mu%20=0.9",
+        "#feet.mu=0.3&%20feet.mu=0.9",
+        "#phi_l=10&phi_l+=20",
+    ] {
+        let e = refused(twice);
+        assert!(e.message.ends_with("is given twice"), "{twice}: {e:?}");
+    }
+    // A `#` in a value, hexadecimal and digit separators are refused as `--set` refuses them.
+    for bad in [
+        "#feet.mu=0.3#junk",
+        "#feet.mu=0x1",
+        "#feet.mu=1_0",
+        "#phi_l=0x10",
+    ] {
+        let e = refused(bad);
+        assert!(e.message.contains("expected a number"), "{bad}: {e:?}");
+    }
     assert_eq!(refused("#feet.mu=%ZZ").key, "feet.mu");
     assert_eq!(refused("#mu=0.3").key, "mu");
     // Values that are each fine but together describe no robot: named by the table.
     let e = refused("#cell.sides=3&cell.folded_twist_deg=61");
     assert!(e.key.starts_with("cell."), "{e:?}");
+}
+
+/// A link is bounded: 80 000 keys are refused at once by length, and a 1 MB value is echoed
+/// in a few dozen characters.
+#[test]
+fn huge_links_are_refused_quickly_and_echoed_briefly() {
+    let many: String = (0..80_000).map(|i| format!("k{i}.x=1&")).collect();
+    let start = std::time::Instant::now();
+    let e = parse(&format!("#{many}")).unwrap_err();
+    assert!(
+        e.message.contains("at most"),
+        "{}",
+        &e.message[..200.min(e.message.len())]
+    );
+    assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
+    // Within the bound, many distinct unknown keys: refused by the first.
+    let some: String = (0..1500).map(|i| format!("k{i}=1&")).collect();
+    assert!(parse(&format!("#{some}")).unwrap_err().message.len() < 400);
+    let value = "9".repeat(15_000);
+    let e = parse(&format!("#feet.mu=0.{value}x")).unwrap_err();
+    assert!(e.message.len() < 400, "{} bytes", e.message.len());
+    assert!(e.message.contains("more characters"), "{}", e.message);
 }
 
 #[test]

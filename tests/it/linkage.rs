@@ -71,11 +71,8 @@ fn mirrored_gaits_give_mirrored_poses() {
     let (left, right) = (r.gait(Gait::Left).unwrap(), r.gait(Gait::Right).unwrap());
     for (a, b) in left.iter().zip(&right) {
         for (p, q) in [(a.dynamic, b.dynamic), (a.kinematic, b.kinematic)] {
-            assert!((p.x_mm + q.x_mm).abs() < 1e-9 && (p.y_mm - q.y_mm).abs() < 1e-9);
-            assert!(
-                (p.heading_rad + q.heading_rad).abs() < 1e-12
-                    && (p.beta_rad + q.beta_rad).abs() < 1e-12
-            );
+            assert_eq!((p.x_mm, p.y_mm), (-q.x_mm, q.y_mm));
+            assert_eq!((p.heading_rad, p.beta_rad), (-q.heading_rad, -q.beta_rad));
         }
     }
 }
@@ -113,15 +110,21 @@ proptest! {
         prop_assert!((again.centroid_mm[0] - s.centroid_mm[0]).abs() < 1e-12);
     }
 
-    /// Swapping the towers mirrors the pose.
+    /// Swapping the towers mirrors the pose exactly, bit for bit, also far outside Peri's range
+    /// where ψ comes near ±180° (where solving the two orders separately differed by rounding).
     #[test]
-    fn swapping_towers_mirrors(l in prop::array::uniform3(20.0f64..36.0), r in prop::array::uniform3(20.0f64..36.0)) {
+    fn swapping_towers_mirrors(l in prop::array::uniform3(5.0f64..90.0), r in prop::array::uniform3(5.0f64..90.0)) {
         let a = solve_loop(L, l, r, None);
         let b = solve_loop(L, r, l, None);
-        prop_assert!((a.psi_rad + b.psi_rad).abs() < 1e-9, "{} vs {}", a.psi_rad, b.psi_rad);
-        prop_assert!((a.centroid_mm[0] + b.centroid_mm[0]).abs() < 1e-8);
-        prop_assert!((a.centroid_mm[1] - b.centroid_mm[1]).abs() < 1e-8);
-        prop_assert!((a.residual_mm - b.residual_mm).abs() < 1e-8);
+        prop_assert_eq!(a.psi_rad, -b.psi_rad);
+        prop_assert_eq!(a.beta_rad, -b.beta_rad);
+        prop_assert_eq!(a.centroid_mm, [-b.centroid_mm[0], b.centroid_mm[1]]);
+        prop_assert_eq!(a.residual_mm, b.residual_mm);
+        // And continuing from mirrored previous poses.
+        let p = Some((0.3, 2.9));
+        let (a, b) = (solve_loop(L, l, r, p), solve_loop(L, r, l, Some((-0.3, -2.9))));
+        prop_assert_eq!(a.psi_rad, -b.psi_rad);
+        prop_assert_eq!(a.centroid_mm, [-b.centroid_mm[0], b.centroid_mm[1]]);
     }
 
     /// Links of Peri's range always give a finite pose; when a closing pose exists it is found.

@@ -2,8 +2,8 @@
 
 use crate::common;
 
-use peri::cli::validate::parse_measurements;
 use peri::model::params::{DEFAULT_TOML, PARAMS, ParamError, ParamSpec, Params, markdown_table};
+use peri::model::validate::parse_measurements;
 use proptest::prelude::*;
 
 fn set(args: &[&str]) -> Result<Params, ParamError> {
@@ -166,18 +166,77 @@ fn geometry_that_cannot_be_driven_names_the_cell_parameters() {
 }
 
 #[test]
-fn a_set_value_is_one_toml_value() {
+fn a_set_value_is_one_number_in_the_one_number_syntax() {
     let e = err_text(set(&["feet.mu=5\n[feet]\nmu=99"]));
-    assert!(e.contains("feet.mu") && e.contains("one value"), "{e}");
+    assert!(
+        e.contains("feet.mu") && e.contains("expected a number"),
+        "{e}"
+    );
     let e = err_text(set(&["feet.mu=0.3\nx = 1"]));
-    assert!(e.contains("one value"), "{e}");
-    assert_eq!(set(&["feet.mu = 0.3 # low"]).unwrap().feet.mu, 0.3);
+    assert!(e.contains("expected a number"), "{e}");
+    // TOML's own forms and a comment after the value are refused, as the window refuses them.
+    for bad in [
+        "0.3#junk",
+        "0.3 # low",
+        "0x1",
+        "1_00",
+        "+inf",
+        "nan",
+        "0o7",
+        "1,5",
+    ] {
+        let e = err_text(set(&[&format!("feet.mu={bad}")]));
+        assert!(
+            e.contains("`feet.mu`")
+                && e.contains(&format!("{bad:?}"))
+                && e.contains("expected a number"),
+            "{bad}: {e}"
+        );
+    }
+    let e = err_text(set(&["cell.sides=0x6"]));
+    assert!(
+        e.contains("cell.sides") && e.contains("expected a number"),
+        "{e}"
+    );
+    let e = err_text(set(&["drive.snap_order=[3,4,2,5,1,0x6]"]));
+    assert!(e.contains("drive.snap_order"), "{e}");
+    assert_eq!(set(&[" feet . mu = 0.3 "]).unwrap().feet.mu, 0.3);
+    assert_eq!(set(&["cell.sides=5"]).unwrap().cell.sides, 5);
+    assert_eq!(set(&["cell.sides=5.0"]).unwrap().cell.sides, 5);
+    assert_eq!(
+        set(&["drive.snap_order=[1, 2, 3, 4, 5, 6]"])
+            .unwrap()
+            .drive
+            .snap_order,
+        [1, 2, 3, 4, 5, 6]
+    );
 }
 
 #[test]
-fn an_overflowing_number_is_called_not_finite() {
+fn a_file_holds_its_numbers_to_the_same_syntax() {
+    for bad in ["mu = 0x1", "mu = 1_0", "mu = +inf", "mu = nan"] {
+        let e = Params::from_toml_str(&format!("[feet]\n{bad}\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("feet.mu") && e.contains("expected a number"),
+            "{bad}: {e}"
+        );
+    }
+    let e = Params::from_toml_str("[drive]\nsnap_order = [3, 4, 2, 5, 1, 0x6]\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("drive.snap_order"), "{e}");
+    let p = Params::from_toml_str(
+        "[feet]\nmu = 0.3 # low\n[drive]\nsnap_order = [3, 4, 2, 5, 1, 6,]\n",
+    );
+    assert_eq!(p.unwrap().feet.mu, 0.3);
+}
+
+#[test]
+fn an_overflowing_number_is_out_of_range() {
     let e = err_text(set(&["feet.mu=1e999"]));
-    assert!(e.contains("feet.mu") && e.contains("not finite"), "{e}");
+    assert!(e.contains("feet.mu") && e.contains("out of range"), "{e}");
 }
 
 #[test]
@@ -257,8 +316,7 @@ fn out_of_range_values_name_field_value_and_range() {
     for (arg, field, value) in [
         ("feet.mu=-0.1", "feet.mu", "-0.1"),
         ("cell.radius_mm=0", "cell.radius_mm", "0"),
-        ("plate.mass_kg=nan", "plate.mass_kg", "NaN"),
-        ("drive.speed_rpm=inf", "drive.speed_rpm", "inf"),
+        ("drive.speed_rpm=1e999", "drive.speed_rpm", "inf"),
         ("bellows.preload_mm=200", "bellows.preload_mm", "200"),
         ("cell.sides=2", "cell.sides", "2"),
         ("cell.folded_twist_deg=125", "cell.folded_twist_deg", "125"),
@@ -269,6 +327,11 @@ fn out_of_range_values_name_field_value_and_range() {
             e.contains(field) && e.contains(value) && e.contains("allowed"),
             "{arg}: {e}"
         );
+    }
+    // Not numbers at all, in the one number syntax.
+    for arg in ["plate.mass_kg=nan", "drive.speed_rpm=inf"] {
+        let e = err_text(set(&[arg]));
+        assert!(e.contains("expected a number"), "{arg}: {e}");
     }
 }
 
@@ -287,7 +350,8 @@ fn snap_order_must_be_a_permutation() {
         "[0,1,2,3,4,5]",
         "[1,2,3,4,5,6,7]",
         "3",
-        "[1.0,2,3,4,5,6]",
+        "[1.5,2,3,4,5,6]",
+        "[0x1,2,3,4,5,6]",
     ] {
         let e = err_text(set(&[&format!("drive.snap_order={bad}")]));
         assert!(

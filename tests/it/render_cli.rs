@@ -257,10 +257,8 @@ fn record_rejects_bad_input() {
 
 #[test]
 fn record_writes_mp4_when_ffmpeg_is_there() {
-    let ffmpeg = std::process::Command::new("ffmpeg")
-        .arg("-version")
-        .output()
-        .is_ok_and(|o| o.status.success());
+    // Without ffmpeg MP4 is refused up front; in CI ffmpeg must be there.
+    let ffmpeg = crate::common::require("an MP4 test", &["ffmpeg"], "apt-get install ffmpeg");
     let d = tmpdir("mp4");
     let out = d.join("left.mp4");
     let a = peri()
@@ -455,7 +453,7 @@ fn sigint_and_sigterm_remove_the_temporaries() {
 
 #[test]
 fn sigterm_stops_ffmpeg_and_removes_its_temporary() {
-    if !peri::record::encode::ffmpeg_available() {
+    if !crate::common::require("an MP4 test", &["ffmpeg"], "apt-get install ffmpeg") {
         return;
     }
     let d = tmpdir("signal-mp4");
@@ -1056,8 +1054,7 @@ fn the_noop_backend_is_refused_up_front() {
 
 #[test]
 fn an_mp4_of_odd_size_is_padded_and_says_so() {
-    if !peri::record::encode::ffmpeg_available() {
-        eprintln!("no ffmpeg: MP4 is refused (see record_rejects_bad_input)");
+    if !crate::common::require("an MP4 test", &["ffmpeg"], "apt-get install ffmpeg") {
         return;
     }
     let d = tmpdir("mp4-odd");

@@ -7,17 +7,20 @@ use serde_json::Value;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-/// The built site; the tests need it (CI builds it first).
-fn site() -> PathBuf {
+/// The built site (`./test.sh` builds it), with Chromium and its WebDriver to open it; `None`
+/// (the test is skipped, loudly) where one is missing outside CI.
+fn site() -> Option<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/web");
-    for f in ["index.html", "peri.js", "peri_bg.wasm"] {
-        assert!(
-            dir.join(f).is_file(),
-            "{} is missing: build the site first with web/build.sh",
-            dir.join(f).display()
-        );
-    }
-    dir
+    let files =
+        ["index.html", "peri.js", "peri_bg.wasm"].map(|f| dir.join(f).display().to_string());
+    let mut needs = vec!["/usr/bin/chromium", "chromedriver"];
+    needs.extend(files.iter().map(String::as_str));
+    crate::common::require(
+        "the page's test",
+        &needs,
+        "apt-get install chromium chromium-driver; web/build.sh builds the site",
+    )
+    .then_some(dir)
 }
 
 fn state(b: &Browser) -> Value {
@@ -97,7 +100,8 @@ fn heading(s: &Value) -> f64 {
 
 #[test]
 fn the_page_draws_the_robot_opens_a_link_and_follows_the_slider() {
-    let server = StaticServer::start(&site());
+    let Some(site) = site() else { return };
+    let server = StaticServer::start(&site);
     let b = Browser::start(1280, 800);
     let t0 = Instant::now();
     b.goto(&server.url(""));
@@ -199,7 +203,8 @@ fn the_page_draws_the_robot_opens_a_link_and_follows_the_slider() {
 /// must also settle after the resize (drawn again still, at full size), with no event after it.
 #[test]
 fn a_page_drawn_in_pieces_looks_as_it_does_drawn_whole() {
-    let server = StaticServer::start(&site());
+    let Some(site) = site() else { return };
+    let server = StaticServer::start(&site);
     let b = Browser::start(1280, 800);
     b.goto(&server.url(""));
     wait_state(&b, "the first frame with a pose", 120, |s| {
@@ -295,7 +300,8 @@ fn a_page_drawn_in_pieces_looks_as_it_does_drawn_whole() {
 
 #[test]
 fn a_bad_link_shows_the_defaults_and_says_which_key_was_refused() {
-    let server = StaticServer::start(&site());
+    let Some(site) = site() else { return };
+    let server = StaticServer::start(&site);
     let b = Browser::start(1280, 800);
     b.goto(&server.url("index.html#feet.mu=7&phi_l=100"));
     let s = wait_state(&b, "the refusal", 120, |s| {
@@ -318,7 +324,8 @@ fn a_bad_link_shows_the_defaults_and_says_which_key_was_refused() {
 
 #[test]
 fn without_webgl_or_webgpu_the_page_says_so_in_plain_html() {
-    let server = StaticServer::start(&site());
+    let Some(site) = site() else { return };
+    let server = StaticServer::start(&site);
     let b = Browser::start_with(1280, 800, &["--disable-3d-apis", "--disable-webgpu"]);
     b.goto(&server.url(""));
     let end = Instant::now() + Duration::from_secs(60);
@@ -359,19 +366,21 @@ fn downloaded_png(dir: &std::path::Path) -> PathBuf {
 
 /// The page at `at` (of the site's address), in a 1280 × 800 browser that downloads into a
 /// directory of its own.
-fn downloading_page(at: &str) -> (StaticServer, tempfile::TempDir, Browser) {
-    let server = StaticServer::start(&site());
+fn downloading_page(at: &str) -> Option<(StaticServer, tempfile::TempDir, Browser)> {
+    let server = StaticServer::start(&site()?);
     let downloads = tempfile::tempdir().unwrap();
     let b = Browser::start_downloading(1280, 800, downloads.path());
     b.goto(&server.url(at));
-    (server, downloads, b)
+    Some((server, downloads, b))
 }
 
 /// Ctrl+P in the page: the 3D view is drawn, read back from the GPU over the next frames
 /// (the page cannot wait for it) and downloaded as a PNG of the view's size in pixels.
 #[test]
 fn ctrl_p_downloads_the_view_as_a_png() {
-    let (_server, downloads, b) = downloading_page("index.html#phi_l=100&phi_r=200");
+    let Some((_server, downloads, b)) = downloading_page("index.html#phi_l=100&phi_r=200") else {
+        return;
+    };
     let s = wait_state(&b, "the link's pose", 120, |s| {
         nums(&s["snapshot_phi_deg"]) == [100.0, 200.0] && s["view_rect"].is_array()
     });
@@ -443,7 +452,8 @@ fn a_fit_runs_in_a_web_worker_and_agrees_with_the_desktop() {
     };
     let (desktop, _) = job.run(&mut |_, _| true).unwrap();
 
-    let server = StaticServer::start(&site());
+    let Some(site) = site() else { return };
+    let server = StaticServer::start(&site);
     let b = Browser::start(1280, 800);
     b.goto(&server.url(""));
     wait_state(&b, "the page", 120, |s| s["frames"].as_u64() > Some(1));
@@ -480,7 +490,9 @@ fn a_fit_runs_in_a_web_worker_and_agrees_with_the_desktop() {
 /// draw text on wasm32) and the PNG is downloaded at the figure's size, text included.
 #[test]
 fn a_figure_is_downloaded_as_a_png_drawn_by_the_browser() {
-    let (_server, downloads, b) = downloading_page("");
+    let Some((_server, downloads, b)) = downloading_page("") else {
+        return;
+    };
     // The plot panel opens on the turning map (two panels: 1240 × 500 px as a file).
     wait_state(&b, "the turning map", 120, |s| {
         s["figure"]["tab"] == "turning_map" && s["figure"]["shown"] == true

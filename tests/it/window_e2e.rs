@@ -4,8 +4,8 @@
 //! view, the window shows the view in the PNG's colours, and Ctrl+Q closes the window with exit
 //! code 0.
 //!
-//! Needs `Xvfb`, `xdotool` and ImageMagick's `import` (CI installs them). It is skipped, loudly,
-//! only when Xvfb cannot be started at all.
+//! Needs `Xvfb`, `xdotool` and ImageMagick's `import` (`./test.sh` installs them): without
+//! them it fails in CI and is skipped, loudly, elsewhere.
 
 use image::RgbaImage;
 use std::path::{Path, PathBuf};
@@ -22,19 +22,8 @@ impl Drop for Guard {
     }
 }
 
-fn have(tool: &str) -> bool {
-    Command::new("sh")
-        .args(["-c", &format!("command -v {tool}")])
-        .stdout(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success())
-}
-
 /// Starts Xvfb on a free display number; `None` when it cannot start.
 fn start_xvfb() -> Option<(Guard, String)> {
-    if !have("Xvfb") {
-        return None;
-    }
     // A display number of this call's own: two tests of this process starting servers at once
     // must not both find the first one's server answering on the same number (the second
     // would lose its display when the first test ends and stops it).
@@ -192,16 +181,14 @@ fn the_window_works_on_gl() {
 }
 
 fn window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes(backend: &str) {
-    for tool in ["xdotool", "import"] {
-        assert!(
-            have(tool),
-            "{tool} is needed (apt-get install xdotool imagemagick)"
-        );
-    }
-    let Some((_xvfb, display)) = start_xvfb() else {
-        eprintln!("\n*** SKIPPED: Xvfb could not be started (apt-get install xvfb) ***\n");
+    if !crate::common::require(
+        "the window's end-to-end test",
+        &["Xvfb", "xdotool", "import"],
+        "apt-get install xvfb xdotool imagemagick",
+    ) {
         return;
-    };
+    }
+    let (_xvfb, display) = start_xvfb().expect("Xvfb did not start on any display number");
     let dir: PathBuf =
         std::env::temp_dir().join(format!("peri-e2e-{}-{backend}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);

@@ -72,3 +72,33 @@ pub fn xml_elements(text: &str, what: &str) -> usize {
         }
     }
 }
+
+/// Whether every one of `tools` (commands on PATH, or absolute paths) is there. Where one is
+/// missing the test cannot run: with `CI` set it fails, naming the tool and `install` (how to get
+/// it); elsewhere it says loudly that it is skipped and the caller returns.
+pub fn require(what: &str, tools: &[&str], install: &str) -> bool {
+    let missing: Vec<&str> = tools
+        .iter()
+        .copied()
+        .filter(|t| {
+            if t.starts_with('/') {
+                !std::path::Path::new(t).exists()
+            } else {
+                !std::process::Command::new("sh")
+                    .args(["-c", &format!("command -v '{t}'")])
+                    .stdout(std::process::Stdio::null())
+                    .status()
+                    .is_ok_and(|s| s.success())
+            }
+        })
+        .collect();
+    if missing.is_empty() {
+        return true;
+    }
+    let msg = format!("{what} needs {} ({install})", missing.join(", "));
+    if std::env::var_os("CI").is_some_and(|v| !v.is_empty() && v != "false" && v != "0") {
+        panic!("{msg}; CI is set, so a missing tool is a failure");
+    }
+    eprintln!("\n*** SKIPPED: {msg} ***\n");
+    false
+}

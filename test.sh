@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# Every test of Peri Studio, with its own set-up: what the tests need and is missing is installed
+# (the system packages when run as root with apt-get, otherwise the one command to run is
+# printed), then the browser build is made and `cargo test --release` runs every test.
+#
+#   ./test.sh                  # everything
+#   ./test.sh -- window_e2e    # arguments after `--` go to `cargo test --release`
+#
+# A test whose tool is still missing fails when CI is set (CI=true) and is skipped, loudly,
+# elsewhere.
+set -euo pipefail
+cd "$(dirname "$0")"
+
+export PATH="${CARGO_HOME:-$HOME/.cargo}/bin:$PATH"
+say() { printf 'test.sh: %s\n' "$*" >&2; }
+
+# --- System packages: the software Vulkan driver (rendering), ffmpeg (MP4), Xvfb, xdotool and
+# ImageMagick (the window's end-to-end test), Chromium and its WebDriver (the page's tests).
+# A package is wanted when the file or command it provides is missing.
+missing=()
+want() { # want PACKAGE TEST...: PACKAGE is missing when every TEST fails
+  local pkg=$1
+  shift
+  for t in "$@"; do
+    if [[ $t == /* ]]; then compgen -G "$t" >/dev/null && return 0; else command -v "$t" >/dev/null && return 0; fi
+  done
+  missing+=("$pkg")
+}
+want mesa-vulkan-drivers '/usr/share/vulkan/icd.d/lvp_icd*.json'
+want libvulkan1 '/usr/lib/*/libvulkan.so.1' '/usr/lib/libvulkan.so.1'
+want ffmpeg ffmpeg
+want xvfb Xvfb
+want xdotool xdotool
+want imagemagick import
+want chromium chromium
+want chromium-driver chromedriver
+if ((${#missing[@]})); then
+  if command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
+    say "installing ${missing[*]}"
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  else
+    say "missing system packages; install them with:"
+    printf '\n    sudo apt-get install -y --no-install-recommends %s\n\n' "${missing[*]}" >&2
+    say "the tests that need them are skipped (they fail when CI is set)"
+  fi
+fi
+
+# --- The browser build: the wasm target and wasm-bindgen-cli at exactly Cargo.lock's version.
+rustup target add wasm32-unknown-unknown >/dev/null 2>&1 || rustup target add wasm32-unknown-unknown
+want_bg=$(grep -A1 '^name = "wasm-bindgen"$' Cargo.lock | sed -n 's/^version = "\(.*\)"$/\1/p')
+if [ "$(wasm-bindgen --version 2>/dev/null | cut -d' ' -f2)" != "$want_bg" ]; then
+  say "installing wasm-bindgen-cli $want_bg (once, about 3 minutes)"
+  # --locked first; where the registry lacks one of its pinned dependencies, the newest
+  # compatible ones. No debug info and no LTO: the tool runs for seconds, it builds faster.
+  export CARGO_PROFILE_RELEASE_DEBUG=0 CARGO_PROFILE_RELEASE_LTO=false
+  cargo install -q --locked wasm-bindgen-cli --version "$want_bg" \
+    || cargo install -q wasm-bindgen-cli --version "$want_bg"
+  unset CARGO_PROFILE_RELEASE_DEBUG CARGO_PROFILE_RELEASE_LTO
+fi
+./web/build.sh
+
+# --- Every test.
+[ "${1:-}" = "--" ] && shift
+cargo test --release "$@"
