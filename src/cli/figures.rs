@@ -8,7 +8,7 @@ use crate::figures::{FigureError, FigureId, FigureInputs, build, csv, file};
 use crate::model::params::Params;
 use crate::model::robot::Gait;
 use crate::model::validate::parse_measurements;
-use crate::record::atomic::write_file;
+use crate::record::atomic::TempDir;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -80,18 +80,24 @@ pub fn selection(only: &[String]) -> Result<Vec<FigureId>, CliError> {
     Ok(out)
 }
 
-/// Checks the output directory (an existing directory, or a new one in an existing one) and
-/// creates it if missing.
-fn prepare_dir(dir: &Path) -> Result<(), CliError> {
+/// Where the figures go: an existing directory (or a link to one), whose files of the same
+/// names are replaced, or a new directory in an existing one.
+enum OutDir {
+    Existing,
+    New,
+}
+
+/// Checks the output directory, creating nothing.
+fn check_dir(dir: &Path) -> Result<OutDir, CliError> {
     let shown = crate::escape::path(dir);
     let bad = |why: String| CliError::Input(format!("--out = {shown}: {why}"));
     match std::fs::symlink_metadata(dir) {
-        Ok(m) if m.is_dir() => Ok(()),
-        Ok(m) if m.file_type().is_symlink() && dir.is_dir() => Ok(()),
+        Ok(m) if m.is_dir() => Ok(OutDir::Existing),
+        Ok(m) if m.file_type().is_symlink() && dir.is_dir() => Ok(OutDir::Existing),
         Ok(_) => Err(bad("exists and is not a directory".into())),
         Err(_) => {
             super::render::existing_parent(dir).map_err(bad)?;
-            std::fs::create_dir(dir).map_err(|e| bad(format!("cannot create it: {e}")))
+            Ok(OutDir::New)
         }
     }
 }
@@ -137,7 +143,15 @@ pub fn run(a: &Args, p: &Params, format: Format) -> CliResult {
         let text = read_text("--measurements", path)?;
         inputs.measurements = Some(parse_measurements(&crate::escape::path(path), &text)?);
     }
-    prepare_dir(&a.out)?;
+    // Every figure is drawn into a temporary directory first, then moved into place as one
+    // step: an interruption or a failure leaves none of them (and says so), never some.
+    let out_dir = check_dir(&a.out)?;
+    let write_err = |e: std::io::Error| super::output::write_error("--out", &a.out, e);
+    let tmp = match out_dir {
+        OutDir::Existing => TempDir::inside(&a.out, "figures"),
+        OutDir::New => TempDir::beside(&a.out),
+    }
+    .map_err(write_err)?;
     let bar = indicatif::ProgressBar::new(ids.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} {msg}")
@@ -157,21 +171,25 @@ pub fn run(a: &Args, p: &Params, format: Format) -> CliResult {
                     .map_err(|e| CliError::Failure(format!("{}: cannot draw: {e}", id.name())))?,
                 _ => csv::to_string(&fig).into_bytes(),
             };
-            let target = a.out.join(format!("{}.{ext}", id.name()));
-            // The error names the target ("cannot write TARGET: why").
-            write_file(&target, |w| std::io::Write::write_all(w, &body))
-                .map_err(|e| CliError::Failure(e.to_string()))?;
+            let name = format!("{}.{ext}", id.name());
+            std::fs::write(tmp.path().join(&name), &body)
+                .map_err(|e| super::output::write_error("--out", &a.out.join(&name), e))?;
             bar.inc(1);
             bar.set_message(id.name());
-            Ok(target)
+            Ok(a.out.join(name))
         })
         .collect();
     bar.finish_and_clear();
-    let mut written = 0;
     for r in results {
         r?;
-        written += 1;
     }
+    let written = match out_dir {
+        OutDir::Existing => tmp.move_files_into(&a.out).map_err(write_err)?.len(),
+        OutDir::New => {
+            tmp.persist(&a.out).map_err(write_err)?;
+            ids.len()
+        }
+    };
     super::output::err_line(format_args!(
         "wrote {written} figure{} ({ext}) to {}",
         if written == 1 { "" } else { "s" },

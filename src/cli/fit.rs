@@ -162,9 +162,8 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
     if let Some(path) = &a.out {
         let (stamp, _) = crate::app::platform::local_time_now();
         let toml = fitted_toml(&report, &escape::path(&a.measurements), &stamp);
-        crate::io::write_atomic(path, toml.as_bytes()).map_err(|e| {
-            CliError::Input(format!("--out = {}: cannot write: {e}", escape::path(path)))
-        })?;
+        crate::io::write_atomic(path, toml.as_bytes())
+            .map_err(|e| super::output::write_error("--out", path, e))?;
     }
 
     let table: Vec<Row> = report

@@ -353,6 +353,17 @@ fn window(
     Err(CliError::Input("no window in a wasm build".into()))
 }
 
+/// The exit codes of every subcommand, as README.md's table gives them:
+///
+/// | code | meaning |
+/// |---|---|
+/// | 0 | done: every output written whole |
+/// | 1 | the run failed after its input was accepted: an output could not be written (disk full, a device error, stdout full), a drawing or a computation failed or was cancelled; no partial output is left |
+/// | 2 | the input was refused before any work: an argument, a parameter file, a value, a CSV, or an output target that cannot be written there (a missing folder, no permission, a FIFO or device, an existing report folder) |
+/// | 128 + N | stopped by signal N: 130 (Ctrl+C, SIGINT), 143 (SIGTERM), 129 (SIGHUP); temporaries removed, and stderr says what, if anything, was written whole |
+/// | 141 | stdout's reader went away (`peri … \| head -1`), as a process killed by SIGPIPE ends |
+pub const EXIT_CODES: &str = "0 done, 1 failed, 2 input refused, 128+N signal N, 141 stdout closed";
+
 /// Exit status when stdout's reader went away (`peri … | head -1`): quietly, as a program
 /// killed by SIGPIPE would end (128 + 13), so that a pipeline with `pipefail` still sees that
 /// the output was cut short. (Rust ignores SIGPIPE, so the write fails instead.)
@@ -364,9 +375,20 @@ pub fn main() -> i32 {
         Ok(c) => c,
         Err(e) => {
             if !e.use_stderr() {
-                // --help and --version, on stdout.
-                let _ = e.print();
-                return 0;
+                // --help and --version, on stdout, whose failure is a failure like any other
+                // output's (clap's own print ignores it).
+                let mut out = output::Stdout(std::io::stdout().lock());
+                let written =
+                    std::io::Write::write_all(&mut out, e.render().to_string().as_bytes())
+                        .and_then(|()| std::io::Write::flush(&mut out));
+                return match written {
+                    Ok(()) => 0,
+                    Err(_) if output::stdout_closed() => EXIT_BROKEN_PIPE,
+                    Err(err) => {
+                        output::err_line(format_args!("error: cannot write output: {err}"));
+                        1
+                    }
+                };
             }
             // Plain text, not clap's styled print: it echoes the bad argument as it was typed.
             let text = e.render().to_string();

@@ -15,6 +15,26 @@ pub fn err_line(msg: impl std::fmt::Display) {
     let _ = writeln!(io::stderr(), "{}", crate::escape::message(&text));
 }
 
+/// A failed write of an output file, as the exit-code table says (`crate::cli::EXIT_CODES`):
+/// a target that cannot be written there at all (refused because of what it is, a missing
+/// folder, no permission, a read-only file system) is the input's fault (2); anything else —
+/// the disk filled up, the device failed — is the run's (1). The message names the flag and
+/// the target.
+pub fn write_error(flag: &str, target: &std::path::Path, e: io::Error) -> CliError {
+    use io::ErrorKind::*;
+    // Errors of the atomic writers name their target already ("cannot write TARGET: why").
+    let text = if e.to_string().starts_with("cannot write ") {
+        format!("{flag}: {e}")
+    } else {
+        format!("{flag} = {}: {e}", crate::escape::path(target))
+    };
+    match e.kind() {
+        InvalidInput | NotFound | PermissionDenied | IsADirectory | NotADirectory
+        | ReadOnlyFilesystem | AlreadyExists | InvalidFilename => CliError::Input(text),
+        _ => CliError::Failure(text),
+    }
+}
+
 /// Set once a write to stdout failed because its reader went away.
 static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
 

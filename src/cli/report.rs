@@ -1,20 +1,21 @@
 //! `peri report --out FILE.md`: the reproduction report (`crate::report`) as Markdown, with
 //! its figures as SVG files in the folder beside it named after it (`docs/reproduction.md` →
-//! `docs/reproduction/`). Every file is written atomically; the Markdown last, so that it never
-//! links a figure that is not there yet.
+//! `docs/reproduction/`, made anew). The folder and the Markdown are written as temporaries and
+//! moved into place together at the end, the folder first: the report never links a figure
+//! that is not there, and an interrupted run leaves neither.
 
 use super::{CliError, CliResult};
 use crate::figures::file;
-use crate::io::write_atomic;
 use crate::model::params::Params;
+use crate::record::atomic::{TempDir, TempFile, persist_dir_then_file};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The report's Markdown file (replaced if it exists); it must end in `.md`. Its figures
-    /// go to the folder beside it named after it, created if missing (docs/reproduction.md →
-    /// docs/reproduction/).
+    /// go to a new folder beside it named after it (docs/reproduction.md →
+    /// docs/reproduction/), which must not exist yet.
     #[arg(long, value_name = "FILE.md")]
     pub out: PathBuf,
 }
@@ -50,9 +51,13 @@ fn check(out: &Path) -> Result<(PathBuf, String), CliError> {
     }
     let parent = super::render::existing_parent(out).map_err(bad)?;
     let dir = parent.join(&stem);
-    if dir.exists() && !dir.is_dir() {
+    // The figures folder is the report's own: it is made anew, so that no figure of another
+    // report (or another file) is left in it, and never through a link to somewhere else.
+    // An existing one is refused, naming it.
+    if std::fs::symlink_metadata(&dir).is_ok() {
         return Err(bad(format!(
-            "its figures folder {} exists and is not a directory",
+            "its figures folder {} exists; the report writes a new one: remove it (or move \
+             it away) first",
             crate::escape::path(&dir)
         )));
     }
@@ -63,32 +68,27 @@ pub fn run(a: &Args, p: &Params) -> CliResult {
     p.validate()?;
     let (dir, stem) = check(&a.out)?;
     let report = crate::report::build(p, &stem).map_err(|e| CliError::Input(e.to_string()))?;
-    if !dir.is_dir() {
-        std::fs::create_dir(&dir).map_err(|e| {
-            CliError::Failure(format!(
-                "cannot create the figures folder {}: {e}",
-                crate::escape::path(&dir)
-            ))
-        })?;
-    }
+    let write_err =
+        |target: &Path, e: std::io::Error| super::output::write_error("--out", target, e);
+    // The figures into a new folder beside the report, and the report into a temporary file;
+    // both are moved into place in one step at the end (the folder first, which the report
+    // links): an interruption or a failure leaves neither, and says so.
+    let tmp = TempDir::beside(&dir).map_err(|e| write_err(&dir, e))?;
     report
         .figures
         .par_iter()
         .map(|(name, fig)| {
             let svg = file::svg(fig, file::default_size(fig))
                 .map_err(|e| CliError::Failure(format!("{name}: cannot draw: {e}")))?;
-            let target = dir.join(name);
-            write_atomic(&target, svg.as_bytes()).map_err(|e| {
-                CliError::Failure(format!(
-                    "cannot write {}: {e}",
-                    crate::escape::path(&target)
-                ))
-            })
+            std::fs::write(tmp.path().join(name), svg.as_bytes())
+                .map_err(|e| write_err(&dir.join(name), e))
         })
         .collect::<Result<Vec<()>, CliError>>()?;
+    let mut md = TempFile::beside(&a.out).map_err(|e| write_err(&a.out, e))?;
+    std::io::Write::write_all(&mut md, report.markdown.as_bytes())
+        .map_err(|e| write_err(&a.out, e))?;
+    persist_dir_then_file((tmp, &dir), (md, &a.out)).map_err(|e| write_err(&a.out, e))?;
     let shown = crate::escape::path(&a.out);
-    write_atomic(&a.out, report.markdown.as_bytes())
-        .map_err(|e| CliError::Failure(format!("cannot write {shown}: {e}")))?;
     super::output::err_line(format_args!(
         "wrote {shown} and {} figures to {}",
         report.figures.len(),

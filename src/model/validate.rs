@@ -188,7 +188,7 @@ pub fn compare(robot: &Robot, measured: &[Measurement]) -> Result<Vec<StepError>
         .iter()
         .map(|m| m.y_mm)
         .fold(f64::NEG_INFINITY, f64::max);
-    if !(y_max >= MIN_EXPANSION_MM) {
+    if y_max.is_nan() || y_max < MIN_EXPANSION_MM {
         return Err(ValidateError::NoExpansion);
     }
     let mut tables: Vec<(Gait, Vec<PosePair>)> = Vec::new();

@@ -19,6 +19,8 @@ enum Live {
     Path(PathBuf),
     /// A child process writing a temporary (killed before the paths are removed).
     Process(u32),
+    /// An output already moved into place whole (what an interruption then says was written).
+    Done(PathBuf),
 }
 
 static LIVE: Mutex<Vec<Live>> = Mutex::new(Vec::new());
@@ -33,13 +35,28 @@ fn unregister(registry: &mut Vec<Live>, item: &Live) {
     }
 }
 
+/// Notes an output moved into place whole, for what an interruption says; the last 32 are
+/// kept (a long session of the window saves many files).
+fn done(registry: &mut Vec<Live>, target: &Path) {
+    let kept = registry
+        .iter()
+        .filter(|l| matches!(l, Live::Done(_)))
+        .count();
+    if kept >= 32
+        && let Some(i) = registry.iter().position(|l| matches!(l, Live::Done(_)))
+    {
+        registry.remove(i);
+    }
+    registry.push(Live::Done(target.to_path_buf()));
+}
+
 /// The temporaries alive now (for tests and diagnostics).
 pub fn live_paths() -> Vec<PathBuf> {
     live()
         .iter()
         .filter_map(|l| match l {
             Live::Path(p) => Some(p.clone()),
-            Live::Process(_) => None,
+            Live::Process(_) | Live::Done(_) => None,
         })
         .collect()
 }
@@ -100,8 +117,20 @@ pub fn install_signal_handler() {
                     if let Some(sig) = signals.forever().next() {
                         // Held until the end: no temporary is registered or renamed meanwhile.
                         let mut registry = live();
+                        let done: Vec<String> = registry
+                            .iter()
+                            .filter_map(|l| match l {
+                                Live::Done(p) => Some(crate::escape::path(p)),
+                                _ => None,
+                            })
+                            .collect();
                         remove_all(&mut registry);
-                        let _ = writeln!(io::stderr(), "\ninterrupted: no output written");
+                        let said = if done.is_empty() {
+                            "no output written".to_string()
+                        } else {
+                            format!("written whole: {}; nothing else", done.join(", "))
+                        };
+                        let _ = writeln!(io::stderr(), "\ninterrupted: {said}");
                         // SAFETY: `_exit` ends the process at once, without running atexit
                         // handlers that might race with the graphics driver on other threads.
                         unsafe { libc::_exit(128 + sig) };
@@ -124,11 +153,32 @@ fn ignored(signal: i32) -> bool {
     }
 }
 
+/// The target's name as its temporary's name starts (`.NAME.partial-XXXXXXXX`): at most 200
+/// bytes of it, so that the temporary of a target with a name of up to 255 bytes (the longest a
+/// file system takes) still fits.
 fn file_name(target: &Path) -> String {
-    target
+    let name = target
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "output".into())
+        .unwrap_or_else(|| "output".into());
+    let mut end = name.len().min(200);
+    while !name.is_char_boundary(end) {
+        end -= 1;
+    }
+    name[..end].to_string()
+}
+
+/// Refuses an existing target that is neither a regular file nor a symbolic link (which is
+/// replaced, not followed): writing "onto" a FIFO, a socket or a device would replace the node
+/// (`/dev/null` itself, as root) with a regular file.
+fn check_replaceable(target: &Path) -> io::Result<()> {
+    match std::fs::symlink_metadata(target) {
+        Ok(m) if !m.is_file() && !m.file_type().is_symlink() && !m.is_dir() => Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            "exists and is not a regular file (a FIFO, socket or device); refused",
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// The directory a target lives in ("." for a bare name).
@@ -192,6 +242,7 @@ pub fn check_target(target: &Path, kind: Target) -> Result<(), String> {
             if meta.as_ref().is_some_and(|m| m.is_dir()) {
                 return Err("is a directory".into());
             }
+            check_replaceable(&path).map_err(|e| e.to_string())?;
         }
         Target::Dir => {
             if let Some(m) = &meta {
@@ -277,6 +328,7 @@ impl TempFile {
     pub fn persist(mut self, target: &Path) -> io::Result<()> {
         self.file()
             .and_then(|f| f.sync_all())
+            .and_then(|()| check_replaceable(target))
             .map_err(|e| for_target(e, target))?;
         let mut registry = live();
         let Some(file) = self.file.take() else {
@@ -284,6 +336,9 @@ impl TempFile {
         };
         let result = file.persist(target).map(drop).map_err(|e| e.error);
         unregister(&mut registry, &Live::Path(self.path.clone()));
+        if result.is_ok() {
+            done(&mut registry, target);
+        }
         result.map_err(|e| for_target(e, target))
     }
 }
@@ -336,17 +391,86 @@ impl TempDir {
 
     /// Renames the directory onto `target`, which must not exist or be an empty directory.
     /// The error names `target`.
-    pub fn persist(mut self, target: &Path) -> io::Result<()> {
-        let mut registry = live();
+    pub fn persist(self, target: &Path) -> io::Result<()> {
+        self.persist_locked(target, &mut live())
+    }
+
+    fn persist_locked(mut self, target: &Path, registry: &mut Vec<Live>) -> io::Result<()> {
         let result = std::fs::rename(&self.path, target).map_err(|e| for_target(e, target));
-        if result.is_ok()
-            && let Some(d) = self.dir.take()
-        {
-            let _ = d.keep();
+        match (self.dir.take(), &result) {
+            (Some(d), Ok(())) => drop(d.keep()),
+            (d, _) => drop(d),
         }
-        unregister(&mut registry, &Live::Path(self.path.clone()));
+        unregister(registry, &Live::Path(self.path.clone()));
+        if result.is_ok() {
+            done(registry, target);
+        }
+        // Its Drop would take the registry lock that the caller holds; nothing is left to do.
+        std::mem::forget(self);
         result
     }
+
+    /// Moves every file of this directory into `target`, an existing directory, as one step
+    /// (a signal waits until all are moved, then says they were written), replacing files of
+    /// the same names; then removes this directory. The directory must lie in `target` or
+    /// beside it (one file system). Returns the paths written.
+    pub fn move_files_into(mut self, target: &Path) -> io::Result<Vec<PathBuf>> {
+        let mut registry = live();
+        let mut names: Vec<std::ffi::OsString> = std::fs::read_dir(&self.path)?
+            .map(|e| e.map(|e| e.file_name()))
+            .collect::<io::Result<_>>()?;
+        names.sort();
+        let mut written = Vec::with_capacity(names.len());
+        for name in names {
+            let to = target.join(&name);
+            check_replaceable(&to).map_err(|e| for_target(e, &to))?;
+            std::fs::rename(self.path.join(&name), &to).map_err(|e| for_target(e, &to))?;
+            done(&mut registry, &to);
+            written.push(to);
+        }
+        drop(self.dir.take());
+        unregister(&mut registry, &Live::Path(self.path.clone()));
+        Ok(written)
+    }
+
+    /// Creates `.NAME.partial-XXXXXXXX/` exclusively inside `dir` (an existing directory the
+    /// files will be moved into by [`TempDir::move_files_into`]).
+    pub fn inside(dir: &Path, name: &str) -> io::Result<TempDir> {
+        install_signal_handler();
+        let prefix = format!(".{name}.partial-");
+        let mut registry = live();
+        let tmp = with_mode(&mut builder(&prefix), 0o777)
+            .tempdir_in(dir)
+            .map_err(|e| for_target(e, dir))?;
+        let path = tmp.path().to_path_buf();
+        registry.push(Live::Path(path.clone()));
+        Ok(TempDir {
+            dir: Some(tmp),
+            path,
+        })
+    }
+}
+
+/// Moves a finished directory and then a finished file onto their targets as one step: a
+/// signal waits until both are in place (the report's figures folder, then the report that
+/// links them).
+pub fn persist_dir_then_file(dir: (TempDir, &Path), file: (TempFile, &Path)) -> io::Result<()> {
+    let (mut tmp, target) = file;
+    tmp.file()
+        .and_then(|f| f.sync_all())
+        .and_then(|()| check_replaceable(target))
+        .map_err(|e| for_target(e, target))?;
+    let mut registry = live();
+    dir.0.persist_locked(dir.1, &mut registry)?;
+    let Some(f) = tmp.file.take() else {
+        return Err(for_target(io::Error::other("already closed"), target));
+    };
+    let result = f.persist(target).map(drop).map_err(|e| e.error);
+    unregister(&mut registry, &Live::Path(tmp.path.clone()));
+    if result.is_ok() {
+        done(&mut registry, target);
+    }
+    result.map_err(|e| for_target(e, target))
 }
 
 impl Drop for TempDir {

@@ -836,3 +836,76 @@ fn a_stiff_bellows_settles_once_and_every_command_starts_there() {
         );
     }
 }
+
+/// An existing FIFO (or device) at `--out` is refused, not replaced by a regular file; a name of
+/// 250 bytes is written (its temporary's name still fits); `--help` and `--version` on a full
+/// stdout fail with 1 as every other output does.
+#[test]
+fn outputs_refuse_fifos_take_long_names_and_fail_on_a_full_stdout() {
+    let d = tempfile::tempdir().unwrap();
+    let fifo = d.path().join("design.fold");
+    let made = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: a plain system call with a valid NUL-terminated path.
+    assert_eq!(unsafe { libc::mkfifo(made.as_ptr(), 0o644) }, 0);
+    rejects(
+        &[
+            "export",
+            "--format",
+            "fold",
+            "--out",
+            fifo.to_str().unwrap(),
+        ],
+        &["--out", "not a regular file"],
+    );
+    let toml = d.path().join("fitted.toml");
+    let made = std::ffi::CString::new(toml.to_str().unwrap()).unwrap();
+    // SAFETY: as above.
+    assert_eq!(unsafe { libc::mkfifo(made.as_ptr(), 0o644) }, 0);
+    let m = d.path().join("m.csv");
+    std::fs::write(
+        &m,
+        "gait,step,x_mm,y_mm\nforward,1,0,6.8\nforward,2,0,10.1\n",
+    )
+    .unwrap();
+    rejects(
+        &[
+            "fit",
+            "--measurements",
+            m.to_str().unwrap(),
+            "--free",
+            "feet.mu",
+            "--out",
+            toml.to_str().unwrap(),
+        ],
+        &["--out", "not a regular file"],
+    );
+    for f in [&fifo, &toml] {
+        use std::os::unix::fs::FileTypeExt;
+        assert!(std::fs::symlink_metadata(f).unwrap().file_type().is_fifo());
+    }
+    let long = d.path().join(format!("{}.fold", "a".repeat(250)));
+    peri()
+        .args(["export", "--format", "fold", "--out"])
+        .arg(&long)
+        .assert()
+        .success();
+    assert!(long.is_file());
+    for args in [
+        &["--help"][..],
+        &["--version"],
+        &["cell", "--help"],
+        &["cell"],
+    ] {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let status = std::process::Command::new(assert_cmd::cargo::cargo_bin("peri"))
+            .args(args)
+            .stdout(full)
+            .stderr(std::process::Stdio::null())
+            .status()
+            .unwrap();
+        assert_eq!(status.code(), Some(1), "{args:?}");
+    }
+}

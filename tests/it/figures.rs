@@ -649,3 +649,128 @@ fn the_validation_figure_shows_each_models_error_at_the_measured_steps() {
     let e = build(FigureId::Validation, &inputs, &|| false).unwrap_err();
     assert_eq!(e.fields(), ["measurements"]);
 }
+
+/// Runs `peri args` and sends it SIGTERM `after` the first temporary appears in `watch`;
+/// returns its exit code and stderr.
+fn terminated(args: &[&str], watch: &std::path::Path, after_ms: u64) -> (Option<i32>, String) {
+    use std::os::unix::process::CommandExt;
+    let mut command = std::process::Command::new(assert_cmd::cargo::cargo_bin("peri"));
+    // SAFETY: only an async-signal-safe call between fork and exec: SIGTERM's default action
+    // back, whatever this test run inherited.
+    unsafe {
+        command.pre_exec(|| {
+            libc::signal(libc::SIGTERM, libc::SIG_DFL);
+            Ok(())
+        });
+    }
+    let child = command
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let partial = || {
+        std::fs::read_dir(watch)
+            .map(|d| {
+                d.flatten()
+                    .any(|e| e.file_name().to_string_lossy().contains(".partial-"))
+            })
+            .unwrap_or(false)
+    };
+    let t0 = std::time::Instant::now();
+    while !partial() && t0.elapsed().as_secs() < 30 {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(after_ms));
+    // SAFETY: a signal to our own child.
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn svgs(dir: &std::path::Path) -> usize {
+    std::fs::read_dir(dir).map_or(0, |d| {
+        d.flatten()
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".svg"))
+            .count()
+    })
+}
+
+fn partials(dir: &std::path::Path) -> Vec<String> {
+    walk(dir)
+        .into_iter()
+        .filter(|n| n.contains(".partial-"))
+        .collect()
+}
+
+fn walk(dir: &std::path::Path) -> Vec<String> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        out.push(e.file_name().to_string_lossy().into_owned());
+        if e.path().is_dir() {
+            out.extend(walk(&e.path()));
+        }
+    }
+    out
+}
+
+/// `figures` interrupted writes all of its figures or none, and says which, into a new folder
+/// and into an existing one (whose other files it leaves alone); `report` likewise writes its
+/// folder and its Markdown both or neither.
+#[test]
+fn an_interrupted_figures_or_report_run_writes_everything_or_nothing_and_says_so() {
+    for after_ms in [0, 40, 150] {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path().join("figs");
+        let (code, err) = terminated(
+            &["figures", "--out", out.to_str().unwrap()],
+            d.path(),
+            after_ms,
+        );
+        match code {
+            Some(143) if err.contains("no output written") => assert!(!out.exists(), "{err}"),
+            Some(143) => {
+                assert!(err.contains("written whole"), "{err}");
+                assert_eq!(svgs(&out), 14);
+            }
+            Some(0) => assert_eq!(svgs(&out), 14),
+            other => panic!("{other:?}: {err}"),
+        }
+        assert!(partials(d.path()).is_empty(), "{:?}", walk(d.path()));
+
+        std::fs::create_dir(&out).ok();
+        std::fs::write(out.join("mine.txt"), "keep").unwrap();
+        let before = svgs(&out);
+        let (code, err) = terminated(&["figures", "--out", out.to_str().unwrap()], &out, after_ms);
+        let now = svgs(&out);
+        match code {
+            Some(143) if err.contains("no output written") => assert_eq!(now, before, "{err}"),
+            Some(143) | Some(0) => assert_eq!(now, 14, "{err}"),
+            other => panic!("{other:?}: {err}"),
+        }
+        assert_eq!(
+            std::fs::read_to_string(out.join("mine.txt")).unwrap(),
+            "keep"
+        );
+        assert!(partials(d.path()).is_empty(), "{:?}", walk(d.path()));
+
+        let md = d.path().join("rep.md");
+        let (code, err) = terminated(
+            &["report", "--out", md.to_str().unwrap()],
+            d.path(),
+            after_ms,
+        );
+        let folder = d.path().join("rep");
+        match code {
+            Some(143) if err.contains("no output written") => {
+                assert!(!md.exists() && !folder.exists(), "{err}")
+            }
+            Some(143) | Some(0) => assert!(md.exists() && svgs(&folder) == 6, "{err}"),
+            other => panic!("{other:?}: {err}"),
+        }
+        assert!(partials(d.path()).is_empty(), "{:?}", walk(d.path()));
+    }
+}

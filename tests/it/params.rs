@@ -195,7 +195,7 @@ fn a_set_value_is_one_number_in_the_one_number_syntax() {
     }
     let e = err_text(set(&["cell.sides=0x6"]));
     assert!(
-        e.contains("cell.sides") && e.contains("expected a number"),
+        e.contains("cell.sides") && e.contains("expected an integer"),
         "{e}"
     );
     let e = err_text(set(&["drive.snap_order=[3,4,2,5,1,0x6]"]));

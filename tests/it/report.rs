@@ -8,8 +8,9 @@ use peri::model::params::Params;
 use peri::report::{self, Claim, Verdict};
 use std::path::{Path, PathBuf};
 
-const REGENERATE: &str = "cargo run --release -- report --out docs/reproduction.md \
-                          (or UPDATE_SNAPSHOTS=1 cargo test --release --test it report::)";
+const REGENERATE: &str = "rm -r docs/reproduction && cargo run --release -- report --out \
+                          docs/reproduction.md (or UPDATE_SNAPSHOTS=1 cargo test --release --test it \
+                          report::)";
 
 fn docs() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("docs")
@@ -50,6 +51,8 @@ fn first_difference(checked_in: &str, generated: &str) -> String {
 #[test]
 fn the_checked_in_report_is_what_peri_report_writes() {
     if std::env::var_os("UPDATE_SNAPSHOTS").is_some() {
+        // The report makes its figures folder anew.
+        let _ = std::fs::remove_dir_all(docs().join("reproduction"));
         common::peri()
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .args(["report", "--out", "docs/reproduction.md"])
@@ -193,7 +196,24 @@ fn peri_report_refuses_bad_arguments() {
     std::fs::write(dir.path().join("taken"), "a file").unwrap();
     common::rejects(
         &["report", "--out", &d("taken.md")],
-        &["--out", "is not a directory"],
+        &["--out", "taken exists"],
+    );
+    // An existing figures folder is refused (never written into), and so is a link to one.
+    std::fs::create_dir(dir.path().join("old")).unwrap();
+    std::fs::write(dir.path().join("old/keep.txt"), "mine").unwrap();
+    common::rejects(
+        &["report", "--out", &d("old.md")],
+        &["--out", "old exists", "writes a new one"],
+    );
+    std::os::unix::fs::symlink(dir.path().join("old"), dir.path().join("linked")).unwrap();
+    common::rejects(
+        &["report", "--out", &d("linked.md")],
+        &["--out", "linked exists"],
+    );
+    assert_eq!(
+        std::fs::read_dir(dir.path().join("old")).unwrap().count(),
+        1,
+        "nothing was written into the existing folder"
     );
     common::rejects(
         &["report", "--out", &d("r.md"), "--format", "csv"],
@@ -210,5 +230,5 @@ fn peri_report_refuses_bad_arguments() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     left.sort();
-    assert_eq!(left, ["folder.md", "taken"]);
+    assert_eq!(left, ["folder.md", "linked", "old", "taken"]);
 }
