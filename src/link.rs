@@ -23,13 +23,15 @@ pub struct Link {
 }
 
 impl Default for Link {
-    /// The defaults, both servos at rest, the forward gait, the iso camera.
+    /// The one default view, of the window, the page and a link that names nothing: the
+    /// inputs' defaults (servos at rest, the left gait) and the views' camera.
     fn default() -> Self {
+        let inputs = crate::analysis::Inputs::default();
         Link {
-            params: Params::defaults(),
-            phi_deg: [0.0; 2],
-            gait: Gait::Forward,
-            camera: CameraPreset::Iso,
+            params: inputs.params,
+            phi_deg: [inputs.phi_l_deg, inputs.phi_r_deg],
+            gait: inputs.gait,
+            camera: CameraPreset::DEFAULT,
         }
     }
 }

@@ -16,9 +16,9 @@ use std::fmt::Write as _;
 
 use crate::figures::{self, Figure, FigureError, FigureId, FigureInputs};
 use crate::model::design::{SweepPoint, sweep, sweep_values};
-use crate::model::params::{GRAVITY_M_PER_S2, PARAMS, Params, fmt_num};
+use crate::model::params::{PARAMS, Params, fmt_num};
 use crate::model::robot::{DesignMetrics, GAIT_STEPS, Gait, PosePair, Robot};
-use crate::model::tower::TowerState;
+use crate::model::tower::{TowerForces, TowerState};
 
 /// A claim of the paper that the report checks, in the order of the report.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -410,8 +410,8 @@ impl Ctx<'_> {
             end("all"),
             end("kinematic"),
         );
-        let friction_n = p.feet.mu * p.plate.mass_kg * GRAVITY_M_PER_S2 / 2.0;
-        let bellows_n = p.bellows.stiffness_n_per_m / 2.0 * p.bellows.preload_mm / 1000.0;
+        let forces = TowerForces::new(p);
+        let (friction_n, bellows_n) = (forces.friction_n, forces.bellows_n(0.0));
         let near = (all - origami).abs() / origami;
         let assists = bellows > origami;
         let verdict = match (near <= 0.10, assists) {
@@ -511,8 +511,7 @@ impl Ctx<'_> {
         let fig = self.figure(FigureId::GaitExpansion, &FigureInputs::new(p.clone()))?;
         let gait = robot.gait(Gait::Forward)?;
         // One tower through the forward gait, step by step, with its trace.
-        let k_half = p.bellows.stiffness_n_per_m / 2.0 / 1000.0; // N/mm
-        let mu_n = p.feet.mu * p.plate.mass_kg * GRAVITY_M_PER_S2 / 2.0;
+        let forces = tower.forces;
         struct Row {
             phi_deg: f64,
             y: f64,
@@ -540,7 +539,7 @@ impl Ctx<'_> {
                 cells: handed.iter().map(|&c| c + 1).collect(),
                 carried: s.x[0] - s.frozen_mm,
                 share: snap_share(&steps, 5.0),
-                resistance_mn: 1000.0 * (mu_n - k_half * (p.bellows.preload_mm - y0)),
+                resistance_mn: 1000.0 * forces.resistance_n(y0),
             });
         }
         let snaps = rows.iter().all(|r| r.share > 0.5);
@@ -694,10 +693,10 @@ impl Ctx<'_> {
                 f.n(r.y),
                 f.n(stroke),
                 f.n(r.kin),
-                if r.resistance_mn.abs() < 0.1 * 1000.0 * mu_n {
+                if r.resistance_mn.abs() < 0.1 * 1000.0 * forces.friction_n {
                     format!(
                         "at rest the bellows cancels all but {} % of friction, ",
-                        f.pct(r.resistance_mn, 1000.0 * mu_n)
+                        f.pct(r.resistance_mn, 1000.0 * forces.friction_n)
                     )
                 } else {
                     String::new()

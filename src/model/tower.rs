@@ -86,12 +86,8 @@ pub struct TowerModel {
     pub order: [usize; CELLS_PER_TOWER],
     /// Half-plate mass M, kg.
     pub mass_kg: f64,
-    /// Friction force while sliding, μN with N = m g / 2, N.
-    pub friction_n: f64,
-    /// Half bellows stiffness K, N/mm.
-    pub bellows_n_per_mm: f64,
-    /// Bellows compression at y = 0, mm.
-    pub preload_mm: f64,
+    /// What the feet hold and the bellows pushes.
+    pub forces: TowerForces,
     /// Servo speed ω, rad/s.
     pub omega_rad_s: f64,
     pub tol: Tolerances,
@@ -99,6 +95,44 @@ pub struct TowerModel {
     /// Where every run starts: the assembled robot at rest before any servo turns
     /// ([`TowerModel::rest_state`]), or why it never comes to rest.
     settled: Result<TowerState, TowerError>,
+}
+
+/// The forces on one half plate besides the cells': Coulomb friction at the feet and the
+/// preloaded bellows (docs/model.md §5), the one place they are derived from the parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TowerForces {
+    /// Friction while sliding (and the most the feet hold), μN with N = m g / 2, N.
+    pub friction_n: f64,
+    /// Half bellows stiffness K, N/mm.
+    pub bellows_n_per_mm: f64,
+    /// Bellows compression y0 at y = 0, mm.
+    pub preload_mm: f64,
+}
+
+impl TowerForces {
+    pub fn new(p: &Params) -> TowerForces {
+        TowerForces {
+            friction_n: p.feet.mu * p.plate.mass_kg * GRAVITY_M_PER_S2 / 2.0,
+            bellows_n_per_mm: p.bellows.stiffness_n_per_m / 2.0 / 1000.0,
+            preload_mm: p.bellows.preload_mm,
+        }
+    }
+
+    /// The bellows' push K (y0 − y) at half-plate position y, N.
+    pub fn bellows_n(&self, y_mm: f64) -> f64 {
+        self.bellows_n_per_mm * (self.preload_mm - y_mm)
+    }
+
+    /// The bellows' energy ½ K (y0 − y)², mJ.
+    pub fn bellows_energy_mj(&self, y_mm: f64) -> f64 {
+        0.5 * self.bellows_n_per_mm * (self.preload_mm - y_mm).powi(2)
+    }
+
+    /// What a plate sliding at y meets besides its cell: μN − K (y0 − y), N (negative: the
+    /// bellows pushes harder than the feet hold).
+    pub fn resistance_n(&self, y_mm: f64) -> f64 {
+        self.friction_n - self.bellows_n(y_mm)
+    }
 }
 
 /// Default integrator tolerances (also used by the SciPy baseline).
@@ -256,9 +290,7 @@ impl TowerModel {
             },
             order,
             mass_kg,
-            friction_n: p.feet.mu * p.plate.mass_kg * GRAVITY_M_PER_S2 / 2.0,
-            bellows_n_per_mm: p.bellows.stiffness_n_per_m / 2.0 / 1000.0,
-            preload_mm: p.bellows.preload_mm,
+            forces: TowerForces::new(p),
             omega_rad_s,
             tol: TOLERANCES,
             budget,
@@ -370,7 +402,7 @@ impl TowerModel {
 
     /// Net drive on the half plate F_d = F_c + K (y0 − y), N.
     fn drive_force(&self, ds: &DriveState, y: f64) -> f64 {
-        ds.force_n + self.bellows_n_per_mm * (self.preload_mm - y)
+        ds.force_n + self.forces.bellows_n(y)
     }
 
     /// Right-hand side for the current mode. `warm` carries θ* from one stage to the next within
@@ -396,15 +428,15 @@ impl TowerModel {
             return [0.0, 0.0, power, 0.0];
         }
         let fd = self.drive_force(&ds, x[0]);
-        let acc = (fd - self.friction_n) / self.mass_kg * 1000.0;
-        [x[1], acc, power, self.friction_n * x[1]]
+        let acc = (fd - self.forces.friction_n) / self.mass_kg * 1000.0;
+        [x[1], acc, power, self.forces.friction_n * x[1]]
     }
 
     /// Total mechanical energy stored in the tower's half of the robot, mJ: kinetic, truss and
     /// drive spring (active and frozen cells) and bellows.
     pub fn stored_energy_mj(&self, s: &TowerState) -> f64 {
         let kinetic = 0.5 * self.mass_kg * s.x[1] * s.x[1] * 1e-3;
-        let bellows = 0.5 * self.bellows_n_per_mm * (self.preload_mm - s.x[0]).powi(2);
+        let bellows = self.forces.bellows_energy_mj(s.x[0]);
         let active = if s.pos < CELLS_PER_TOWER {
             let ds = self.active(s.pos, s.frozen_mm, s.theta_ref, s.x[0], s.phi_rad);
             ds.truss_mj + ds.spring_mj
@@ -486,7 +518,7 @@ impl TowerModel {
             } else {
                 f64::NEG_INFINITY
             };
-            return if fd <= self.friction_n {
+            return if fd <= self.forces.friction_n {
                 Phase::Done
             } else {
                 Phase::Release
@@ -503,7 +535,7 @@ impl TowerModel {
             return Phase::Sliding { t_end };
         }
         let ds = self.active(s.pos, s.frozen_mm, s.theta_ref, s.x[0], servo.phi(s.t_s));
-        if self.drive_force(&ds, s.x[0]) > self.friction_n {
+        if self.drive_force(&ds, s.x[0]) > self.forces.friction_n {
             Phase::Release
         } else {
             Phase::Gripped { t_end }
@@ -671,7 +703,7 @@ impl TowerModel {
         const MAX_STEP_RAD: f64 = std::f64::consts::PI / 180.0;
         let dt = MAX_STEP_RAD / self.omega_rad_s;
         let (pos, frozen, y) = (s.pos, s.frozen_mm, s.x[0]);
-        let excess = |ds: &DriveState| self.drive_force(ds, y) - self.friction_n;
+        let excess = |ds: &DriveState| self.drive_force(ds, y) - self.forces.friction_n;
         let mut start = self.active(pos, frozen, s.theta_ref, y, servo.phi(s.t_s));
         while s.t_s < t_end && *steps <= self.budget.max_steps {
             *steps += 1;

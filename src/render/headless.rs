@@ -50,6 +50,124 @@ pub struct Headless {
     /// The colour target viewed without sRGB decoding, for a compositor that samples it as
     /// gamma-encoded data; the sRGB view where the device cannot reinterpret formats.
     display_view: DisplayView,
+    /// Where the device cannot view the target without decoding (WebGL2) and a UI asked for a
+    /// gamma view ([`Headless::gamma_view`]): a plain RGBA8 copy, encoded again after every
+    /// draw.
+    gamma: Option<GammaCopy>,
+}
+
+/// A plain RGBA8 texture holding the target's sRGB bytes, written by a full-viewport pass that
+/// samples the target through its sRGB view (decoded to linear) and encodes the values again.
+struct GammaCopy {
+    // Kept with its view (the view alone would keep it alive too; this says whose it is).
+    _texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    pipeline: wgpu::RenderPipeline,
+    bind_group: wgpu::BindGroup,
+}
+
+impl GammaCopy {
+    fn new(ctx: &GpuContext, source: &wgpu::TextureView, (width, height): (u32, u32)) -> Self {
+        let device = &ctx.device;
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("gamma copy"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DISPLAY_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("gamma copy"),
+            source: wgpu::ShaderSource::Wgsl(super::COMPOSE_WGSL.into()),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("gamma copy"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("gamma copy"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("gamma copy"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_copy_srgb"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: DISPLAY_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            multiview_mask: None,
+            cache: None,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("gamma copy"),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(source),
+            }],
+        });
+        GammaCopy {
+            _texture: texture,
+            view,
+            pipeline,
+            bind_group,
+        }
+    }
+
+    fn encode(&self, encoder: &mut wgpu::CommandEncoder) {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("gamma copy"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &self.view,
+                resolve_target: None,
+                depth_slice: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.draw(0..3, 0..1);
+    }
 }
 
 /// Checks an image size against the limits and the device.
@@ -97,6 +215,7 @@ impl Headless {
             readback,
             padded_row,
             display_view,
+            gamma: None,
         }
     }
 
@@ -184,6 +303,9 @@ impl Headless {
             self.display_view,
         ) = Self::targets(&self.ctx, width, height);
         (self.width, self.height) = (width, height);
+        if self.gamma.is_some() {
+            self.gamma = Some(GammaCopy::new(&self.ctx, &self.view, (width, height)));
+        }
         Ok(())
     }
 
@@ -193,10 +315,25 @@ impl Headless {
         &self.display_view
     }
 
-    /// The colour target's own (sRGB) view, for a UI that samples it like its other
-    /// textures (egui's are sRGB too).
+    /// The colour target's own (sRGB) view: sampling it decodes to linear values.
     pub fn color_view(&self) -> &wgpu::TextureView {
         &self.view
+    }
+
+    /// The colour target for a UI that samples its textures as gamma-encoded bytes and shows
+    /// them as they are (egui: its textures are plain RGBA8 holding sRGB bytes): the target's
+    /// own bytes viewed without decoding where the device can, else a copy made after every
+    /// draw from the next one on (sampling the sRGB view itself would show the linear values,
+    /// every colour too dark). Draw again after the first call.
+    pub fn gamma_view(&mut self) -> &wgpu::TextureView {
+        if !self.display_view.decodes_srgb {
+            return &self.display_view.view;
+        }
+        let (ctx, view, size) = (&self.ctx, &self.view, (self.width, self.height));
+        &self
+            .gamma
+            .get_or_insert_with(|| GammaCopy::new(ctx, view, size))
+            .view
     }
 
     /// Renders one frame into the colour target without reading it back (a window shows it).
@@ -233,6 +370,9 @@ impl Headless {
             scene,
             camera,
         );
+        if let Some(g) = &self.gamma {
+            g.encode(&mut encoder);
+        }
         encoder
     }
 

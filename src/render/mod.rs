@@ -8,6 +8,10 @@ pub use context::GpuContext;
 pub use headless::Headless;
 pub use renderer::Renderer;
 
+/// The full-viewport copy shaders: the window's compositor, and the gamma copy of a target for
+/// a UI on a device that cannot view it without sRGB decoding ([`Headless::gamma_view`]).
+pub const COMPOSE_WGSL: &str = include_str!("../../shaders/compose.wgsl");
+
 /// A rendering failure.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RenderError {

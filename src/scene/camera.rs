@@ -15,6 +15,9 @@ pub enum CameraPreset {
 }
 
 impl CameraPreset {
+    /// The camera a view starts with.
+    pub const DEFAULT: CameraPreset = CameraPreset::Iso;
+
     pub const ALL: [CameraPreset; 3] = [CameraPreset::Top, CameraPreset::Iso, CameraPreset::Side];
 
     pub fn name(self) -> &'static str {

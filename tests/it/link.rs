@@ -12,7 +12,7 @@ use proptest::prelude::*;
 fn the_default_design_is_servos_gait_and_camera_only() {
     assert_eq!(
         fragment(&Link::default()),
-        "phi_l=0&phi_r=0&gait=forward&camera=iso"
+        "phi_l=0&phi_r=0&gait=left&camera=iso"
     );
     assert_eq!(parse("").unwrap(), Link::default());
     assert_eq!(parse(DEFAULT_BASE).unwrap(), Link::default());

@@ -8,7 +8,6 @@ mod app_ui;
 mod calibration;
 mod cell;
 mod cli;
-mod damage;
 mod drive;
 mod energy;
 mod export;

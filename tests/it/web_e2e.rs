@@ -158,7 +158,7 @@ fn the_page_draws_the_robot_opens_a_link_and_follows_the_slider() {
         linked["link"]
             .as_str()
             .unwrap()
-            .ends_with("#phi_l=100&phi_r=200&gait=forward&camera=iso"),
+            .ends_with("#phi_l=100&phi_r=200&gait=left&camera=iso"),
         "{linked}"
     );
     let turned = wait_drawn("the link's pose");
@@ -408,10 +408,32 @@ fn ctrl_p_downloads_the_view_as_a_png() {
         "{w}x{h} for a view of {rw}x{rh}"
     );
     assert!(status.contains(&format!("({w}x{h})")), "{status}");
-    let shot = (w, h, img.into_raw());
+    let png = (w, h, img.into_raw());
     assert!(
-        robot_pixels(&shot, [0, 0, w, h]) > 500,
+        robot_pixels(&png, [0, 0, w, h]) > 500,
         "no robot in the downloaded PNG"
+    );
+    // The page shows the view in the PNG's colours (the renderer's sRGB bytes, as the desktop
+    // writes them): at the cells' pixels, within 3/255 per channel. Drawn without its sRGB
+    // encoding a folded cell was (128, 156, 210) on the page against (187, 205, 234).
+    let page = b.screenshot();
+    let (mut cells, mut same) = (0, 0);
+    for y in 0..h.min(rh) {
+        for x in 0..w.min(rw) {
+            if robot_pixels(&png, [x, y, x + 1, y + 1]) == 0 {
+                continue;
+            }
+            let i = 4 * (y * w + x) as usize;
+            let j = 4 * ((rect[1] + y) * page.0 + rect[0] + x) as usize;
+            cells += 1;
+            same += usize::from((0..3).all(|c| png.2[i + c].abs_diff(page.2[j + c]) <= 3));
+        }
+    }
+    eprintln!("web: {same} of {cells} cell pixels on the page within 3/255 of the PNG's");
+    assert!(
+        same * 10 >= cells * 9,
+        "only {same} of {cells} cell pixels of the page are the PNG's colour (adapter {})",
+        s["adapter"]
     );
 }
 
@@ -530,4 +552,33 @@ fn a_figure_is_downloaded_as_a_png_drawn_by_the_browser() {
     assert!(dark > 2000, "{dark} dark pixels: no text or axes");
     assert!(colour > 50_000, "{colour} coloured pixels: no heat map");
     assert!(white > px.len() / 5, "{white} white pixels: no background");
+}
+
+/// The page follows its address: `location.hash = …` and Back open the design they name, an
+/// empty fragment and a refused link show the same defaults (the left gait), and a refused
+/// link stays in the address bar as written until the design changes.
+#[test]
+fn the_page_follows_its_address_and_keeps_a_refused_link() {
+    let Some(site) = site() else { return };
+    let server = StaticServer::start(&site);
+    let b = Browser::start(1280, 800);
+    b.goto(&server.url(""));
+    let s = wait_state(&b, "the first frame", 120, |s| s["frames"].as_u64() > Some(1));
+    let default_link = s["link"].as_str().unwrap().to_string();
+    assert!(default_link.ends_with("gait=left&camera=iso"), "{default_link}");
+    b.eval("location.hash = 'phi_l=100&phi_r=200'; return null");
+    wait_state(&b, "the link set by location.hash", 30, |s| {
+        nums(&s["phi_deg"]) == [100.0, 200.0]
+    });
+    b.eval("history.back(); return null");
+    wait_state(&b, "Back to the page without a link", 30, |s| {
+        nums(&s["phi_deg"]) == [0.0, 0.0]
+    });
+    b.eval("location.hash = 'feet.mu=7&phi_l=10'; return null");
+    let s = wait_state(&b, "the refused link", 30, |s| s["refused"]["feet.mu"].is_string());
+    assert_eq!(s["link"].as_str(), Some(default_link.as_str()), "one default: {s}");
+    // Frames go on (the address bar is rewritten at most every 400 ms): the text stays.
+    std::thread::sleep(Duration::from_millis(1500));
+    let hash = b.eval("return location.hash");
+    assert_eq!(hash.as_str(), Some("#feet.mu=7&phi_l=10"), "the user's text is kept");
 }

@@ -299,3 +299,68 @@ fn window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes(backe
     assert!(status.success(), "exit status {status}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Through the real key path (XTEST key events to the real window): a value typed into μ and
+/// applied with Enter is unsaved work, so Ctrl+Q opens the save / discard / cancel prompt and
+/// the window stays open (egui's own Ctrl+Q used to close it at once); "Discard and close"
+/// then closes it with exit code 0.
+#[test]
+fn ctrl_q_with_unsaved_changes_asks_before_closing() {
+    let _one = ONE_WINDOW.lock().unwrap_or_else(|e| e.into_inner());
+    if !crate::common::require(
+        "the window's end-to-end test",
+        &["Xvfb", "xdotool", "import"],
+        "apt-get install xvfb xdotool imagemagick",
+    ) {
+        return;
+    }
+    let (_xvfb, display) = start_xvfb().expect("Xvfb did not start on any display number");
+    let dir: PathBuf = std::env::temp_dir().join(format!("peri-e2e-{}-quit", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let app = Command::new(env!("CARGO_BIN_EXE_peri"))
+        .current_dir(&dir)
+        .env("DISPLAY", &display)
+        .env_remove("WAYLAND_DISPLAY")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("peri starts");
+    let mut app = Guard(app);
+    let window = xdotool(&display, &["search", "--sync", "--name", "^Peri Studio$"]);
+    let window = window.lines().next().unwrap().to_string();
+    let end = Instant::now() + Duration::from_secs(60);
+    while robot_pixels(&screenshot(&display, &window, &dir, "up.png"), 330, 60, 930, 400) < 500 {
+        assert!(Instant::now() < end, "the window never showed the robot");
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    // μ's box (the Design section's first row), 0.7, Enter.
+    xdotool(&display, &["windowfocus", "--sync", &window]);
+    xdotool(&display, &["mousemove", "--window", &window, "175", "191", "click", "1"]);
+    std::thread::sleep(Duration::from_millis(300));
+    xdotool(&display, &["key", "ctrl+a"]);
+    xdotool(&display, &["type", "0.7"]);
+    xdotool(&display, &["key", "Return"]);
+    std::thread::sleep(Duration::from_millis(800));
+    let before = screenshot(&display, &window, &dir, "typed.png");
+    xdotool(&display, &["key", "ctrl+q"]);
+    std::thread::sleep(Duration::from_millis(3000));
+    assert!(
+        app.0.try_wait().unwrap().is_none(),
+        "Ctrl+Q closed the window with unsaved changes"
+    );
+    // The prompt is drawn over the middle of the window.
+    let asked = screenshot(&display, &window, &dir, "asked.png");
+    assert!(changed(&before, &asked, 440, 350, 840, 450) > 0.2, "no prompt drawn");
+    xdotool(&display, &["mousemove", "--window", &window, "616", "433", "click", "1"]);
+    let end = Instant::now() + Duration::from_secs(20);
+    let status = loop {
+        if let Some(s) = app.0.try_wait().unwrap() {
+            break s;
+        }
+        assert!(Instant::now() < end, "Discard and close did not close the window");
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert!(status.success(), "exit status {status}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
