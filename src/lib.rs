@@ -2,7 +2,10 @@
 
 pub mod analysis;
 pub mod app;
+/// The command line (natively only: a browser has none).
+#[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
+pub mod colors;
 pub mod escape;
 pub mod export;
 pub mod figures;

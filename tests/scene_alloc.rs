@@ -149,11 +149,7 @@ fn steady_frames_do_not_allocate() {
     // Sanity: the scenes do draw something, and chevrons are among the lines when sliding.
     let mut data = SceneData::default();
     build(&sliding, &mut data);
-    assert!(
-        data.lines
-            .iter()
-            .any(|v| v.color == peri::scene::build::colors::SLIDING)
-    );
+    assert!(data.lines.iter().any(|v| v.color == peri::colors::SLIDING));
     assert!(!data.opaque.is_empty() && !data.translucent.is_empty());
     // The scale bar's label is among what a steady frame rewrites without allocating.
     let n = allocations(|| build(&sliding, &mut data));

@@ -1,9 +1,12 @@
 //! `peri export`: the crease pattern (SVG, FOLD) or the posed robot's mesh (OBJ, STL).
 
-use super::render::{check_out, motion_scene};
+use super::render::{check_out, check_out_target, motion_scene};
 use super::{CliError, CliResult, Format, MotionArgs};
 use crate::escape;
-use crate::export::{ExportFormat, Palette, description, export, servo_pose};
+use crate::export::{
+    ExportFormat, Palette, Paper, description, export_files, servo_pose, sheet_path,
+};
+use crate::io::atomic::Target;
 use crate::model::params::{Params, fmt_num};
 use crate::model::robot::{GAIT_STEPS, Robot};
 use std::path::PathBuf;
@@ -20,6 +23,11 @@ pub struct Args {
     /// Line colours of the crease pattern (pattern-svg only; default origami-simulator).
     #[arg(long, value_enum)]
     pub palette: Option<Palette>,
+    /// Paper the print palette lays the pattern out on, 10 mm margins (--palette print only;
+    /// default a4). A pattern that needs more than one sheet is written one file a sheet:
+    /// FILE, then FILE-2.svg, FILE-3.svg, … beside it.
+    #[arg(long, value_enum)]
+    pub paper: Option<Paper>,
     /// Output file: .svg (pattern-svg), .fold, .obj or .stl. Without --format, its extension
     /// says what to write.
     #[arg(long, value_name = "FILE")]
@@ -67,6 +75,24 @@ pub fn run(a: &Args, p: &Params, format: Option<Format>) -> CliResult {
             format.name()
         )));
     }
+    let palette = a.palette.unwrap_or(Palette::OrigamiSimulator);
+    if let Some(paper) = a.paper {
+        if format != ExportFormat::PatternSvg {
+            return Err(CliError::Input(format!(
+                "--paper = {}: only --format pattern-svg with --palette print is laid out on \
+                 paper, not {}",
+                paper.name(),
+                format.name()
+            )));
+        }
+        if palette != Palette::Print {
+            return Err(CliError::Input(format!(
+                "--paper = {}: only --palette print is laid out on paper; Origami Simulator's \
+                 palette is one sheet at true size, to import",
+                paper.name()
+            )));
+        }
+    }
     check_out(&a.out, &[format.extension()])?;
     let robot = Robot::new(p);
     let state = motion_scene(&a.motion, a.step, p, &robot, false)?;
@@ -84,20 +110,37 @@ pub fn run(a: &Args, p: &Params, format: Option<Format>) -> CliResult {
         (None, Some(l), Some(r)) => servo_pose([l, r]),
         _ => servo_pose([0.0; 2]),
     };
-    let bytes = export(
+    let out = export_files(
         format,
-        a.palette.unwrap_or(Palette::OrigamiSimulator),
+        palette,
+        a.paper.unwrap_or_default(),
         &robot,
         &state.robot,
         &description(p, &pose),
     );
-    crate::io::write_atomic(&a.out, &bytes)
-        .map_err(|e| CliError::Input(format!("--out = {}: {e}", escape::path(&a.out))))?;
-    super::output::err_line(format_args!(
-        "wrote {} ({}, {} bytes)",
-        escape::path(&a.out),
-        format.describe(),
-        bytes.len()
-    ));
+    let n = out.files.len();
+    let paths: Vec<PathBuf> = (0..n).map(|k| sheet_path(&a.out, k)).collect();
+    // Every sheet's place is checked before the first is written.
+    for path in &paths[1..] {
+        check_out_target(path, Target::File)?;
+    }
+    for (k, (path, bytes)) in paths.iter().zip(&out.files).enumerate() {
+        crate::io::write_atomic(path, bytes)
+            .map_err(|e| super::output::write_error("--out", path, e))?;
+        let sheet = if n > 1 {
+            format!(", sheet {} of {n}", k + 1)
+        } else {
+            String::new()
+        };
+        super::output::err_line(format_args!(
+            "wrote {} ({}{sheet}, {} bytes)",
+            escape::path(path),
+            format.describe(),
+            bytes.len()
+        ));
+    }
+    for w in &out.warnings {
+        super::output::err_line(format_args!("warning: {}: {w}", escape::path(&a.out)));
+    }
     Ok(())
 }

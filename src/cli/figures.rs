@@ -5,10 +5,10 @@ use super::input::read_text;
 use super::render::parse_size;
 use super::{CliError, CliResult, Format};
 use crate::figures::{FigureError, FigureId, FigureInputs, build, csv, file};
+use crate::io::atomic::TempDir;
 use crate::model::params::Params;
 use crate::model::robot::Gait;
 use crate::model::validate::parse_measurements;
-use crate::record::atomic::TempDir;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 

@@ -323,7 +323,6 @@ fn run_command(cli: &Cli, params: &Params, out: &mut impl std::io::Write) -> Cli
 }
 
 /// `peri` alone: the window; without a display, one line saying so and the overview.
-#[cfg(not(target_arch = "wasm32"))]
 fn window(
     params: &Params,
     link: Option<crate::link::Link>,
@@ -340,17 +339,6 @@ fn window(
         }
         Err(e) => Err(CliError::Input(format!("cannot open the window: {e}"))),
     }
-}
-
-/// In a browser the page is the window (see `crate::web`); this module is compiled there only
-/// because the app shares its parsers.
-#[cfg(target_arch = "wasm32")]
-fn window(
-    _params: &Params,
-    _link: Option<crate::link::Link>,
-    _out: &mut impl std::io::Write,
-) -> CliResult {
-    Err(CliError::Input("no window in a wasm build".into()))
 }
 
 /// The exit codes of every subcommand, as README.md's table gives them:

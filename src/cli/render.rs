@@ -3,10 +3,10 @@
 use super::output::err_line;
 use super::{CliError, CliResult, MotionArgs};
 use crate::escape;
+use crate::io::atomic::{Target, check_target};
 use crate::model::params::Params;
 use crate::model::robot::{GAIT_STEPS, Gait, Robot};
 use crate::record;
-use crate::record::atomic::{Target, check_target};
 use crate::render::headless::MAX_SIDE;
 use crate::render::{Headless, RenderError};
 use crate::scene::camera::{Camera, CameraPreset};

@@ -6,8 +6,8 @@
 
 use super::{CliError, CliResult};
 use crate::figures::file;
+use crate::io::atomic::{TempDir, TempFile, persist_dir_then_file};
 use crate::model::params::Params;
-use crate::record::atomic::{TempDir, TempFile, persist_dir_then_file};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 

@@ -179,16 +179,15 @@ impl Pattern {
             let p = DVec2::new(i * c, 0.0) + off * k as f64;
             if mirror { DVec2::new(-p.x, p.y) } else { p }
         };
-        // Folded rings: the bottom polygon of each cell, and the top of the last one; where
-        // two cells meet at a relief cut bent by β or ψ, halfway between the two polygons.
+        // Folded rings: the bottom polygon of the first cell, then the top polygon of each
+        // (which is the next cell's bottom one, at a relief cut too: the polygon the two
+        // share there, as the meshes draw it).
         let frames = cell_frames(shape, side);
         let ring = |k: usize, i: usize| -> DVec3 {
             if k == 0 {
                 frames[0].corners(i).0
-            } else if k == rows {
-                frames[k - 1].corners(i).1
             } else {
-                0.5 * (frames[k - 1].corners(i).1 + frames[k].corners(i).0)
+                frames[k - 1].corners(i).1
             }
         };
         // Place the piece: its lowest, leftmost corner at `at`.
@@ -336,41 +335,75 @@ impl Pattern {
 /// Gap between pieces, mm.
 pub const GAP_MM: f64 = 12.0;
 
-/// The sheet `peri export --format pattern-svg` prints: one cell at the top, the left tower
-/// and the right tower below it (each with a glue tab per cell), as the robot stands in
-/// `shape` (the fold angles are those of that pose).
-pub fn sheet(shape: &RobotShape, cell: &Kresling, snap_order: &[usize]) -> Pattern {
-    let mut p = Pattern::default();
-    let mut y = 0.0;
-    // Built from the bottom of the sheet up.
-    let pieces = [
-        ("right tower (mirror image): cells 1 to 6", Side::Right, 6),
-        ("left tower: cells 1 (back) to 6 (front)", Side::Left, 6),
-        ("one cell (left-tower hand)", Side::Left, 1),
-    ];
-    for (title, side, rows) in pieces {
-        p.add_strip(&StripSpec {
+/// The pieces of a pattern sheet in reading order (title, tower, cells): one cell, the left
+/// tower, the right tower.
+const PIECES: [(&str, Side, usize); 3] = [
+    ("one cell (left-tower hand)", Side::Left, 1),
+    ("left tower: cells 1 (back) to 6 (front)", Side::Left, 6),
+    ("right tower (mirror image): cells 1 to 6", Side::Right, 6),
+];
+
+impl Pattern {
+    /// Appends one piece of [`PIECES`] with a glue tab per cell, the lower left corner of its
+    /// bounding box at `at`, and for a tower a label beside each row: which cell it is and when
+    /// it snaps.
+    fn add_piece(
+        &mut self,
+        (title, side, rows): (&str, Side, usize),
+        at: DVec2,
+        shape: &RobotShape,
+        cell: &Kresling,
+        snap_order: &[usize],
+    ) {
+        self.add_strip(&StripSpec {
             title: title.into(),
             side,
             rows,
             tab: true,
-            at: DVec2::new(0.0, y),
+            at,
             shape,
             cell,
         });
-        let piece = p.pieces.last().cloned().unwrap_or_else(|| unreachable!());
+        let Some(piece) = self.pieces.last().cloned() else {
+            return;
+        };
         if rows > 1 {
             let h = panel_offset(cell).y;
             for k in 0..rows {
                 let when = snap_order.iter().position(|&c| c == k).map_or(0, |i| i + 1);
                 let at = DVec2::new(piece.max.x + 2.0, piece.min.y + (k as f64 + 0.4) * h);
-                p.labels
+                self.labels
                     .push((at, format!("cell {}, snaps {}", k + 1, ordinal(when))));
             }
         }
-        y = piece.max.y + GAP_MM;
+    }
+}
+
+/// The sheet `peri export --format pattern-svg` writes in Origami Simulator's palette: one
+/// cell at the top, the left tower and the right tower below it (each with a glue tab per
+/// cell), as the robot stands in `shape` (the fold angles are those of that pose).
+pub fn sheet(shape: &RobotShape, cell: &Kresling, snap_order: &[usize]) -> Pattern {
+    let mut p = Pattern::default();
+    let mut y = 0.0;
+    // Built from the bottom of the sheet up.
+    for piece in PIECES.into_iter().rev() {
+        p.add_piece(piece, DVec2::new(0.0, y), shape, cell, snap_order);
+        y = p.pieces.last().map_or(y, |piece| piece.max.y) + GAP_MM;
     }
     p
+}
+
+/// The pieces of [`sheet`] each on its own, the lower left corner of its bounding box at the
+/// origin, in reading order (for laying them out on paper).
+pub fn pieces(shape: &RobotShape, cell: &Kresling, snap_order: &[usize]) -> Vec<Pattern> {
+    PIECES
+        .into_iter()
+        .map(|piece| {
+            let mut p = Pattern::default();
+            p.add_piece(piece, DVec2::ZERO, shape, cell, snap_order);
+            p
+        })
+        .collect()
 }
 
 /// 1st, 2nd, 3rd, 4th, …

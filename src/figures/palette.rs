@@ -2,7 +2,7 @@
 //! cell-phase colours, mark colours and the two heat-map scales.
 
 use super::Scale;
-use crate::scene::build::colors;
+use crate::colors;
 
 /// An sRGB colour.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -13,12 +13,12 @@
 //! Frames are rendered a batch at a time and streamed to the output's sink, which writes an
 //! exclusive temporary beside the target and renames it into place only when the whole
 //! recording succeeded; an error or a cancel removes the temporary, and a SIGINT, SIGTERM or
-//! SIGHUP removes it too (see `record::atomic`).
+//! SIGHUP removes it too (see `io::atomic`).
 
-use super::atomic::{Target, check_target};
 use super::encode::{
     FrameSink, GIF_FPS, GifSink, Mp4Sink, OutputKind, PngDirSink, ffmpeg_available, mp4_size,
 };
+use crate::io::atomic::{Target, check_target};
 use crate::model::params::Params;
 use crate::model::robot::{Gait, Robot};
 use crate::render::headless::MAX_SIDE;

@@ -2,7 +2,7 @@
 //! exclusive temporary beside the target and moves it into place only when the whole recording
 //! succeeded; dropped before `finish`, a sink removes its temporary.
 
-use super::atomic::{ProcessGuard, TempDir, TempFile};
+use crate::io::atomic::{ProcessGuard, TempDir, TempFile};
 use rayon::prelude::*;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};

@@ -5,7 +5,6 @@
 //! caption into frames.
 
 pub mod animation;
-pub mod atomic;
 pub mod encode;
 pub mod overlay;
 pub mod png;

@@ -1,6 +1,6 @@
 //! PNG images.
 
-use super::atomic;
+use crate::io::atomic;
 use image::ImageEncoder;
 use image::codecs::png::PngEncoder;
 use std::io;

@@ -158,19 +158,53 @@ pub struct CellFrame {
     pub start_rad: f64,
     pub radius_mm: f64,
     pub sides: usize,
+    /// The lateral axes the bottom and the top polygon are drawn with (see [`joint_lateral`]):
+    /// `e1` where the cell meets a plate or the other cell of its link; at a relief cut, the
+    /// axis it shares with the cell across the cut.
+    pub bottom_e1: DVec3,
+    pub top_e1: DVec3,
 }
 
 impl CellFrame {
-    /// Corner i of the bottom and of the top polygon (i = n is corner 0 again).
+    /// Corner i of the bottom and of the top polygon (i = n is corner 0 again). The top
+    /// polygon of a cell and the bottom one of the next are computed with the same operations
+    /// on the same numbers, so they are the same points to the last bit.
     pub fn corners(&self, i: usize) -> (DVec3, DVec3) {
-        let a = 2.0 * PI * (i % self.sides) as f64 / self.sides as f64 + self.start_rad;
-        let b = a + self.twist_rad;
+        let k = 2.0 * PI * (i % self.sides) as f64 / self.sides as f64;
+        let a = k + self.start_rad;
+        // The next cell's start angle is this sum.
+        let b = k + (self.start_rad + self.twist_rad);
         let tip = self.base + self.axis * self.height_mm;
         (
-            self.base + self.radius_mm * (a.cos() * self.e1 + a.sin() * self.e2),
-            tip + self.radius_mm * (b.cos() * self.e1 + b.sin() * self.e2),
+            self.base + self.radius_mm * (a.cos() * self.bottom_e1 + a.sin() * self.e2),
+            tip + self.radius_mm * (b.cos() * self.top_e1 + b.sin() * self.e2),
         )
     }
+}
+
+/// The lateral axis of the polygon where a cell of heading `from` meets one of heading `to`
+/// (`sign` mirrors it between the towers).
+///
+/// Within a link (`from == to`) that is the cells' own lateral axis. At a relief cut the
+/// links turn about the vertical hinge through the polygon's centre (docs/model.md §6): the
+/// two cells share one polygon there, in the vertical plane that bisects the turn, so the
+/// tower stays one connected surface (had each cell kept its own square-cut polygon, the two
+/// would cross at the hinge and stand up to 2 R sin(Δ/2) apart elsewhere: a crack in every
+/// posed mesh with φL ≠ φR). A corner R (cos a, sin a) on either cell's square-cut
+/// polygon, moved along that cell's axis into the bisecting plane, lands at
+/// R (cos a · l / cos(Δ/2), sin a · up), with l the bisector's unit lateral axis and Δ the
+/// turn: the same point from both sides. The cells' panels near the cut stretch on the
+/// outside of the bend and shorten on the inside by up to R tan(Δ/2), as a bent paper tube
+/// does.
+pub fn joint_lateral(from: f64, to: f64, sign: f64) -> DVec3 {
+    let lateral = |g: f64| DVec3::new(g.cos(), g.sin(), 0.0) * sign;
+    if from == to {
+        return lateral(from);
+    }
+    let half = 0.5 * (to - from);
+    // A turn of more than about 157° is no pose of the robot; past it the stretch is capped
+    // rather than growing without bound.
+    lateral(0.5 * (from + to)) / half.cos().max(0.2)
 }
 
 /// The frames of a tower's six cells (robot frame), from walking them along its links.
@@ -184,10 +218,13 @@ pub fn cell_frames(r: &RobotShape, side: Side) -> [CellFrame; CELLS_PER_TOWER] {
     };
     let mut p = DVec2::new(s * r.spacing_mm / 2.0, 0.0);
     let mut start = 0.0;
+    // Heading of cell k: its link's; the plates stand square to the first and last links.
+    let heading = |k: usize| headings[k.min(CELLS_PER_TOWER - 1) / 2];
     std::array::from_fn(|k| {
         let c = cells[k];
-        let gamma = headings[k / 2];
+        let gamma = heading(k);
         let d = u(gamma);
+        let below = if k == 0 { gamma } else { heading(k - 1) };
         let frame = CellFrame {
             base: p.extend(z),
             axis: d.extend(0.0),
@@ -199,6 +236,8 @@ pub fn cell_frames(r: &RobotShape, side: Side) -> [CellFrame; CELLS_PER_TOWER] {
             start_rad: start,
             radius_mm: r.radius_mm,
             sides: r.sides,
+            bottom_e1: joint_lateral(below, gamma, s),
+            top_e1: joint_lateral(gamma, heading(k + 1), s),
         };
         start += c.twist_rad;
         p += d * c.height_mm;
@@ -362,9 +401,9 @@ impl PlateFrame {
     }
 }
 
-/// The bellows: a corrugated tube (open at both ends) from the back plate to the front plate,
-/// following a smooth curve leaving the back plate at heading 0 and meeting the front plate at
-/// heading ψ.
+/// The bellows: a corrugated tube (open at both ends) around both towers from the back plate
+/// to the front plate, following a smooth curve leaving the back plate at heading 0 and
+/// meeting the front plate at heading ψ.
 pub fn bellows(r: &RobotShape, pl: &Placement, sink: &mut impl Sink) {
     use dims::{BELLOWS_AROUND as AROUND, BELLOWS_RINGS as RINGS};
     let [l_end, r_end] = tower_ends(r);
@@ -388,16 +427,34 @@ pub fn bellows(r: &RobotShape, pl: &Placement, sink: &mut impl Sink) {
             + t1 * (3.0 * s2 - 2.0 * s))
             .normalize_or_zero()
     };
-    let base_r = r.spacing_mm / 2.0 + r.radius_mm + 0.5 * dims::PLATE_MARGIN;
+    // The cross-section is sized to the plates: a stadium around both towers (half-circles
+    // about the two tower axes joined by straight top and bottom sides), whose corrugations
+    // reach the plates' outline at their crests and stand half a plate margin off the towers
+    // in their troughs. Its lowest point is then the plates' underside, on top of the feet,
+    // for every design. (A circle around both towers would reach far below the floor: 15.75
+    // mm at the defaults.)
+    let half_span = r.spacing_mm / 2.0;
+    let half = AROUND / 2;
     let ring = |i: usize| -> [DVec3; AROUND] {
         let s = i as f64 / RINGS as f64;
         let c = hermite(s);
         let t = tangent(s);
         let e1 = DVec3::new(t.y, -t.x, 0.0);
-        let rad = base_r * (1.0 + 0.05 * (2.0 * PI * dims::BELLOWS_FOLDS as f64 * s).cos());
+        let fold = (2.0 * PI * dims::BELLOWS_FOLDS as f64 * s).cos();
+        let rad = r.radius_mm + dims::PLATE_MARGIN * (0.75 + 0.25 * fold);
+        // Counter-clockwise seen from the front: up the right half-circle from its bottom,
+        // then down the left one from its top.
         std::array::from_fn(|k| {
-            let a = 2.0 * PI * k as f64 / AROUND as f64;
-            pl.point(c.extend(z) + rad * (a.cos() * e1 + a.sin() * DVec3::Z))
+            let (centre, a) = if k < half {
+                (half_span, -0.5 * PI + PI * k as f64 / (half - 1) as f64)
+            } else {
+                (
+                    -half_span,
+                    0.5 * PI + PI * (k - half) as f64 / (half - 1) as f64,
+                )
+            };
+            let across = centre + rad * a.cos();
+            pl.point(c.extend(z) + across * e1 + rad * a.sin() * DVec3::Z)
         })
     };
     let mut prev = ring(0);
@@ -429,9 +486,8 @@ pub fn body(r: &RobotShape, sink: &mut impl Sink) {
 }
 
 /// Triangles and their parts, with shared vertices, as the exports write them: corners within
-/// a nanometre of each other are one vertex (the top polygon of a cell and the bottom one of
-/// the next, computed along different paths, differ in the last bits), so that the cells of a
-/// tower form one connected surface.
+/// a nanometre of each other are one vertex, so that the cells of a tower, which share their
+/// polygons (see [`CellFrame::corners`]), form one connected surface.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Solid {
     pub vertices: Vec<DVec3>,

@@ -131,12 +131,9 @@ fn the_cells_of_a_straight_tower_share_their_polygons() {
     // per box, 49 rings of 24 around the bellows.
     let solid = Solid::of(&rest());
     assert_eq!(solid.vertices.len(), 2 * 7 * N + 6 * 8 + 49 * 24);
-    // Bent at the relief cuts (left gait): the polygons there are two, turned by β or ψ.
+    // Bent at the relief cuts (left gait): the two cells at a cut share one polygon too.
     let bent = gait_scene(&robot(), Gait::Left, 4, false).unwrap().robot;
-    assert_eq!(
-        Solid::of(&bent).vertices.len(),
-        (2 * 7 + 2 * 2) * N + 6 * 8 + 49 * 24
-    );
+    assert_eq!(Solid::of(&bent).vertices.len(), 2 * 7 * N + 6 * 8 + 49 * 24);
 }
 
 #[test]
@@ -373,10 +370,10 @@ fn fold_creases_have_the_cell_s_lengths_and_the_view_s_assignment() {
     for pair in scene.lines.chunks(2) {
         let len = DVec3::from(pair[0].position.map(f64::from))
             .distance(DVec3::from(pair[1].position.map(f64::from)));
-        if pair[0].color == peri::scene::build::colors::MOUNTAIN {
+        if pair[0].color == peri::colors::MOUNTAIN {
             assert!((len - a0).abs() < 1e-3, "mountain of length {len}");
             seen[0] += 1;
-        } else if pair[0].color == peri::scene::build::colors::VALLEY {
+        } else if pair[0].color == peri::colors::VALLEY {
             assert!((len - b0).abs() < 1e-3, "valley of length {len}");
             seen[1] += 1;
         }
@@ -470,11 +467,10 @@ fn the_pattern_svg_is_true_to_scale_in_origami_simulator_s_palette() {
 #[test]
 fn the_print_pattern_has_cut_and_score_layers_and_a_legend() {
     let dir = tempfile::tempdir().unwrap();
-    let text = String::from_utf8(export(dir.path(), "p.svg", &["--palette", "print"])).unwrap();
+    export(dir.path(), "p.svg", &["--palette", "print"]);
+    let texts = sheets(dir.path(), "p");
+    let all = texts.concat();
     for needle in [
-        r#"<g id="cut""#,
-        r#"<g id="score""#,
-        r#"<g id="notes""#,
         "mountain fold: short diagonal a0 = 19.1026 mm",
         "valley fold: long diagonal b0 = 24.1709 mm",
         ">10 mm</text>",
@@ -484,22 +480,31 @@ fn the_print_pattern_has_cut_and_score_layers_and_a_legend() {
         ">cell 6, snaps 6th<",
         ">cell 1, snaps 5th<",
     ] {
-        assert!(text.contains(needle), "no {needle:?} in\n{text}");
+        assert!(all.contains(needle), "no {needle:?} in\n{all}");
     }
-    let cut = &text[text.find(r#"<g id="cut""#).unwrap()..text.find(r#"<g id="score""#).unwrap()];
-    let score =
-        &text[text.find(r#"<g id="score""#).unwrap()..text.find(r#"<g id="notes""#).unwrap()];
-    assert!(!cut.contains("stroke-dasharray"), "cut lines are solid");
-    let scores = score.matches("<line").count();
-    assert_eq!(score.matches("stroke-dasharray").count(), scores);
     let (a0, b0, c) = lengths();
-    let (lines, _) = svg_elements(score);
-    for l in &lines[..] {
-        let len = line_length(l);
-        assert!(
-            [a0, b0, c].iter().any(|x| (len - x).abs() < 1e-3),
-            "score line of length {len}"
-        );
+    for text in &texts {
+        for needle in [r#"<g id="cut""#, r#"<g id="score""#, r#"<g id="notes""#] {
+            assert!(text.contains(needle), "no {needle:?} in\n{text}");
+        }
+        // Every sheet has the legend and the scale bar.
+        assert!(text.contains("mountain fold: short diagonal") && text.contains(">10 mm</text>"));
+        let cut =
+            &text[text.find(r#"<g id="cut""#).unwrap()..text.find(r#"<g id="score""#).unwrap()];
+        let score =
+            &text[text.find(r#"<g id="score""#).unwrap()..text.find(r#"<g id="notes""#).unwrap()];
+        assert!(!cut.contains("stroke-dasharray"), "cut lines are solid");
+        let scores = score.matches("<line").count();
+        assert!(scores > 0);
+        assert_eq!(score.matches("stroke-dasharray").count(), scores);
+        let (lines, _) = svg_elements(score);
+        for l in &lines[..] {
+            let len = line_length(l);
+            assert!(
+                [a0, b0, c].iter().any(|x| (len - x).abs() < 1e-3),
+                "score line of length {len}"
+            );
+        }
     }
 }
 
@@ -593,4 +598,593 @@ fn bad_export_arguments_are_refused() {
         0,
         "no file written"
     );
+}
+
+/// Each tower's cells in a mesh file: per tower (left, right) and cell (1 … 6), its triangles
+/// as indices into the file's vertices (shared where the file shares them).
+type TowerCells = [[Vec<[usize; 3]>; 6]; 2];
+
+/// The towers' triangles of an OBJ file, by group.
+fn obj_towers(text: &str) -> (Vec<DVec3>, TowerCells) {
+    let mut cells: TowerCells = Default::default();
+    let mut vertices = Vec::new();
+    let mut current: Option<(usize, usize)> = None;
+    for line in text.lines() {
+        let mut it = line.split_whitespace();
+        match it.next() {
+            Some("v") => {
+                let c: Vec<f64> = it.map(|x| x.parse().unwrap()).collect();
+                vertices.push(DVec3::new(c[0], c[1], c[2]));
+            }
+            Some("g") => {
+                let name = it.next().unwrap();
+                current = ["left", "right"].iter().enumerate().find_map(|(s, side)| {
+                    let k = name.strip_prefix(&format!("{side}_cell_"))?;
+                    Some((s, k.parse::<usize>().unwrap() - 1))
+                });
+            }
+            Some("f") => {
+                if let Some((s, k)) = current {
+                    let c: Vec<usize> = it.map(|x| x.parse::<usize>().unwrap() - 1).collect();
+                    cells[s][k].push([c[0], c[1], c[2]]);
+                }
+            }
+            _ => {}
+        }
+    }
+    (vertices, cells)
+}
+
+/// The towers' triangles of a binary STL file: its first 2 × 6 × 2n facets, cell by cell (the
+/// order the body is written in), with the vertices `stl_io` shares between facets.
+fn stl_towers(bytes: &[u8]) -> (Vec<DVec3>, TowerCells) {
+    let mesh = stl_io::read_stl(&mut std::io::Cursor::new(bytes)).unwrap();
+    let vertices = mesh
+        .vertices
+        .iter()
+        .map(|v| DVec3::from(v.0.map(f64::from)))
+        .collect();
+    let mut cells: TowerCells = Default::default();
+    for (t, face) in mesh.faces.iter().take(CELLS).enumerate() {
+        let cell = t / (2 * N);
+        cells[cell / 6][cell % 6].push(face.vertices);
+    }
+    (vertices, cells)
+}
+
+/// Vertices of `cell` that `other` does not use.
+fn unshared(cell: &[[usize; 3]], other: &[[usize; 3]]) -> Vec<usize> {
+    let theirs: std::collections::HashSet<usize> = other.iter().flatten().copied().collect();
+    let mut mine: Vec<usize> = cell
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| !theirs.contains(v))
+        .collect();
+    mine.sort_unstable();
+    mine.dedup();
+    mine
+}
+
+/// At each relief cut of each tower (cells 2|3 and 4|5): the top polygon of the cell below
+/// (its vertices not shared with its link partner) and the bottom polygon of the cell above,
+/// as (where, closest distance between their vertices, farthest any vertex of either is from
+/// the other polygon), mm.
+fn relief_cut_gaps(v: &[DVec3], cells: &TowerCells) -> Vec<(String, f64, f64)> {
+    let mut out = Vec::new();
+    for (s, side) in ["left", "right"].iter().enumerate() {
+        for below in [1, 3] {
+            let c = &cells[s];
+            let top = unshared(&c[below], &c[below - 1]);
+            let bottom = unshared(&c[below + 1], &c[below + 2]);
+            assert_eq!((top.len(), bottom.len()), (N, N), "{side} cut {below}");
+            let nearest = |p: usize, ring: &[usize]| {
+                ring.iter()
+                    .map(|&q| v[p].distance(v[q]))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let closest = top
+                .iter()
+                .map(|&p| nearest(p, &bottom))
+                .fold(f64::INFINITY, f64::min);
+            let farthest = top
+                .iter()
+                .map(|&p| nearest(p, &bottom))
+                .chain(bottom.iter().map(|&p| nearest(p, &top)))
+                .fold(0.0, f64::max);
+            out.push((
+                format!("{side} cells {}|{}", below + 1, below + 2),
+                closest,
+                farthest,
+            ));
+        }
+    }
+    out
+}
+
+/// Edges of a tower's cells that only one triangle uses.
+fn open_edges(cells: &[Vec<[usize; 3]>; 6]) -> usize {
+    let mut uses = std::collections::HashMap::<(usize, usize), usize>::new();
+    for t in cells.iter().flatten() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *uses.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    uses.values().filter(|&&n| n == 1).count()
+}
+
+#[test]
+fn the_rings_at_the_relief_cuts_meet_in_obj_and_stl() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut gaps = Vec::new();
+    for (l, r) in [("100", "200"), ("50", "200")] {
+        let args = ["--phi-l", l, "--phi-r", r];
+        let obj = String::from_utf8(export(dir.path(), "robot.obj", &args)).unwrap();
+        let stl = export(dir.path(), "robot.stl", &args);
+        for (what, (v, cells)) in [("OBJ", obj_towers(&obj)), ("STL", stl_towers(&stl))] {
+            // The links turn at the cuts, so the two cells meet on one shared polygon there.
+            for (cut, closest, farthest) in relief_cut_gaps(&v, &cells) {
+                if closest >= 1e-6 || farthest >= 1e-6 {
+                    gaps.push(format!(
+                        "{what} at ({l}°, {r}°), {cut}: closest vertices {closest:.4} mm \
+                         apart, farthest {farthest:.4} mm from the other polygon"
+                    ));
+                }
+            }
+            // Each tower is one surface: open only at its two ends.
+            for (s, tower) in cells.iter().enumerate() {
+                let open = open_edges(tower);
+                if open != 2 * N {
+                    gaps.push(format!(
+                        "{what} at ({l}°, {r}°), tower {s}: {open} open edges"
+                    ));
+                }
+            }
+        }
+    }
+    assert!(gaps.is_empty(), "{}", gaps.join("\n"));
+}
+
+#[test]
+fn the_folded_form_is_the_mesh_s_towers() {
+    // Bent at the relief cuts: every folded vertex of the FOLD file is a corner of the mesh.
+    let dir = tempfile::tempdir().unwrap();
+    let args = ["--phi-l", "100", "--phi-r", "200"];
+    let doc: Value = serde_json::from_slice(&export(dir.path(), "robot.fold", &args)).unwrap();
+    let (mesh, _, _) =
+        read_obj(&String::from_utf8(export(dir.path(), "robot.obj", &args)).unwrap());
+    let folded = coords(&doc["file_frames"][0]["vertices_coords"]);
+    assert_eq!(folded.len(), 2 * 7 * (N + 1));
+    for p in folded {
+        let p = DVec3::new(p[0], p[1], p[2]);
+        let d = mesh
+            .iter()
+            .map(|q| q.distance(p))
+            .fold(f64::INFINITY, f64::min);
+        assert!(d < 2e-6, "folded vertex {p} is {d} mm from the mesh");
+    }
+}
+
+/// The z range of the bellows and of the plates, and the lowest z of the feet, mm.
+struct Heights {
+    bellows: [f64; 2],
+    plates: [f64; 2],
+    feet: f64,
+}
+
+fn heights(solid: &Solid) -> Heights {
+    let mut h = Heights {
+        bellows: [f64::INFINITY, f64::NEG_INFINITY],
+        plates: [f64::INFINITY, f64::NEG_INFINITY],
+        feet: f64::INFINITY,
+    };
+    for (t, part) in solid.triangles.iter().zip(&solid.parts) {
+        for p in t.map(|i| solid.vertices[i as usize]) {
+            let range = match part {
+                Part::Bellows => &mut h.bellows,
+                Part::Plate { .. } => &mut h.plates,
+                Part::Foot { .. } => {
+                    h.feet = h.feet.min(p.z);
+                    continue;
+                }
+                Part::Cell { .. } => continue,
+            };
+            range[0] = range[0].min(p.z);
+            range[1] = range[1].max(p.z);
+        }
+    }
+    h
+}
+
+#[test]
+fn the_bellows_stands_within_the_plates_above_the_floor() {
+    // The file as written: the bellows group's lowest vertex is above the feet's.
+    let dir = tempfile::tempdir().unwrap();
+    let args = ["--phi-l", "50", "--phi-r", "200"];
+    let obj = String::from_utf8(export(dir.path(), "robot.obj", &args)).unwrap();
+    let (v, _, _) = read_obj(&obj);
+    let mut group = String::new();
+    let (mut bellows, mut feet) = (f64::INFINITY, f64::INFINITY);
+    for line in obj.lines() {
+        if let Some(g) = line.strip_prefix("g ") {
+            group = g.to_string();
+        } else if let Some(f) = line.strip_prefix("f ") {
+            for i in f.split_whitespace() {
+                let z = v[i.parse::<usize>().unwrap() - 1].z;
+                if group == "bellows" {
+                    bellows = bellows.min(z);
+                } else if group.contains("_foot_") {
+                    feet = feet.min(z);
+                }
+            }
+        }
+    }
+    assert_eq!(feet, 0.0, "the feet stand on the floor");
+    assert!(
+        bellows >= feet,
+        "the bellows reaches down to z = {bellows} mm"
+    );
+    // Sized to the plates for every design, the smallest and the largest cells included.
+    let designs: [(&str, fn(&mut Params)); 4] = [
+        ("defaults", |_| {}),
+        ("smallest cells", |p| {
+            p.cell.radius_mm = 2.0;
+            p.cell.folded_height_mm = 2.0;
+            p.plate.spacing_mm = 4.0;
+        }),
+        ("largest cells", |p| {
+            p.cell.radius_mm = 200.0;
+            p.plate.spacing_mm = 1000.0;
+        }),
+        ("three sides", |p| {
+            p.cell.sides = 3;
+            p.cell.folded_twist_deg = 50.0;
+        }),
+    ];
+    for (name, set) in designs {
+        let mut p = Params::defaults();
+        set(&mut p);
+        p.validate().unwrap();
+        let r = Robot::new(&p);
+        for (pl, pr) in [(0.0, 0.0), (100.0, 200.0), (200.0, 50.0)] {
+            let [l, rr] = [pl, pr].map(f64::to_radians);
+            let shape = pose_scene(&r, l, rr, false).unwrap().robot;
+            let h = heights(&Solid::of(&shape));
+            assert!(
+                h.feet == 0.0 && h.plates[0] > 0.0,
+                "{name} at ({pl}°, {pr}°)"
+            );
+            assert!(
+                h.bellows[0] >= h.plates[0] - 1e-9 && h.bellows[1] <= h.plates[1] + 1e-9,
+                "{name} at ({pl}°, {pr}°): bellows over z = {:?} mm, plates {:?}",
+                h.bellows,
+                h.plates
+            );
+        }
+    }
+}
+
+/// Every SVG file of a multi-sheet export: `FILE`, then `FILE-2.svg`, `FILE-3.svg`, … as far
+/// as they exist.
+fn sheets(dir: &Path, stem: &str) -> Vec<String> {
+    let mut out = vec![std::fs::read_to_string(dir.join(format!("{stem}.svg"))).unwrap()];
+    for k in 2.. {
+        match std::fs::read_to_string(dir.join(format!("{stem}-{k}.svg"))) {
+            Ok(t) => out.push(t),
+            Err(_) => break,
+        }
+    }
+    out
+}
+
+/// A sheet's size in mm and every point it places: the ends of its lines, the corners of its
+/// rectangles and where its texts start, each with what it is and how far it reaches across
+/// (a text: 0.6 em a character, generous for sans-serif letters).
+struct SheetPoints {
+    size: DVec2,
+    points: Vec<(String, DVec2, f64)>,
+    /// Lines in the cut and score layers.
+    pattern_lines: usize,
+}
+
+fn sheet_points(text: &str) -> SheetPoints {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(text);
+    let mut size = DVec2::ZERO;
+    let mut points = Vec::new();
+    let mut layers: Vec<String> = Vec::new();
+    let mut pattern_lines = 0;
+    let mut in_text = None;
+    let mut clip_depth = 0;
+    loop {
+        let event = reader.read_event().unwrap();
+        let (e, empty) = match &event {
+            Event::Eof => break,
+            Event::Start(e) => (e.clone(), false),
+            Event::Empty(e) => (e.clone(), true),
+            Event::End(e) => {
+                let name = e.name();
+                if name.as_ref() == b"g" {
+                    layers.pop();
+                } else if name.as_ref() == b"clipPath" {
+                    clip_depth -= 1;
+                }
+                continue;
+            }
+            Event::Text(t) => {
+                if let Some((at, font)) = in_text.take() {
+                    let text = t.decode().unwrap().to_string();
+                    let width = 0.6 * font * text.chars().count() as f64;
+                    points.push((text, at, width));
+                }
+                continue;
+            }
+            _ => continue,
+        };
+        let name = String::from_utf8(e.name().as_ref().to_vec()).unwrap();
+        let attrs: std::collections::HashMap<String, String> = e
+            .attributes()
+            .map(|a| {
+                let a = a.unwrap();
+                (
+                    String::from_utf8(a.key.as_ref().to_vec()).unwrap(),
+                    String::from_utf8(a.value.to_vec()).unwrap(),
+                )
+            })
+            .collect();
+        let g = |k: &str| attrs[k].trim_end_matches("mm").parse::<f64>().unwrap();
+        match name.as_str() {
+            "svg" => {
+                size = DVec2::new(g("width"), g("height"));
+                assert_eq!(
+                    attrs["viewBox"],
+                    format!("0 0 {} {}", g("width"), g("height"))
+                );
+            }
+            "g" if !empty => layers.push(attrs.get("id").cloned().unwrap_or_default()),
+            "clipPath" if !empty => clip_depth += 1,
+            _ if clip_depth > 0 => {}
+            "line" => {
+                if layers.iter().any(|l| l == "cut" || l == "score") {
+                    pattern_lines += 1;
+                }
+                points.push((name.clone(), DVec2::new(g("x1"), g("y1")), 0.0));
+                points.push((name, DVec2::new(g("x2"), g("y2")), 0.0));
+            }
+            "rect" => {
+                let (x, y) = (g("x"), g("y"));
+                points.push((name.clone(), DVec2::new(x, y), 0.0));
+                points.push((name, DVec2::new(x + g("width"), y + g("height")), 0.0));
+            }
+            "text" => in_text = Some((DVec2::new(g("x"), g("y")), g("font-size"))),
+            _ => {}
+        }
+    }
+    SheetPoints {
+        size,
+        points,
+        pattern_lines,
+    }
+}
+
+/// Checks that every sheet is the paper's size and places everything inside its 10 mm
+/// margins (a text's estimated width included); returns the lines of the pattern drawn.
+fn check_sheets(texts: &[String], paper: DVec2, what: &str) -> usize {
+    let mut lines = 0;
+    for (k, text) in texts.iter().enumerate() {
+        let s = sheet_points(text);
+        assert!(
+            (s.size - paper).abs().max_element() < 1e-9,
+            "{what}, sheet {}: {} × {} mm",
+            k + 1,
+            s.size.x,
+            s.size.y
+        );
+        assert!(
+            text.contains(&format!("sheet {} of {}", k + 1, texts.len())),
+            "{what}, sheet {}",
+            k + 1
+        );
+        for (name, p, width) in &s.points {
+            assert!(
+                p.x >= 10.0 - 1e-9
+                    && p.x + width <= paper.x - 10.0 + 1e-9
+                    && p.y >= 10.0 - 1e-9
+                    && p.y <= paper.y - 10.0 + 1e-9,
+                "{what}, sheet {}: {name:?} at {p} is outside the margins of {paper}",
+                k + 1
+            );
+        }
+        lines += s.pattern_lines;
+    }
+    lines
+}
+
+#[test]
+fn the_print_pattern_is_laid_out_on_sheets_of_paper() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = robot();
+    let edges = pattern::sheet(&rest(), r.tower.cell(), &r.tower.order)
+        .edges
+        .len();
+    for (paper, size, args) in [
+        ("a4", DVec2::new(210.0, 297.0), vec!["--paper", "a4"]),
+        (
+            "letter",
+            DVec2::new(215.9, 279.4),
+            vec!["--paper", "letter"],
+        ),
+        ("the default (a4)", DVec2::new(210.0, 297.0), vec![]),
+    ] {
+        let stem = format!("p-{}", paper.len());
+        let mut all = vec!["--palette", "print"];
+        all.extend(&args);
+        export(dir.path(), &format!("{stem}.svg"), &all);
+        let texts = sheets(dir.path(), &stem);
+        let sizes: Vec<_> = texts.iter().map(|t| sheet_points(t).size).collect();
+        eprintln!("{paper}: {} sheets {sizes:?}", texts.len());
+        // Every line of the pattern once: whole pieces to a sheet.
+        assert_eq!(check_sheets(&texts, size, paper), edges, "{paper}");
+        let joined = texts.concat();
+        for title in [
+            "one cell",
+            "left tower",
+            "right tower (mirror image)",
+            ">10 mm</text>",
+        ] {
+            assert!(joined.contains(title), "{paper}: no {title:?}");
+        }
+    }
+    // Cells too large for a sheet: their strips are split over several, each inside its
+    // margins, every line drawn at least once.
+    let big = ["--set", "cell.radius_mm=40", "--set", "plate.spacing_mm=80"];
+    let mut all = vec!["--palette", "print", "--paper", "letter"];
+    all.extend(big);
+    export(dir.path(), "big.svg", &all);
+    let texts = sheets(dir.path(), "big");
+    assert!(texts.len() > 3, "{} sheets", texts.len());
+    let p = Params::defaults()
+        .with_value("plate.spacing_mm", 80.0)
+        .and_then(|p| p.with_value("cell.radius_mm", 40.0))
+        .unwrap();
+    let rb = Robot::new(&p);
+    let shape = pose_scene(&rb, 0.0, 0.0, false).unwrap().robot;
+    let edges = pattern::sheet(&shape, rb.tower.cell(), &rb.tower.order)
+        .edges
+        .len();
+    assert!(check_sheets(&texts, DVec2::new(215.9, 279.4), "R = 40 mm") >= edges);
+}
+
+#[test]
+fn bad_paper_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("p.svg");
+    let svg = svg.to_str().unwrap();
+    rejects(
+        &[
+            "export",
+            "--palette",
+            "print",
+            "--paper",
+            "a3",
+            "--out",
+            svg,
+        ],
+        &["--paper", "a3", "a4", "letter"],
+    );
+    rejects(
+        &["export", "--paper", "a4", "--out", svg],
+        &["--paper", "--palette print"],
+    );
+    let stl = dir.path().join("r.stl");
+    rejects(
+        &[
+            "export",
+            "--paper",
+            "letter",
+            "--out",
+            stl.to_str().unwrap(),
+        ],
+        &["--paper", "--palette print"],
+    );
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn the_palette_help_names_what_the_simulator_ignores() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = String::from_utf8(export(dir.path(), "p.svg", &[])).unwrap();
+    let (_, names) = svg_elements(&text);
+    let help = peri().args(["export", "--help"]).assert().success();
+    let help = String::from_utf8(help.get_output().stdout.clone()).unwrap();
+    let help = help.split_whitespace().collect::<Vec<_>>().join(" ");
+    // Every element besides the lines (and the document and its title) is named as one that
+    // Origami Simulator's importer passes over.
+    let mut others: Vec<&String> = names
+        .iter()
+        .filter(|n| !["svg", "title", "line"].contains(&n.as_str()))
+        .collect();
+    others.dedup();
+    assert!(!others.is_empty());
+    for name in others {
+        assert!(
+            help.contains(&format!("<{name}>")),
+            "--help does not name <{name}>:\n{help}"
+        );
+    }
+    assert!(help.contains("importer ignores"), "{help}");
+    assert!(!help.contains("no groups or text"), "{help}");
+}
+
+/// The closest two distinct line ends of an SVG as written, user units, and the two points.
+fn closest_ends(text: &str) -> (f64, DVec2, DVec2) {
+    let (mut lines, _) = svg_elements(text);
+    lines.remove(0);
+    let g = |a: &std::collections::HashMap<String, String>, k: &str| a[k].parse::<f64>().unwrap();
+    let mut pts: Vec<DVec2> = lines
+        .iter()
+        .flat_map(|l| {
+            [
+                DVec2::new(g(l, "x1"), g(l, "y1")),
+                DVec2::new(g(l, "x2"), g(l, "y2")),
+            ]
+        })
+        .collect();
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    pts.dedup();
+    let mut best = (f64::INFINITY, DVec2::ZERO, DVec2::ZERO);
+    for (i, p) in pts.iter().enumerate() {
+        for q in &pts[i + 1..] {
+            let d = p.distance(*q);
+            if d > 0.0 && d < best.0 {
+                best = (d, *p, *q);
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn vertices_closer_than_the_simulator_merges_are_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, args: &[&str]| {
+        let out = dir.path().join(name);
+        let mut all = vec!["export", "--out", out.to_str().unwrap()];
+        all.extend_from_slice(args);
+        let a = peri().args(&all).assert().success().stdout("");
+        let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+        (std::fs::read_to_string(&out).unwrap(), err)
+    };
+    // Small cells: the glue tabs' corners come within 3 units of each other.
+    let small = [
+        "--set",
+        "cell.radius_mm=4",
+        "--set",
+        "cell.folded_height_mm=4",
+    ];
+    let (text, err) = run("small.svg", &small);
+    let (d, p, q) = closest_ends(&text);
+    assert!(d < 3.0, "{d}");
+    assert!(err.contains("warning"), "{err}");
+    assert!(
+        err.contains(&format!("{d:.3}")),
+        "no distance {d:.3} in {err}"
+    );
+    let point = |v: DVec2| format!("({}, {})", v.x, v.y);
+    assert!(
+        err.contains(&point(p)) || err.contains(&point(q)),
+        "neither {} nor {} in {err}",
+        point(p),
+        point(q)
+    );
+    assert!(err.contains("3 units"), "{err}");
+    // The defaults are clear of it; so is the print palette, which no simulator imports.
+    let (text, err) = run("default.svg", &[]);
+    assert!(closest_ends(&text).0 >= 3.0);
+    assert!(!err.contains("warning"), "{err}");
+    let mut print = vec!["--palette", "print"];
+    print.extend(small);
+    let (_, err) = run("print.svg", &print);
+    assert!(!err.contains("warning"), "{err}");
 }

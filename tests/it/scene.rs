@@ -2,9 +2,9 @@
 //! camera framing.
 
 use glam::{Vec3, Vec4Swizzles};
+use peri::colors;
 use peri::model::params::Params;
 use peri::model::robot::{FloorPose, Gait, Robot};
-use peri::scene::build::colors;
 use peri::scene::camera::{Camera, CameraPreset};
 use peri::scene::compose::gait_scene;
 use peri::scene::{

@@ -3,6 +3,8 @@
 //! outputs written atomically. Errors say what is wrong with the file, not which flag or field
 //! named it: the caller adds that.
 
+pub mod atomic;
+
 use std::io::{ErrorKind, Read};
 use std::path::Path;
 
@@ -96,7 +98,7 @@ fn read(path: &Path, regular_only: bool) -> Result<String, ReadError> {
 /// Writes `bytes` to `target` atomically: a temporary beside it, renamed into place; on error
 /// the target is left as it was.
 pub fn write_atomic(target: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    crate::record::atomic::write_file(target, |w| std::io::Write::write_all(w, bytes))
+    crate::io::atomic::write_file(target, |w| std::io::Write::write_all(w, bytes))
 }
 
 /// Physical line numbers of byte offsets in a text: LF, CRLF (one break) and a lone CR each
