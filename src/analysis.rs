@@ -15,6 +15,9 @@ pub const TIMELINE_DT_S: f64 = 2e-3;
 /// Most crawl cycles anything computes, plays or records (bounds the work of a request).
 pub const MAX_CYCLES: usize = 1000;
 
+/// The crawl cycles one watches or records, where the window's slider runs (more are typed).
+pub const EXPLORE_CYCLES: std::ops::RangeInclusive<usize> = 1..=20;
+
 /// What is asked.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Inputs {

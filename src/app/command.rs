@@ -77,6 +77,8 @@ pub enum Command {
         format: FigureFormat,
         path: String,
     },
+    /// Something asked for that the form refused (the form shows why): said in the status bar.
+    Refuse(String),
 }
 
 /// What only the window can do (it owns the GPU and the event loop).
@@ -151,6 +153,7 @@ impl Studio {
             Command::Close => {
                 if self.design.unsaved() {
                     self.view.confirm_close = true;
+                    self.view.close_error = None;
                 } else {
                     self.window.push(WindowRequest::Quit);
                 }
@@ -161,6 +164,7 @@ impl Studio {
                 true,
             ),
             Command::SaveFigure { id, format, path } => self.save_figure(id, format, path),
+            Command::Refuse(why) => self.say(why, true),
             Command::Fit { measurements, free } => self.start_fit(&measurements, &free),
             Command::CancelFit => self.platform.cancel_fit(),
             Command::Export {
@@ -175,8 +179,25 @@ impl Studio {
                 self.platform.write(
                     path,
                     Box::new(move || {
-                        crate::export::servo_file(format, palette, &params, phi)
-                            .map_err(|e| format!("cannot export this pose: {e}"))
+                        let files = crate::export::servo_files(
+                            format,
+                            palette,
+                            Default::default(),
+                            &params,
+                            phi,
+                        )
+                        .map_err(|e| format!("cannot export this pose: {e}"))?;
+                        // The window writes one file: a pattern that takes several sheets of
+                        // paper is refused whole rather than written in part.
+                        match <[Vec<u8>; 1]>::try_from(files.files) {
+                            Ok([bytes]) => Ok(bytes),
+                            Err(sheets) => Err(format!(
+                                "the print pattern takes {} sheets of A4: write them with \
+                                 `peri export --format pattern-svg --palette print --paper a4 \
+                                 --out FILE.svg`",
+                                sheets.len()
+                            )),
+                        }
                     }),
                 );
             }
@@ -276,6 +297,7 @@ impl Studio {
                             .load(p.clone(), phi, format!("{}", path.display()));
                         self.design.saved = p;
                         self.design.file_path = path.display().to_string();
+                        self.design.good_path = self.design.file_path.clone();
                         self.say(format!("opened {}", path.display()), false);
                     }
                     Err(e) => self.say(format!("cannot open {}: {e}", path.display()), true),
@@ -292,6 +314,7 @@ impl Studio {
                         if let Some(p) = saved {
                             self.design.saved = p;
                             self.design.file_path = path.display().to_string();
+                            self.design.good_path = self.design.file_path.clone();
                         }
                         self.say(format!("saved {}", path.display()), false);
                         if std::mem::take(&mut self.jobs.quit_after_save) {
@@ -299,9 +322,15 @@ impl Studio {
                         }
                     }
                     Err(e) if saved.is_some() => {
-                        self.jobs.quit_after_save = false;
-                        self.view.confirm_close = false;
-                        self.say(format!("cannot save {}: {e}", path.display()), true);
+                        let why = format!("cannot save {}: {e}", path.display());
+                        if std::mem::take(&mut self.jobs.quit_after_save) {
+                            // The prompt stays open and says why; its field goes back to the
+                            // file the design last came from or went to, so that a second try
+                            // (or Ctrl+S later) does not aim at the path that failed.
+                            self.design.file_path = self.design.good_path.clone();
+                            self.view.close_error = Some(why.clone());
+                        }
+                        self.say(why, true);
                     }
                     Err(e) => {
                         self.say(format!("cannot save {}: {e}", path.display()), true);

@@ -10,7 +10,7 @@ use super::numfield::{Typed, format_value, number_box, parse_whole, shown};
 use super::platform::DialogKind;
 use super::playback::{SPEEDS, Showing};
 use super::state::{Design, Jobs, ViewState};
-use crate::analysis::MAX_CYCLES;
+use crate::analysis::{EXPLORE_CYCLES, MAX_CYCLES};
 use crate::model::params::{Field, PARAMS, ParamSpec};
 use crate::model::robot::{Gait, Robot};
 use crate::sim::SimError;
@@ -133,6 +133,18 @@ fn export(ui: &mut Ui, d: &Design, jobs: &mut Jobs, out: &mut Vec<Command>) {
                     .labelled_by(label.id)
                     .on_hover_text("the folder the exported files go into");
             });
+            // An empty folder would put the files wherever the window was started from.
+            let refused = form.dir.trim().is_empty().then_some(EMPTY_EXPORT_FOLDER);
+            if let Some(why) = refused {
+                ui.add(
+                    egui::Label::new(
+                        RichText::new(why)
+                            .color(ui.visuals().error_fg_color)
+                            .small(),
+                    )
+                    .wrap(),
+                );
+            }
             ui.horizontal_wrapped(|ui| {
                 ui.label("pattern colours");
                 ui.radio_value(
@@ -156,20 +168,25 @@ fn export(ui: &mut Ui, d: &Design, jobs: &mut Jobs, out: &mut Vec<Command>) {
                     f => format!("{stem}.{}", f.extension()),
                 };
                 let path = std::path::Path::new(form.dir.trim()).join(&name);
-                if ui
-                    .button(format.describe())
-                    .on_hover_text(format!("write {}", path.display()))
-                    .clicked()
-                {
-                    out.push(Command::Export {
-                        format,
-                        palette: form.palette,
-                        path: path.display().to_string(),
+                let hover =
+                    refused.map_or_else(|| format!("write {}", path.display()), String::from);
+                if ui.button(format.describe()).on_hover_text(hover).clicked() {
+                    out.push(match refused {
+                        Some(why) => Command::Refuse(format!("cannot export: {why}")),
+                        None => Command::Export {
+                            format,
+                            palette: form.palette,
+                            path: path.display().to_string(),
+                        },
                     });
                 }
             }
         });
 }
+
+/// Why an export with no folder is refused, under the folder field.
+const EMPTY_EXPORT_FOLDER: &str =
+    "give the folder to export into (`.` is the folder the window was started in)";
 
 /// Shows a refused value's message (or the model's error for this control) under it, wrapped
 /// to the panel's width.
@@ -314,22 +331,32 @@ pub fn set_servo(d: &mut Design, v: &mut ViewState, i: usize, deg: f64) {
     }
 }
 
-/// One numeric parameter: its label (symbol and words), a slider over its range from the table
-/// (given the others), a box for typed values, its unit; double-click resets the default.
+/// One numeric parameter: its label (symbol and words), a slider over its exploration range
+/// from the table (narrowed to what the others allow), a box for values typed anywhere in the
+/// allowed range, its unit; double-click resets the default.
+///
+/// A typed value beyond the exploration range is applied and the slider shows it at its end
+/// (its range does not follow the value: a slider that widened as one typed would move under
+/// the pointer); dragging it brings the value back into the range.
 fn param_slider(ui: &mut Ui, d: &mut Design, cx: &PanelContext, spec: &ParamSpec) {
     let name = spec.name();
-    let (Some((lo, hi)), Some(current), Some(default)) = (
-        spec.bounds(&d.params),
+    let (Some((lo, hi)), Some(current), Some(default), Some(explore)) = (
+        spec.explore_in(&d.params),
         spec.get(&d.params),
         spec.default_value(),
+        spec.explore(),
     ) else {
         return;
     };
     let hover = format!(
-        "{name}: {}\nallowed {} — {}\ndefault {} {}; double-click the slider to reset",
+        "{name}: {}\nallowed {} — {}\nthe slider spans {}…{} {}; type a value for the rest\n\
+         default {} {}; double-click the slider to reset",
         spec.doc,
         spec.range_text(),
         spec.range_why,
+        format_value(lo),
+        format_value(hi),
+        spec.unit,
         format_value(default),
         spec.unit
     );
@@ -345,10 +372,10 @@ fn param_slider(ui: &mut Ui, d: &mut Design, cx: &PanelContext, spec: &ParamSpec
         &name,
         current,
         lo..=hi,
-        spec.unit,
+        unit_text(spec.unit),
         default,
         |s| {
-            let s = s.logarithmic(lo > 0.0 && hi / lo >= 100.0);
+            let s = s.logarithmic(explore.log && lo > 0.0);
             if integer { s.integer() } else { s }
         },
         &hover,
@@ -357,6 +384,12 @@ fn param_slider(ui: &mut Ui, d: &mut Design, cx: &PanelContext, spec: &ParamSpec
         set_param(d, &name, v);
     }
     message(ui, d, cx, &name);
+}
+
+/// A unit as shown beside a value: "–" for a dimensionless one (as the parameter table writes
+/// it), so that every value carries one.
+pub fn unit_text(unit: &str) -> &str {
+    if unit.is_empty() { "–" } else { unit }
 }
 
 /// Sets one numeric parameter if the gate accepts it as it is (a whole number where one is
@@ -439,13 +472,22 @@ fn gait(ui: &mut Ui, d: &mut Design, v: &mut ViewState, cx: &PanelContext) {
     let label = ui.label("N  crawl cycles").id;
     ui.horizontal(|ui| {
         let mut n = d.cycles;
+        // The slider spans the cycles one watches or records; up to MAX_CYCLES are typed (the
+        // slider shows those at its end, unclamped).
+        let slider_width = (ui.available_width() - BOX_WIDTH - 90.0).clamp(80.0, 220.0);
+        ui.spacing_mut().slider_width = slider_width;
         let r = ui
             .add(
-                Slider::new(&mut n, 1..=MAX_CYCLES)
-                    .logarithmic(true)
-                    .show_value(false),
+                Slider::new(&mut n, EXPLORE_CYCLES)
+                    .show_value(false)
+                    .clamping(SliderClamping::Never),
             )
-            .labelled_by(label);
+            .labelled_by(label)
+            .on_hover_text(format!(
+                "the slider spans {}–{} cycles; type up to {MAX_CYCLES}",
+                EXPLORE_CYCLES.start(),
+                EXPLORE_CYCLES.end()
+            ));
         if r.changed() {
             d.cycles = n;
             d.refused.remove("cycles");
@@ -456,6 +498,7 @@ fn gait(ui: &mut Ui, d: &mut Design, v: &mut ViewState, cx: &PanelContext) {
             .map_or_else(|| d.cycles.to_string(), |(t, _)| t.clone());
         let (b, typed) = number_box(ui, ui.scope_id().with("cycles"), &text, BOX_WIDTH);
         b.labelled_by(label);
+        ui.label("cycles");
         let typed = typed.map(|t| match t {
             Typed::Value(x) => parse_whole(&format_value(x)).map_err(|why| (format_value(x), why)),
             Typed::Refused { text, why } => Err((text, why)),

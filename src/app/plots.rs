@@ -11,19 +11,22 @@
 //! every plot to a sliver and push the step table off screen.
 
 use super::command::{Command, FigureFormat};
+use super::numfield::{Typed, number_box};
 use super::playback::Showing;
 use super::state::{Design, ViewState};
+use crate::figures::axes::{axis_bounds, axis_range, explored};
 use crate::figures::build::COARSE_MAP;
 use crate::figures::{
-    Corner, Cursor, Figure, FigureId, Heatmap, Item, Mark, Panel, Pick, Rgb, Shape, Stroke,
+    Cursor, Figure, FigureId, Heatmap, Item, Mark, Panel, Pick, Rgb, Shape, Stroke,
 };
-use crate::model::params::{PARAMS, ParamSpec};
+use crate::model::params::{Field, PARAMS, ParamSpec, Params};
 use crate::sim::{FigureProgress, FigureSnapshot, Snapshot};
 use egui::{Color32, Ui};
 use egui_plot::{
-    Bar, BarChart, Legend, Line, LineStyle, MarkerShape, Plot, PlotImage, PlotPoint, PlotPoints,
-    Points, VLine,
+    AxisHints, Bar, BarChart, Line, LineStyle, MarkerShape, Plot, PlotImage, PlotPoint, PlotPoints,
+    Points, VLine, uniform_grid_spacer,
 };
+use std::collections::BTreeMap;
 
 fn colour(c: Rgb) -> Color32 {
     Color32::from_rgb(c.0, c.1, c.2)
@@ -40,11 +43,19 @@ pub fn ui(
     (figure, progress): (Option<&FigureSnapshot>, Option<FigureProgress>),
     out: &mut Vec<Command>,
 ) {
-    contents(ui, view, design, snap, (figure, progress), out);
-    let rest = ui.available_size();
-    if rest.y > 0.0 {
-        ui.allocate_space(egui::vec2(0.0, rest.y));
-    }
+    // What does not fit a small panel scrolls: content taller than a bottom panel would
+    // move its top edge (egui sizes it to its content) over the 3D view. (A mouse drag is
+    // the plots' own, scrubbing; only touch drags scroll.)
+    egui::ScrollArea::both()
+        .id_salt("plot panel")
+        .auto_shrink(false)
+        .show(ui, |ui| {
+            contents(ui, view, design, snap, (figure, progress), out);
+            let rest = ui.available_size();
+            if rest.y > 0.0 {
+                ui.allocate_space(egui::vec2(0.0, rest.y));
+            }
+        });
 }
 
 fn contents(
@@ -57,17 +68,18 @@ fn contents(
 ) {
     ui.horizontal_wrapped(|ui| {
         ui.spacing_mut().item_spacing.x = 2.0;
+        // A tab wraps to the next row whole, never inside its name.
+        ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Extend);
         for id in FigureId::ALL {
             ui.selectable_value(&mut view.plots.tab, id, id.short())
                 .on_hover_text(format!("{} (file name {})", id.short(), id.name()));
         }
     });
     let tab = view.plots.tab;
-    ui.horizontal(|ui| {
-        save_buttons(ui, tab, &mut view.plots.save_dir, out);
-        ui.separator();
-        settings(ui, view, design);
-    });
+    // Wrapped: a row wider than the panel would widen what is laid out under it past the
+    // panel's edge, where it is clipped.
+    ui.horizontal_wrapped(|ui| save_buttons(ui, tab, &mut view.plots.save_dir, out));
+    settings(ui, view, design);
     let shown = figure.filter(|f| f.id == tab);
     // The designs the pass under way has evaluated (a sweep, a map): it is redrawn as they
     // come in.
@@ -118,49 +130,225 @@ fn contents(
     draw(ui, fig, view, design, snap, out);
 }
 
-/// The sweep or map axes of the figure shown, chosen from the parameter table.
+/// The sweep or map axes of the figure shown: each a parameter chosen from the parameter table
+/// and its range, typed.
 fn settings(ui: &mut Ui, view: &mut ViewState, design: &Design) {
-    let tab = view.plots.tab;
     let p = &mut view.plots;
-    let pick = |ui: &mut Ui, id: &str, key: &mut String, range: &mut (f64, f64)| {
-        let before = key.clone();
-        egui::ComboBox::from_id_salt(id)
-            .selected_text(ParamSpec::find(key).map_or(key.clone(), |s| s.label()))
-            .show_ui(ui, |ui| {
-                for s in PARAMS.iter().filter(|s| s.is_numeric()) {
-                    ui.selectable_value(key, s.name(), s.label())
-                        .on_hover_text(s.name());
-                }
-            });
-        if *key != before
-            && let Some((lo, hi)) = ParamSpec::find(key).and_then(|s| s.bounds(&design.params))
-        {
-            // A new axis spans the parameter's whole allowed range.
-            *range = (lo, hi);
-        }
-        ui.label(format!(
-            "{}…{}",
-            super::numfield::format_value(range.0),
-            super::numfield::format_value(range.1)
-        ));
-    };
-    match tab {
+    match p.tab {
         FigureId::ParetoBellows | FigureId::ParetoFriction => {
-            let (id, sweep) = if tab == FigureId::ParetoBellows {
+            let (id, sweep) = if p.tab == FigureId::ParetoBellows {
                 ("sweep b", &mut p.bellows_sweep)
             } else {
                 ("sweep f", &mut p.friction_sweep)
             };
-            ui.label("sweep");
-            pick(ui, id, &mut sweep.key, &mut sweep.range);
+            let mut axis = AxisEdit {
+                id,
+                name: "sweep",
+                key: &mut sweep.key,
+                range: &mut sweep.range,
+                other: None,
+            };
+            axis_row(ui, &mut axis, &design.params, &mut p.refused);
         }
         FigureId::DesignMap => {
-            ui.label("x");
-            pick(ui, "map x", &mut p.map.x_key, &mut p.map.x_range);
-            ui.label("y");
-            pick(ui, "map y", &mut p.map.y_key, &mut p.map.y_range);
+            let m = &mut p.map;
+            let (y_key, y_range) = (m.y_key.clone(), m.y_range);
+            let mut x = AxisEdit {
+                id: "map x",
+                name: "x",
+                key: &mut m.x_key,
+                range: &mut m.x_range,
+                other: Some((&y_key, y_range)),
+            };
+            axis_row(ui, &mut x, &design.params, &mut p.refused);
+            let (x_key, x_range) = (m.x_key.clone(), m.x_range);
+            let mut y = AxisEdit {
+                id: "map y",
+                name: "y",
+                key: &mut m.y_key,
+                range: &mut m.y_range,
+                other: Some((&x_key, x_range)),
+            };
+            axis_row(ui, &mut y, &design.params, &mut p.refused);
         }
         _ => {}
+    }
+}
+
+/// One sweep or map axis being edited: its name in the panel (`x`, `y`, `sweep`), its
+/// parameter and range, and the other axis of a map (which limits it where the two parameters
+/// are limited together).
+pub struct AxisEdit<'a> {
+    /// Tells apart the axes of different figures that share a name.
+    pub id: &'static str,
+    pub name: &'static str,
+    pub key: &'a mut String,
+    pub range: &'a mut (f64, f64),
+    pub other: Option<(&'a str, (f64, f64))>,
+}
+
+impl AxisEdit<'_> {
+    /// Puts the axis on parameter `key`, spanning its exploration range narrowed to what the
+    /// design and the other axis allow ([`axis_range`]). Returns why there is no such range,
+    /// if there is none (the axis then spans the exploration range, and the figure says why
+    /// it has no data).
+    pub fn choose(&mut self, key: &str, params: &Params) -> Option<String> {
+        key.clone_into(self.key);
+        match axis_range(params, key, self.other) {
+            Ok(r) => {
+                *self.range = r;
+                None
+            }
+            Err(why) => {
+                *self.range = explored(key);
+                Some(why)
+            }
+        }
+    }
+
+    /// A typed end (`end` 0: from, 1: to): the new range, or why not. A range end is a value
+    /// of the parameter the design allows (with the other axis anywhere along its range), a
+    /// whole number for a whole-number parameter, and from below to.
+    fn typed_end(&self, end: usize, v: f64, params: &Params) -> Result<(f64, f64), String> {
+        let spec = ParamSpec::find(self.key);
+        let unit = spec.map_or("", |s| s.unit);
+        let whole = spec.is_some_and(|s| matches!(s.field, Field::Integer { .. }));
+        if whole && v.fract() != 0.0 {
+            return Err(format!(
+                "{} takes whole numbers",
+                spec.map_or(self.key.as_str(), |s| s.symbol)
+            ));
+        }
+        let (lo, hi) = axis_bounds(params, self.key, self.other)?;
+        if !(lo..=hi).contains(&v) {
+            let with = self.other.map_or(String::new(), |(k, (a, b))| {
+                let sym = ParamSpec::find(k).map_or(k, |s| s.symbol);
+                format!(" and {sym} anywhere from {} to {}", fmt(a), fmt(b))
+            });
+            return Err(format!(
+                "allowed {}…{} {unit} with this design{with}",
+                fmt(lo),
+                fmt(hi)
+            ));
+        }
+        let mut r = *self.range;
+        if end == 0 {
+            r.0 = v;
+        } else {
+            r.1 = v;
+        }
+        if r.0 >= r.1 {
+            let (name, other, at) = if end == 0 {
+                ("to", "below", r.1)
+            } else {
+                ("from", "above", r.0)
+            };
+            return Err(format!("not {other} {} {name} = {}", self.name, fmt(at)));
+        }
+        Ok(r)
+    }
+}
+
+fn fmt(v: f64) -> String {
+    super::numfield::format_value(v)
+}
+
+/// An axis: its parameter (a combo box of the table's numeric parameters), the two ends of its
+/// range as number boxes (applied whole on Enter, refused as typed), the unit, and a reset to
+/// the range a new axis starts with; what was refused is said under the row, wrapped.
+fn axis_row(
+    ui: &mut Ui,
+    axis: &mut AxisEdit<'_>,
+    params: &Params,
+    refused: &mut BTreeMap<String, (String, String)>,
+) {
+    let (id, name) = (axis.id, axis.name);
+    // Where the refusals are kept, and how they are named.
+    let keys = [
+        format!("{id} from"),
+        format!("{id} to"),
+        format!("{id} axis"),
+    ];
+    let names = [format!("{name} from"), format!("{name} to")];
+    ui.horizontal_wrapped(|ui| {
+        let label = ui.label(name).id;
+        let before = axis.key.clone();
+        let mut chosen = before.clone();
+        egui::ComboBox::from_id_salt(("axis", id))
+            .selected_text(ParamSpec::find(&before).map_or(before.clone(), |s| s.label()))
+            .show_ui(ui, |ui| {
+                for s in PARAMS.iter().filter(|s| s.is_numeric()) {
+                    ui.selectable_value(&mut chosen, s.name(), s.label())
+                        .on_hover_text(s.name());
+                }
+            })
+            .response
+            .labelled_by(label);
+        if chosen != before {
+            for k in &keys {
+                refused.remove(k);
+            }
+            if let Some(why) = axis.choose(&chosen, params) {
+                refused.insert(keys[2].clone(), (String::new(), format!("{name}: {why}")));
+            }
+        }
+        let unit = ParamSpec::find(axis.key).map_or("", |s| s.unit);
+        for (end, word) in ["from", "to"].into_iter().enumerate() {
+            let word_label = ui.label(word).id;
+            let key = &keys[end];
+            let value = if end == 0 { axis.range.0 } else { axis.range.1 };
+            let text = refused
+                .get(key)
+                .map_or_else(|| fmt(value), |(t, _)| t.clone());
+            let (b, typed) = number_box(ui, egui::Id::unique(("axis end", key)), &text, 56.0);
+            b.labelled_by(label).labelled_by(word_label);
+            match typed {
+                Some(Typed::Value(v)) => match axis.typed_end(end, v, params) {
+                    Ok(r) => {
+                        *axis.range = r;
+                        refused.remove(key);
+                    }
+                    Err(why) => {
+                        let shown = format!("{} = {}: {why}", names[end], fmt(v));
+                        refused.insert(key.clone(), (fmt(v), shown));
+                    }
+                },
+                Some(Typed::Refused { text, why }) => {
+                    let shown = format!("{} = {why}", names[end]);
+                    refused.insert(key.clone(), (text, shown));
+                }
+                None => {}
+            }
+        }
+        ui.label(super::controls::unit_text(unit));
+        if ui
+            .small_button("reset")
+            .on_hover_text(
+                "the parameter's exploration range, narrowed to what the design (and the other \
+                 axis) allows",
+            )
+            .clicked()
+        {
+            for k in &keys {
+                refused.remove(k);
+            }
+            let key = axis.key.clone();
+            if let Some(why) = axis.choose(&key, params) {
+                refused.insert(keys[2].clone(), (String::new(), format!("{name}: {why}")));
+            }
+        }
+    });
+    for k in &keys {
+        if let Some((_, why)) = refused.get(k) {
+            ui.add(
+                egui::Label::new(
+                    egui::RichText::new(why.as_str())
+                        .color(ui.visuals().error_fg_color)
+                        .small(),
+                )
+                .wrap(),
+            );
+        }
     }
 }
 
@@ -224,12 +412,52 @@ fn draw(
 ) {
     let n = fig.panels.len().max(1);
     view.plots.drawn.truncate(n);
-    let width = ui.available_width();
     let height = ui.available_height().max(80.0);
+    // A bar chart needs a row of text per bar: where the panel is lower than that, the figure
+    // scrolls rather than dropping the names of some bars.
+    let needed = fig
+        .panels
+        .iter()
+        .filter(|p| !p.categories.is_empty())
+        // The rows, egui_plot's margin of a row or so, the legend and the x axis.
+        .map(|p| (p.categories.len() as f32 + 1.5) * CATEGORY_ROW + 70.0)
+        .fold(0.0, f32::max);
+    if needed > height {
+        egui::ScrollArea::vertical()
+            .id_salt(("figure", fig.id.name()))
+            .show(ui, |ui| panels(ui, fig, needed, view, design, snap, out));
+    } else {
+        panels(ui, fig, height, view, design, snap, out);
+    }
+}
+
+/// Height of a bar chart's row, points: room for its name in [`CATEGORY_FONT`].
+const CATEGORY_ROW: f32 = 15.0;
+const CATEGORY_FONT: f32 = 12.0;
+
+/// The figure's panels side by side, `height` high.
+fn panels(
+    ui: &mut Ui,
+    fig: &Figure,
+    height: f32,
+    view: &mut ViewState,
+    design: &Design,
+    snap: Option<&Snapshot>,
+    out: &mut Vec<Command>,
+) {
+    let n = fig.panels.len().max(1);
+    let width = ui.available_width();
     ui.horizontal_top(|ui| {
-        let each = (width - 8.0 * (n as f32 - 1.0)) / n as f32;
+        let gap = ui.spacing().item_spacing.x;
+        let each = (width - gap * (n as f32 - 1.0)) / n as f32;
         for (k, panel) in fig.panels.iter().enumerate() {
-            let bar = if panel.heatmap().is_some() { 56.0 } else { 0.0 };
+            // The colour bar and the gap before it (what is wider than the panel would
+            // scroll).
+            let bar = if panel.heatmap().is_some() {
+                56.0 + ui.spacing().item_spacing.x
+            } else {
+                0.0
+            };
             ui.allocate_ui(egui::vec2(each, height), |ui| {
                 ui.horizontal_top(|ui| {
                     draw_panel(
@@ -245,7 +473,7 @@ fn draw(
                         out,
                     );
                     if let Some(h) = panel.heatmap() {
-                        colour_bar(ui, h, bar, height, (fig.id.name(), k));
+                        colour_bar(ui, h, 56.0, height, (fig.id.name(), k));
                     }
                 });
             });
@@ -253,6 +481,8 @@ fn draw(
     });
 }
 
+/// A panel: its legend above the plot, wrapped to its width (over the plot it would hide
+/// points: a Pareto front, a bar), then the plot in the height left.
 #[allow(clippy::too_many_arguments)]
 fn draw_panel(
     ui: &mut Ui,
@@ -266,13 +496,237 @@ fn draw_panel(
     snap: Option<&Snapshot>,
     out: &mut Vec<Command>,
 ) {
-    let (bx, by) = panel.bounds();
-    let corner = match panel.legend {
-        Corner::UpperLeft => egui_plot::Corner::LeftTop,
-        Corner::UpperRight => egui_plot::Corner::RightTop,
-        Corner::LowerLeft => egui_plot::Corner::LeftBottom,
-        Corner::LowerRight => egui_plot::Corner::RightBottom,
+    let layout = egui::Layout::top_down(egui::Align::Min);
+    ui.allocate_ui_with_layout(egui::vec2(width, height), layout, |ui| {
+        ui.set_width(width);
+        let top = ui.cursor().top();
+        let entries = legend_entries(panel);
+        if !entries.is_empty() {
+            legend(ui, &entries);
+        }
+        let left = (height - (ui.cursor().top() - top)).max(60.0);
+        plot_panel(ui, fig, k, panel, width, left, view, design, snap, out);
+    });
+}
+
+/// What a legend entry is drawn with.
+enum Swatch {
+    Line(Stroke),
+    Marker(Shape, bool),
+    Bar,
+    VLine,
+}
+
+/// The legend of a panel: its series and marks (not a heat map's cells, which the colour bar
+/// names), each name once.
+fn legend_entries(panel: &Panel) -> Vec<(String, Color32, Swatch)> {
+    let mut entries: Vec<(String, Color32, Swatch)> = Vec::new();
+    if panel.heatmap().is_some() {
+        // A map's cells are what one clicks: the caption names its dots and the cross.
+        return entries;
+    }
+    let series = panel.series.iter().filter_map(|s| {
+        let swatch = match &s.item {
+            Item::Line { stroke, .. } => Swatch::Line(*stroke),
+            Item::Points { shape, filled, .. } => Swatch::Marker(*shape, *filled),
+            Item::HBars { .. } => Swatch::Bar,
+            Item::Heatmap(_) => return None,
+        };
+        Some((s.name.clone(), colour(s.colour), swatch))
+    });
+    let marks = panel.marks.iter().map(|m| {
+        let swatch = if m.vertical {
+            Swatch::VLine
+        } else {
+            Swatch::Marker(m.shape(), m.filled())
+        };
+        (m.label.clone(), colour(m.colour()), swatch)
+    });
+    for e in series.chain(marks) {
+        if !entries.iter().any(|(n, ..)| *n == e.0) {
+            entries.push(e);
+        }
+    }
+    entries
+}
+
+fn legend(ui: &mut Ui, entries: &[(String, Color32, Swatch)]) {
+    ui.horizontal_wrapped(|ui| {
+        ui.spacing_mut().item_spacing = egui::vec2(4.0, 0.0);
+        for (name, c, swatch) in entries {
+            legend_entry(ui, name, *c, swatch);
+            ui.add_space(6.0);
+        }
+    });
+}
+
+/// A swatch and its name as one widget, so that the legend wraps between entries (an entry of
+/// two widgets laid out in a row of its own would never wrap).
+fn legend_entry(ui: &mut Ui, name: &str, c: Color32, swatch: &Swatch) {
+    let font = egui::TextStyle::Small.resolve(ui.style());
+    let text = ui.visuals().text_color();
+    let galley = ui.painter().layout_no_wrap(name.to_owned(), font, text);
+    let size = egui::vec2(20.0 + galley.size().x, galley.size().y.max(12.0));
+    let (rect, response) = ui.allocate_exact_size(size, egui::Sense::hover());
+    response.widget_info(|| egui::WidgetInfo::labeled(egui::accesskit::Role::Label, true, name));
+    let p = ui.painter();
+    let key = egui::Rect::from_min_size(rect.min, egui::vec2(16.0, rect.height()));
+    let (mid, r) = (key.center(), 4.0);
+    let line = egui::Stroke::new(2.0, c);
+    match swatch {
+        Swatch::Line(Stroke::Solid) => {
+            p.line_segment([key.left_center(), key.right_center()], line);
+        }
+        Swatch::Line(Stroke::Dashed) => {
+            for i in 0..3 {
+                let x = key.left() + 6.0 * i as f32;
+                p.line_segment([egui::pos2(x, mid.y), egui::pos2(x + 3.5, mid.y)], line);
+            }
+        }
+        Swatch::Bar => {
+            let bar = egui::Rect::from_center_size(mid, egui::vec2(12.0, 8.0));
+            p.rect_filled(bar, 0.0, c);
+        }
+        Swatch::VLine => {
+            p.line_segment([key.center_top(), key.center_bottom()], line);
+        }
+        Swatch::Marker(shape, filled) => {
+            let fill = if *filled { c } else { Color32::TRANSPARENT };
+            let v = egui::vec2;
+            let corners = match shape {
+                Shape::Circle => {
+                    p.circle(mid, r, fill, line);
+                    Vec::new()
+                }
+                Shape::Cross => {
+                    p.line_segment([mid + v(-r, -r), mid + v(r, r)], line);
+                    p.line_segment([mid + v(-r, r), mid + v(r, -r)], line);
+                    Vec::new()
+                }
+                Shape::Square => vec![v(-r, -r), v(r, -r), v(r, r), v(-r, r)],
+                Shape::Diamond => vec![v(0.0, -r), v(r, 0.0), v(0.0, r), v(-r, 0.0)],
+                Shape::Triangle => vec![v(0.0, -r), v(r, r), v(-r, r)],
+            };
+            if !corners.is_empty() {
+                let pts = corners.into_iter().map(|d| mid + d).collect();
+                p.add(egui::epaint::PathShape::convex_polygon(pts, fill, line));
+            }
+        }
+    }
+    let at = egui::pos2(rect.left() + 20.0, rect.center().y - galley.size().y / 2.0);
+    p.galley(at, galley, text);
+}
+
+/// Grid steps of an axis at 1, 2 or 5 times a power of ten, each a multiple of the next
+/// finer one. The labelled (coarsest) step is the finest at least `preferred` points apart if
+/// that still labels the axis three times, else the coarsest at least `least` points apart
+/// that does (or the finest that far apart): egui_plot's own steps go by tens, which leaves
+/// a 0–50 axis a few hundred points wide with its "0" alone. Labels that would touch are
+/// dropped by egui_plot all the same.
+fn nice_steps(input: egui_plot::GridInput, least: f64, preferred: f64) -> [f64; 3] {
+    // `base_step_size` is the value of egui_plot's finest grid spacing, 8 points.
+    let per_point = input.base_step_size / 8.0;
+    let span = input.bounds.1 - input.bounds.0;
+    if !(per_point.is_finite() && per_point > 0.0 && span.is_finite() && span > 0.0) {
+        return [1.0; 3];
+    }
+    let start = 10f64.powf((per_point * least).log10().floor());
+    let candidates: Vec<f64> = (0..8)
+        .flat_map(|k| [1.0, 2.0, 5.0].map(|m| m * start * 10f64.powi(k)))
+        .filter(|c| *c >= per_point * least * (1.0 - 1e-9))
+        .collect();
+    let labels = |c: f64| (span / c).floor() as usize;
+    let top = candidates
+        .iter()
+        .copied()
+        .find(|c| *c >= per_point * preferred && labels(*c) >= 3)
+        .or_else(|| candidates.iter().copied().rev().find(|c| labels(*c) >= 3))
+        .unwrap_or_else(|| candidates.first().copied().unwrap_or(1.0));
+    // 1 → 0.5, 2 → 1, 5 → 1: the finer steps divide the coarser ones.
+    let finer = |s: f64| {
+        let m = (s / 10f64.powf(s.log10().floor())).round();
+        if m == 5.0 { s / 5.0 } else { s / 2.0 }
     };
+    let mid = finer(top);
+    [finer(mid), mid, top]
+}
+
+/// Points between labels along x: at least 24, preferably 48 (a label is a few digits wide).
+fn x_steps(input: egui_plot::GridInput) -> [f64; 3] {
+    nice_steps(input, 24.0, 48.0)
+}
+
+/// Along y, at least 18, preferably 30 (a label is a line high).
+fn y_steps(input: egui_plot::GridInput) -> [f64; 3] {
+    nice_steps(input, 18.0, 30.0)
+}
+
+/// The labelled step of an axis, from its grid spacer to its tick formatter (egui_plot labels
+/// every grid step far enough apart; only the coarsest is labelled here, so that the labels
+/// are evenly spaced and do not crowd).
+type Labelled = std::rc::Rc<std::cell::Cell<f64>>;
+
+type Spacer = Box<dyn Fn(egui_plot::GridInput) -> Vec<egui_plot::GridMark>>;
+
+fn ticked(steps: fn(egui_plot::GridInput) -> [f64; 3], top: &Labelled) -> Spacer {
+    let top = top.clone();
+    uniform_grid_spacer(move |input| {
+        let s = steps(input);
+        top.set(s[2]);
+        s
+    })
+}
+
+fn tick_label(mark: egui_plot::GridMark, top: &Labelled) -> String {
+    if mark.step_size >= top.get() * (1.0 - 1e-6) {
+        tick_text(mark)
+    } else {
+        String::new()
+    }
+}
+
+/// A tick label with the decimals its step needs (egui_plot's own drops the one of a step of
+/// 0.5 and writes 0.5 as "0"), without trailing zeros.
+fn tick_text(mark: egui_plot::GridMark) -> String {
+    let step = mark.step_size.abs();
+    let decimals = if step.is_finite() && step > 0.0 {
+        (-step.log10().floor()).clamp(0.0, 12.0) as usize
+    } else {
+        0
+    };
+    // No "-0" from a value a rounding error below zero.
+    let v = if mark.value.abs() < step * 1e-6 {
+        0.0
+    } else {
+        mark.value
+    };
+    let text = format!("{v:.decimals$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
+
+/// A grid line and a label at every row of a bar chart.
+fn row_steps(_: egui_plot::GridInput) -> [f64; 3] {
+    [1.0; 3]
+}
+
+#[allow(clippy::too_many_arguments)]
+fn plot_panel(
+    ui: &mut Ui,
+    fig: &Figure,
+    k: usize,
+    panel: &Panel,
+    width: f32,
+    height: f32,
+    view: &mut ViewState,
+    design: &Design,
+    snap: Option<&Snapshot>,
+    out: &mut Vec<Command>,
+) {
+    let (bx, by) = panel.bounds();
     let heat = panel.heatmap().cloned();
     let categories = panel.categories.clone();
     let cursor_at = snap.and_then(|s| {
@@ -283,10 +737,10 @@ fn draw_panel(
         }
     });
     let y_label = panel.y.label.clone();
+    let (x_top, y_top) = (Labelled::default(), Labelled::default());
     let mut plot = Plot::new(("figure", fig.id.name(), k))
         .width(width)
         .height(height)
-        .x_axis_label(panel.x.label.clone())
         .allow_drag(false)
         .allow_zoom(false)
         .allow_scroll(false)
@@ -296,28 +750,45 @@ fn draw_panel(
         .include_x(bx[1])
         .include_y(by[0])
         .include_y(by[1])
+        .x_grid_spacer(ticked(x_steps, &x_top))
+        // Labels as close as `x_steps` puts them (egui_plot's 60–80 points leave a narrow
+        // panel's axis bare).
+        .custom_x_axes(vec![
+            AxisHints::new_x()
+                .label(panel.x.label.clone())
+                .formatter(move |mark, _| tick_label(mark, &x_top))
+                .label_spacing(20.0..=24.0),
+        ])
         .label_formatter(move |pos| hover_text(pos, heat.as_ref(), &categories));
     if categories_of(panel) {
         let cats = panel.categories.clone();
-        plot = plot.y_axis_formatter(move |mark, _| {
-            let i = mark.value.round();
-            if (mark.value - i).abs() < 1e-9 && i >= 0.0 {
-                cats.get(i as usize).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
-        });
+        // Every row named, in a font that fits the row (the plot is made tall enough).
+        let names = AxisHints::new_y()
+            .formatter(move |mark, _| {
+                let i = mark.value.round();
+                if (mark.value - i).abs() < 1e-9 && i >= 0.0 {
+                    cats.get(i as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .label_spacing(0.0..=1.0)
+            .tick_label_font(egui::FontId::proportional(CATEGORY_FONT));
+        plot = plot
+            .custom_y_axes(vec![names])
+            .y_grid_spacer(uniform_grid_spacer(row_steps));
     } else {
-        plot = plot.y_axis_label(y_label);
+        plot = plot.y_grid_spacer(ticked(y_steps, &y_top));
+        let ticks = AxisHints::new_y()
+            .label(y_label)
+            .formatter(move |mark, _| tick_label(mark, &y_top))
+            .label_spacing(16.0..=18.0);
+        plot = plot.custom_y_axes(vec![ticks]);
     }
     if panel.equal_aspect {
         plot = plot.data_aspect(1.0);
     }
-    // A map's cells are what one clicks: no legend over them (the caption names the dots and
-    // the cross, the colour bar the values).
-    if panel.heatmap().is_none() {
-        plot = plot.legend(Legend::default().position(corner).background_alpha(0.8));
-    } else {
+    if panel.heatmap().is_some() {
         // The map is an image, which egui_plot paints before its grid: no grid over the cells.
         plot = plot.show_grid(false);
     }

@@ -29,6 +29,9 @@ pub struct Design {
     pub refused: BTreeMap<String, (String, String)>,
     /// Parameter file for open / save / reload.
     pub file_path: String,
+    /// The file last opened or saved (or the path the window started with): what the file
+    /// field goes back to when a save from the close prompt fails.
+    pub good_path: String,
     /// The parameters as last opened or saved (or as the window started): differing from
     /// them is unsaved work.
     pub saved: Params,
@@ -57,6 +60,7 @@ impl Design {
             cycles: d.cycles,
             refused: BTreeMap::new(),
             file_path: "peri-design.toml".into(),
+            good_path: "peri-design.toml".into(),
             undo: None,
         }
     }
@@ -108,14 +112,15 @@ pub struct Plots {
     pub turning_steps: usize,
     /// The folder "save as" writes figures into.
     pub save_dir: String,
-    /// Height of the panel when it first opens, points (then it keeps the size it is dragged
-    /// to).
-    pub height: f32,
     /// Where each panel of the figure shown was drawn: its frame on screen and the data
     /// bounds it spans (x, y), to find the data point under a screen position and back.
     pub drawn: Vec<(egui::Rect, [f64; 2], [f64; 2])>,
     /// The measurements of the last fit, for the validation and fit figures.
     pub measurements: Option<Vec<crate::model::validate::Measurement>>,
+    /// Ends of a sweep or map axis typed and refused (key: the axis and the end, `map x from`,
+    /// `sweep b to`, …, or `map x axis` for an axis chosen that the design leaves no range
+    /// of): the text as typed and why.
+    pub refused: BTreeMap<String, (String, String)>,
 }
 
 impl Default for Plots {
@@ -129,9 +134,9 @@ impl Default for Plots {
             map: d.map,
             turning_steps: d.turning_steps,
             save_dir: ".".into(),
-            height: 360.0,
             drawn: Vec::new(),
             measurements: None,
+            refused: BTreeMap::new(),
         }
     }
 }
@@ -177,6 +182,72 @@ pub struct ViewState {
     pub plots: Plots,
     /// The close prompt is open (unsaved changes).
     pub confirm_close: bool,
+    /// Why the last save from the close prompt failed, shown in it.
+    pub close_error: Option<String>,
+    /// The widths of the side panels and the height of the plot panel as the user left them
+    /// (they open at their defaults).
+    pub panel_sizes: PanelSizes,
+}
+
+/// The side panels' widths and the plot panel's height as chosen, and what the window last
+/// gave them: a window too small for a panel shrinks it, and it takes its chosen size again
+/// when the window grows back (egui would keep the shrunk size).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PanelSizes {
+    pub controls: PanelSize,
+    pub readouts: PanelSize,
+    pub plots: PanelSize,
+}
+
+impl Default for PanelSizes {
+    fn default() -> Self {
+        PanelSizes {
+            controls: PanelSize::new(300.0),
+            readouts: PanelSize::new(320.0),
+            plots: PanelSize::new(360.0),
+        }
+    }
+}
+
+/// One resizable panel's size along its axis, points.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PanelSize {
+    /// What the user chose (dragged to), or the default.
+    pub chosen: f32,
+    /// The room the panel had (the window's width or height) and the size it was shown at, in
+    /// the last frame.
+    pub last: Option<(f32, f32)>,
+}
+
+impl PanelSize {
+    pub fn new(default: f32) -> PanelSize {
+        PanelSize {
+            chosen: default,
+            last: None,
+        }
+    }
+
+    /// The panel for this frame, given the room the window gives it and the size range it may
+    /// take there: the chosen size (within the range) wherever the room changed since the last
+    /// frame, else the size it has (it may be being dragged).
+    pub fn panel(&self, panel: egui::Panel, room: f32, range: egui::Rangef) -> egui::Panel {
+        let panel = panel.default_size(self.chosen).size_range(range);
+        match self.last {
+            Some((last_room, _)) if last_room == room => panel,
+            _ => panel.exact_size(range.clamp(self.chosen)),
+        }
+    }
+
+    /// Takes the size the panel was shown at: a change within the same room is the user's.
+    pub fn shown(&mut self, room: f32, size: f32) {
+        if let Some((last_room, last_size)) = self.last
+            && last_room == room
+            && (size - last_size).abs() > 0.5
+        {
+            self.chosen = size;
+        }
+        self.last = Some((room, size));
+    }
 }
 
 impl Default for ViewState {
@@ -184,7 +255,7 @@ impl Default for ViewState {
         ViewState {
             options: ViewOptions::default(),
             camera: Camera::framing(CameraPreset::Iso, &crate::scene::Bounds::EMPTY, 1.6),
-            camera_preset: CameraPreset::Iso,
+            camera_preset: CameraPreset::DEFAULT,
             reframe: true,
             playback: Playback::default(),
             show_help: false,
@@ -193,6 +264,8 @@ impl Default for ViewState {
             show_readouts: true,
             plots: Plots::default(),
             confirm_close: false,
+            close_error: None,
+            panel_sizes: PanelSizes::default(),
         }
     }
 }

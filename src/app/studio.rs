@@ -129,13 +129,16 @@ impl Studio {
     /// Opens a design link (the browser's address at start, say): its design, servo angles,
     /// gait and camera, undoable. A refused link loads the defaults and says why, under the
     /// control of the key it refused (and in the status bar).
-    pub fn open_link(&mut self, text: &str) {
+    /// Whether the link was opened (else the defaults are shown).
+    pub fn open_link(&mut self, text: &str) -> bool {
         match crate::link::parse(text) {
             Ok(link) => {
                 self.design
                     .load(link.params.clone(), link.phi_deg, "the design link");
+                self.design.refused.clear();
                 self.show_link(&link);
                 self.say("opened the design link", false);
+                true
             }
             Err(e) => {
                 let defaults = crate::link::Link::default();
@@ -148,12 +151,25 @@ impl Studio {
                     .map_or(String::new(), |part| {
                         part.split_once('=').map_or("", |(_, v)| v).to_string()
                     });
+                self.design.refused.clear();
                 self.design
                     .refused
                     .insert(e.key.clone(), (typed, e.message.clone()));
                 self.say(format!("{e}; the defaults are shown"), true);
+                false
             }
         }
+    }
+
+    /// Shows the one default design and view (an address without a design link), undoable.
+    pub fn open_defaults(&mut self) {
+        let defaults = crate::link::Link::default();
+        if self.design.params != defaults.params || self.design.phi_deg != defaults.phi_deg {
+            self.design
+                .load(defaults.params.clone(), defaults.phi_deg, "the defaults");
+        }
+        self.design.refused.clear();
+        self.show_link(&defaults);
     }
 
     /// The plot panel's figure as JSON (for a page's test hook): its tab's file name, whether
@@ -307,42 +323,59 @@ impl Studio {
 
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
         // Bounded widths: no value or message can push the rest of the window off screen.
+        // A small window shrinks them all (the middle keeps a share too); each takes the size
+        // it was given again when the window grows back.
         let width = ui.available_width();
+        let side = 240f32.min(width * 0.3);
+        let side = egui::Rangef::new(side, (width * 0.4).max(side));
         if self.view.show_controls {
-            egui::Panel::left("controls")
+            let size = self.view.panel_sizes.controls;
+            let shown = size
+                .panel(egui::Panel::left("controls"), width, side)
                 .resizable(true)
-                .default_size(300.0)
-                .size_range(240.0..=(width * 0.4).max(240.0))
                 .show(ui, |ui| {
-                    egui::ScrollArea::vertical().show(ui, |ui| {
-                        controls::ui(
-                            ui,
-                            &mut self.design,
-                            &mut self.view,
-                            &mut self.jobs,
-                            &context,
-                            &mut commands,
-                        )
-                    });
+                    egui::ScrollArea::both()
+                        .auto_shrink([false, true])
+                        .show(ui, |ui| {
+                            controls::ui(
+                                ui,
+                                &mut self.design,
+                                &mut self.view,
+                                &mut self.jobs,
+                                &context,
+                                &mut commands,
+                            )
+                        });
                 });
+            let w = shown.response.rect.width();
+            self.view.panel_sizes.controls.shown(width, w);
         }
         if self.view.show_readouts {
-            egui::Panel::right("readouts")
+            let size = self.view.panel_sizes.readouts;
+            let shown = size
+                .panel(egui::Panel::right("readouts"), width, side)
                 .resizable(true)
-                .default_size(320.0)
-                .size_range(240.0..=(width * 0.4).max(240.0))
                 .show(ui, |ui| {
-                    egui::ScrollArea::vertical().show(ui, |ui| {
-                        readouts::ui(ui, snapshot.as_deref(), context.error.as_ref())
-                    });
+                    // Both ways: content wider than a narrow panel scrolls (egui would move
+                    // a right panel's edge into the middle to make room for it). Full width:
+                    // the panel keeps its size whatever it shows (it shrank to narrow content).
+                    egui::ScrollArea::both()
+                        .auto_shrink([false, true])
+                        .show(ui, |ui| {
+                            readouts::ui(ui, snapshot.as_deref(), context.error.as_ref())
+                        });
                 });
+            let w = shown.response.rect.width();
+            self.view.panel_sizes.readouts.shown(width, w);
         }
         if self.view.plots.shown {
             let height = ui.available_height();
-            egui::Panel::bottom("plots")
+            let least = 160f32.min(height * 0.5);
+            let range = egui::Rangef::new(least, (height * 0.75).max(least));
+            let size = self.view.panel_sizes.plots;
+            let shown = size
+                .panel(egui::Panel::bottom("plots"), height, range)
                 .resizable(true)
-                .default_size(self.view.plots.height)
-                .size_range(160.0..=(height * 0.75).max(160.0))
                 .show(ui, |ui| {
                     plots::ui(
                         ui,
@@ -353,6 +386,8 @@ impl Studio {
                         &mut commands,
                     )
                 });
+            let h = shown.response.rect.height();
+            self.view.panel_sizes.plots.shown(height, h);
         }
         egui::CentralPanel::default()
             .frame(egui::Frame::NONE)
@@ -549,9 +584,20 @@ impl Studio {
                 }
             ));
             ui.horizontal(|ui| {
-                ui.label("save to");
-                ui.add(egui::TextEdit::singleline(&mut self.design.file_path).desired_width(220.0));
+                let label = ui.label("save to");
+                ui.add(egui::TextEdit::singleline(&mut self.design.file_path).desired_width(220.0))
+                    .labelled_by(label.id);
             });
+            if let Some(why) = &self.view.close_error {
+                // Wrapped to the prompt's width, whatever the path.
+                ui.set_max_width(320.0);
+                ui.add(
+                    egui::Label::new(
+                        egui::RichText::new(why.as_str()).color(ui.visuals().error_fg_color),
+                    )
+                    .wrap(),
+                );
+            }
             ui.horizontal(|ui| {
                 if ui.button("Save and close").clicked() {
                     self.jobs.quit_after_save = true;
@@ -562,6 +608,7 @@ impl Studio {
                 }
                 if ui.button("Cancel").clicked() {
                     self.view.confirm_close = false;
+                    self.view.close_error = None;
                 }
             });
         });

@@ -134,7 +134,23 @@ pub fn ui(ui: &mut Ui, view: &mut ViewState, out: &mut Vec<Command>) -> ViewArea
     ViewArea { rect, px }
 }
 
+/// The toolbar wraps between its tools, never inside one; a tool wider than the view, or more
+/// rows than a third of its height, scroll (in a small window nothing is drawn over anything
+/// else).
 fn toolbar(ui: &mut Ui, view: &mut ViewState, out: &mut Vec<Command>) {
+    let max_height = (ui.available_height() / 3.0).max(24.0);
+    egui::ScrollArea::both()
+        .id_salt("toolbar")
+        .max_height(max_height)
+        .min_scrolled_height(max_height.min(64.0))
+        .auto_shrink([false, true])
+        .show(ui, |ui| {
+            ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Extend);
+            tools(ui, view, out);
+        });
+}
+
+fn tools(ui: &mut Ui, view: &mut ViewState, out: &mut Vec<Command>) {
     ui.horizontal_wrapped(|ui| {
         ui.toggle_value(&mut view.show_controls, "controls")
             .on_hover_text("show or hide the left panel");

@@ -3,6 +3,7 @@
 //! path, turning map, design map, sensitivity). Pure functions of [`FigureInputs`]; long ones
 //! ask `cancel` between pieces of work and give up with [`FigureError::Cancelled`].
 
+use super::axes::{axis_values, explored};
 use super::palette::{self as pal};
 use super::{
     Axis, Cursor, Figure, FigureId, Heatmap, Item, Mark, MarkKind, Panel, Pick, Scale, Series,
@@ -35,11 +36,12 @@ pub struct MapSpec {
 
 impl Default for MapSpec {
     fn default() -> Self {
+        let (x, y) = ("bellows.stiffness_n_per_m", "feet.mu");
         MapSpec {
-            x_key: "bellows.stiffness_n_per_m".into(),
-            x_range: (0.0, 50.0),
-            y_key: "feet.mu".into(),
-            y_range: (0.1, 1.0),
+            x_key: x.into(),
+            x_range: explored(x),
+            y_key: y.into(),
+            y_range: explored(y),
             steps: (64, 64),
         }
     }
@@ -104,11 +106,11 @@ impl MapSpec {
     }
 
     pub fn xs(&self) -> Vec<f64> {
-        sweep_values(self.x_range.0, self.x_range.1, self.steps.0)
+        axis_values(&self.x_key, self.x_range, self.steps.0)
     }
 
     pub fn ys(&self) -> Vec<f64> {
-        sweep_values(self.y_range.0, self.y_range.1, self.steps.1)
+        axis_values(&self.y_key, self.y_range, self.steps.1)
     }
 }
 
@@ -121,20 +123,25 @@ pub struct SweepSpec {
 }
 
 impl SweepSpec {
-    pub fn bellows() -> SweepSpec {
+    /// 256 designs over the exploration range of `key`.
+    pub fn over(key: &str) -> SweepSpec {
         SweepSpec {
-            key: "bellows.stiffness_n_per_m".into(),
-            range: (0.0, 50.0),
+            key: key.into(),
+            range: explored(key),
             steps: 256,
         }
     }
 
+    pub fn bellows() -> SweepSpec {
+        SweepSpec::over("bellows.stiffness_n_per_m")
+    }
+
     pub fn friction() -> SweepSpec {
-        SweepSpec {
-            key: "feet.mu".into(),
-            range: (0.1, 1.0),
-            steps: 256,
-        }
+        SweepSpec::over("feet.mu")
+    }
+
+    pub fn values(&self) -> Vec<f64> {
+        axis_values(&self.key, self.range, self.steps)
     }
 }
 
@@ -953,7 +960,7 @@ fn pareto(
     cancel: Cancel,
     memo: &MetricsMemo,
 ) -> Result<Parts, FigureError> {
-    let values = sweep_values(spec.range.0, spec.range.1, spec.steps);
+    let values = spec.values();
     let points = sweep_resumable(p, &spec.key, &values, &|| {}, cancel, memo)?;
     if cancel() {
         return Err(FigureError::Cancelled);

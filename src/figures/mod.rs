@@ -4,6 +4,7 @@
 //! ([`csv`]). No backend holds figure logic: what is drawn, in which colour, with which marks,
 //! is decided here once.
 
+pub mod axes;
 pub mod build;
 pub mod csv;
 pub mod file;

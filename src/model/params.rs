@@ -1,8 +1,9 @@
 //! Typed model parameters and the one table that describes them.
 //!
 //! [`PARAMS`] lists every parameter once — section, key, unit, default, allowed range (with the
-//! reason for it), one-line meaning and accessor. TOML reading, `--set`, the did-you-mean hints,
-//! validation, the README's parameter table and the window's sliders all come from it.
+//! reason for it), the range a designer explores (sliders, new sweep and map axes), one-line
+//! meaning and accessor. TOML reading, `--set`, the did-you-mean hints, validation, the
+//! README's parameter table and the window's sliders all come from it.
 //! [`Params::validate`] is the one gate: a `Params` it accepts can be given to every constructor
 //! and solver of the model (docs/model.md §2–§7), which then finish in bounded time.
 
@@ -133,23 +134,55 @@ impl ParamError {
     }
 }
 
+/// The values a designer explores of a parameter: where its slider runs and what a new sweep
+/// or map axis over it spans, a part of the allowed range (which reaches designs far from
+/// Peri's, allowed so that they can be typed, but that a slider over would squeeze the
+/// interesting part of into a few pixels).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Explore {
+    pub min: f64,
+    pub max: f64,
+    /// Logarithmic slider: the range spans decades.
+    pub log: bool,
+}
+
+/// An exploration range with a linear slider.
+const fn linear(min: f64, max: f64) -> Explore {
+    Explore {
+        min,
+        max,
+        log: false,
+    }
+}
+
+/// An exploration range over decades, with a logarithmic slider.
+const fn decades(min: f64, max: f64) -> Explore {
+    Explore {
+        min,
+        max,
+        log: true,
+    }
+}
+
 /// How one parameter is stored in [`Params`].
 #[derive(Clone, Copy)]
 pub enum Field {
     /// A real number in `[min, max]` (inclusive; finer limits that depend on other parameters
-    /// come from [`ParamSpec::bounds`]).
+    /// come from [`ParamSpec::bounds`]), explored over `explore`.
     Real {
         default: f64,
         min: f64,
         max: f64,
+        explore: Explore,
         get: fn(&Params) -> f64,
         set: fn(&mut Params, f64),
     },
-    /// A whole number in `min..=max`.
+    /// A whole number in `min..=max`, explored over `explore`.
     Integer {
         default: u32,
         min: u32,
         max: u32,
+        explore: Explore,
         get: fn(&Params) -> u32,
         set: fn(&mut Params, u32),
     },
@@ -205,6 +238,7 @@ pub const PARAMS: &[ParamSpec] = &[
             default: 6,
             min: 3,
             max: 12,
+            explore: linear(3.0, 12.0),
             get: |p| p.cell.sides,
             set: |p, v| p.cell.sides = v,
         },
@@ -221,6 +255,7 @@ pub const PARAMS: &[ParamSpec] = &[
             default: 11.0,
             min: 2.0,
             max: 200.0,
+            explore: linear(5.0, 30.0),
             get: |p| p.cell.radius_mm,
             set: |p, v| p.cell.radius_mm = v,
         },
@@ -237,6 +272,7 @@ pub const PARAMS: &[ParamSpec] = &[
             default: 12.0,
             min: 0.5,
             max: 400.0,
+            explore: linear(2.0, 30.0),
             get: |p| p.cell.folded_height_mm,
             set: |p, v| p.cell.folded_height_mm = v,
         },
@@ -253,6 +289,8 @@ pub const PARAMS: &[ParamSpec] = &[
             default: 85.0,
             min: 30.0,
             max: 170.0,
+            // The allowed range: the twist bounds for the number of sides narrow it further.
+            explore: linear(30.0, 170.0),
             get: |p| p.cell.folded_twist_deg,
             set: |p, v| p.cell.folded_twist_deg = v,
         },
@@ -269,6 +307,7 @@ pub const PARAMS: &[ParamSpec] = &[
             default: 2.71,
             min: 0.05,
             max: 100.0,
+            explore: decades(0.1, 20.0),
             get: |p| p.cell.bar_stiffness_n_per_mm,
             set: |p, v| p.cell.bar_stiffness_n_per_mm = v,
         },
@@ -285,6 +324,8 @@ pub const PARAMS: &[ParamSpec] = &[
             default: 11.5,
             min: 0.1,
             max: 10_000.0,
+            // From a drive that barely folds a cell to one close to the kinematic limit.
+            explore: decades(1.0, 1000.0),
             get: |p| p.drive.stiffness_nmm_per_rad,
             set: |p, v| p.drive.stiffness_nmm_per_rad = v,
         },
@@ -301,6 +342,7 @@ pub const PARAMS: &[ParamSpec] = &[
             default: 120.0,
             min: 5.0,
             max: 600.0,
+            explore: linear(10.0, 300.0),
             get: |p| p.drive.speed_rpm,
             set: |p, v| p.drive.speed_rpm = v,
         },
@@ -331,6 +373,8 @@ pub const PARAMS: &[ParamSpec] = &[
             default: 0.0662,
             min: 0.005,
             max: 5.0,
+            // Paper plates to a printed plate carrying electronics.
+            explore: decades(0.01, 1.0),
             get: |p| p.plate.mass_kg,
             set: |p, v| p.plate.mass_kg = v,
         },
@@ -347,6 +391,7 @@ pub const PARAMS: &[ParamSpec] = &[
             default: 44.0,
             min: 4.0,
             max: 1000.0,
+            explore: linear(20.0, 100.0),
             get: |p| p.plate.spacing_mm,
             set: |p, v| p.plate.spacing_mm = v,
         },
@@ -363,6 +408,8 @@ pub const PARAMS: &[ParamSpec] = &[
             default: 10.5,
             min: 0.0,
             max: 1000.0,
+            // The paper's Pareto sweep of the bellows stiffness (Fig. 14), the default map's x.
+            explore: linear(0.0, 50.0),
             get: |p| p.bellows.stiffness_n_per_m,
             set: |p, v| p.bellows.stiffness_n_per_m = v,
         },
@@ -379,6 +426,7 @@ pub const PARAMS: &[ParamSpec] = &[
             default: 31.5,
             min: 0.0,
             max: 1000.0,
+            explore: linear(0.0, 100.0),
             get: |p| p.bellows.preload_mm,
             set: |p, v| p.bellows.preload_mm = v,
         },
@@ -395,6 +443,7 @@ pub const PARAMS: &[ParamSpec] = &[
             default: 130.0,
             min: 1.0,
             max: 1000.0,
+            explore: linear(30.0, 300.0),
             get: |p| p.bellows.free_length_mm,
             set: |p, v| p.bellows.free_length_mm = v,
         },
@@ -411,6 +460,8 @@ pub const PARAMS: &[ParamSpec] = &[
             default: 0.51,
             min: 0.0,
             max: 2.0,
+            // The paper's Pareto sweep of the feet friction (Fig. 15), the default map's y.
+            explore: linear(0.1, 1.0),
             get: |p| p.feet.mu,
             set: |p, v| p.feet.mu = v,
         },
@@ -474,13 +525,40 @@ impl ParamSpec {
             Field::Integer { min, max, .. } => (min as f64, max as f64),
             Field::Order { .. } => return None,
         };
+        // Every combined check of `validate` bounds both of its parameters: each is narrowed
+        // here by the other's value, so that the range is exactly what the gate accepts.
         Some(match (self.section, self.key) {
             ("cell", "folded_twist_deg") => twist_bounds_deg(p.cell.sides),
+            ("cell", "sides") => sides_bounds(p.cell.folded_twist_deg).unwrap_or((lo, hi)),
             ("bellows", "preload_mm") => (lo, hi.min(p.bellows.free_length_mm)),
+            ("bellows", "free_length_mm") => (lo.max(p.bellows.preload_mm), hi),
             ("plate", "spacing_mm") => (lo.max(2.0 * p.cell.radius_mm), hi),
             ("cell", "folded_height_mm") => (lo, hi.min(MAX_HEIGHT_PER_RADIUS * p.cell.radius_mm)),
+            ("cell", "radius_mm") => (
+                lo.max(p.cell.folded_height_mm / MAX_HEIGHT_PER_RADIUS),
+                hi.min(p.plate.spacing_mm / 2.0),
+            ),
             _ => (lo, hi),
         })
+    }
+
+    /// The exploration range of a numeric parameter (`None` for the snap order).
+    pub fn explore(&self) -> Option<Explore> {
+        match self.field {
+            Field::Real { explore, .. } | Field::Integer { explore, .. } => Some(explore),
+            Field::Order { .. } => None,
+        }
+    }
+
+    /// The exploration range narrowed to what the other parameters of `p` allow ([`bounds`]);
+    /// where the two do not meet (a design far from Peri's), the allowed range.
+    ///
+    /// [`bounds`]: ParamSpec::bounds
+    pub fn explore_in(&self, p: &Params) -> Option<(f64, f64)> {
+        let (lo, hi) = self.bounds(p)?;
+        let e = self.explore()?;
+        let (a, b) = (e.min.max(lo), e.max.min(hi));
+        Some(if a < b { (a, b) } else { (lo, hi) })
     }
 
     /// The range as written in messages and the README, e.g. `[2, 200] mm`.
@@ -631,6 +709,23 @@ pub fn twist_bounds_deg(sides: u32) -> (f64, f64) {
         (sum + GAIT_MAX_SERVO_DEG / CELLS_PER_TOWER as f64) / 2.0,
         sum - 1.0,
     )
+}
+
+/// The numbers of sides (inclusive) whose twist bounds ([`twist_bounds_deg`]) hold a folded
+/// twist of `twist_deg`; `None` if no number of sides does. Both bounds grow with the number of
+/// sides, so the numbers that hold it are one run.
+pub fn sides_bounds(twist_deg: f64) -> Option<(f64, f64)> {
+    let Some(Field::Integer { min, max, .. }) = ParamSpec::find("cell.sides").map(|s| s.field)
+    else {
+        return None;
+    };
+    let holds = |n: &u32| {
+        let (lo, hi) = twist_bounds_deg(*n);
+        twist_deg >= lo && twist_deg <= hi
+    };
+    let first = (min..=max).find(holds)?;
+    let last = (min..=max).rev().find(holds)?;
+    Some((first as f64, last as f64))
 }
 
 /// The parameter table as Markdown (the README embeds it; a test keeps the two equal).

@@ -36,6 +36,8 @@ use crate::render::headless::PendingRead;
 use crate::render::{GpuContext, Headless};
 use crate::scene::SceneData;
 use crate::scene::camera::Camera;
+use std::cell::RefCell;
+use std::rc::Rc;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -45,6 +47,27 @@ use wasm_bindgen::prelude::*;
 /// The model's share of a frame: with the UI's own work (a few ms) a frame stays under 50 ms
 /// unless one stage (a snapshot, a figure pass) takes longer by itself.
 pub const PUMP_BUDGET: Duration = Duration::from_millis(25);
+
+/// Listens for the address bar's fragment changing without a reload (`location.hash = …`, a
+/// link within the page, Back and Forward): `hashchange` and `popstate` put the new fragment
+/// in `into` and wake the page. The listeners live as long as the page.
+fn follow_navigation(into: &Rc<RefCell<Option<String>>>, ctx: &egui::Context) {
+    let Some(window) = web_sys::window() else {
+        return;
+    };
+    for event in ["hashchange", "popstate"] {
+        let (into, ctx) = (Rc::clone(into), ctx.clone());
+        let listener = Closure::<dyn FnMut()>::new(move || {
+            let hash = web_sys::window()
+                .and_then(|w| w.location().hash().ok())
+                .unwrap_or_default();
+            *into.borrow_mut() = Some(hash);
+            ctx.request_repaint();
+        });
+        let _ = window.add_event_listener_with_callback(event, listener.as_ref().unchecked_ref());
+        listener.forget();
+    }
+}
 
 /// The page's entry point (wasm-bindgen calls it when the module is loaded).
 #[wasm_bindgen(start)]
@@ -150,11 +173,22 @@ struct Target {
 }
 
 impl Target {
+    fn new(mut headless: Headless) -> Target {
+        // Before the first draw, so that every draw makes the gamma copy where one is needed.
+        headless.gamma_view();
+        Target {
+            headless,
+            texture: None,
+        }
+    }
+
     /// The target's texture id for egui, registering it (again) if it was resized.
     fn texture_id(&mut self, rs: &egui_wgpu::RenderState) -> egui::TextureId {
         let size = self.headless.size();
         let mut renderer = rs.renderer.write();
-        let view = self.headless.color_view();
+        // egui's textures hold sRGB bytes in plain RGBA8 and are shown as they are: the
+        // target's gamma view, never its sRGB view (which decodes to linear: too dark).
+        let view = self.headless.gamma_view();
         let id = match self.texture {
             Some((id, z)) if z == size => id,
             Some((id, _)) => {
@@ -204,9 +238,13 @@ struct WebApp {
     cpu: bool,
     scene: SceneData,
     drawn: Option<Drawn>,
-    /// The fragment last written into the address bar, and when.
+    /// The fragment last written into the address bar (or left there: a refused link's, kept
+    /// as the user wrote it until the design changes), and when.
     fragment: String,
     fragment_at: Option<web_time::Instant>,
+    /// A fragment the address bar changed to by itself (`location.hash = …`, Back, Forward),
+    /// set by the page's `hashchange` and `popstate` listeners, opened on the next frame.
+    navigated: Rc<RefCell<Option<String>>>,
     /// Frames drawn, and the longest and the slow ones (over [`SLOW_FRAME`]) of the page's
     /// thread (for the page's `peri_state()`).
     frames: u64,
@@ -251,22 +289,19 @@ impl WebApp {
             .unwrap_or_default();
         studio.link_base = href.split('#').next().unwrap_or_default().to_string();
         let hash = location.and_then(|l| l.hash().ok()).unwrap_or_default();
-        if !hash.trim_start_matches('#').is_empty() {
-            studio.open_link(&hash);
-        }
-        Ok(WebApp {
+        let navigated = Rc::new(RefCell::new(None));
+        follow_navigation(&navigated, &cc.egui_ctx);
+        let mut app = WebApp {
             studio,
             render_state: rs,
-            still: Target {
-                headless: view3d,
-                texture: None,
-            },
+            still: Target::new(view3d),
             moving: None,
             cpu,
             scene: SceneData::default(),
             drawn: None,
-            fragment: hash.trim_start_matches('#').to_string(),
+            fragment: String::new(),
             fragment_at: None,
+            navigated,
             frames: 0,
             longest_frame: Duration::ZERO,
             slow_frames: 0,
@@ -274,13 +309,42 @@ impl WebApp {
             shot: None,
             recordings,
             recording: None,
-        })
+        };
+        app.open_fragment(&hash);
+        Ok(app)
+    }
+
+    /// Opens the design a fragment of the address bar names (an empty one: the defaults). A
+    /// refused link shows the defaults and says why, and its text stays in the address bar as
+    /// the user wrote it until the design changes.
+    fn open_fragment(&mut self, hash: &str) {
+        let fragment = hash.trim_start_matches('#');
+        let refused = if fragment.is_empty() {
+            self.studio.open_defaults();
+            false
+        } else {
+            !self.studio.open_link(fragment)
+        };
+        self.fragment = if refused {
+            // What the page would write now: equal, so nothing is written until it changes.
+            let link = self.studio.link();
+            link.split_once('#').map_or("", |(_, f)| f).to_string()
+        } else {
+            fragment.to_string()
+        };
     }
 
     /// Keeps the address bar's fragment on the design, replacing the history entry rather
     /// than adding one per edit (Back leaves the page, not the last slider move), at most once
     /// per [`ADDRESS_EVERY`] (the last edit of a drag is written when that time is up).
     fn follow_address(&mut self, ctx: &egui::Context) {
+        let navigated = self.navigated.borrow_mut().take();
+        if let Some(hash) = navigated
+            && hash.trim_start_matches('#') != self.fragment
+        {
+            self.open_fragment(&hash);
+            return;
+        }
         let link = self.studio.link();
         let fragment = link.split_once('#').map_or("", |(_, f)| f);
         if fragment == self.fragment {
@@ -365,10 +429,7 @@ impl WebApp {
             .is_some_and(|t| now >= t + SETTLE);
         if self.cpu && self.moving.is_none() {
             let headless = self.still.headless.sibling(1, 1);
-            self.moving = headless.ok().map(|headless| Target {
-                headless,
-                texture: None,
-            });
+            self.moving = headless.ok().map(Target::new);
         }
         let fast = changed && self.moving.is_some();
         if let (true, Some(moving)) = (fast, &mut self.moving) {
@@ -402,7 +463,6 @@ impl WebApp {
             ) => m,
             _ => &mut self.still,
         };
-        // egui samples its own textures as sRGB; the target's own view is sRGB too.
         let id = target.texture_id(&self.render_state);
         let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
         // The toolbar above the view on the dark strip it had when the page was cleared dark

@@ -311,6 +311,13 @@ fn ctrl_q_after_typing_a_value_asks_before_closing() {
             .any(|v| v.commands.contains(&egui::ViewportCommand::Close))
     };
     assert!(!asks_to_close(&h), "Ctrl+Q asked the window to close");
+    // egui closes a window on its own quit shortcut (Ctrl+Q) whatever the app would do; the
+    // studio has it to itself. (The harness does not deliver that close; the window test
+    // `window_e2e::ctrl_q_with_unsaved_changes_asks_before_closing` sees it through X.)
+    assert!(
+        h.ctx.options(|o| o.quit_shortcuts.is_empty()),
+        "egui's own quit shortcut is still on"
+    );
     h.step();
     assert!(!asks_to_close(&h));
     h.get_by_label("Save changes?");
@@ -941,4 +948,517 @@ fn a_heat_map_is_one_texture_of_its_cells_and_its_colour_bar_another() {
     assert_eq!(ids.len(), 4);
     let uploaded: Vec<_> = h.output().textures_delta.set.keys().copied().collect();
     assert!(ids.iter().all(|id| !uploaded.contains(id)), "{uploaded:?}");
+}
+
+const CYCLES: &str = "N  crawl cycles";
+
+/// Text egui painted in the last frame, where, inside which clip rectangle and how large (text
+/// that is not rotated: labels, tick labels, legends).
+fn painted_texts(h: &Harness<'_, Studio>) -> Vec<(String, egui::Rect, egui::Rect, f32)> {
+    fn visit(
+        s: &egui::Shape,
+        clip: egui::Rect,
+        out: &mut Vec<(String, egui::Rect, egui::Rect, f32)>,
+    ) {
+        match s {
+            egui::Shape::Vec(v) => v.iter().for_each(|s| visit(s, clip, out)),
+            egui::Shape::Text(t) if t.angle == 0.0 && !t.galley.text().trim().is_empty() => {
+                let size = t
+                    .galley
+                    .job
+                    .sections
+                    .first()
+                    .map_or(0.0, |s| s.format.font_id.size);
+                let rect = t.galley.rect.translate(t.pos.to_vec2());
+                out.push((t.galley.text().to_string(), rect, clip, size));
+            }
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    for c in &h.output().shapes {
+        visit(&c.shape, c.clip_rect, &mut out);
+    }
+    out
+}
+
+/// Chooses `label` in the combo box that shows `current`.
+fn choose(h: &mut Harness<'_, Studio>, current: &str, label: &str) {
+    h.get_all_by_role(Role::ComboBox)
+        .find(|n| n.value().as_deref() == Some(current))
+        .unwrap_or_else(|| panic!("no combo box showing {current:?}"))
+        .click();
+    h.step();
+    h.step();
+    h.get_all_by_role_and_label(Role::Button, label)
+        .next_back()
+        .unwrap_or_else(|| panic!("no {label:?} to choose"))
+        .click_accesskit();
+    h.step();
+    // An item chosen through the accessibility tree leaves the list open.
+    h.key_press(egui::Key::Escape);
+    h.step();
+    h.step();
+    assert!(
+        h.get_all_by_role(Role::ComboBox)
+            .any(|n| n.value().as_deref() == Some(label)),
+        "{label:?} not chosen"
+    );
+}
+
+/// Waits for the design map of the axes and ranges now chosen: the figure, or why there is
+/// none.
+fn design_map(h: &mut Harness<'_, Studio>) -> Result<Arc<peri::figures::Figure>, String> {
+    let spec = h.state().view.plots.map.clone();
+    let (xs, ys) = (spec.xs(), spec.ys());
+    step_until(
+        h,
+        &format!("the design map of {} × {}", spec.x_key, spec.y_key),
+        |s| {
+            s.sim.figure().is_some_and(|f| {
+                f.id == FigureId::DesignMap
+                    && !f.coarse
+                    && f.version + 1 >= s.sim.requested_version()
+                    && match &f.figure {
+                        Ok(fig) => {
+                            let same = matches!(&fig.panels[0].pick,
+                                Some(Pick::Design { x_key, y_key })
+                                    if *x_key == spec.x_key && *y_key == spec.y_key);
+                            same && matches!(&fig.panels[0].series[0].item,
+                                Item::Heatmap(m) if m.x == xs && m.y == ys)
+                        }
+                        Err(_) => f.version >= s.sim.requested_version(),
+                    }
+            })
+        },
+    );
+    let f = h.state().sim.figure().unwrap();
+    f.figure.clone().map_err(|e| e.to_string())
+}
+
+#[test]
+fn sliders_span_the_explored_range_and_typed_values_the_allowed_one() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    let range = |h: &Harness<'_, Studio>, label: &str| {
+        let n = h.get_by_role_and_label(Role::Slider, label);
+        let a = n.accesskit_node();
+        (a.min_numeric_value(), a.max_numeric_value())
+    };
+    // The Pareto sweeps' ranges, not the allowed 0–1000 N/m and 0–2; cycles 1–20, not 1–1000.
+    assert_eq!(range(&h, K_B), (Some(0.0), Some(50.0)));
+    assert_eq!(range(&h, MU), (Some(0.1), Some(1.0)));
+    assert_eq!(range(&h, CYCLES), (Some(1.0), Some(20.0)));
+    // Typed values are allowed over the whole allowed range: applied, and kept (the slider
+    // shows them at its end, neither clamping them nor widening).
+    type_into(&mut h, K_B, "500");
+    type_into(&mut h, CYCLES, "100");
+    for _ in 0..5 {
+        h.step();
+    }
+    assert_eq!(h.state().design.params.bellows.stiffness_n_per_m, 500.0);
+    assert_eq!(h.state().design.cycles, 100);
+    assert_eq!(range(&h, K_B), (Some(0.0), Some(50.0)));
+    assert_eq!(range(&h, CYCLES), (Some(1.0), Some(20.0)));
+    let k_b = h.get_by_role_and_label(Role::Slider, K_B);
+    assert_eq!(k_b.accesskit_node().numeric_value(), Some(500.0));
+    type_into(&mut h, CYCLES, "1000");
+    assert_eq!(h.state().design.cycles, 1000);
+    // Every slider carries its unit ("–" for a dimensionless one) beside its box.
+    for label in [K_B, MU, CYCLES, PHI_L] {
+        let r = h.get_by_role_and_label(Role::TextInput, label).rect();
+        assert!(
+            painted_texts(&h).iter().any(|(t, at, _, _)| !t.is_empty()
+                && t.chars().all(|c| !c.is_ascii_digit())
+                && (at.center().y - r.center().y).abs() < 4.0
+                && at.left() >= r.right()
+                && at.left() < r.right() + 20.0),
+            "no unit beside {label}"
+        );
+    }
+    // Every parameter's slider spans its exploration range from the table, narrowed to what
+    // the others allow (the radius by the spacing and the folded height, say).
+    h.get_by_label("All parameters").click();
+    for _ in 0..20 {
+        h.step();
+    }
+    let p = h.state().design.params.clone();
+    for spec in peri::model::params::PARAMS
+        .iter()
+        .filter(|s| s.is_numeric())
+    {
+        let (lo, hi) = spec.explore_in(&p).unwrap();
+        h.get_by_role_and_label(Role::Slider, &spec.label())
+            .scroll_to_me();
+        h.step();
+        assert_eq!(
+            range(&h, &spec.label()),
+            (Some(lo), Some(hi)),
+            "{}",
+            spec.name()
+        );
+    }
+}
+
+#[test]
+fn every_design_map_axis_gives_a_map_at_the_defaults() {
+    use peri::model::params::PARAMS;
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    h.get_by_label(FigureId::DesignMap.short()).click();
+    // A small grid: the axes are what is tested.
+    h.state_mut().view.plots.map.steps = (5, 5);
+    h.step();
+    h.remove_cursor();
+    h.step();
+    let k_b = "k_b  bellows stiffness";
+    let mu = "μ  feet friction";
+    let mut failed = Vec::new();
+    for axis in ["x", "y"] {
+        for spec in PARAMS.iter().filter(|s| s.is_numeric()) {
+            let (current, fixed) = if axis == "x" { (k_b, mu) } else { (mu, k_b) };
+            if spec.label() == fixed || spec.label() == current {
+                continue;
+            }
+            choose(&mut h, current, &spec.label());
+            let map = design_map(&mut h);
+            match &map {
+                Ok(fig) => {
+                    let Item::Heatmap(m) = &fig.panels[0].series[0].item else {
+                        panic!("no heat map")
+                    };
+                    let along = if axis == "x" { &m.x } else { &m.y };
+                    if spec.key == "sides" {
+                        // Whole numbers of sides, each once.
+                        assert!(along.iter().all(|v| v.fract() == 0.0), "{along:?}");
+                        assert!(along.windows(2).all(|w| w[1] > w[0]), "{along:?}");
+                        assert!(along.len() >= 2, "{along:?}");
+                    }
+                }
+                Err(e) => failed.push(format!("{axis} = {}: {e}", spec.name())),
+            }
+            choose(&mut h, &spec.label(), current);
+        }
+    }
+    assert!(failed.is_empty(), "no map for:\n{}", failed.join("\n"));
+}
+
+#[test]
+fn the_map_axis_ranges_are_typed_and_checked_against_the_design() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    h.get_by_label(FigureId::DesignMap.short()).click();
+    h.state_mut().view.plots.map.steps = (5, 5);
+    h.step();
+    // Away from the tab, whose tooltip would cover the axis row.
+    h.remove_cursor();
+    h.step();
+    choose(&mut h, "k_b  bellows stiffness", "R  cell radius");
+    // What the tower spacing (2R ≤ 44 mm) and the folded height (H1 ≤ 2R) allow.
+    let (lo, hi) = h.state().view.plots.map.x_range;
+    assert!(lo >= 6.0 && hi <= 22.0 && lo < hi, "{lo}…{hi}");
+    type_into(&mut h, "x from", "8");
+    type_into(&mut h, "x to", "20");
+    assert_eq!(h.state().view.plots.map.x_range, (8.0, 20.0));
+    let fig = design_map(&mut h).unwrap();
+    let Item::Heatmap(m) = &fig.panels[0].series[0].item else {
+        panic!("no heat map")
+    };
+    assert_eq!((m.x[0], *m.x.last().unwrap()), (8.0, 20.0));
+    // Beyond what the design allows, or not a range: refused as typed, with why.
+    type_into(&mut h, "x to", "30");
+    h.get_by_label_contains("x to = 30");
+    type_into(&mut h, "x from", "1,5");
+    h.get_by_label_contains("\"1,5\": not a number");
+    type_into(&mut h, "x from", "21");
+    h.get_by_label_contains("x from = 21");
+    assert_eq!(h.state().view.plots.map.x_range, (8.0, 20.0));
+    // Whole numbers of sides only.
+    choose(&mut h, "R  cell radius", "n  sides");
+    type_into(&mut h, "x to", "7.5");
+    h.get_by_label_contains("x to = 7.5");
+    let fig = design_map(&mut h).unwrap();
+    let Item::Heatmap(m) = &fig.panels[0].series[0].item else {
+        panic!("no heat map")
+    };
+    assert!(m.x.iter().all(|v| v.fract() == 0.0), "{:?}", m.x);
+}
+
+#[test]
+fn the_pareto_legend_leaves_the_front_clear() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    h.get_by_label(FigureId::ParetoBellows.short()).click();
+    let fig = figure(&mut h, FigureId::ParetoBellows);
+    h.step();
+    let (frame, _, _) = h.state().view.plots.drawn[0];
+    let texts = painted_texts(&h);
+    let names: Vec<&str> = fig.panels[0]
+        .series
+        .iter()
+        .map(|s| s.name.as_str())
+        .chain(fig.panels[0].marks.iter().map(|m| m.label.as_str()))
+        .collect();
+    for name in names {
+        let (_, at, _, _) = texts
+            .iter()
+            .find(|(t, ..)| t == name)
+            .unwrap_or_else(|| panic!("no legend entry {name:?}"));
+        assert!(
+            !at.intersects(frame),
+            "{name:?} at {at:?} over the plot {frame:?}"
+        );
+    }
+}
+
+#[test]
+fn every_sensitivity_bar_is_labelled_and_the_map_has_ticks() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    h.get_by_label(FigureId::Sensitivity.short()).click();
+    let fig = figure(&mut h, FigureId::Sensitivity);
+    for _ in 0..3 {
+        h.step();
+    }
+    let texts = painted_texts(&h);
+    for (k, panel) in fig.panels.iter().enumerate() {
+        assert_eq!(panel.categories.len(), 12);
+        let (frame, _, _) = h.state().view.plots.drawn[k];
+        let mut rows: Vec<egui::Rect> = Vec::new();
+        for (row, name) in panel.categories.iter().enumerate() {
+            let at = h.state().view.plots.screen_pos(k, 0.0, row as f64).unwrap();
+            let label = texts.iter().find(|(t, r, clip, _)| {
+                t == name
+                    && (r.center().y - at.y).abs() < 3.0
+                    && r.right() <= frame.left() + 1.0
+                    && clip.contains_rect(*r)
+            });
+            let Some((_, r, _, size)) = label else {
+                panic!("panel {k}: row {row} {name:?} is not labelled");
+            };
+            assert!(*size >= 11.0, "{name:?} in {size} pt");
+            assert!(rows.iter().all(|o| !o.intersects(*r)), "{name:?} overlaps");
+            rows.push(*r);
+        }
+    }
+    // The design map's x axis (k_b over 0–50 N/m): ticks along it, not a lone "0".
+    h.get_by_label(FigureId::DesignMap.short()).click();
+    h.state_mut().view.plots.map.steps = (5, 5);
+    figure(&mut h, FigureId::DesignMap);
+    h.step();
+    let (frame, _, _) = h.state().view.plots.drawn[0];
+    let ticks: Vec<String> = painted_texts(&h)
+        .into_iter()
+        .filter(|(t, r, _, _)| {
+            t.parse::<f64>().is_ok()
+                && r.top() >= frame.bottom() - 1.0
+                && r.top() < frame.bottom() + 20.0
+                && r.center().x >= frame.left() - 10.0
+                && r.center().x <= frame.right() + 10.0
+        })
+        .map(|(t, ..)| t)
+        .collect();
+    assert!(ticks.len() >= 3, "x ticks {ticks:?}");
+}
+
+#[test]
+fn the_plot_panel_comes_back_to_its_size_after_a_shrink() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    let tabs = |h: &Harness<'_, Studio>| h.get_by_label(FigureId::FreeTwist.short()).rect().top();
+    let before = tabs(&h);
+    h.set_size(egui::vec2(300.0, 200.0));
+    for _ in 0..3 {
+        h.step();
+    }
+    h.set_size(egui::vec2(1280.0, 800.0));
+    for _ in 0..3 {
+        h.step();
+    }
+    let after = tabs(&h);
+    assert!(
+        (after - before).abs() <= 1.0,
+        "tabs at y = {before}, after a shrink {after}"
+    );
+}
+
+#[test]
+fn the_toolbar_never_overlaps_itself_in_a_small_window() {
+    const TOOLS: [&str; 14] = [
+        "controls",
+        "readouts",
+        "plots",
+        "screenshot",
+        "top",
+        "iso",
+        "side",
+        "kinematic ghost",
+        "front-plate path",
+        "floor path (N cycles)",
+        "link chain",
+        "creases",
+        "bellows",
+        "follow",
+    ];
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    for size in [egui::vec2(300.0, 200.0), egui::vec2(500.0, 300.0)] {
+        h.set_size(size);
+        for _ in 0..3 {
+            h.step();
+        }
+        // Each tool's text on one line, where its widget is, and no two overlap where they
+        // are seen (a scrolled toolbar clips some).
+        let texts = painted_texts(&h);
+        let mut seen: Vec<(&str, egui::Rect)> = Vec::new();
+        for tool in TOOLS {
+            let node = h
+                .query_all_by_label(tool)
+                .find(|n| n.accesskit_node().role() != Role::Label)
+                .unwrap_or_else(|| panic!("{size:?}: no {tool:?}"));
+            let widget = node.rect();
+            // A tool scrolled out of view is not painted at all.
+            let Some((_, text, clip, _)) = texts
+                .iter()
+                .find(|(t, r, _, _)| t == tool && widget.expand(1.0).intersects(*r))
+            else {
+                continue;
+            };
+            assert!(
+                widget.expand(1.0).contains_rect(*text) && text.height() < 24.0,
+                "{size:?}: {tool:?} is not drawn on one line inside its widget: {text:?} in \
+                 {widget:?}"
+            );
+            let visible = widget.intersect(*clip);
+            if visible.is_positive() {
+                seen.push((tool, visible));
+            }
+        }
+        assert!(seen.len() >= 2, "{size:?}: {seen:?}");
+        for (i, (a, ra)) in seen.iter().enumerate() {
+            for (b, rb) in &seen[i + 1..] {
+                assert!(
+                    ra.intersect(*rb).area() < 1.0,
+                    "{size:?}: {a:?} {ra:?} overlaps {b:?} {rb:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_design_map_error_is_shown_whole() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    h.get_by_label(FigureId::DesignMap.short()).click();
+    // A range no design allows: the map says why.
+    {
+        let m = &mut h.state_mut().view.plots.map;
+        m.x_key = "cell.radius_mm".into();
+        m.x_range = (2.0, 200.0);
+        m.steps = (5, 5);
+    }
+    h.step();
+    let e = design_map(&mut h).unwrap_err();
+    for _ in 0..3 {
+        h.step();
+    }
+    let screen = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(1280.0, 800.0));
+    let readouts = h.get_by_label_contains("heading ψ =").rect().left();
+    let node = h.get_by_label_contains(&e);
+    let r = node.rect();
+    assert!(screen.contains_rect(r) && r.right() <= readouts, "{r:?}");
+    // Painted whole, inside its clip rectangle and left of the readouts.
+    let painted = painted_texts(&h);
+    let (_, rect, clip, _) = painted
+        .iter()
+        .find(|(t, ..)| t.contains(&e))
+        .unwrap_or_else(|| panic!("{e:?} is not painted"));
+    assert!(
+        clip.contains_rect(*rect) && rect.right() <= readouts,
+        "{rect:?} clipped by {clip:?}"
+    );
+}
+
+#[test]
+fn export_refuses_an_empty_folder() {
+    let mut h = harness();
+    h.state_mut().design.file_path = "peri-empty-folder-check.toml".into();
+    h.state_mut().jobs.export.dir = "  ".into();
+    let click = |h: &mut Harness<'_, Studio>, label: &str| {
+        h.get_by_label(label).scroll_to_me();
+        for _ in 0..20 {
+            h.step();
+        }
+        h.get_by_label(label).click();
+        h.step();
+    };
+    click(&mut h, "Export…");
+    for _ in 0..20 {
+        h.step();
+    }
+    let stray = std::path::Path::new("peri-empty-folder-check.fold");
+    click(&mut h, peri::export::ExportFormat::Fold.describe());
+    h.step();
+    std::thread::sleep(Duration::from_millis(300));
+    h.step();
+    let wrote = stray.exists();
+    let _ = std::fs::remove_file(stray);
+    assert!(!wrote, "written into the working directory");
+    assert!(h.state().jobs.file_busy.is_none());
+    // Under the field: what is expected.
+    let field = h
+        .get_all_by_role_and_label(Role::TextInput, "folder")
+        .next()
+        .unwrap()
+        .rect();
+    let under: Vec<egui::Rect> = h
+        .get_all_by_label_contains("folder to export into")
+        .map(|n| n.rect())
+        .collect();
+    assert!(
+        under
+            .iter()
+            .any(|m| m.top() >= field.bottom() - 1.0 && m.top() < field.bottom() + 30.0),
+        "{under:?}: none under {field:?}"
+    );
+}
+
+#[test]
+fn a_failed_save_from_the_close_prompt_keeps_the_last_good_path() {
+    let dir = std::env::temp_dir().join(format!("peri-app-prompt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dir.join("good.toml").display().to_string();
+    let bad = dir.join("missing/bad.toml").display().to_string();
+    let mut h = harness();
+    h.state_mut().design.file_path = good.clone();
+    h.get_by_label("Save").click();
+    step_until(&mut h, "the first save", |s| {
+        s.jobs.file_busy.is_none() && std::path::Path::new(&good).exists()
+    });
+    h.get_by_role_and_label(Role::Slider, MU)
+        .set_value_accesskit(0.3);
+    h.step();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Q);
+    h.step();
+    h.step();
+    // Typed into the prompt's field (the design's file path).
+    h.state_mut().design.file_path = bad.clone();
+    h.step();
+    h.get_by_label("Save and close").click();
+    h.step();
+    step_until(&mut h, "the failed save", |s| s.jobs.file_busy.is_none());
+    h.step();
+    assert!(h.state_mut().take_window_requests().is_empty(), "closed");
+    assert_eq!(h.state().design.file_path, good);
+    // The prompt stays, saying why.
+    h.get_by_label("Save changes?");
+    let prompt = h.get_by_label("Save changes?").rect();
+    let button = h.get_by_label("Save and close").rect();
+    assert!(
+        h.get_all_by_label_contains(&format!("cannot save {bad}"))
+            .any(|n| n.rect().top() > prompt.bottom() && n.rect().bottom() < button.top()),
+        "the prompt does not say why"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

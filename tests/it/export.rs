@@ -826,7 +826,8 @@ fn the_bellows_stands_within_the_plates_above_the_floor() {
         "the bellows reaches down to z = {bellows} mm"
     );
     // Sized to the plates for every design, the smallest and the largest cells included.
-    let designs: [(&str, fn(&mut Params)); 4] = [
+    type Change = fn(&mut Params);
+    let designs: [(&str, Change); 4] = [
         ("defaults", |_| {}),
         ("smallest cells", |p| {
             p.cell.radius_mm = 2.0;

@@ -519,3 +519,137 @@ proptest! {
         let _ = parse_measurements("fuzz.csv", &text);
     }
 }
+
+#[test]
+fn every_parameter_is_explored_over_a_part_of_its_allowed_range() {
+    use peri::model::params::Field;
+    for spec in PARAMS.iter().filter(|s| s.is_numeric()) {
+        let name = spec.name();
+        let e = spec.explore().unwrap();
+        let (min, max) = match spec.field {
+            Field::Real { min, max, .. } => (min, max),
+            Field::Integer { min, max, .. } => (min as f64, max as f64),
+            Field::Order { .. } => unreachable!(),
+        };
+        assert!(
+            min <= e.min && e.min < e.max && e.max <= max,
+            "{name}: {e:?}"
+        );
+        let d = spec.default_value().unwrap();
+        assert!(
+            e.min <= d && d <= e.max,
+            "{name}: default {d} outside {e:?}"
+        );
+        // Logarithmic where the range spans decades (and so starts above zero).
+        assert_eq!(e.log, e.min > 0.0 && e.max / e.min >= 50.0, "{name}: {e:?}");
+        // Narrowed to what the defaults allow, it is still a range holding the default.
+        let (lo, hi) = spec.explore_in(&Params::defaults()).unwrap();
+        assert!(lo < hi && lo <= d && d <= hi, "{name}: {lo}…{hi}");
+    }
+    let range = |key: &str| {
+        let e = ParamSpec::find(key).unwrap().explore().unwrap();
+        (e.min, e.max)
+    };
+    // The paper's Pareto sweeps and the default design map are the table's ranges.
+    assert_eq!(range("bellows.stiffness_n_per_m"), (0.0, 50.0));
+    assert_eq!(range("feet.mu"), (0.1, 1.0));
+    use peri::figures::build::{MapSpec, SweepSpec};
+    let m = MapSpec::default();
+    assert_eq!(m.x_range, range(&m.x_key));
+    assert_eq!(m.y_range, range(&m.y_key));
+    for s in [SweepSpec::bellows(), SweepSpec::friction()] {
+        assert_eq!(s.range, range(&s.key));
+    }
+    // As `peri map` writes its defaults.
+    let help = assert_cmd::Command::cargo_bin("peri")
+        .unwrap()
+        .args(["map", "--help"])
+        .output()
+        .unwrap();
+    let help = String::from_utf8_lossy(&help.stdout);
+    for (key, flag) in [(&m.x_key, "--x-range"), (&m.y_key, "--y-range")] {
+        let (a, b) = range(key);
+        let want = format!("[default: {a}:{b}]");
+        let line = help
+            .lines()
+            .skip_while(|l| !l.contains(flag))
+            .take(4)
+            .collect::<String>();
+        assert!(line.contains(&want), "{flag}: {want} not in {line:?}");
+    }
+}
+
+#[test]
+fn the_bounds_of_a_parameter_are_exactly_what_the_gate_accepts() {
+    // Every combined check narrows both of its parameters: the radius by the folded height
+    // and the spacing, the number of sides by the folded twist, the free length by the
+    // preload.
+    let d = Params::defaults();
+    for (name, lo, hi) in [
+        ("cell.radius_mm", 6.0, 22.0),
+        ("cell.sides", 4.0, 8.0),
+        ("bellows.free_length_mm", 31.5, 1000.0),
+    ] {
+        let spec = ParamSpec::find(name).unwrap();
+        assert_eq!(spec.bounds(&d), Some((lo, hi)), "{name}");
+    }
+    for spec in PARAMS.iter().filter(|s| s.is_numeric()) {
+        let name = spec.name();
+        let (lo, hi) = spec.bounds(&d).unwrap();
+        let step = if name == "cell.sides" {
+            1.0
+        } else {
+            1e-9 * hi.abs().max(1.0)
+        };
+        assert!(d.with_value(&name, lo).is_ok(), "{name} = {lo}");
+        assert!(d.with_value(&name, hi).is_ok(), "{name} = {hi}");
+        assert!(d.with_value(&name, lo - step).is_err(), "{name} below {lo}");
+        assert!(d.with_value(&name, hi + step).is_err(), "{name} above {hi}");
+    }
+}
+
+#[test]
+fn a_whole_number_axis_takes_each_whole_value_once() {
+    use peri::figures::axes::{axis_range, axis_values};
+    use peri::figures::build::MapSpec;
+    assert_eq!(
+        axis_values("cell.sides", (4.0, 8.0), 64),
+        [4.0, 5.0, 6.0, 7.0, 8.0]
+    );
+    assert_eq!(
+        axis_values("cell.sides", (3.0, 12.0), 4),
+        [3.0, 6.0, 9.0, 12.0]
+    );
+    assert_eq!(axis_values("cell.sides", (4.2, 4.8), 64), Vec::<f64>::new());
+    // A map over the number of sides and the folded twist: narrowed so that every cell is a
+    // design (the twist bounds move with the number of sides).
+    let d = Params::defaults();
+    let x = axis_range(&d, "cell.sides", Some(("feet.mu", (0.1, 1.0)))).unwrap();
+    let y = axis_range(&d, "cell.folded_twist_deg", Some(("cell.sides", x))).unwrap();
+    let spec = MapSpec {
+        x_key: "cell.sides".into(),
+        x_range: x,
+        y_key: "cell.folded_twist_deg".into(),
+        y_range: y,
+        steps: (64, 8),
+    };
+    spec.check(&d).unwrap();
+    for n in spec.xs() {
+        for t in spec.ys() {
+            d.with_value("cell.sides", n)
+                .and_then(|p| p.with_value("cell.folded_twist_deg", t))
+                .unwrap_or_else(|e| panic!("n = {n}, θ1 = {t}: {e}"));
+        }
+    }
+    // Where the other axis reaches designs that are not, it says why.
+    let e = axis_range(
+        &d,
+        "cell.folded_twist_deg",
+        Some(("cell.sides", (3.0, 12.0))),
+    )
+    .unwrap_err();
+    assert!(
+        e.contains("cell.folded_twist_deg") && e.contains("cell.sides"),
+        "{e}"
+    );
+}

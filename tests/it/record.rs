@@ -507,7 +507,7 @@ fn recordings_write_the_scale_bars_length_beside_it() {
 
 #[test]
 fn failed_saves_name_the_target_not_a_temporary() {
-    use peri::record::atomic::{TempDir, TempFile, write_file};
+    use peri::io::atomic::{TempDir, TempFile, write_file};
     let d = tmpdir("save");
     std::fs::write(d.join("afile"), b"keep").unwrap();
     let checks = |what: &str, e: std::io::Error, target: &Path| {

@@ -330,7 +330,7 @@ fn temporaries_are_not_predictable_and_links_are_not_followed() {
     let out = d.join("a.png");
     let planted = d.join(format!(".a.png.partial-{}", std::process::id()));
     std::os::unix::fs::symlink(&victim, &planted).unwrap();
-    peri::record::atomic::check_target(&out, peri::record::atomic::Target::File).unwrap();
+    peri::io::atomic::check_target(&out, peri::io::atomic::Target::File).unwrap();
     peri::record::png::save(&out, 2, 1, &[255; 8]).unwrap();
     assert_eq!(std::fs::read(&victim).unwrap(), b"precious");
     assert!(std::fs::symlink_metadata(&out).unwrap().is_file());

@@ -563,9 +563,14 @@ fn the_page_follows_its_address_and_keeps_a_refused_link() {
     let server = StaticServer::start(&site);
     let b = Browser::start(1280, 800);
     b.goto(&server.url(""));
-    let s = wait_state(&b, "the first frame", 120, |s| s["frames"].as_u64() > Some(1));
+    let s = wait_state(&b, "the first frame", 120, |s| {
+        s["frames"].as_u64() > Some(1)
+    });
     let default_link = s["link"].as_str().unwrap().to_string();
-    assert!(default_link.ends_with("gait=left&camera=iso"), "{default_link}");
+    assert!(
+        default_link.ends_with("gait=left&camera=iso"),
+        "{default_link}"
+    );
     b.eval("location.hash = 'phi_l=100&phi_r=200'; return null");
     wait_state(&b, "the link set by location.hash", 30, |s| {
         nums(&s["phi_deg"]) == [100.0, 200.0]
@@ -575,10 +580,20 @@ fn the_page_follows_its_address_and_keeps_a_refused_link() {
         nums(&s["phi_deg"]) == [0.0, 0.0]
     });
     b.eval("location.hash = 'feet.mu=7&phi_l=10'; return null");
-    let s = wait_state(&b, "the refused link", 30, |s| s["refused"]["feet.mu"].is_string());
-    assert_eq!(s["link"].as_str(), Some(default_link.as_str()), "one default: {s}");
+    let s = wait_state(&b, "the refused link", 30, |s| {
+        s["refused"]["feet.mu"].is_string()
+    });
+    assert_eq!(
+        s["link"].as_str(),
+        Some(default_link.as_str()),
+        "one default: {s}"
+    );
     // Frames go on (the address bar is rewritten at most every 400 ms): the text stays.
     std::thread::sleep(Duration::from_millis(1500));
     let hash = b.eval("return location.hash");
-    assert_eq!(hash.as_str(), Some("#feet.mu=7&phi_l=10"), "the user's text is kept");
+    assert_eq!(
+        hash.as_str(),
+        Some("#feet.mu=7&phi_l=10"),
+        "the user's text is kept"
+    );
 }

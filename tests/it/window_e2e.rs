@@ -330,13 +330,23 @@ fn ctrl_q_with_unsaved_changes_asks_before_closing() {
     let window = xdotool(&display, &["search", "--sync", "--name", "^Peri Studio$"]);
     let window = window.lines().next().unwrap().to_string();
     let end = Instant::now() + Duration::from_secs(60);
-    while robot_pixels(&screenshot(&display, &window, &dir, "up.png"), 330, 60, 930, 400) < 500 {
+    while robot_pixels(
+        &screenshot(&display, &window, &dir, "up.png"),
+        330,
+        60,
+        930,
+        400,
+    ) < 500
+    {
         assert!(Instant::now() < end, "the window never showed the robot");
         std::thread::sleep(Duration::from_millis(300));
     }
     // μ's box (the Design section's first row), 0.7, Enter.
     xdotool(&display, &["windowfocus", "--sync", &window]);
-    xdotool(&display, &["mousemove", "--window", &window, "175", "191", "click", "1"]);
+    xdotool(
+        &display,
+        &["mousemove", "--window", &window, "175", "191", "click", "1"],
+    );
     std::thread::sleep(Duration::from_millis(300));
     xdotool(&display, &["key", "ctrl+a"]);
     xdotool(&display, &["type", "0.7"]);
@@ -351,14 +361,23 @@ fn ctrl_q_with_unsaved_changes_asks_before_closing() {
     );
     // The prompt is drawn over the middle of the window.
     let asked = screenshot(&display, &window, &dir, "asked.png");
-    assert!(changed(&before, &asked, 440, 350, 840, 450) > 0.2, "no prompt drawn");
-    xdotool(&display, &["mousemove", "--window", &window, "616", "433", "click", "1"]);
+    assert!(
+        changed(&before, &asked, 440, 350, 840, 450) > 0.2,
+        "no prompt drawn"
+    );
+    xdotool(
+        &display,
+        &["mousemove", "--window", &window, "616", "433", "click", "1"],
+    );
     let end = Instant::now() + Duration::from_secs(20);
     let status = loop {
         if let Some(s) = app.0.try_wait().unwrap() {
             break s;
         }
-        assert!(Instant::now() < end, "Discard and close did not close the window");
+        assert!(
+            Instant::now() < end,
+            "Discard and close did not close the window"
+        );
         std::thread::sleep(Duration::from_millis(100));
     };
     assert!(status.success(), "exit status {status}");

@@ -92,7 +92,8 @@ impl DamageTracker {
         self.screen = screen;
         if let Damage::Rects(rects) = &mut self.pending {
             let volatile = |id: TextureId| {
-                changed.contains(&id) || (self.user_textures_change && matches!(id, TextureId::User(_)))
+                changed.contains(&id)
+                    || (self.user_textures_change && matches!(id, TextureId::User(_)))
             };
             let mut add = |c: &ClippedShape, only_volatile: bool| {
                 let mut r = Rect::NOTHING;

@@ -130,7 +130,13 @@ fn an_image_of_a_user_texture_is_drawn_again_every_frame_where_they_change() {
     t.take();
     t.frame(&[image(TextureId::User(7))], 1.0, SCREEN, &[], false);
     assert_eq!(rects(t.take()), []);
-    t.frame(&[image(TextureId::User(7))], 1.0, SCREEN, &[TextureId::User(7)], false);
+    t.frame(
+        &[image(TextureId::User(7))],
+        1.0,
+        SCREEN,
+        &[TextureId::User(7)],
+        false,
+    );
     assert_eq!(rects(t.take()), [rect(297.0, 43.0, 963.0, 278.0)]);
 }
 
@@ -143,9 +149,21 @@ fn new_textures_a_new_scale_or_size_or_a_paint_callback_damage_everything() {
     assert_eq!(t.take(), Damage::Full);
     t.frame(&frame(200.0), 2.0, SCREEN, &[], false);
     assert_eq!(t.take(), Damage::Full);
-    t.frame(&frame(200.0), 2.0, rect(0.0, 0.0, 1281.0, 800.0), &[], false);
+    t.frame(
+        &frame(200.0),
+        2.0,
+        rect(0.0, 0.0, 1281.0, 800.0),
+        &[],
+        false,
+    );
     assert_eq!(t.take(), Damage::Full);
-    t.frame(&frame(200.0), 2.0, rect(0.0, 0.0, 1281.0, 800.0), &[], false);
+    t.frame(
+        &frame(200.0),
+        2.0,
+        rect(0.0, 0.0, 1281.0, 800.0),
+        &[],
+        false,
+    );
     assert_eq!(rects(t.take()), []);
     // A paint callback draws what it likes: the frame is drawn whole (every frame).
     let mut with_callback = frame(200.0);
@@ -157,7 +175,13 @@ fn new_textures_a_new_scale_or_size_or_a_paint_callback_damage_everything() {
         },
     ));
     for _ in 0..2 {
-        t.frame(&with_callback, 2.0, rect(0.0, 0.0, 1281.0, 800.0), &[], false);
+        t.frame(
+            &with_callback,
+            2.0,
+            rect(0.0, 0.0, 1281.0, 800.0),
+            &[],
+            false,
+        );
         assert_eq!(t.take(), Damage::Full);
     }
     // Damage is kept until it is taken: two frames' changes, then the painter takes both.
@@ -252,7 +276,11 @@ fn an_inserted_shape_damages_from_the_first_difference_to_the_last_only() {
     a.insert(1, filled(rect(400.0, 300.0, 420.0, 320.0), Color32::WHITE));
     t.frame(&a, 1.0, SCREEN, &[], false);
     let r = rects(t.take());
-    assert_eq!(r, [rect(397.0, 297.0, 423.0, 323.0)], "the common beginning and end are not");
+    assert_eq!(
+        r,
+        [rect(397.0, 297.0, 423.0, 323.0)],
+        "the common beginning and end are not"
+    );
     a.remove(1);
     t.frame(&a, 1.0, SCREEN, &[], false);
     assert_eq!(rects(t.take()), [rect(397.0, 297.0, 423.0, 323.0)]);
@@ -266,5 +294,8 @@ fn redrawn_shapes_are_those_reaching_in_clipped_to_the_rectangle() {
     assert_eq!(out.len(), 1, "the one shape that reaches in");
     assert_eq!(out[0].shape, shapes[1].shape);
     assert!(out.iter().all(|c| r.contains_rect(c.clip_rect)));
-    assert_eq!(peri_damage::pixel_rect(rect(1.2, 1.4, 3.3, 3.3), 2.0), [2, 3, 5, 4]);
+    assert_eq!(
+        peri_damage::pixel_rect(rect(1.2, 1.4, 3.3, 3.3), 2.0),
+        [2, 3, 5, 4]
+    );
 }

@@ -53,7 +53,7 @@ pub fn rejects(args: &[&str], needles: &[&str]) {
 /// Checks that no temporary of this test (under `dir`) is live; other tests of this binary
 /// may be writing elsewhere.
 pub fn assert_no_live_temporaries_in(dir: &std::path::Path) {
-    let live = peri::record::atomic::live_paths();
+    let live = peri::io::atomic::live_paths();
     assert!(live.iter().all(|p| !p.starts_with(dir)), "{live:?}");
 }
 
