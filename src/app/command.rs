@@ -176,6 +176,7 @@ impl Studio {
                 let (params, phi) = (self.design.params.clone(), self.design.phi_deg);
                 self.jobs.file_busy = Some(format!("exporting {}…", path.display()));
                 // Posed and written off the UI thread (a pose takes a tower run or two).
+                let target = path.clone();
                 self.platform.write(
                     path,
                     Box::new(move || {
@@ -187,17 +188,17 @@ impl Studio {
                             phi,
                         )
                         .map_err(|e| format!("cannot export this pose: {e}"))?;
-                        // The window writes one file: a pattern that takes several sheets of
-                        // paper is refused whole rather than written in part.
-                        match <[Vec<u8>; 1]>::try_from(files.files) {
-                            Ok([bytes]) => Ok(bytes),
-                            Err(sheets) => Err(format!(
-                                "the print pattern takes {} sheets of A4: write them with \
-                                 `peri export --format pattern-svg --palette print --paper a4 \
-                                 --out FILE.svg`",
-                                sheets.len()
-                            )),
+                        // Sheet 1 goes where the platform writes; the sheets after it (a
+                        // print pattern on paper) beside it, as `peri export` names them.
+                        let mut sheets = files.files.into_iter();
+                        let first = sheets.next().unwrap_or_default();
+                        for (k, bytes) in sheets.enumerate() {
+                            let extra = crate::export::sheet_path(&target, k + 1);
+                            crate::io::write_atomic(&extra, &bytes).map_err(|e| {
+                                format!("cannot write sheet {} of the pattern: {e}", k + 2)
+                            })?;
                         }
+                        Ok(first)
                     }),
                 );
             }

@@ -25,6 +25,7 @@ use peri_damage::{Damage, DamageTracker, pixel_rect, redraw_shapes};
 pub const UI_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
 pub use crate::render::COMPOSE_WGSL;
+use crate::render::compose::ComposeShader;
 
 /// A pixel rectangle: x, y, width, height.
 pub type PixelRect = [u32; 4];
@@ -34,7 +35,8 @@ pub struct Compositor {
     target: Option<Target>,
     /// What changed since the last frame (the one tracker of both painters: `peri_damage`).
     damage: DamageTracker,
-    layout: wgpu::BindGroupLayout,
+    /// The copy shader, and the layout of the texture each copy reads.
+    shader: ComposeShader,
     /// Copies into the window's image: opaque (the 3D view) and premultiplied over (the UI).
     copy: wgpu::RenderPipeline,
     /// The opaque copy of a 3D view sampled through an sRGB view, which decodes it: encodes
@@ -68,28 +70,7 @@ impl Compositor {
     /// `window` is the format the window's image is viewed as (without sRGB encoding: bytes
     /// are copied as they are).
     pub fn new(device: &wgpu::Device, window: wgpu::TextureFormat) -> Self {
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("compose"),
-            source: wgpu::ShaderSource::Wgsl(COMPOSE_WGSL.into()),
-        });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("compose"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            }],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("compose"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
+        let shader = ComposeShader::new(device);
         let empty = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("compose clear"),
             bind_group_layouts: &[],
@@ -99,45 +80,22 @@ impl Compositor {
                     entry: &str,
                     format: wgpu::TextureFormat,
                     blend: Option<wgpu::BlendState>| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(entry),
-                layout: Some(layout),
-                vertex: wgpu::VertexState {
-                    module: &shader,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                fragment: Some(wgpu::FragmentState {
-                    module: &shader,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format,
-                        blend,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                primitive: wgpu::PrimitiveState::default(),
-                depth_stencil: None,
-                multisample: wgpu::MultisampleState::default(),
-                multiview_mask: None,
-                cache: None,
-            })
+            shader.pipeline(device, layout, entry, format, blend)
         };
+        let pipeline_layout = &shader.with_source;
         Compositor {
             target: None,
             damage: DamageTracker::default(),
-            copy: make(&pipeline_layout, "fs_copy", window, None),
-            copy_encoded: make(&pipeline_layout, "fs_copy_srgb", window, None),
+            copy: make(pipeline_layout, "fs_copy", window, None),
+            copy_encoded: make(pipeline_layout, "fs_copy_srgb", window, None),
             over: make(
-                &pipeline_layout,
+                pipeline_layout,
                 "fs_copy",
                 window,
                 Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
             ),
             clear: make(&empty, "fs_clear", UI_FORMAT, None),
-            layout,
+            shader,
         }
     }
 
@@ -202,14 +160,7 @@ impl Compositor {
     }
 
     fn bind(&self, device: &wgpu::Device, view: &wgpu::TextureView) -> wgpu::BindGroup {
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("compose"),
-            layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(view),
-            }],
-        })
+        self.shader.bind_source(device, view)
     }
 
     /// The UI texture, to draw [`Frame::shapes`] into.

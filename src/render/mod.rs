@@ -1,5 +1,6 @@
 //! wgpu rendering: one code path for the window and for offscreen frames.
 
+pub mod compose;
 pub mod context;
 pub mod headless;
 pub mod renderer;

@@ -811,8 +811,24 @@ fn export_writes_the_current_design_and_pose_in_four_formats() {
         step_until(&mut h, "the export to finish", |s| {
             s.jobs.file_busy.is_none()
         });
-        // The same bytes as `peri export` makes of this design and pose.
+        // The same bytes as `peri export` makes of this design and pose: every sheet of a
+        // print pattern (two of A4 here), the first at the path given.
         let want = servo_file(format, Palette::Print, &Params::defaults(), [100.0, 200.0]).unwrap();
+        if format == ExportFormat::PatternSvg {
+            let all = peri::export::servo_files(
+                format,
+                Palette::Print,
+                Default::default(),
+                &Params::defaults(),
+                [100.0, 200.0],
+            )
+            .unwrap();
+            assert_eq!(all.files.len(), 2);
+            assert_eq!(
+                std::fs::read(dir.join("bench-pattern-2.svg")).unwrap(),
+                all.files[1]
+            );
+        }
         assert!(std::fs::read(&path).unwrap() == want, "{name} differs");
     }
     let _ = std::fs::remove_dir_all(&dir);
