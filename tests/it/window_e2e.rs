@@ -164,6 +164,23 @@ fn pixels_near(img: &RgbaImage, colour: [u8; 3]) -> usize {
         .count()
 }
 
+/// An X server and an empty working directory named after `test` for the app, or `None` (the
+/// test is skipped, loudly; in CI it fails) where Xvfb, xdotool or ImageMagick is missing.
+fn x_server(test: &str) -> Option<(Guard, String, PathBuf)> {
+    if !crate::common::require(
+        "the window's end-to-end test",
+        &["Xvfb", "xdotool", "import"],
+        "apt-get install xvfb xdotool imagemagick",
+    ) {
+        return None;
+    }
+    let (xvfb, display) = start_xvfb().expect("Xvfb did not start on any display number");
+    let dir = std::env::temp_dir().join(format!("peri-e2e-{}-{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    Some((xvfb, display, dir))
+}
+
 /// The windows of both backends are run one after the other: two at once on a small machine
 /// would starve each other of the CPU their software rasterisers need.
 static ONE_WINDOW: std::sync::Mutex<()> = std::sync::Mutex::new(());
@@ -181,18 +198,9 @@ fn the_window_works_on_gl() {
 }
 
 fn window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes(backend: &str) {
-    if !crate::common::require(
-        "the window's end-to-end test",
-        &["Xvfb", "xdotool", "import"],
-        "apt-get install xvfb xdotool imagemagick",
-    ) {
+    let Some((_xvfb, display, dir)) = x_server(backend) else {
         return;
-    }
-    let (_xvfb, display) = start_xvfb().expect("Xvfb did not start on any display number");
-    let dir: PathBuf =
-        std::env::temp_dir().join(format!("peri-e2e-{}-{backend}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    };
     let app = Command::new(env!("CARGO_BIN_EXE_peri"))
         .current_dir(&dir)
         .env("DISPLAY", &display)
@@ -307,17 +315,9 @@ fn window_shows_the_robot_follows_the_slider_saves_a_screenshot_and_closes(backe
 #[test]
 fn ctrl_q_with_unsaved_changes_asks_before_closing() {
     let _one = ONE_WINDOW.lock().unwrap_or_else(|e| e.into_inner());
-    if !crate::common::require(
-        "the window's end-to-end test",
-        &["Xvfb", "xdotool", "import"],
-        "apt-get install xvfb xdotool imagemagick",
-    ) {
+    let Some((_xvfb, display, dir)) = x_server("quit") else {
         return;
-    }
-    let (_xvfb, display) = start_xvfb().expect("Xvfb did not start on any display number");
-    let dir: PathBuf = std::env::temp_dir().join(format!("peri-e2e-{}-quit", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    };
     let app = Command::new(env!("CARGO_BIN_EXE_peri"))
         .current_dir(&dir)
         .env("DISPLAY", &display)
