@@ -90,17 +90,6 @@ pub enum WindowRequest {
     Quit,
 }
 
-/// The header comment of a design file written by the window.
-pub fn design_header(saved_at: &str) -> String {
-    format!(
-        "# Peri Studio design: the parameters of a Peri origami crawling robot, saved {saved_at}.\n\
-         # Units are those of assets/peri.toml, named in the keys (_mm millimetres, _deg degrees,\n\
-         # _kg kilograms, _rpm revolutions per minute, _n_per_mm N/mm, _n_per_m N/m,\n\
-         # _nmm_per_rad N·mm/rad; mu is dimensionless). Open it in the window, or with\n\
-         # `peri --params FILE`.\n\n"
-    )
-}
-
 impl Studio {
     /// Carries out one command.
     pub fn execute(&mut self, cmd: Command) {
@@ -113,7 +102,7 @@ impl Studio {
             Command::Save(path) => {
                 let path = PathBuf::from(path.trim());
                 let (stamp, _) = self.platform.local_time();
-                let text = design_header(&stamp) + &self.design.params.to_toml_string();
+                let text = crate::io::design_header(&stamp) + &self.design.params.to_toml_string();
                 self.jobs.file_busy = Some(format!("saving {}…", path.display()));
                 self.jobs.saving = Some((path.clone(), self.design.params.clone()));
                 self.platform

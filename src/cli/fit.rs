@@ -77,7 +77,7 @@ fn step_row(before: &StepFit, after: &StepFit) -> Step {
 /// The parameter file of a fitted design: the window's design header, a comment with the fit,
 /// then every parameter.
 pub fn fitted_toml(report: &FitReport, measurements: &str, saved_at: &str) -> String {
-    let mut text = crate::app::command::design_header(saved_at);
+    let mut text = crate::io::design_header(saved_at);
     text.push_str(&format!(
         "# Fitted by `peri fit` to {} measured positions in {measurements}:\n",
         report.before.len()
@@ -160,7 +160,7 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
     })?;
 
     if let Some(path) = &a.out {
-        let (stamp, _) = crate::app::platform::local_time_now();
+        let (stamp, _) = crate::io::local_time_now();
         let toml = fitted_toml(&report, &escape::path(&a.measurements), &stamp);
         crate::io::write_atomic(path, toml.as_bytes())
             .map_err(|e| super::output::write_error("--out", path, e))?;

@@ -135,3 +135,59 @@ impl<'a> LineNumbers<'a> {
         self.line
     }
 }
+
+/// The header comment of a design file (written by the window and by `peri fit --out`).
+pub fn design_header(saved_at: &str) -> String {
+    format!(
+        "# Peri Studio design: the parameters of a Peri origami crawling robot, saved {saved_at}.\n\
+         # Units are those of assets/peri.toml, named in the keys (_mm millimetres, _deg degrees,\n\
+         # _kg kilograms, _rpm revolutions per minute, _n_per_mm N/mm, _n_per_m N/m,\n\
+         # _nmm_per_rad N·mm/rad; mu is dimensionless). Open it in the window, or with\n\
+         # `peri --params FILE`.\n\n"
+    )
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+/// The local date and time now (the C library's time zone), as shown and as used in file names.
+pub fn local_time_now() -> (String, String) {
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs()) as libc::time_t;
+    // SAFETY: localtime_r writes only into `tm`, which lives for the call; a null result (a
+    // time it cannot represent) is handled below.
+    let mut tm: libc::tm = unsafe { std::mem::zeroed() };
+    let ok = unsafe { !libc::localtime_r(&t, &mut tm).is_null() };
+    if !ok {
+        return ("unknown time".into(), "unknown-time".into());
+    }
+    let (y, mo, d, h, mi, s) = (
+        tm.tm_year + 1900,
+        tm.tm_mon + 1,
+        tm.tm_mday,
+        tm.tm_hour,
+        tm.tm_min,
+        tm.tm_sec,
+    );
+    (
+        format!("{y:04}-{mo:02}-{d:02} {h:02}:{mi:02}:{s:02}"),
+        format!("{y:04}{mo:02}{d:02}-{h:02}{mi:02}{s:02}"),
+    )
+}
+
+/// The local date and time now (the browser's time zone), as shown and as used in file names.
+#[cfg(target_arch = "wasm32")]
+pub fn local_time_now() -> (String, String) {
+    let t = js_sys::Date::new_0();
+    let (y, mo, d, h, mi, s) = (
+        t.get_full_year(),
+        t.get_month() + 1,
+        t.get_date(),
+        t.get_hours(),
+        t.get_minutes(),
+        t.get_seconds(),
+    );
+    (
+        format!("{y:04}-{mo:02}-{d:02} {h:02}:{mi:02}:{s:02}"),
+        format!("{y:04}{mo:02}{d:02}-{h:02}{mi:02}{s:02}"),
+    )
+}

@@ -526,6 +526,6 @@ impl Platform for Web {
     }
 
     fn local_time(&self) -> (String, String) {
-        crate::app::platform::local_time_now()
+        crate::io::local_time_now()
     }
 }
