@@ -371,16 +371,22 @@ impl TempDir {
     /// Creates `.NAME.partial-XXXXXXXX/` exclusively in the directory of `target`. The error
     /// names `target`.
     pub fn beside(target: &Path) -> io::Result<TempDir> {
+        Self::create(parent_dir(target), &file_name(target), target)
+    }
+
+    /// `.NAME.partial-XXXXXXXX/` created exclusively in `dir` and registered; the error names
+    /// `target`.
+    fn create(dir: &Path, name: &str, target: &Path) -> io::Result<TempDir> {
         install_signal_handler();
-        let prefix = format!(".{}.partial-", file_name(target));
+        let prefix = format!(".{name}.partial-");
         let mut registry = live();
-        let dir = with_mode(&mut builder(&prefix), 0o777)
-            .tempdir_in(parent_dir(target))
+        let tmp = with_mode(&mut builder(&prefix), 0o777)
+            .tempdir_in(dir)
             .map_err(|e| for_target(e, target))?;
-        let path = dir.path().to_path_buf();
+        let path = tmp.path().to_path_buf();
         registry.push(Live::Path(path.clone()));
         Ok(TempDir {
-            dir: Some(dir),
+            dir: Some(tmp),
             path,
         })
     }
@@ -436,18 +442,7 @@ impl TempDir {
     /// Creates `.NAME.partial-XXXXXXXX/` exclusively inside `dir` (an existing directory the
     /// files will be moved into by [`TempDir::move_files_into`]).
     pub fn inside(dir: &Path, name: &str) -> io::Result<TempDir> {
-        install_signal_handler();
-        let prefix = format!(".{name}.partial-");
-        let mut registry = live();
-        let tmp = with_mode(&mut builder(&prefix), 0o777)
-            .tempdir_in(dir)
-            .map_err(|e| for_target(e, dir))?;
-        let path = tmp.path().to_path_buf();
-        registry.push(Live::Path(path.clone()));
-        Ok(TempDir {
-            dir: Some(tmp),
-            path,
-        })
+        Self::create(dir, name, dir)
     }
 }
 
