@@ -293,6 +293,14 @@ impl Studio {
                     Err(e) => self.say(format!("cannot open {}: {e}", path.display()), true),
                 }
             }
+            Event::Wrote { path, result } if self.shots_writing.iter().any(|(p, _)| *p == path) => {
+                let i = self.shots_writing.iter().position(|(p, _)| *p == path);
+                let (_, (w, h)) = self.shots_writing.remove(i.unwrap_or_default());
+                match result {
+                    Ok(()) => self.say(format!("screenshot: {} ({w}x{h})", path.display()), false),
+                    Err(e) => self.say(format!("screenshot failed: {e}"), true),
+                }
+            }
             Event::Wrote { path, result } => {
                 self.jobs.file_busy = None;
                 let saved = match &self.jobs.saving {
@@ -382,6 +390,17 @@ impl Studio {
             n => format!("peri-screenshot-{stamp}-{n}.png"),
         };
         std::path::absolute(&name).unwrap_or_else(|_| PathBuf::from(name))
+    }
+
+    /// Writes a screenshot the view host took, as a PNG (encoded off the UI thread where the
+    /// platform has threads); the status bar says where it went once it is written.
+    pub fn write_screenshot(&mut self, shot: super::host::Screenshot) {
+        self.shots_writing.push((shot.path.clone(), shot.size));
+        let path = shot.path.clone();
+        self.platform.write(
+            path,
+            Box::new(move || shot.png().map_err(|e| e.to_string())),
+        );
     }
 
     fn save_figure(&mut self, id: FigureId, format: FigureFormat, path: String) {

@@ -7,6 +7,7 @@ pub mod command;
 pub mod compositor;
 pub mod controls;
 pub mod diag;
+pub mod host;
 pub mod numfield;
 pub mod platform;
 pub mod playback;

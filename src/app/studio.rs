@@ -68,6 +68,8 @@ pub struct Studio {
     pub(super) window: Vec<WindowRequest>,
     /// The last screenshot's time stamp and how many were taken in that second.
     pub(super) last_shot: (String, u32),
+    /// Screenshots being written: where, and their size in pixels.
+    pub(super) shots_writing: Vec<(std::path::PathBuf, (u32, u32))>,
     /// Where the last layout left room for the 3D view.
     view_area: Option<ViewArea>,
     /// The scale bar's label and where it goes in the 3D view (points), from the last scene.
@@ -108,6 +110,7 @@ impl Studio {
             diag: Diagnostics::default(),
             window: Vec::new(),
             last_shot: (String::new(), 0),
+            shots_writing: Vec::new(),
             view_area: None,
             scale_label: None,
             sent,

@@ -1,7 +1,7 @@
 //! The winit event loop, the window surface and the egui pass. The 3D view is the headless
-//! renderer's target (same code path as `peri render`), built by the window from the newest
-//! snapshot after the UI's layout and composited under the UI, in the area the layout left for
-//! it. The UI is drawn into a texture of its own, and only where it changed (`compositor`).
+//! renderer's target (same code path as `peri render`), drawn by the view host
+//! ([`super::host`]) from the newest snapshot after the UI's layout and composited under the
+//! UI, pixel for pixel, in the area the layout left for it. The UI is drawn into a texture of its own, and only where it changed (`compositor`).
 //!
 //! Frames are drawn only when something changed: an input event egui wants repainted, a new
 //! snapshot from the simulation thread, playback, or egui's own `repaint_delay`. The redraw
@@ -10,6 +10,7 @@
 
 use super::command::{Command, WindowRequest};
 use super::compositor::Compositor;
+use super::host::{HostOptions, ViewHost};
 use super::studio::Studio;
 use crate::render::{GpuContext, Headless};
 use std::sync::{Arc, Mutex};
@@ -40,31 +41,11 @@ struct Gfx {
     instance: wgpu::Instance,
     surface: wgpu::Surface<'static>,
     config: wgpu::SurfaceConfiguration,
-    /// The 3D view: a headless target on the window's device.
-    view3d: Headless,
+    /// The 3D view, drawn on the window's device.
+    host: ViewHost,
     egui_renderer: egui_wgpu::Renderer,
     compositor: Compositor,
-    /// The scene of the current frame, rebuilt in place from the newest snapshot.
-    scene: crate::scene::SceneData,
-    /// What the 3D target holds, to skip drawing it again.
-    drawn: Drawn,
-    /// A CPU adapter: while the scene moves the 3D view is drawn without multisampling, and
-    /// once it has been still for [`SETTLE`] once more with it.
-    cpu: bool,
 }
-
-/// The scene, camera and size the 3D target was last drawn with, and how.
-#[derive(Default)]
-struct Drawn {
-    scene: crate::scene::SceneData,
-    camera: Option<crate::scene::camera::Camera>,
-    size: (u32, u32),
-    /// Drawn without multisampling, at this time.
-    fast_at: Option<Instant>,
-}
-
-/// How long the scene stays still before a CPU adapter draws it again with multisampling.
-const SETTLE: Duration = Duration::from_millis(150);
 
 struct App {
     studio: Option<Studio>,
@@ -213,10 +194,17 @@ impl App {
             egui_wgpu::Renderer::new(&ctx.device, super::compositor::UI_FORMAT, options);
         let compositor = Compositor::new(&ctx.device, format.remove_srgb_suffix());
         let max_side = ctx.max_texture_side() as usize;
-        let cpu = ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
         let adapter_name = ctx.describe();
         let view3d =
             Headless::with_context(ctx, 64, 64).map_err(|e| WindowError::Gpu(e.to_string()))?;
+        // The compositor shows the picture pixel for pixel: the moving one is drawn whole.
+        let host = ViewHost::new(
+            view3d,
+            HostOptions {
+                moving_scale: 1.0,
+                gamma_view: false,
+            },
+        );
         self.egui_state = Some(egui_winit::State::new(
             self.egui_ctx.clone(),
             egui::ViewportId::ROOT,
@@ -236,12 +224,9 @@ impl App {
             instance,
             surface,
             config,
-            view3d,
+            host,
             egui_renderer,
             compositor,
-            scene: crate::scene::SceneData::default(),
-            drawn: Drawn::default(),
-            cpu,
         });
         Ok(())
     }
@@ -276,53 +261,22 @@ impl App {
         studio.diag.layout.push(start, lap.next());
 
         // The 3D view at the size the UI laid out, drawn before egui samples it.
-        if studio.build_scene(&mut gfx.scene) {
+        let view = gfx.host.frame(studio, Instant::now());
+        if view.again {
             gfx.window.request_redraw();
         }
-        let camera = studio.view.camera;
-        let mut scene = None;
-        if let Some(area) = studio.view_area() {
-            let ((w, h), rect) = (area.px, area.rect);
-            let max = gfx
-                .view3d
-                .ctx
-                .max_texture_side()
-                .min(crate::render::headless::MAX_SIDE);
-            let (w, h) = (w.clamp(1, max), h.clamp(1, max));
-            if gfx.view3d.size() != (w, h) && gfx.view3d.resize(w, h).is_ok() {
-                // The UI laid out this frame for the old size: draw again.
-                gfx.window.request_redraw();
-            }
-            let now = Instant::now();
-            let d = &mut gfx.drawn;
-            let same =
-                d.size == gfx.view3d.size() && d.camera == Some(camera) && d.scene == gfx.scene;
-            if !same && gfx.cpu {
-                gfx.view3d.draw_fast(&gfx.scene, &camera);
-                d.fast_at = Some(now);
-            } else if !same || d.fast_at.is_some_and(|t| now >= t + SETTLE) {
-                gfx.view3d.draw(&gfx.scene, &camera);
-                d.fast_at = None;
-            }
-            if !same {
-                d.scene.clone_from(&gfx.scene);
-                d.camera = Some(camera);
-                d.size = gfx.view3d.size();
-            }
-            if let Some(t) = d.fast_at {
-                // Wake to draw the still scene with multisampling.
-                let at = t + SETTLE;
-                self.next_repaint = Some(self.next_repaint.map_or(at, |n| n.min(at)));
-            }
-            let ppp = out.pixels_per_point;
-            let (w, h) = gfx.view3d.size();
-            let at = |v: f32| (v * ppp).round().max(0.0) as u32;
-            scene = Some([at(rect.min.x), at(rect.min.y), w, h]);
+        if let Some(at) = view.wake_at {
+            self.next_repaint = Some(self.next_repaint.map_or(at, |n| n.min(at)));
         }
+        let ppp = out.pixels_per_point;
+        let scene = view.rect.map(|rect| {
+            let (w, h) = gfx.host.shown().size();
+            let at = |v: f32| (v * ppp).round().max(0.0) as u32;
+            [at(rect.min.x), at(rect.min.y), w, h]
+        });
         studio.diag.view3d.push(start, lap.next());
 
-        let ctx = &gfx.view3d.ctx;
-        let ppp = out.pixels_per_point;
+        let ctx = gfx.host.ctx();
         let size = [gfx.config.width, gfx.config.height];
         let mut ui = gfx.compositor.frame(
             &ctx.device,
@@ -408,7 +362,7 @@ impl App {
                 &ctx.device,
                 &mut encoder,
                 &view,
-                scene.map(|r| (gfx.view3d.display_view(), r)),
+                scene.map(|r| (gfx.host.shown().display_view(), r)),
             );
         }
         ctx.queue.submit(user.into_iter().chain([encoder.finish()]));
@@ -437,24 +391,8 @@ impl App {
                     event_loop.exit()
                 }
                 WindowRequest::Screenshot(path) => {
-                    let (w, h) = gfx.view3d.size();
-                    let mut rgba = vec![0u8; (w * h * 4) as usize];
-                    let result = gfx
-                        .view3d
-                        .render_into(&gfx.scene, &camera, &mut rgba)
-                        .map_err(|e| e.to_string())
-                        .and_then(|()| {
-                            // The scale bar's length, as `peri render` writes it.
-                            crate::record::overlay::scale_label(
-                                &mut rgba, w, h, &gfx.scene, &camera,
-                            );
-                            crate::record::png::save(&path, w, h, &rgba).map_err(|e| e.to_string())
-                        });
-                    match result {
-                        Ok(()) => {
-                            studio.say(format!("screenshot: {} ({w}x{h})", path.display()), false)
-                        }
-                        Err(e) => studio.say(format!("screenshot failed: {e}"), true),
+                    if let Err(e) = gfx.host.start_screenshot(path, studio.view.camera) {
+                        studio.say(format!("screenshot failed: {e}"), true);
                     }
                     gfx.window.request_redraw();
                 }
@@ -515,10 +453,11 @@ impl ApplicationHandler<UserEvent> for App {
                 gfx.window.request_redraw();
             }
             WindowEvent::Resized(size) if size.width > 0 && size.height > 0 => {
-                let max = gfx.view3d.ctx.max_texture_side();
+                let ctx = gfx.host.ctx();
+                let max = ctx.max_texture_side();
                 gfx.config.width = size.width.min(max);
                 gfx.config.height = size.height.min(max);
-                gfx.surface.configure(&gfx.view3d.ctx.device, &gfx.config);
+                gfx.surface.configure(&ctx.device, &gfx.config);
                 gfx.window.request_redraw();
             }
             _ => {}

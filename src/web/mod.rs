@@ -19,7 +19,7 @@
 //! On a software rasteriser (SwiftShader, where a browser has no GPU) the frame rate is set by
 //! the pixels the browser's GPU process shades, not by this page's thread: while the scene
 //! moves, the 3D view is drawn at half its size without multisampling (a quarter of the
-//! pixels) and shown stretched; once it has been still for [`SETTLE`] it is drawn again at
+//! pixels) and shown stretched; once it has been still for [`SETTLE`](crate::app::host::SETTLE) it is drawn again at
 //! full size with multisampling. There, eframe's painter (patched, `vendor/eframe`) also
 //! draws each frame again only where it changed, over the last frame, which it keeps.
 
@@ -29,13 +29,11 @@ pub use platform::{Recordings, Web, download};
 
 use crate::app::Studio;
 use crate::app::command::WindowRequest;
+use crate::app::host::{HostOptions, Picture, ViewHost};
 use crate::model::params::Params;
 use crate::record::animation::RecordError;
 use crate::record::stepped::SteppedGif;
-use crate::render::headless::PendingRead;
 use crate::render::{GpuContext, Headless};
-use crate::scene::SceneData;
-use crate::scene::camera::Camera;
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::sync::Arc;
@@ -155,41 +153,36 @@ fn hide_message() {
 /// The strip under the 3D view's toolbar.
 const TOOLBAR_FILL: egui::Color32 = egui::Color32::from_gray(16);
 
-/// How long the scene stays still before a software rasteriser draws it again at full size
-/// with multisampling (as the desktop window does).
-const SETTLE: Duration = Duration::from_millis(150);
-
-/// The 3D view's scale while the scene moves on a software rasteriser.
+/// The 3D view's scale while the scene moves on a software rasteriser (shown stretched).
 const MOVING_SCALE: f32 = 0.5;
 
 /// The address bar follows the design at most this often (Chrome throttles a page that
 /// replaces its history entry on every frame, and each replacement costs a few ms).
 const ADDRESS_EVERY: Duration = Duration::from_millis(400);
 
-/// A 3D target and its texture as egui knows it (re-registered when it is resized).
-struct Target {
-    headless: Headless,
-    texture: Option<(egui::TextureId, (u32, u32))>,
+/// The texture egui knows a picture of the view by, and the size it was registered at (it is
+/// registered again when the target is resized).
+#[derive(Default)]
+struct Textures {
+    still: Option<(egui::TextureId, (u32, u32))>,
+    moving: Option<(egui::TextureId, (u32, u32))>,
 }
 
-impl Target {
-    fn new(mut headless: Headless) -> Target {
-        // Before the first draw, so that every draw makes the gamma copy where one is needed.
-        headless.gamma_view();
-        Target {
-            headless,
-            texture: None,
-        }
-    }
-
-    /// The target's texture id for egui, registering it (again) if it was resized.
-    fn texture_id(&mut self, rs: &egui_wgpu::RenderState) -> egui::TextureId {
-        let size = self.headless.size();
+impl Textures {
+    /// The texture id for egui of the picture `host` shows, registering it (again) if its
+    /// target was resized.
+    fn id(&mut self, host: &mut ViewHost, rs: &egui_wgpu::RenderState) -> egui::TextureId {
+        let slot = match host.picture() {
+            Picture::Still => &mut self.still,
+            Picture::Moving => &mut self.moving,
+        };
+        let target = host.shown_mut();
+        let size = target.size();
         let mut renderer = rs.renderer.write();
         // egui's textures hold sRGB bytes in plain RGBA8 and are shown as they are: the
         // target's gamma view, never its sRGB view (which decodes to linear: too dark).
-        let view = self.headless.gamma_view();
-        let id = match self.texture {
+        let view = target.gamma_view();
+        let id = match *slot {
             Some((id, z)) if z == size => id,
             Some((id, _)) => {
                 renderer.update_egui_texture_from_wgpu_texture(
@@ -202,42 +195,18 @@ impl Target {
             }
             None => renderer.register_native_texture(&rs.device, view, wgpu::FilterMode::Linear),
         };
-        self.texture = Some((id, size));
+        *slot = Some((id, size));
         id
     }
-}
-
-/// What a target holds, to skip drawing it again.
-#[derive(Clone, PartialEq)]
-struct Drawn {
-    scene: SceneData,
-    camera: Camera,
-    /// The view's full size in pixels.
-    size: (u32, u32),
-    /// Drawn into the moving target (small, no multisampling), at this time.
-    moving_at: Option<web_time::Instant>,
-}
-
-/// A screenshot (Ctrl+P) on its way back from the GPU: the file it is downloaded as, and
-/// what was drawn (for the scale bar's label).
-struct Shot {
-    pending: PendingRead,
-    path: std::path::PathBuf,
-    scene: SceneData,
-    camera: Camera,
 }
 
 /// The studio with its 3D view on eframe's device.
 struct WebApp {
     studio: Studio,
     render_state: egui_wgpu::RenderState,
-    /// The view at full size with multisampling.
-    still: Target,
-    /// On a software rasteriser: the view while the scene moves (made on first use).
-    moving: Option<Target>,
-    cpu: bool,
-    scene: SceneData,
-    drawn: Option<Drawn>,
+    /// The 3D view, on eframe's device.
+    host: ViewHost,
+    textures: Textures,
     /// The fragment last written into the address bar (or left there: a refused link's, kept
     /// as the user wrote it until the design changes), and when.
     fragment: String,
@@ -252,8 +221,6 @@ struct WebApp {
     slow_frames: u64,
     /// Whether a timer task runs the model's work between frames.
     pumping: Arc<AtomicBool>,
-    /// A screenshot (Ctrl+P) on its way back from the GPU, to be downloaded as this file.
-    shot: Option<Box<Shot>>,
     /// The recordings the studio asks for, and the one being made.
     recordings: Recordings,
     recording: Option<Box<SteppedGif>>,
@@ -272,7 +239,6 @@ impl WebApp {
             info: rs.adapter.get_info(),
         };
         let adapter = ctx.describe();
-        let cpu = ctx.info.device_type == wgpu::DeviceType::Cpu;
         let view3d = Headless::with_context(ctx, 64, 64).map_err(|e| e.to_string())?;
         let egui_ctx = cc.egui_ctx.clone();
         let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(move || egui_ctx.request_repaint());
@@ -294,11 +260,14 @@ impl WebApp {
         let mut app = WebApp {
             studio,
             render_state: rs,
-            still: Target::new(view3d),
-            moving: None,
-            cpu,
-            scene: SceneData::default(),
-            drawn: None,
+            host: ViewHost::new(
+                view3d,
+                HostOptions {
+                    moving_scale: MOVING_SCALE,
+                    gamma_view: true,
+                },
+            ),
+            textures: Textures::default(),
             fragment: String::new(),
             fragment_at: None,
             navigated,
@@ -306,7 +275,6 @@ impl WebApp {
             longest_frame: Duration::ZERO,
             slow_frames: 0,
             pumping: Arc::default(),
-            shot: None,
             recordings,
             recording: None,
         };
@@ -403,123 +371,42 @@ impl WebApp {
     /// Draws the 3D view at the size the layout left for it, under the UI (into the shape
     /// reserved at `slot`).
     fn view(&mut self, ctx: &egui::Context, slot: egui::layers::ShapeIdx) {
-        if self.studio.build_scene(&mut self.scene) {
-            ctx.request_repaint();
-        }
-        let Some(area) = self.studio.view_area() else {
-            return;
-        };
-        let max = self
-            .still
-            .headless
-            .ctx
-            .max_texture_side()
-            .min(crate::render::headless::MAX_SIDE);
-        let size = (area.px.0.clamp(1, max), area.px.1.clamp(1, max));
-        let camera = self.studio.view.camera;
         let now = web_time::Instant::now();
-        let changed = self
-            .drawn
-            .as_ref()
-            .is_none_or(|d| d.size != size || d.camera != camera || d.scene != self.scene);
-        let settled = self
-            .drawn
-            .as_ref()
-            .and_then(|d| d.moving_at)
-            .is_some_and(|t| now >= t + SETTLE);
-        if self.cpu && self.moving.is_none() {
-            let headless = self.still.headless.sibling(1, 1);
-            self.moving = headless.ok().map(Target::new);
-        }
-        let fast = changed && self.moving.is_some();
-        if let (true, Some(moving)) = (fast, &mut self.moving) {
-            let small = |v: u32| ((v as f32 * MOVING_SCALE).round() as u32).max(1);
-            // A size the device refuses keeps the old one (the view is stretched to fit).
-            let _ = moving.headless.resize(small(size.0), small(size.1));
-            moving.headless.draw_fast(&self.scene, &camera);
-        } else if changed || settled {
-            let _ = self.still.headless.resize(size.0, size.1);
-            self.still.headless.draw(&self.scene, &camera);
-        }
-        if changed || settled {
-            self.drawn = Some(Drawn {
-                scene: self.scene.clone(),
-                camera,
-                size,
-                moving_at: fast.then_some(now),
-            });
+        let frame = self.host.frame(&mut self.studio, now);
+        if frame.again {
+            ctx.request_repaint();
         }
         // Wake to draw the still view, asked again every frame until then: eframe forgets a
         // delayed repaint when it runs a frame for another reason first (a resize, a click).
-        if let Some(t) = self.drawn.as_ref().and_then(|d| d.moving_at) {
-            ctx.request_repaint_after((t + SETTLE).saturating_duration_since(now));
+        if let Some(at) = frame.wake_at {
+            ctx.request_repaint_after(at.saturating_duration_since(now));
         }
-        let target = match (&self.drawn, &mut self.moving) {
-            (
-                Some(Drawn {
-                    moving_at: Some(_), ..
-                }),
-                Some(m),
-            ) => m,
-            _ => &mut self.still,
+        let Some(rect) = frame.rect else {
+            return;
         };
-        let id = target.texture_id(&self.render_state);
+        let id = self.textures.id(&mut self.host, &self.render_state);
         let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
         // The toolbar above the view on the dark strip it had when the page was cleared dark
         // (the page is now cleared to the panels' colour, see `unfilled_panels`).
         let strip = egui::Rect::from_min_max(
-            egui::pos2(area.rect.left(), ctx.content_rect().top()),
-            egui::pos2(area.rect.right(), area.rect.top()),
+            egui::pos2(rect.left(), ctx.content_rect().top()),
+            egui::pos2(rect.right(), rect.top()),
         );
         ctx.layer_painter(egui::LayerId::background()).set(
             slot,
             egui::Shape::Vec(vec![
                 egui::Shape::rect_filled(strip, 0.0, TOOLBAR_FILL),
-                egui::Shape::image(id, area.rect, uv, egui::Color32::WHITE),
+                egui::Shape::image(id, rect, uv, egui::Color32::WHITE),
             ]),
         );
-    }
-
-    /// Downloads the screenshot under way once its pixels are back (as `peri render` writes
-    /// it: the view at its size in pixels, with the scale bar's label).
-    fn screenshot(&mut self, ctx: &egui::Context) {
-        let Some(shot) = &self.shot else {
-            return;
-        };
-        let still = &mut self.still.headless;
-        let (w, h) = still.size();
-        let mut rgba = vec![0u8; (w * h * 4) as usize];
-        let Some(read) = still.finish_read(&shot.pending, &mut rgba) else {
-            ctx.request_repaint();
-            return;
-        };
-        let name = shot
-            .path
-            .file_name()
-            .map_or("peri-screenshot.png".into(), |n| {
-                n.to_string_lossy().into_owned()
-            });
-        let result = read.map_err(|e| e.to_string()).and_then(|()| {
-            crate::record::overlay::scale_label(&mut rgba, w, h, &shot.scene, &shot.camera);
-            let mut png = Vec::new();
-            crate::record::png::encode(&mut png, w, h, &rgba).map_err(|e| e.to_string())?;
-            download(&name, &png)
-        });
-        match result {
-            Ok(()) => self
-                .studio
-                .say(format!("screenshot: {name} ({w}x{h}), downloaded"), false),
-            Err(e) => self.studio.say(format!("screenshot failed: {e}"), true),
-        }
-        self.shot = None;
     }
 
     /// Makes the recording asked for, a little each frame: the GIF is downloaded when its
     /// last frame is in (each frame waits for its read-back from the GPU).
     fn record(&mut self, ctx: &egui::Context) {
         if let Some(spec) = self.recordings.take_request() {
-            let still = &self.still.headless;
-            match SteppedGif::new(spec, |w, h| still.sibling(w, h)) {
+            let host = &self.host;
+            match SteppedGif::new(spec, |w, h| host.sibling(w, h)) {
                 Ok(r) => self.recording = Some(Box::new(r)),
                 Err(e) => self
                     .recordings
@@ -573,29 +460,12 @@ impl WebApp {
                     .studio
                     .say("a browser tab is closed by the browser", false),
                 // The page cannot wait for the GPU: the view is drawn and its pixels are
-                // picked up on a later frame ([`WebApp::screenshot`]).
+                // picked up on a later frame (and downloaded by the platform's `write`).
                 WindowRequest::Screenshot(path) => {
-                    let Some(size) = self.drawn.as_ref().map(|d| d.size) else {
-                        self.studio.say("no view to take a screenshot of yet", true);
-                        continue;
-                    };
-                    if self.shot.is_some() {
-                        self.studio.say("a screenshot is being taken", false);
-                        continue;
-                    }
-                    let still = &mut self.still.headless;
-                    if let Err(e) = still.resize(size.0, size.1) {
-                        self.studio.say(format!("screenshot failed: {e}"), true);
-                        continue;
-                    }
                     let camera = self.studio.view.camera;
-                    let pending = still.start_read(&self.scene, &camera);
-                    self.shot = Some(Box::new(Shot {
-                        pending,
-                        path,
-                        scene: self.scene.clone(),
-                        camera,
-                    }));
+                    if let Err(e) = self.host.start_screenshot(path, camera) {
+                        self.studio.say(format!("screenshot failed: {e}"), true);
+                    }
                 }
             }
         }
@@ -636,7 +506,6 @@ impl eframe::App for WebApp {
         let ctx = ui.ctx().clone();
         self.view(&ctx, slot);
         self.requests();
-        self.screenshot(&ctx);
         self.record(&ctx);
         self.follow_address(&ctx);
         self.frames += 1;
