@@ -14,6 +14,7 @@ mod export;
 mod figures;
 mod fit;
 mod friction;
+mod host;
 mod hostile_cli;
 mod hostile_params;
 mod input;
