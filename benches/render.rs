@@ -62,7 +62,7 @@ fn gif_16_frames_640x400(b: divan::Bencher) {
 /// The window's whole UI (controls, readouts and plot panel of the default design, 1280×800 points at
 /// scale 1) drawn by egui-wgpu into a 1280×800 target, waited for. The window draws this only
 /// on its first frame and after a resize; later frames draw the changed rectangles
-/// (`app::compositor`). ~42 ms on llvmpipe with 2 cores.
+/// (`desktop::compositor`). ~42 ms on llvmpipe with 2 cores.
 #[divan::bench(sample_count = 20)]
 fn ui_pass_1280x800(b: divan::Bencher) {
     let gpu = Headless::new(64, 64).expect("a graphics adapter");

@@ -6,6 +6,9 @@ pub mod app;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
 pub mod colors;
+/// The desktop window (natively only).
+#[cfg(not(target_arch = "wasm32"))]
+pub mod desktop;
 pub mod escape;
 pub mod export;
 pub mod figures;

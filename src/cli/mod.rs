@@ -328,9 +328,9 @@ fn window(
     link: Option<crate::link::Link>,
     out: &mut impl std::io::Write,
 ) -> CliResult {
-    match crate::app::run(params.clone(), link) {
+    match crate::desktop::run(params.clone(), link) {
         Ok(()) => Ok(()),
-        Err(crate::app::WindowError::NoDisplay(why)) => {
+        Err(crate::desktop::WindowError::NoDisplay(why)) => {
             output::err_line(format_args!(
                 "peri: {why}, so no window; `peri render` and `peri record` draw without one. \
                  The design (as `peri summary` prints it):"

@@ -1,6 +1,6 @@
 //! The winit event loop, the window surface and the egui pass. The 3D view is the headless
 //! renderer's target (same code path as `peri render`), drawn by the view host
-//! ([`super::host`]) from the newest snapshot after the UI's layout and composited under the
+//! ([`crate::app::host`]) from the newest snapshot after the UI's layout and composited under the
 //! UI, pixel for pixel, in the area the layout left for it. The UI is drawn into a texture of its own, and only where it changed (`compositor`).
 //!
 //! Frames are drawn only when something changed: an input event egui wants repainted, a new
@@ -8,10 +8,10 @@
 //! event itself is not fed to egui-winit, which would report it as a reason to repaint and
 //! spin the loop at full CPU.
 
-use super::command::{Command, WindowRequest};
 use super::compositor::Compositor;
-use super::host::{HostOptions, ViewHost};
-use super::studio::Studio;
+use crate::app::Studio;
+use crate::app::command::{Command, WindowRequest};
+use crate::app::host::{HostOptions, ViewHost};
 use crate::render::{GpuContext, Headless};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
