@@ -6,17 +6,8 @@ use crate::model::params::{ParamError, Params};
 use crate::model::robot::{
     DesignMetrics, FloorPose, GAIT_STEPS, Gait, PosePair, Robot, RobotPose, TraceSample,
 };
+use crate::model::timeline::{Cycles, TIMELINE_DT_S};
 use crate::model::tower::TowerError;
-
-/// Sampling interval of every timeline that is played back or plotted (the gait's expansion,
-/// the path to a pose), s of simulation time.
-pub const TIMELINE_DT_S: f64 = 2e-3;
-
-/// Most crawl cycles anything computes, plays or records (bounds the work of a request).
-pub const MAX_CYCLES: usize = 1000;
-
-/// The crawl cycles one watches or records, where the window's slider runs (more are typed).
-pub const EXPLORE_CYCLES: std::ops::RangeInclusive<usize> = 1..=20;
 
 /// What is asked.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,7 +16,7 @@ pub struct Inputs {
     /// Servo angles φL, φR, degrees (both servos driven from rest to them).
     pub phi_l_deg: f64,
     pub phi_r_deg: f64,
-    /// The gait to play and crawl with, and how many crawl cycles.
+    /// The gait to play and crawl with, and how many crawl cycles (as [`Cycles`] allows).
     pub gait: Gait,
     pub cycles: usize,
 }
@@ -139,12 +130,10 @@ pub fn compute(
         servo("phi_l", inputs.phi_l_deg)?,
         servo("phi_r", inputs.phi_r_deg)?,
     );
-    if !(1..=MAX_CYCLES).contains(&inputs.cycles) {
-        return Err(AnswerError {
-            message: format!("cycles = {}: allowed 1..={MAX_CYCLES}", inputs.cycles),
-            fields: vec!["cycles".into()],
-        });
-    }
+    let cycles = Cycles::new(inputs.cycles).map_err(|e| AnswerError {
+        message: e.to_string(),
+        fields: vec!["cycles".into()],
+    })?;
     // The pose first: it is what a dragged slider shows.
     let to_pose = robot.simulate(&[(l, r)])?;
     let (sl, sr) = &to_pose.states[0];
@@ -179,7 +168,7 @@ pub fn compute(
     let floor_path = FloorPose::IDENTITY
         .repeated(
             robot.cycle_transform(&gait_table[GAIT_STEPS].dynamic),
-            inputs.cycles,
+            cycles.get(),
         )
         .collect();
     let metrics = robot.metrics()?;

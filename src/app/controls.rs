@@ -10,9 +10,9 @@ use super::numfield::{Typed, format_value, number_box, parse_whole, shown};
 use super::platform::DialogKind;
 use super::playback::{SPEEDS, Showing};
 use super::state::{Design, Jobs, ViewState};
-use crate::analysis::{EXPLORE_CYCLES, MAX_CYCLES};
 use crate::model::params::{Field, PARAMS, ParamSpec};
 use crate::model::robot::{Gait, Robot};
+use crate::model::timeline::{Cycles, EXPLORE_CYCLES};
 use crate::sim::SimError;
 use egui::{RichText, Slider, SliderClamping, Ui};
 use std::path::PathBuf;
@@ -472,7 +472,7 @@ fn gait(ui: &mut Ui, d: &mut Design, v: &mut ViewState, cx: &PanelContext) {
     let label = ui.label("N  crawl cycles").id;
     ui.horizontal(|ui| {
         let mut n = d.cycles;
-        // The slider spans the cycles one watches or records; up to MAX_CYCLES are typed (the
+        // The slider spans the cycles one watches or records; up to Cycles::MAX are typed (the
         // slider shows those at its end, unclamped).
         let slider_width = (ui.available_width() - BOX_WIDTH - 90.0).clamp(80.0, 220.0);
         ui.spacing_mut().slider_width = slider_width;
@@ -484,9 +484,10 @@ fn gait(ui: &mut Ui, d: &mut Design, v: &mut ViewState, cx: &PanelContext) {
             )
             .labelled_by(label)
             .on_hover_text(format!(
-                "the slider spans {}–{} cycles; type up to {MAX_CYCLES}",
+                "the slider spans {}–{} cycles; type up to {}",
                 EXPLORE_CYCLES.start(),
-                EXPLORE_CYCLES.end()
+                EXPLORE_CYCLES.end(),
+                Cycles::MAX
             ));
         if r.changed() {
             d.cycles = n;
@@ -503,19 +504,14 @@ fn gait(ui: &mut Ui, d: &mut Design, v: &mut ViewState, cx: &PanelContext) {
             Typed::Value(x) => parse_whole(&format_value(x)).map_err(|why| (format_value(x), why)),
             Typed::Refused { text, why } => Err((text, why)),
         });
-        match typed {
-            Some(Ok(n)) if (1..=MAX_CYCLES as u64).contains(&n) => {
-                d.cycles = n as usize;
+        match typed.map(|t| t.map(|n| (n, Cycles::try_from(n)))) {
+            Some(Ok((_, Ok(n)))) => {
+                d.cycles = n.get();
                 d.refused.remove("cycles");
             }
-            Some(Ok(n)) => {
-                d.refused.insert(
-                    "cycles".into(),
-                    (
-                        n.to_string(),
-                        format!("cycles = {n}: allowed 1..={MAX_CYCLES}"),
-                    ),
-                );
+            Some(Ok((n, Err(e)))) => {
+                d.refused
+                    .insert("cycles".into(), (n.to_string(), e.to_string()));
             }
             Some(Err((text, why))) => {
                 d.refused

@@ -8,6 +8,7 @@ use crate::figures::{FigureError, FigureId, FigureInputs, build, csv, file};
 use crate::io::atomic::TempDir;
 use crate::model::params::Params;
 use crate::model::robot::Gait;
+use crate::model::timeline::Cycles;
 use crate::model::validate::parse_measurements;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -43,14 +44,12 @@ pub struct Args {
     )]
     pub phi_r: f64,
     /// Crawl cycles of the floor path, 1..=1000.
-    #[arg(long, value_name = "N", default_value_t = 10)]
-    pub cycles: usize,
+    #[arg(long, value_name = "N", default_value = "10", value_parser = super::cycles_arg)]
+    pub cycles: Cycles,
     /// Image size in pixels, WIDTHxHEIGHT (default: 620 px per panel by 500 px).
     #[arg(long, value_name = "WxH")]
     pub size: Option<String>,
 }
-
-use crate::analysis::MAX_CYCLES;
 
 /// The figures named by `--only`, checked.
 pub fn selection(only: &[String]) -> Result<Vec<FigureId>, CliError> {
@@ -115,12 +114,6 @@ pub fn run(a: &Args, p: &Params, format: Format) -> CliResult {
         }
     };
     let ids = selection(&a.only)?;
-    if !(1..=MAX_CYCLES).contains(&a.cycles) {
-        return Err(CliError::Input(format!(
-            "--cycles = {}: allowed 1..={MAX_CYCLES}",
-            a.cycles
-        )));
-    }
     let size = a.size.as_deref().map(parse_size).transpose()?;
     if let Some((w, h)) = size
         && (w.min(h) < file::MIN_SIZE || w.max(h) > file::MAX_SIZE)
@@ -138,7 +131,7 @@ pub fn run(a: &Args, p: &Params, format: Format) -> CliResult {
     super::servo_angle("--phi-l", a.phi_l, p)?;
     super::servo_angle("--phi-r", a.phi_r, p)?;
     inputs.gait = a.gait;
-    inputs.cycles = a.cycles;
+    inputs.cycles = a.cycles.get();
     if let Some(path) = &a.measurements {
         let text = read_text("--measurements", path)?;
         inputs.measurements = Some(parse_measurements(&crate::escape::path(path), &text)?);

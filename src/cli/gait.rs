@@ -5,6 +5,7 @@ use super::{CliError, CliResult, Format};
 use crate::model::params::Params;
 use crate::model::robot::Gait;
 use crate::model::robot::Robot;
+use crate::model::timeline::Cycles;
 use serde::Serialize;
 use std::io::Write;
 
@@ -14,8 +15,8 @@ pub struct Args {
     #[arg(long, value_enum)]
     pub preset: Gait,
     /// Instead of the steps, crawl N cycles and give the back plate's floor pose after each.
-    #[arg(long, value_name = "N")]
-    pub cycles: Option<usize>,
+    #[arg(long, value_name = "N", value_parser = super::cycles_arg)]
+    pub cycles: Option<Cycles>,
 }
 
 #[derive(Debug, Serialize)]
@@ -39,18 +40,11 @@ struct CycleRow {
     heading_deg: f64,
 }
 
-use crate::analysis::MAX_CYCLES;
-
 pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliResult {
     let robot = Robot::new(p);
     let gait = a.preset;
     if let Some(n) = a.cycles {
-        if !(1..=MAX_CYCLES).contains(&n) {
-            return Err(CliError::Input(format!(
-                "--cycles = {n}: allowed 1..={MAX_CYCLES}"
-            )));
-        }
-        let path = robot.crawl(gait, n)?;
+        let path = robot.crawl(gait, n.get())?;
         let table: Vec<CycleRow> = path
             .iter()
             .enumerate()

@@ -20,6 +20,7 @@ pub mod validate;
 
 use crate::model::params::Params;
 use crate::model::robot::Gait;
+use crate::model::timeline::Cycles;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
@@ -250,6 +251,15 @@ pub fn finite(flag: &str, v: f64) -> Result<f64, CliError> {
             "{flag} = {v}: expected a finite number"
         )))
     }
+}
+
+/// `--cycles N` as the command line reads it: a whole number that [`Cycles`] allows. A refusal
+/// is clap's, naming the flag and the value, with exit code 2 like any other bad argument.
+pub fn cycles_arg(s: &str) -> Result<Cycles, String> {
+    let n: u64 = s
+        .parse()
+        .map_err(|_| format!("expected a whole number, {}", Cycles::allowed()))?;
+    Cycles::try_from(n).map_err(|_| Cycles::allowed())
 }
 
 /// Checks a servo angle in degrees against the tower's range and converts it to radians.

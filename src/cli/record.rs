@@ -5,6 +5,7 @@ use super::render::parse_size;
 use super::{CliError, CliResult};
 use crate::model::params::Params;
 use crate::model::robot::Gait;
+use crate::model::timeline::Cycles;
 use crate::record::animation::{RecordError, RecordSpec, record};
 use crate::render::GpuContext;
 use crate::scene::camera::CameraChoice;
@@ -17,8 +18,8 @@ pub struct Args {
     #[arg(long, value_enum)]
     pub preset: Gait,
     /// Number of crawl cycles (expansion + contraction).
-    #[arg(long, default_value_t = 1, value_name = "N")]
-    pub cycles: usize,
+    #[arg(long, default_value = "1", value_name = "N", value_parser = super::cycles_arg)]
+    pub cycles: Cycles,
     /// Frames per second of the output: 1..=120; for a .gif one of 1, 2, 4, 5, 10, 20, 25, 50
     /// (GIF frame delays are whole hundredths of a second).
     #[arg(long, default_value_t = 25)]
@@ -72,7 +73,7 @@ pub fn spec(a: &Args, p: &Params) -> Result<RecordSpec, CliError> {
     Ok(RecordSpec {
         params: p.clone(),
         gait: a.preset,
-        cycles: a.cycles,
+        cycles: a.cycles.get(),
         fps: a.fps,
         width,
         height,

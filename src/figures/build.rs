@@ -19,7 +19,7 @@ use crate::model::robot::{GAIT_STEPS, Gait, Robot, RobotPose, TraceSample};
 use crate::model::tower::TowerError;
 use crate::model::validate::{Measurement, compare};
 
-use crate::analysis::TIMELINE_DT_S;
+use crate::model::timeline::{Cycles, TIMELINE_DT_S};
 
 /// Points of the free-twist curve between the stable states.
 const CURVE_SAMPLES: usize = 400;
@@ -1155,6 +1155,12 @@ fn torque(robot: &Robot, gait: Gait) -> Result<Parts, FigureError> {
 }
 
 fn floor_path(robot: &Robot, cycles: usize) -> Result<Parts, FigureError> {
+    let cycles = Cycles::new(cycles)
+        .map_err(|e| FigureError::Input {
+            message: e.to_string(),
+            fields: vec!["cycles".into()],
+        })?
+        .get();
     let mut panel = Panel::new(
         format!("{cycles} crawl cycles"),
         Axis::new("floor x (mm)", "x_mm"),

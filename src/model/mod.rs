@@ -10,5 +10,6 @@ pub mod ode;
 pub mod params;
 pub mod robot;
 pub mod solve1d;
+pub mod timeline;
 pub mod tower;
 pub mod validate;

@@ -21,6 +21,7 @@ use super::encode::{
 use crate::io::atomic::{Target, check_target};
 use crate::model::params::Params;
 use crate::model::robot::{Gait, Robot};
+use crate::model::timeline::Cycles;
 use crate::render::headless::MAX_SIDE;
 use crate::render::{GpuContext, Headless, RenderError};
 use crate::scene::anim::{Crawl, expansion_s, frame_count};
@@ -48,7 +49,7 @@ pub struct RecordSpec {
     pub params: Params,
     /// The Table-1 gait to crawl with.
     pub gait: Gait,
-    /// Crawl cycles (expansion + contraction), 1..=1000.
+    /// Crawl cycles (expansion + contraction), as [`Cycles`] allows.
     pub cycles: usize,
     /// Frames per second of the output, 1..=120; for a GIF one of `GIF_FPS`.
     pub fps: u32,
@@ -264,10 +265,10 @@ impl RecordSpec {
             return Err(input("fps", vec![Field("fps"), Text(why)]));
         }
         let cycles = self.cycles;
-        if !(1..=crate::analysis::MAX_CYCLES).contains(&cycles) {
-            let why = format!(" = {cycles}: allowed 1..={}", crate::analysis::MAX_CYCLES);
-            return Err(input("cycles", vec![Field("cycles"), Text(why)]));
-        }
+        Cycles::new(cycles).map_err(|e| {
+            let why = format!(" = {}: {}", e.value, Cycles::allowed());
+            input("cycles", vec![Field("cycles"), Text(why)])
+        })?;
         let slowdown = self.slowdown;
         if !slowdown.is_finite() {
             let why = format!(" = {slowdown}: expected a finite number");

@@ -5,7 +5,7 @@ use crate::model::robot::{Gait, Robot, TraceSample};
 use crate::model::tower::TowerError;
 
 /// Sampling interval of the front-plate path drawn on the floor, s (that of every timeline).
-use crate::analysis::TIMELINE_DT_S as TRACE_DT_S;
+use crate::model::timeline::TIMELINE_DT_S as TRACE_DT_S;
 
 fn path(rows: &[TraceSample]) -> Vec<[f64; 2]> {
     rows.iter().map(|r| r.pose.solved.centroid_mm).collect()

@@ -34,7 +34,8 @@ use std::time::Duration;
 // `std::time::Instant` itself natively; the browser's clock on wasm32, where std's panics.
 use web_time::Instant;
 
-pub use crate::analysis::{Inputs, MAX_CYCLES, TIMELINE_DT_S};
+pub use crate::analysis::Inputs;
+pub use crate::model::timeline::TIMELINE_DT_S;
 
 /// One answer, as published: the pure answer with its version and timing.
 #[derive(Debug, Clone, PartialEq)]

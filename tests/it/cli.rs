@@ -354,7 +354,21 @@ fn bad_input_is_rejected_with_exit_code_2() {
     rejects(&["gait", "--preset", "backwards"], &["backwards"]);
     rejects(
         &["gait", "--preset", "left", "--cycles", "0"],
-        &["--cycles", "0"],
+        &["invalid value '0' for '--cycles <N>'", "allowed 1..=1000"],
+    );
+    rejects(
+        &["gait", "--preset", "left", "--cycles", "1001"],
+        &[
+            "invalid value '1001' for '--cycles <N>'",
+            "allowed 1..=1000",
+        ],
+    );
+    rejects(
+        &["gait", "--preset", "left", "--cycles", "x"],
+        &[
+            "'x' for '--cycles <N>'",
+            "expected a whole number, allowed 1..=1000",
+        ],
     );
     rejects(&["trace", "--preset", "left", "--dt-ms", "0"], &["--dt-ms"]);
     rejects(

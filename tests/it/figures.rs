@@ -465,7 +465,7 @@ fn peri_figures_refuses_bad_arguments() {
     );
     rejects(
         &["figures", "--out", o, "--cycles", "0"],
-        &["--cycles = 0", "1..=1000"],
+        &["invalid value '0' for '--cycles <N>'", "allowed 1..=1000"],
     );
     rejects(
         &["figures", "--out", o, "--phi-l", "400"],

@@ -218,3 +218,31 @@ fn a_polled_sim_slices_a_map_over_many_pumps() {
     assert!(sim.wait_for_figure(v, WAIT));
     assert_eq!(sim.figure().unwrap().compute_s, 0.0);
 }
+
+#[test]
+fn every_entry_refuses_the_same_cycles_with_the_same_words() {
+    use peri::analysis::compute;
+    use peri::figures::{FigureId, FigureInputs, build};
+    use peri::model::timeline::Cycles;
+    assert_eq!(Cycles::new(Cycles::MIN).map(Cycles::get), Ok(1));
+    assert_eq!(Cycles::new(Cycles::MAX).map(Cycles::get), Ok(1000));
+    assert_eq!(Cycles::try_from(u64::MAX).unwrap_err().value, u64::MAX);
+    for n in [0, Cycles::MAX + 1, usize::MAX] {
+        let want = format!("cycles = {n}: allowed 1..=1000");
+        assert_eq!(Cycles::new(n).unwrap_err().to_string(), want);
+        let inputs = Inputs {
+            cycles: n,
+            ..Inputs::default()
+        };
+        let e = compute(&inputs, &|| false).unwrap_err();
+        assert_eq!(
+            (e.message.as_str(), e.fields.as_slice()),
+            (want.as_str(), &["cycles".to_string()][..])
+        );
+        let mut fi = FigureInputs::new(Params::defaults());
+        fi.cycles = n;
+        let e = build(FigureId::FloorPath, &fi, &|| false).unwrap_err();
+        assert_eq!(e.to_string(), want);
+        assert_eq!(e.fields(), ["cycles"]);
+    }
+}
