@@ -591,6 +591,7 @@ pub fn cycles_text(n: usize) -> String {
 
 /// The recording form: the current gait and N cycles through `peri record`'s own code.
 fn record(ui: &mut Ui, d: &Design, jobs: &mut Jobs, cx: &PanelContext, out: &mut Vec<Command>) {
+    use crate::record::limits;
     use crate::scene::camera::CameraChoice;
     let f = &mut jobs.record_form;
     ui.horizontal(|ui| {
@@ -608,20 +609,20 @@ fn record(ui: &mut Ui, d: &Design, jobs: &mut Jobs, cx: &PanelContext, out: &mut
     ui.horizontal_wrapped(|ui| {
         ui.add(
             egui::DragValue::new(&mut f.width)
-                .range(16..=8192)
+                .range(limits::SIDE_PX)
                 .suffix(" px"),
         )
         .on_hover_text("width");
         ui.label("×");
         ui.add(
             egui::DragValue::new(&mut f.height)
-                .range(16..=8192)
+                .range(limits::SIDE_PX)
                 .suffix(" px"),
         )
         .on_hover_text("height");
         ui.add(
             egui::DragValue::new(&mut f.fps)
-                .range(1..=120)
+                .range(limits::FPS)
                 .suffix(" fps"),
         )
         .on_hover_text("frames per second (a GIF takes 1, 2, 4, 5, 10, 20, 25 or 50)");
@@ -636,7 +637,7 @@ fn record(ui: &mut Ui, d: &Design, jobs: &mut Jobs, cx: &PanelContext, out: &mut
             });
         ui.add(
             egui::DragValue::new(&mut f.slowdown)
-                .range(0.01..=1000.0)
+                .range(0.0..=limits::MAX_SLOWDOWN)
                 .speed(0.1)
                 .prefix("slowdown ")
                 .suffix("×"),

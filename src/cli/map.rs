@@ -4,43 +4,53 @@
 use super::output::{r6, rows, shown};
 use super::{CliError, CliResult, Format};
 use crate::figures::FigureError;
+use crate::figures::axes::{axis_range, explored};
 use crate::figures::build::MapSpec;
 use crate::model::design::{MapError, design_map};
 use crate::model::params::Params;
 use serde::Serialize;
 use std::io::Write;
 
+/// The arguments; what is not given is the default map's ([`MapSpec::default`]), an axis's
+/// range its parameter's exploration range from the parameter table (see [`spec`]).
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Parameter along x, as SECTION.KEY.
-    #[arg(
-        long,
-        value_name = "SECTION.KEY",
-        default_value = "bellows.stiffness_n_per_m"
-    )]
+    #[arg(long, value_name = "SECTION.KEY", default_value = MapSpec::DEFAULT_KEYS.0)]
     pub x: String,
-    /// Range of x, A:B (both ends included).
     #[arg(
         long,
         value_name = "A:B",
-        default_value = "0:50",
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        help = range_help("x", MapSpec::DEFAULT_KEYS.0)
     )]
-    pub x_range: String,
+    pub x_range: Option<String>,
     /// Parameter along y, as SECTION.KEY.
-    #[arg(long, value_name = "SECTION.KEY", default_value = "feet.mu")]
+    #[arg(long, value_name = "SECTION.KEY", default_value = MapSpec::DEFAULT_KEYS.1)]
     pub y: String,
-    /// Range of y, A:B.
     #[arg(
         long,
         value_name = "A:B",
-        default_value = "0.1:1",
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        help = range_help("y", MapSpec::DEFAULT_KEYS.1)
     )]
-    pub y_range: String,
-    /// Points along x and y, NX,NY (or one N for both).
-    #[arg(long, value_name = "NX,NY", default_value = "64,64")]
-    pub steps: String,
+    pub y_range: Option<String>,
+    #[arg(long, value_name = "NX,NY", help = steps_help())]
+    pub steps: Option<String>,
+}
+
+/// The help of `--x-range` or `--y-range`, with the default it takes for `key`.
+fn range_help(axis: &str, key: &str) -> String {
+    let (a, b) = explored(key);
+    format!(
+        "Range of {axis}, A:B (both ends included) [default: the parameter's exploration range \
+         from the parameter table, narrowed to what the design allows; {a}:{b} for {key}]"
+    )
+}
+
+fn steps_help() -> String {
+    let (nx, ny) = MapSpec::DEFAULT_STEPS;
+    format!("Points along x and y, NX,NY (or one N for both) [default: {nx},{ny}]")
 }
 
 #[derive(Debug, Serialize)]
@@ -100,14 +110,29 @@ fn flag(field: &str) -> &str {
     }
 }
 
-pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliResult {
-    let spec = MapSpec {
-        x_key: a.x.clone(),
-        x_range: range("--x-range", &a.x_range)?,
-        y_key: a.y.clone(),
-        y_range: range("--y-range", &a.y_range)?,
-        steps: steps(&a.steps)?,
+/// The map the arguments describe for design `p`, the defaults filled in (unchecked). An axis
+/// without a range spans its parameter's exploration range, narrowed to what `p` allows as
+/// the window narrows a new axis (where nothing is left, the whole exploration range, which
+/// the check then refuses with the reason).
+pub fn spec(a: &Args, p: &Params) -> Result<MapSpec, CliError> {
+    let axis = |flag: &str, key: &str, given: &Option<String>| match given {
+        Some(s) => range(flag, s),
+        None => Ok(axis_range(p, key, None).unwrap_or_else(|_| explored(key))),
     };
+    Ok(MapSpec {
+        x_key: a.x.clone(),
+        x_range: axis("--x-range", &a.x, &a.x_range)?,
+        y_key: a.y.clone(),
+        y_range: axis("--y-range", &a.y, &a.y_range)?,
+        steps: a
+            .steps
+            .as_deref()
+            .map_or(Ok(MapSpec::DEFAULT_STEPS), steps)?,
+    })
+}
+
+pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliResult {
+    let spec = spec(a, p)?;
     spec.check(p).map_err(|e| match &e {
         FigureError::Input { message, fields } => {
             let f = fields.first().map_or("", |f| f.as_str());

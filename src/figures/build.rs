@@ -35,14 +35,16 @@ pub struct MapSpec {
 }
 
 impl Default for MapSpec {
+    /// [`MapSpec::DEFAULT_KEYS`], each over its exploration range, on
+    /// [`MapSpec::DEFAULT_STEPS`].
     fn default() -> Self {
-        let (x, y) = ("bellows.stiffness_n_per_m", "feet.mu");
+        let (x, y) = MapSpec::DEFAULT_KEYS;
         MapSpec {
             x_key: x.into(),
             x_range: explored(x),
             y_key: y.into(),
             y_range: explored(y),
-            steps: (64, 64),
+            steps: MapSpec::DEFAULT_STEPS,
         }
     }
 }
@@ -51,6 +53,12 @@ impl Default for MapSpec {
 pub const MAX_DESIGNS: usize = 65_536;
 
 impl MapSpec {
+    /// The parameters along x and y of the map one starts with: the two of the paper's
+    /// Pareto fronts.
+    pub const DEFAULT_KEYS: (&str, &str) = ("bellows.stiffness_n_per_m", "feet.mu");
+    /// Points along x and y of the map one starts with.
+    pub const DEFAULT_STEPS: (usize, usize) = (64, 64);
+
     /// Checks the spec against the parameter table: numeric keys, distinct, finite ranges
     /// inside the allowed ones for `p`, non-empty and bounded grids. Errors name the fields
     /// `x_key`, `x_range`, `y_key`, `y_range` or `steps`; a range beyond what a parameter

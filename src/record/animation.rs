@@ -18,11 +18,11 @@
 use super::encode::{
     FrameSink, GIF_FPS, GifSink, Mp4Sink, OutputKind, PngDirSink, ffmpeg_available, mp4_size,
 };
+use super::limits;
 use crate::io::atomic::{Target, check_target};
 use crate::model::params::Params;
 use crate::model::robot::{Gait, Robot};
 use crate::model::timeline::Cycles;
-use crate::render::headless::MAX_SIDE;
 use crate::render::{GpuContext, Headless, RenderError};
 use crate::scene::anim::{Crawl, expansion_s, frame_count};
 use crate::scene::camera::{Camera, CameraChoice, Follow};
@@ -51,13 +51,13 @@ pub struct RecordSpec {
     pub gait: Gait,
     /// Crawl cycles (expansion + contraction), as [`Cycles`] allows.
     pub cycles: usize,
-    /// Frames per second of the output, 1..=120; for a GIF one of `GIF_FPS`.
+    /// Frames per second of the output, `limits::FPS`; for a GIF one of `GIF_FPS`.
     pub fps: u32,
-    /// Image size, pixels (each side 1..=8192).
+    /// Image size, pixels (each side `limits::SIDE_PX`).
     pub width: u32,
     pub height: u32,
     pub camera: CameraChoice,
-    /// Play this many times slower than real time, (0, 1000].
+    /// Play this many times slower than real time, above 0 and up to `limits::MAX_SLOWDOWN`.
     pub slowdown: f64,
     /// Burn a caption (time, servo angles, cycle and step) into each frame.
     pub overlay: bool,
@@ -248,36 +248,16 @@ impl RecordSpec {
             .validate()
             .map_err(|e| RecordError::Input(InputError::plain(Some("params"), e.to_string())))?;
         let (w, h) = (self.width, self.height);
-        crate::render::headless::check_size(w, h, MAX_SIDE).map_err(|e| {
-            input(
-                "size",
-                vec![
-                    Field("size"),
-                    Text(format!(
-                        " = {w}x{h}: {e}; expected WIDTHxHEIGHT, each side 1..={MAX_SIDE}"
-                    )),
-                ],
-            )
-        })?;
-        let fps = self.fps;
-        if !(1..=120).contains(&fps) {
-            let why = format!(" = {fps}: allowed 1..=120");
-            return Err(input("fps", vec![Field("fps"), Text(why)]));
-        }
+        limits::size(w, h).map_err(|why| input("size", vec![Field("size"), Text(why)]))?;
+        let fps =
+            limits::fps(self.fps).map_err(|why| input("fps", vec![Field("fps"), Text(why)]))?;
         let cycles = self.cycles;
         Cycles::new(cycles).map_err(|e| {
             let why = format!(" = {}: {}", e.value, Cycles::allowed());
             input("cycles", vec![Field("cycles"), Text(why)])
         })?;
-        let slowdown = self.slowdown;
-        if !slowdown.is_finite() {
-            let why = format!(" = {slowdown}: expected a finite number");
-            return Err(input("slowdown", vec![Field("slowdown"), Text(why)]));
-        }
-        if !(slowdown > 0.0 && slowdown <= 1000.0) {
-            let why = format!(" = {slowdown}: allowed (0, 1000]");
-            return Err(input("slowdown", vec![Field("slowdown"), Text(why)]));
-        }
+        let slowdown = limits::slowdown(self.slowdown)
+            .map_err(|why| input("slowdown", vec![Field("slowdown"), Text(why)]))?;
         let out = &self.out;
         let shown = crate::escape::path(out);
         let kind = OutputKind::from_path(out).ok_or_else(|| {
@@ -311,8 +291,10 @@ impl RecordSpec {
                     )),
                     Field("fps"),
                     Text(format!(
-                        " must be one of {} (MP4 and PNG sequences allow 1..=120)",
-                        allowed.join(", ")
+                        " must be one of {} (MP4 and PNG sequences allow {}..={})",
+                        allowed.join(", "),
+                        limits::FPS.start(),
+                        limits::FPS.end()
                     )),
                 ],
             ));

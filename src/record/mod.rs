@@ -6,6 +6,7 @@
 
 pub mod animation;
 pub mod encode;
+pub mod limits;
 pub mod overlay;
 pub mod png;
 pub mod stepped;

@@ -565,6 +565,63 @@ fn peri_map_agrees_with_peri_sweep_on_a_shared_line() {
 }
 
 #[test]
+fn peri_map_without_ranges_spans_the_parameter_tables_ranges() {
+    use crate::common::peri_json;
+    use peri::model::params::ParamSpec;
+    let ends = |v: &serde_json::Value, axis: &str| {
+        let vals: Vec<f64> = v["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r[axis].as_f64().unwrap())
+            .collect();
+        (
+            vals.iter().copied().fold(f64::INFINITY, f64::min),
+            vals.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        )
+    };
+    let explored = |key: &str| {
+        let e = ParamSpec::find(key).unwrap().explore().unwrap();
+        (e.min, e.max)
+    };
+    // The default map: its axes, each over the table's exploration range.
+    let m = MapSpec::default();
+    let v = peri_json(&["map", "--steps", "3,2"]);
+    assert_eq!(
+        (v["x"].as_str(), v["y"].as_str()),
+        (Some(m.x_key.as_str()), Some(m.y_key.as_str()))
+    );
+    assert_eq!(ends(&v, "x"), explored(&m.x_key));
+    assert_eq!(ends(&v, "y"), explored(&m.y_key));
+    assert_eq!(v["rows"].as_array().unwrap().len(), 6);
+    // Another parameter: its own range, narrowed to what the design allows (R explores 5–30
+    // mm; the default cell allows 6–22 mm).
+    let v = peri_json(&["map", "--x", "cell.radius_mm", "--steps", "2,2"]);
+    let allowed = ParamSpec::find("cell.radius_mm")
+        .unwrap()
+        .bounds(&Params::defaults())
+        .unwrap();
+    let e = explored("cell.radius_mm");
+    assert_eq!(ends(&v, "x"), (e.0.max(allowed.0), e.1.min(allowed.1)));
+    assert_eq!(ends(&v, "y"), explored(&m.y_key));
+    // --help shows the defaults.
+    let help = peri().args(["map", "--help"]).output().unwrap();
+    // Words, not lines: clap wraps the help to the terminal.
+    let help = String::from_utf8_lossy(&help.stdout)
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
+    for want in [
+        "[default: bellows.stiffness_n_per_m]",
+        "0:50 for bellows.stiffness_n_per_m]",
+        "0.1:1 for feet.mu]",
+        "[default: 64,64]",
+    ] {
+        assert!(help.contains(want), "{want} not in {help}");
+    }
+}
+
+#[test]
 fn peri_map_refuses_bad_arguments() {
     rejects(
         &["map", "--x", "feet.nope"],

@@ -560,23 +560,6 @@ fn every_parameter_is_explored_over_a_part_of_its_allowed_range() {
     for s in [SweepSpec::bellows(), SweepSpec::friction()] {
         assert_eq!(s.range, range(&s.key));
     }
-    // As `peri map` writes its defaults.
-    let help = assert_cmd::Command::cargo_bin("peri")
-        .unwrap()
-        .args(["map", "--help"])
-        .output()
-        .unwrap();
-    let help = String::from_utf8_lossy(&help.stdout);
-    for (key, flag) in [(&m.x_key, "--x-range"), (&m.y_key, "--y-range")] {
-        let (a, b) = range(key);
-        let want = format!("[default: {a}:{b}]");
-        let line = help
-            .lines()
-            .skip_while(|l| !l.contains(flag))
-            .take(4)
-            .collect::<String>();
-        assert!(line.contains(&want), "{flag}: {want} not in {line:?}");
-    }
 }
 
 #[test]

@@ -393,6 +393,59 @@ fn the_spec_is_checked_before_any_work() {
 }
 
 #[test]
+fn the_recording_limits_are_the_ones_the_spec_is_checked_against() {
+    use peri::record::limits::{FPS, MAX_SLOWDOWN, SIDE_PX};
+    let d = tmpdir("limits");
+    // A PNG sequence takes every frame rate; one frame per cycle keeps the count small.
+    let base = RecordSpec {
+        slowdown: 0.001,
+        ..spec(d.join("frames/"))
+    };
+    let accepted = |change: &dyn Fn(&mut RecordSpec)| {
+        let mut s = base.clone();
+        change(&mut s);
+        s.check().map(|_| ()).map_err(|e| e.to_string())
+    };
+    for side in [*SIDE_PX.start(), *SIDE_PX.end()] {
+        assert_eq!(accepted(&|s| (s.width, s.height) = (side, side)), Ok(()));
+    }
+    for fps in [*FPS.start(), *FPS.end()] {
+        assert_eq!(accepted(&|s| s.fps = fps), Ok(()));
+    }
+    for slowdown in [f64::MIN_POSITIVE, MAX_SLOWDOWN] {
+        assert_eq!(
+            accepted(&|s| {
+                s.slowdown = slowdown;
+                s.fps = 1;
+            }),
+            Ok(())
+        );
+    }
+    let refused = |change: &dyn Fn(&mut RecordSpec)| accepted(change).unwrap_err();
+    assert_eq!(
+        refused(&|s| s.width = SIDE_PX.end() + 1),
+        "size = 8193x50: each side must be 1..=8192 pixels"
+    );
+    assert_eq!(
+        refused(&|s| s.height = SIDE_PX.start() - 1),
+        "size = 80x0: each side must be 1..=8192 pixels"
+    );
+    assert_eq!(
+        refused(&|s| s.fps = FPS.end() + 1),
+        "fps = 121: allowed 1..=120"
+    );
+    assert_eq!(
+        refused(&|s| s.slowdown = 0.0),
+        "slowdown = 0: allowed (0, 1000]"
+    );
+    assert_eq!(
+        refused(&|s| s.slowdown = MAX_SLOWDOWN * 1.5),
+        "slowdown = 1500: allowed (0, 1000]"
+    );
+    assert!(entries(&d).is_empty());
+}
+
+#[test]
 fn record_runs_on_a_thread_with_progress_and_can_be_cancelled() {
     let d = tmpdir("thread");
     // A whole recording from a background thread, reporting its progress.
