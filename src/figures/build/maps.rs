@@ -1,0 +1,176 @@
+//! The maps over two variables: the heading over both servo angles, and forward locomotion
+//! and turning over two parameters.
+
+use super::common::{d_axis, deg, k_axis, param_axis, servo_axis};
+use super::{Cancel, FigureError, FigureInputs, MapSpec, Parts};
+use crate::figures::palette as pal;
+use crate::figures::{Axis, Heatmap, Item, Mark, MarkKind, Panel, Pick, Scale, Series, Shape};
+use crate::model::design::{MetricsMemo, design_map_resumable, sweep_values, turning_map};
+use crate::model::params::Params;
+use crate::model::robot::{GAIT_STEPS, Gait, Robot};
+
+pub(super) fn turning(
+    robot: &Robot,
+    inp: &FigureInputs,
+    cancel: Cancel,
+) -> Result<Parts, FigureError> {
+    let n = inp.turning_steps;
+    if !(2..=256).contains(&n) {
+        return Err(FigureError::input(
+            "turning_steps",
+            format!("{n}: allowed 2..=256"),
+        ));
+    }
+    let max = robot.tower.max_phi();
+    let angles = sweep_values(0.0, max, n);
+    let map = turning_map(robot, &angles, cancel)?.ok_or(FigureError::Cancelled)?;
+    let centres: Vec<f64> = angles.iter().map(|a| deg(*a)).collect();
+    let psi: Vec<f64> = map.heading_rad.iter().map(|h| deg(*h)).collect();
+    let top = psi.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-9);
+    let worst = map.residual_mm.iter().fold(0.0f64, |m, v| m.max(*v));
+    let panel = |title: &str, values: Vec<f64>, value: Axis, scale, range| {
+        let mut p = Panel::new(
+            title,
+            servo_axis("left servo φL"),
+            servo_axis("right servo φR"),
+        );
+        p.y.key = "servo_r_deg".into();
+        p.x.key = "servo_l_deg".into();
+        p.equal_aspect = true;
+        p.series.push(Series {
+            name: value.label.clone(),
+            colour: pal::CURRENT,
+            item: Item::Heatmap(Heatmap {
+                x: centres.clone(),
+                y: centres.clone(),
+                outlined: vec![false; values.len()],
+                values,
+                value,
+                scale,
+                range,
+            }),
+        });
+        for (g, colour) in Gait::ALL.into_iter().zip(pal::GAITS) {
+            p.series.push(Series {
+                name: format!("{} gait steps", g.name()),
+                colour,
+                item: Item::Points {
+                    points: (0..=GAIT_STEPS)
+                        .map(|k| {
+                            let (l, r) = g.step_deg(k);
+                            [l, r]
+                        })
+                        .collect(),
+                    shape: Shape::Circle,
+                    radius: 3.0,
+                    filled: true,
+                },
+            });
+        }
+        p.marks.push(Mark::point(
+            MarkKind::Current,
+            "servo angles now",
+            inp.phi_l_deg,
+            inp.phi_r_deg,
+        ));
+        p.pick = Some(Pick::Servos);
+        p
+    };
+    let heading = panel(
+        "heading ψ",
+        psi,
+        Axis::new("heading ψ (°), left turn > 0", "heading_deg"),
+        Scale::Diverging,
+        (-top, top),
+    );
+    let residual = panel(
+        "loop residual",
+        map.residual_mm.clone(),
+        Axis::new("loop residual (mm)", "residual_mm"),
+        Scale::Sequential,
+        (0.0, worst.max(1e-9)),
+    );
+    Ok((
+        "Turning map: heading over both servo angles".into(),
+        format!(
+            "Both servos driven from rest to (φL, φR) on a {n} × {n} grid; |ψ| up to {top:.1}°, loop residual up to {worst:.3} mm (the loop closes where it is 0). Dots: the Table-1 gait steps; cross: the servo angles now."
+        ),
+        vec![heading, residual],
+    ))
+}
+
+pub(super) fn design(
+    p: &Params,
+    spec: &MapSpec,
+    cancel: Cancel,
+    memo: &MetricsMemo,
+) -> Result<Parts, FigureError> {
+    spec.check(p)?;
+    let (xs, ys) = (spec.xs(), spec.ys());
+    let map = design_map_resumable(
+        p,
+        (&spec.x_key, &xs),
+        (&spec.y_key, &ys),
+        &|| {},
+        cancel,
+        memo,
+    )?;
+    let here = [
+        p.value_of(&spec.x_key).unwrap_or(f64::NAN),
+        p.value_of(&spec.y_key).unwrap_or(f64::NAN),
+    ];
+    let panel = |title: &str, values: Vec<f64>, value: Axis| {
+        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let range = if lo < hi {
+            (lo, hi)
+        } else {
+            (lo - 0.5, lo + 0.5)
+        };
+        let mut panel = Panel::new(title, param_axis(&spec.x_key), param_axis(&spec.y_key));
+        panel.series.push(Series {
+            name: value.label.clone(),
+            colour: pal::CURRENT,
+            item: Item::Heatmap(Heatmap {
+                x: xs.clone(),
+                y: ys.clone(),
+                values,
+                value,
+                scale: Scale::Sequential,
+                range,
+                outlined: map.pareto.clone(),
+            }),
+        });
+        panel.marks.push(Mark::point(
+            MarkKind::Current,
+            "this design",
+            here[0],
+            here[1],
+        ));
+        panel.pick = Some(Pick::Design {
+            x_key: spec.x_key.clone(),
+            y_key: spec.y_key.clone(),
+        });
+        panel
+    };
+    let d = panel(
+        "forward locomotion D",
+        map.metrics.iter().map(|m| m.forward_mm).collect(),
+        d_axis(),
+    );
+    let k = panel(
+        "turning curvature κ",
+        map.metrics.iter().map(|m| m.curvature_per_m).collect(),
+        k_axis(),
+    );
+    let n_opt = map.pareto.iter().filter(|b| **b).count();
+    Ok((
+        "Design map: forward locomotion and turning over two parameters".into(),
+        format!(
+            "{} × {} designs; outlined: the {n_opt} Pareto-optimal ones (no other design has both more D and more κ); cross: this design.",
+            xs.len(),
+            ys.len()
+        ),
+        vec![d, k],
+    ))
+}
