@@ -43,8 +43,13 @@ pub struct Args {
         allow_hyphen_values = true
     )]
     pub phi_r: f64,
-    /// Crawl cycles of the floor path, 1..=1000.
-    #[arg(long, value_name = "N", default_value = "10", value_parser = super::cycles_arg)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value = "10",
+        value_parser = super::cycles_arg,
+        help = format!("Crawl cycles of the floor path ({})", Cycles::allowed())
+    )]
     pub cycles: Cycles,
     /// Image size in pixels, WIDTHxHEIGHT (default: 620 px per panel by 500 px).
     #[arg(long, value_name = "WxH")]
