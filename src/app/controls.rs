@@ -635,6 +635,8 @@ fn record(ui: &mut Ui, d: &Design, jobs: &mut Jobs, cx: &PanelContext, out: &mut
                     ui.selectable_value(&mut f.camera, c, c.name());
                 }
             });
+        // Down to 0, which the recorder refuses with its message: any slowdown above it is
+        // allowed, however small.
         ui.add(
             egui::DragValue::new(&mut f.slowdown)
                 .range(0.0..=limits::MAX_SLOWDOWN)
