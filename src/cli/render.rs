@@ -61,7 +61,11 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
         })
     };
     let (w, h) = (side(w, "width")?, side(h, "height")?);
-    crate::render::headless::check_size(w, h, MAX_SIDE).map_err(|e| bad(&e.to_string()))?;
+    if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE {
+        return Err(CliError::Input(format!(
+            "--size = {s:?}: each side must be 1..={MAX_SIDE} pixels"
+        )));
+    }
     Ok((w, h))
 }
 

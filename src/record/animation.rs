@@ -248,16 +248,16 @@ impl RecordSpec {
             .validate()
             .map_err(|e| RecordError::Input(InputError::plain(Some("params"), e.to_string())))?;
         let (w, h) = (self.width, self.height);
-        limits::size(w, h).map_err(|why| input("size", vec![Field("size"), Text(why)]))?;
-        let fps =
-            limits::fps(self.fps).map_err(|why| input("fps", vec![Field("fps"), Text(why)]))?;
+        limits::size(w, h).map_err(|e| input("size", vec![Field("size"), Text(e.to_string())]))?;
+        let fps = limits::fps(self.fps)
+            .map_err(|e| input("fps", vec![Field("fps"), Text(e.to_string())]))?;
         let cycles = self.cycles;
         Cycles::new(cycles).map_err(|e| {
             let why = format!(" = {}: {}", e.value, Cycles::allowed());
             input("cycles", vec![Field("cycles"), Text(why)])
         })?;
         let slowdown = limits::slowdown(self.slowdown)
-            .map_err(|why| input("slowdown", vec![Field("slowdown"), Text(why)]))?;
+            .map_err(|e| input("slowdown", vec![Field("slowdown"), Text(e.to_string())]))?;
         let out = &self.out;
         let shown = crate::escape::path(out);
         let kind = OutputKind::from_path(out).ok_or_else(|| {

@@ -16,35 +16,45 @@ pub const SIDE_PX: RangeInclusive<u32> = 1..=MAX_SIDE;
 /// allowed.
 pub const MAX_SLOWDOWN: f64 = 1000.0;
 
+/// A value outside a recording's limits. Its text is the part of a message after the field's
+/// name (` = 0: allowed 1..=120`).
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum LimitError {
+    #[error(" = {0}: allowed {lo}..={hi}", lo = FPS.start(), hi = FPS.end())]
+    Fps(u32),
+    #[error(" = {0}x{1}: each side must be {lo}..={hi} pixels", lo = SIDE_PX.start(), hi = SIDE_PX.end())]
+    Size(u32, u32),
+    #[error(" = {0}: expected a finite number")]
+    NotFinite(f64),
+    #[error(" = {0}: allowed (0, {MAX_SLOWDOWN}]")]
+    Slowdown(f64),
+}
+
 /// Checks the frame rate.
-pub fn fps(fps: u32) -> Result<u32, String> {
+pub fn fps(fps: u32) -> Result<u32, LimitError> {
     if FPS.contains(&fps) {
         Ok(fps)
     } else {
-        Err(format!(" = {fps}: allowed {}..={}", FPS.start(), FPS.end()))
+        Err(LimitError::Fps(fps))
     }
 }
 
 /// Checks the image size.
-pub fn size(width: u32, height: u32) -> Result<(u32, u32), String> {
+pub fn size(width: u32, height: u32) -> Result<(u32, u32), LimitError> {
     if SIDE_PX.contains(&width) && SIDE_PX.contains(&height) {
         Ok((width, height))
     } else {
-        Err(format!(
-            " = {width}x{height}: each side must be {}..={} pixels",
-            SIDE_PX.start(),
-            SIDE_PX.end()
-        ))
+        Err(LimitError::Size(width, height))
     }
 }
 
 /// Checks the slowdown.
-pub fn slowdown(slowdown: f64) -> Result<f64, String> {
+pub fn slowdown(slowdown: f64) -> Result<f64, LimitError> {
     if !slowdown.is_finite() {
-        Err(format!(" = {slowdown}: expected a finite number"))
+        Err(LimitError::NotFinite(slowdown))
     } else if slowdown > 0.0 && slowdown <= MAX_SLOWDOWN {
         Ok(slowdown)
     } else {
-        Err(format!(" = {slowdown}: allowed (0, {MAX_SLOWDOWN}]"))
+        Err(LimitError::Slowdown(slowdown))
     }
 }
