@@ -46,7 +46,7 @@ pub struct Args {
     #[arg(
         long,
         value_name = "N",
-        default_value = "10",
+        default_value_t = crate::figures::build::FLOOR_PATH_CYCLES,
         value_parser = super::cycles_arg,
         help = format!("Crawl cycles of the floor path ({})", Cycles::allowed())
     )]

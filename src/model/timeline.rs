@@ -29,21 +29,27 @@ impl Cycles {
     pub const MAX: usize = 1000;
 
     /// `n` cycles, or why not.
-    pub fn new(n: usize) -> Result<Cycles, CyclesError> {
-        if (Self::MIN..=Self::MAX).contains(&n) {
+    pub const fn new(n: usize) -> Result<Cycles, CyclesError> {
+        if n >= Self::MIN && n <= Self::MAX {
             Ok(Cycles(n))
         } else {
             Err(CyclesError { value: n as u64 })
         }
     }
 
-    pub fn get(self) -> usize {
+    pub const fn get(self) -> usize {
         self.0
     }
 
     /// What is allowed, as every message words it: "allowed 1..=1000".
     pub fn allowed() -> String {
         format!("allowed {}..={}", Self::MIN, Self::MAX)
+    }
+}
+
+impl std::fmt::Display for Cycles {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
     }
 }
 

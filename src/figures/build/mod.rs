@@ -32,6 +32,13 @@ use pareto::pareto;
 use sensitivity::sensitivity;
 use validation::{fit_residuals, validation};
 
+/// The floor path's crawl cycles unless asked otherwise (the window's and `peri figures`').
+pub const FLOOR_PATH_CYCLES: crate::model::timeline::Cycles =
+    match crate::model::timeline::Cycles::new(10) {
+        Ok(c) => c,
+        Err(_) => panic!("10 cycles are allowed"),
+    };
+
 /// What the figures are computed from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FigureInputs {
@@ -59,7 +66,7 @@ impl FigureInputs {
             phi_l_deg: 0.0,
             phi_r_deg: 0.0,
             gait: Gait::Forward,
-            cycles: 10,
+            cycles: FLOOR_PATH_CYCLES.get(),
             measurements: None,
             bellows_sweep: SweepSpec::bellows(),
             friction_sweep: SweepSpec::friction(),
