@@ -130,8 +130,8 @@ pub fn compute(
         .map_err(|e| AnswerError::from(&e))?;
     let robot = Robot::new(&inputs.params);
     let servo = |name: &str, v: f64| {
-        robot.servo_rad(name, v).map_err(|message| AnswerError {
-            message,
+        robot.servo_rad(name, v).map_err(|e| AnswerError {
+            message: e.to_string(),
             fields: vec![name.into()],
         })
     };

@@ -222,7 +222,9 @@ pub fn parse(text: &str) -> Result<Link, LinkError> {
                 let deg = crate::model::number::parse(value).map_err(|e| {
                     refuse(key, format!("{key}: expected a number of degrees: {e}"))
                 })?;
-                robot.servo_rad(key, deg).map_err(|e| refuse(key, e))?;
+                robot
+                    .servo_rad(key, deg)
+                    .map_err(|e| refuse(key, e.to_string()))?;
                 link.phi_deg[usize::from(key == "phi_r")] = deg;
             }
             "gait" => {

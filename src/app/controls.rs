@@ -326,7 +326,8 @@ pub fn set_servo(d: &mut Design, v: &mut ViewState, i: usize, deg: f64) {
             v.playback.playing = false;
         }
         Err(e) => {
-            d.refused.insert(key.into(), (format_value(deg), e));
+            d.refused
+                .insert(key.into(), (format_value(deg), e.to_string()));
         }
     }
 }

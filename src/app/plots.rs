@@ -14,7 +14,7 @@ use super::command::{Command, FigureFormat};
 use super::numfield::{Typed, number_box};
 use super::playback::Showing;
 use super::state::{Design, ViewState};
-use crate::figures::axes::{axis_bounds, axis_range, explored};
+use crate::figures::axes::{AxisError, axis_bounds, axis_range, explored};
 use crate::figures::build::COARSE_MAP;
 use crate::figures::{
     Cursor, Figure, FigureId, Heatmap, Item, Mark, Panel, Pick, Rgb, Shape, Stroke,
@@ -192,7 +192,7 @@ impl AxisEdit<'_> {
     /// design and the other axis allow ([`axis_range`]). Returns why there is no such range,
     /// if there is none (the axis then spans the exploration range, and the figure says why
     /// it has no data).
-    pub fn choose(&mut self, key: &str, params: &Params) -> Option<String> {
+    pub fn choose(&mut self, key: &str, params: &Params) -> Option<AxisError> {
         key.clone_into(self.key);
         match axis_range(params, key, self.other) {
             Ok(r) => {
@@ -209,14 +209,13 @@ impl AxisEdit<'_> {
     /// A typed end (`end` 0: from, 1: to): the new range, or why not. A range end is a value
     /// of the parameter the design allows (with the other axis anywhere along its range), a
     /// whole number for a whole-number parameter, and from below to.
-    fn typed_end(&self, end: usize, v: f64, params: &Params) -> Result<(f64, f64), String> {
+    fn typed_end(&self, end: usize, v: f64, params: &Params) -> Result<(f64, f64), EndError> {
         let spec = ParamSpec::find(self.key);
         let unit = spec.map_or("", |s| s.unit);
         let whole = spec.is_some_and(|s| matches!(s.field, Field::Integer { .. }));
         if whole && v.fract() != 0.0 {
-            return Err(format!(
-                "{} takes whole numbers",
-                spec.map_or(self.key.as_str(), |s| s.symbol)
+            return Err(EndError::NotWhole(
+                spec.map_or(self.key.as_str(), |s| s.symbol).to_string(),
             ));
         }
         let (lo, hi) = axis_bounds(params, self.key, self.other)?;
@@ -225,11 +224,7 @@ impl AxisEdit<'_> {
                 let sym = ParamSpec::find(k).map_or(k, |s| s.symbol);
                 format!(" and {sym} anywhere from {} to {}", fmt(a), fmt(b))
             });
-            return Err(format!(
-                "allowed {}…{} {unit} with this design{with}",
-                fmt(lo),
-                fmt(hi)
-            ));
+            return Err(EndError::Outside { lo, hi, unit, with });
         }
         let mut r = *self.range;
         if end == 0 {
@@ -243,10 +238,42 @@ impl AxisEdit<'_> {
             } else {
                 ("from", "above", r.0)
             };
-            return Err(format!("not {other} {} {name} = {}", self.name, fmt(at)));
+            return Err(EndError::Order {
+                other,
+                axis: self.name,
+                end: name,
+                at,
+            });
         }
         Ok(r)
     }
+}
+
+/// Why a typed end of an axis range is refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+enum EndError {
+    /// The parameter (its symbol) takes whole numbers.
+    #[error("{0} takes whole numbers")]
+    NotWhole(String),
+    #[error(transparent)]
+    Axis(#[from] AxisError),
+    /// Beyond what the design allows (`with`: the other axis, as " and SYMBOL anywhere from A to
+    /// B", or empty).
+    #[error("allowed {}…{} {unit} with this design{with}", fmt(*.lo), fmt(*.hi))]
+    Outside {
+        lo: f64,
+        hi: f64,
+        unit: &'static str,
+        with: String,
+    },
+    /// The end would pass the other end (`other`: "below" or "above" the `end` of the `axis`).
+    #[error("not {other} {axis} {end} = {}", fmt(*.at))]
+    Order {
+        other: &'static str,
+        axis: &'static str,
+        end: &'static str,
+        at: f64,
+    },
 }
 
 fn fmt(v: f64) -> String {

@@ -96,7 +96,7 @@ fn check_dir(dir: &Path) -> Result<OutDir, CliError> {
         Ok(m) if m.file_type().is_symlink() && dir.is_dir() => Ok(OutDir::Existing),
         Ok(_) => Err(bad("exists and is not a directory".into())),
         Err(_) => {
-            super::render::existing_parent(dir).map_err(bad)?;
+            super::render::existing_parent(dir).map_err(|e| bad(e.to_string()))?;
             Ok(OutDir::New)
         }
     }

@@ -256,7 +256,7 @@ pub fn finite(flag: &str, v: f64) -> Result<f64, CliError> {
 pub fn servo_angle(flag: &str, deg: f64, params: &Params) -> Result<f64, CliError> {
     crate::model::robot::Robot::new(params)
         .servo_rad(flag, deg)
-        .map_err(CliError::Input)
+        .map_err(|e| CliError::Input(e.to_string()))
 }
 
 /// Runs the parsed command.

@@ -81,8 +81,13 @@ pub fn check_out(path: &Path, extensions: &[&str]) -> Result<(), CliError> {
     check_out_target(path, Target::File)
 }
 
+/// The folder an output path goes into does not exist.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("the directory {} does not exist", escape::path(.0))]
+pub struct NoFolder(pub PathBuf);
+
 /// The folder an output path goes into (`.` for a bare name), if it exists; else why not.
-pub fn existing_parent(path: &Path) -> Result<&Path, String> {
+pub fn existing_parent(path: &Path) -> Result<&Path, NoFolder> {
     let parent = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -90,10 +95,7 @@ pub fn existing_parent(path: &Path) -> Result<&Path, String> {
     if parent.is_dir() {
         Ok(parent)
     } else {
-        Err(format!(
-            "the directory {} does not exist",
-            escape::path(parent)
-        ))
+        Err(NoFolder(parent.to_path_buf()))
     }
 }
 

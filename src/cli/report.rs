@@ -49,7 +49,7 @@ fn check(out: &Path) -> Result<(PathBuf, String), CliError> {
     if out.is_dir() {
         return Err(bad("is a directory; expected a file ending in .md".into()));
     }
-    let parent = super::render::existing_parent(out).map_err(bad)?;
+    let parent = super::render::existing_parent(out).map_err(|e| bad(e.to_string()))?;
     let dir = parent.join(&stem);
     // The figures folder is the report's own: it is made anew, so that no figure of another
     // report (or another file) is left in it, and never through a link to somewhere else.

@@ -14,6 +14,7 @@ pub use svg::Palette;
 use crate::model::kresling::Kresling;
 use crate::model::params::{Params, fmt_num};
 use crate::model::robot::Robot;
+use crate::model::tower::TowerError;
 use crate::scene::RobotShape;
 use crate::scene::geometry::Solid;
 use std::path::{Path, PathBuf};
@@ -193,11 +194,10 @@ pub fn servo_files(
     paper: Paper,
     p: &Params,
     phi_deg: [f64; 2],
-) -> Result<Files, String> {
+) -> Result<Files, TowerError> {
     let robot = Robot::new(p);
     let [l, r] = phi_deg.map(f64::to_radians);
-    let state =
-        crate::scene::compose::pose_scene(&robot, l, r, false).map_err(|e| e.to_string())?;
+    let state = crate::scene::compose::pose_scene(&robot, l, r, false)?;
     let what = description(p, &servo_pose(phi_deg));
     Ok(export_files(
         format,
@@ -216,7 +216,7 @@ pub fn servo_file(
     palette: Palette,
     p: &Params,
     phi_deg: [f64; 2],
-) -> Result<Vec<u8>, String> {
+) -> Result<Vec<u8>, TowerError> {
     let files = servo_files(format, palette, Paper::default(), p, phi_deg)?;
     Ok(files.files.into_iter().next().unwrap_or_default())
 }

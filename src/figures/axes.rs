@@ -4,7 +4,7 @@
 
 use super::build::MAX_DESIGNS;
 use crate::model::design::sweep_values;
-use crate::model::params::{Field, ParamSpec, Params, fmt_num};
+use crate::model::params::{Field, ParamError, ParamSpec, Params, fmt_num};
 
 /// The exploration range of parameter `key` from the parameter table: what a sweep or a map
 /// axis over it spans unless told otherwise.
@@ -34,6 +34,29 @@ pub fn axis_values(key: &str, range: (f64, f64), steps: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Why a sweep or map axis over a parameter has no range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AxisError {
+    #[error("{0:?} is not a numeric parameter")]
+    NotNumeric(String),
+    /// An end of the other axis is not a design the parameter table allows.
+    #[error(transparent)]
+    Other(#[from] ParamError),
+    /// The design (and the other axis anywhere along its range, `with`: " and SYMBOL anywhere
+    /// from A to B", or empty) leaves no values of `symbol` between `lo` and `hi`.
+    #[error(
+        "no range of {symbol} is left with this design{with}: it allows only {}…{}",
+        fmt_num(*.lo),
+        fmt_num(*.hi)
+    )]
+    NoRange {
+        symbol: &'static str,
+        with: String,
+        lo: f64,
+        hi: f64,
+    },
+}
+
 /// What a sweep or map axis over `key` may span for design `p`, with the parameter of the
 /// other axis anywhere along its range (`other`): the allowed values of `key` at both ends of
 /// that range (the combined limits are monotonic in each parameter, so its ends bound it), or
@@ -42,15 +65,12 @@ pub fn axis_bounds(
     p: &Params,
     key: &str,
     other: Option<(&str, (f64, f64))>,
-) -> Result<(f64, f64), String> {
+) -> Result<(f64, f64), AxisError> {
     let spec = ParamSpec::find(key)
         .filter(|s| s.is_numeric())
-        .ok_or_else(|| format!("{key:?} is not a numeric parameter"))?;
+        .ok_or_else(|| AxisError::NotNumeric(key.to_string()))?;
     let designs = match other {
-        Some((k, (a, b))) if k != key => vec![
-            p.with_value(k, a).map_err(|e| e.to_string())?,
-            p.with_value(k, b).map_err(|e| e.to_string())?,
-        ],
+        Some((k, (a, b))) if k != key => vec![p.with_value(k, a)?, p.with_value(k, b)?],
         _ => vec![p.clone()],
     };
     let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
@@ -72,12 +92,12 @@ pub fn axis_bounds(
         }
         _ => String::new(),
     };
-    Err(format!(
-        "no range of {} is left with this design{with}: it allows only {}…{}",
-        spec.symbol,
-        fmt_num(lo),
-        fmt_num(hi)
-    ))
+    Err(AxisError::NoRange {
+        symbol: spec.symbol,
+        with,
+        lo,
+        hi,
+    })
 }
 
 /// The range a new sweep or map axis over `key` starts with: the exploration range, narrowed to
@@ -86,7 +106,7 @@ pub fn axis_range(
     p: &Params,
     key: &str,
     other: Option<(&str, (f64, f64))>,
-) -> Result<(f64, f64), String> {
+) -> Result<(f64, f64), AxisError> {
     let (lo, hi) = axis_bounds(p, key, other)?;
     let e = explored(key);
     let (mut a, mut b) = (e.0.max(lo), e.1.min(hi));

@@ -15,7 +15,7 @@ use crate::model::design::{
 };
 use crate::model::drive::{free_twist_curve, free_twist_summary};
 use crate::model::params::{PARAMS, ParamError, ParamSpec, Params};
-use crate::model::robot::{GAIT_STEPS, Gait, Robot, RobotPose, TraceSample};
+use crate::model::robot::{GAIT_STEPS, Gait, Robot, RobotPose, ServoRangeError, TraceSample};
 use crate::model::tower::TowerError;
 use crate::model::validate::{Measurement, compare};
 
@@ -626,9 +626,9 @@ fn gait_expansion(robot: &Robot, gait: Gait) -> Result<Parts, FigureError> {
     ))
 }
 
-fn servo_error(field: &'static str) -> impl Fn(String) -> FigureError {
-    move |message| FigureError::Input {
-        message,
+fn servo_error(field: &'static str) -> impl Fn(ServoRangeError) -> FigureError {
+    move |e| FigureError::Input {
+        message: e.to_string(),
         fields: vec![field.to_string()],
     }
 }

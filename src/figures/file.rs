@@ -36,23 +36,35 @@ pub fn default_size(fig: &Figure) -> (u32, u32) {
     (620 * fig.panels.len().max(1) as u32, 500)
 }
 
+/// Why a figure could not be drawn.
+#[derive(Debug, thiserror::Error)]
+pub enum DrawError {
+    /// plotters refused to draw (its error, as text: its type depends on the backend).
+    #[error("{0}")]
+    Plot(String),
+    #[error("PNG figures are drawn by the desktop build; in the browser save SVG")]
+    PngInBrowser,
+    #[error("{0}")]
+    Encode(#[from] image::ImageError),
+}
+
 /// The figure as an SVG document.
-pub fn svg(fig: &Figure, size: (u32, u32)) -> Result<String, String> {
+pub fn svg(fig: &Figure, size: (u32, u32)) -> Result<String, DrawError> {
     register_font();
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, size).into_drawing_area();
         draw(&root, fig)?;
-        root.present().map_err(|e| e.to_string())?;
+        root.present().map_err(err)?;
     }
     Ok(out)
 }
 
 /// The figure as a PNG image.
-pub fn png(fig: &Figure, size: (u32, u32)) -> Result<Vec<u8>, String> {
+pub fn png(fig: &Figure, size: (u32, u32)) -> Result<Vec<u8>, DrawError> {
     // plotters' text on wasm32 can only be measured, not drawn: it would panic.
     if cfg!(target_arch = "wasm32") {
-        return Err("PNG figures are drawn by the desktop build; in the browser save SVG".into());
+        return Err(DrawError::PngInBrowser);
     }
     register_font();
     let (w, h) = size;
@@ -60,12 +72,15 @@ pub fn png(fig: &Figure, size: (u32, u32)) -> Result<Vec<u8>, String> {
     {
         let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
         draw(&root, fig)?;
-        root.present().map_err(|e| e.to_string())?;
+        root.present().map_err(err)?;
     }
     let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(&rgb, w, h, image::ExtendedColorType::Rgb8)
-        .map_err(|e| e.to_string())?;
+    image::codecs::png::PngEncoder::new(&mut png).write_image(
+        &rgb,
+        w,
+        h,
+        image::ExtendedColorType::Rgb8,
+    )?;
     Ok(png)
 }
 
@@ -75,8 +90,8 @@ fn rgb(c: Rgb) -> RGBColor {
     RGBColor(c.0, c.1, c.2)
 }
 
-fn err<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
+fn err<E: std::fmt::Display>(e: E) -> DrawError {
+    DrawError::Plot(e.to_string())
 }
 
 /// Splits text into lines of at most `width` characters at spaces.
@@ -96,7 +111,7 @@ fn wrap(text: &str, width: usize) -> Vec<String> {
     lines
 }
 
-fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<(), String> {
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<(), DrawError> {
     root.fill(&WHITE).map_err(err)?;
     let (w, _) = root.dim_in_pixel();
     let title = TextStyle::from((FONT, 20).into_font()).color(&BLACK);
@@ -141,7 +156,7 @@ fn pad(r: [f64; 2], fixed: bool) -> [f64; 2] {
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
-) -> Result<(), String> {
+) -> Result<(), DrawError> {
     let heat = panel.heatmap();
     let (plot_area, bar_area) = match heat {
         Some(_) => {
@@ -309,7 +324,7 @@ type Chart<'a, 'b, DB> = ChartContext<
 fn draw_heatmap<DB: DrawingBackend>(
     chart: &mut Chart<'_, '_, DB>,
     h: &Heatmap,
-) -> Result<(), String> {
+) -> Result<(), DrawError> {
     let (w, hh) = h.cell_size();
     let cells =
         h.y.iter()
@@ -341,7 +356,7 @@ fn draw_heatmap<DB: DrawingBackend>(
 fn draw_colour_bar<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     h: &Heatmap,
-) -> Result<(), String> {
+) -> Result<(), DrawError> {
     let (lo, hi) = h.range;
     let steps = h.colour_bar(64);
     let dv = (hi - lo) / steps.len() as f64;
@@ -381,7 +396,7 @@ fn draw_markers<DB: DrawingBackend>(
     colour: RGBColor,
     filled: bool,
     label: Option<&str>,
-) -> Result<(), String> {
+) -> Result<(), DrawError> {
     let r = radius.round().max(1.0) as i32;
     let style = if filled {
         colour.filled()
@@ -473,7 +488,7 @@ fn draw_mark<DB: DrawingBackend>(
     m: &Mark,
     y: [f64; 2],
     legend: bool,
-) -> Result<(), String> {
+) -> Result<(), DrawError> {
     let colour = rgb(m.colour());
     if m.vertical {
         let anno = chart

@@ -222,11 +222,35 @@ pub enum Target {
     Dir,
 }
 
+/// Why an output target cannot be written there; the message says what is wrong without the
+/// target's own path (the caller names it, as its flag or field).
+#[derive(Debug, thiserror::Error)]
+pub enum TargetError {
+    #[error("ends in `/`, expected a file name")]
+    TrailingSlash,
+    #[error("is a directory")]
+    IsDirectory,
+    #[error("exists and is not a directory")]
+    NotDirectory,
+    #[error("the directory is not empty")]
+    NotEmpty,
+    /// Something exists there that cannot be replaced or listed.
+    #[error("{0}")]
+    Existing(io::Error),
+    #[error("the directory {} does not exist", crate::escape::path(.0))]
+    NoParent(PathBuf),
+    #[error("{} is not a directory", crate::escape::path(.0))]
+    ParentNotDirectory(PathBuf),
+    /// The directory refused a new entry; `why` is the system's reason without the
+    /// temporary's name.
+    #[error("cannot write in {}: {why}", crate::escape::path(.dir))]
+    NotWritable { dir: PathBuf, why: String },
+}
+
 /// Checks, before any expensive work, that `target` can be written as a file or a directory:
 /// the right kind of thing or nothing at that path, an existing directory to hold it, and that
 /// directory accepts a new entry (tried with an exclusive, unpredictable temporary name).
-/// The error says what is wrong, without the path.
-pub fn check_target(target: &Path, kind: Target) -> Result<(), String> {
+pub fn check_target(target: &Path, kind: Target) -> Result<(), TargetError> {
     let slash = target.as_os_str().as_encoded_bytes().ends_with(b"/");
     let path = if slash {
         PathBuf::from(target.to_string_lossy().trim_end_matches('/'))
@@ -237,30 +261,29 @@ pub fn check_target(target: &Path, kind: Target) -> Result<(), String> {
     match kind {
         Target::File => {
             if slash {
-                return Err("ends in `/`, expected a file name".into());
+                return Err(TargetError::TrailingSlash);
             }
             if meta.as_ref().is_some_and(|m| m.is_dir()) {
-                return Err("is a directory".into());
+                return Err(TargetError::IsDirectory);
             }
-            check_replaceable(&path).map_err(|e| e.to_string())?;
+            check_replaceable(&path).map_err(TargetError::Existing)?;
         }
         Target::Dir => {
             if let Some(m) = &meta {
                 if !m.is_dir() {
-                    return Err("exists and is not a directory".into());
+                    return Err(TargetError::NotDirectory);
                 }
-                let mut entries = std::fs::read_dir(&path).map_err(|e| e.to_string())?;
+                let mut entries = std::fs::read_dir(&path).map_err(TargetError::Existing)?;
                 if entries.next().is_some() {
-                    return Err("the directory is not empty".into());
+                    return Err(TargetError::NotEmpty);
                 }
             }
         }
     }
     let dir = parent_dir(&path);
-    let shown = crate::escape::path(dir);
     match std::fs::metadata(dir) {
-        Err(_) => return Err(format!("the directory {shown} does not exist")),
-        Ok(m) if !m.is_dir() => return Err(format!("{shown} is not a directory")),
+        Err(_) => return Err(TargetError::NoParent(dir.to_path_buf())),
+        Ok(m) if !m.is_dir() => return Err(TargetError::ParentNotDirectory(dir.to_path_buf())),
         Ok(_) => {}
     }
     let prefix = format!(".{}.partial-", file_name(&path));
@@ -268,7 +291,10 @@ pub fn check_target(target: &Path, kind: Target) -> Result<(), String> {
         Target::File => builder(&prefix).tempfile_in(dir).map(drop),
         Target::Dir => builder(&prefix).tempdir_in(dir).map(drop),
     };
-    tried.map_err(|e| format!("cannot write in {shown}: {}", reason(&e)))
+    tried.map_err(|e| TargetError::NotWritable {
+        dir: dir.to_path_buf(),
+        why: reason(&e),
+    })
 }
 
 /// Why creating or renaming a temporary failed, without its name: tempfile appends "at path

@@ -38,7 +38,7 @@
 //!
 //! Pure: no threads, no clock, no files. Progress and cancellation go through a callback.
 
-use super::params::{Field, PARAMS, ParamSpec, Params, fmt_num, name_hint};
+use super::params::{Field, PARAMS, ParamError, ParamSpec, Params, fmt_num, name_hint};
 use super::robot::{Gait, PosePair, Robot};
 use super::tower::TowerError;
 use super::validate::{Measurement, StepError, ValidateError, compare};
@@ -350,12 +350,12 @@ struct Evaluator<'a> {
 }
 
 impl Evaluator<'_> {
-    fn params_at(&self, u: &DVector<f64>) -> Result<Params, String> {
+    fn params_at(&self, u: &DVector<f64>) -> Result<Params, ParamError> {
         let mut p = self.base.clone();
         for (axis, &ui) in self.axes.iter().zip(u.iter()) {
             (axis.set)(&mut p, axis.value(ui));
         }
-        p.validate().map_err(|e| e.to_string())?;
+        p.validate()?;
         Ok(p)
     }
 

@@ -13,6 +13,20 @@ pub enum Gait {
     Right,
 }
 
+/// A servo angle outside the tower's range (0 to six cells' twist): the servo's name, the
+/// angle asked for and the largest allowed, degrees.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "{name} = {}: allowed 0..={max_deg:.3} degrees (six cells of {:.3}° each)",
+    super::params::fmt_num(*.deg),
+    .max_deg / CELLS_PER_TOWER as f64
+)]
+pub struct ServoRangeError {
+    pub name: String,
+    pub deg: f64,
+    pub max_deg: f64,
+}
+
 /// Number of non-rest steps of a Table-1 gait.
 pub const GAIT_STEPS: usize = 4;
 
@@ -205,14 +219,14 @@ impl Robot {
 
     /// Checks a servo angle in degrees against the tower's range (0 to six cells' twist) and
     /// converts it to radians; the error names `name`, the value and the range.
-    pub fn servo_rad(&self, name: &str, deg: f64) -> Result<f64, String> {
-        let max = self.tower.max_phi().to_degrees();
-        if !deg.is_finite() || deg < 0.0 || deg > max + 1e-9 {
-            return Err(format!(
-                "{name} = {}: allowed 0..={max:.3} degrees (six cells of {:.3}° each)",
-                super::params::fmt_num(deg),
-                max / CELLS_PER_TOWER as f64
-            ));
+    pub fn servo_rad(&self, name: &str, deg: f64) -> Result<f64, ServoRangeError> {
+        let max_deg = self.tower.max_phi().to_degrees();
+        if !deg.is_finite() || deg < 0.0 || deg > max_deg + 1e-9 {
+            return Err(ServoRangeError {
+                name: name.to_string(),
+                deg,
+                max_deg,
+            });
         }
         Ok(deg.to_radians())
     }

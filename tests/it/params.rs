@@ -647,7 +647,8 @@ fn a_whole_number_axis_takes_each_whole_value_once() {
         "cell.folded_twist_deg",
         Some(("cell.sides", (3.0, 12.0))),
     )
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(
         e.contains("cell.folded_twist_deg") && e.contains("cell.sides"),
         "{e}"
