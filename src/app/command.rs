@@ -2,7 +2,7 @@
 //! ([`Studio::execute`]) after the panels have been laid out: files through the
 //! [`super::platform::Platform`], the GPU and the event loop through the window.
 
-use super::platform::{Content, DialogKind, Event, FitJob};
+use super::platform::{Content, DialogKind, Event, FitJob, FittedDesign};
 use super::studio::Studio;
 use crate::figures::{FigureId, csv, file};
 use crate::model::params::Params;
@@ -79,6 +79,24 @@ pub enum Command {
     },
     /// Something asked for that the form refused (the form shows why): said in the status bar.
     Refuse(String),
+}
+
+/// Why the bytes of a file to write could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum ContentError {
+    #[error("cannot export this pose: {0}")]
+    Pose(#[from] crate::model::tower::TowerError),
+    /// A sheet after the first of a print pattern (numbered from 1) could not be written.
+    #[error("cannot write sheet {sheet} of the pattern: {source}")]
+    Sheet {
+        sheet: usize,
+        source: std::io::Error,
+    },
+    #[error("cannot draw {figure}: {source}")]
+    Draw {
+        figure: &'static str,
+        source: crate::figures::file::DrawError,
+    },
 }
 
 /// What only the window can do (it owns the GPU and the event loop).
@@ -175,16 +193,18 @@ impl Studio {
                             Default::default(),
                             &params,
                             phi,
-                        )
-                        .map_err(|e| format!("cannot export this pose: {e}"))?;
+                        )?;
                         // Sheet 1 goes where the platform writes; the sheets after it (a
                         // print pattern on paper) beside it, as `peri export` names them.
                         let mut sheets = files.files.into_iter();
                         let first = sheets.next().unwrap_or_default();
                         for (k, bytes) in sheets.enumerate() {
                             let extra = crate::export::sheet_path(&target, k + 1);
-                            crate::io::write_atomic(&extra, &bytes).map_err(|e| {
-                                format!("cannot write sheet {} of the pattern: {e}", k + 2)
+                            crate::io::write_atomic(&extra, &bytes).map_err(|source| {
+                                ContentError::Sheet {
+                                    sheet: k + 2,
+                                    source,
+                                }
                             })?;
                         }
                         Ok(first)
@@ -238,18 +258,21 @@ impl Studio {
                     .map(|r| r.1)
                     .unwrap_or_default();
                 let source = path.display().to_string();
-                let job = result
-                    .and_then(|text| {
-                        crate::model::validate::parse_measurements(&source, &text)
-                            .map_err(|e| e.to_string())
-                    })
-                    .map(|measured| FitJob {
-                        params: self.design.params.clone(),
-                        free,
-                        measured,
-                        source: source.clone(),
-                    });
-                match job.and_then(|j| self.platform.fit(j)) {
+                let text = match result {
+                    Ok(text) => text,
+                    Err(e) => return self.fit_failed(format!("cannot fit to {source}: {e}")),
+                };
+                let measured = match crate::model::validate::parse_measurements(&source, &text) {
+                    Ok(m) => m,
+                    Err(e) => return self.fit_failed(format!("cannot fit to {source}: {e}")),
+                };
+                let job = FitJob {
+                    params: self.design.params.clone(),
+                    free,
+                    measured,
+                    source: source.clone(),
+                };
+                match self.platform.fit(job) {
                     Ok(()) => self.say(format!("fitting to {source}…"), false),
                     Err(e) => self.fit_failed(format!("cannot fit to {source}: {e}")),
                 }
@@ -259,7 +282,7 @@ impl Studio {
                 measured,
                 result,
             } => match result {
-                Ok((params, summary)) => {
+                Ok(FittedDesign { params, summary }) => {
                     let phi = self.design.phi_deg;
                     self.design
                         .load(params, phi, format!("the fit to {source}"));
@@ -276,22 +299,16 @@ impl Studio {
             },
             Event::Read { path, result } => {
                 self.jobs.file_busy = None;
-                let loaded = result.and_then(|text| {
-                    Params::load(Some((&path.display().to_string(), &text)), &[])
-                        .map_err(|e| e.to_string())
-                });
-                match loaded {
-                    Ok(p) => {
-                        let phi = self.design.phi_deg;
-                        self.design
-                            .load(p.clone(), phi, format!("{}", path.display()));
-                        self.design.saved = p;
-                        self.design.file_path = path.display().to_string();
-                        self.design.good_path = self.design.file_path.clone();
-                        self.say(format!("opened {}", path.display()), false);
+                let why = match result {
+                    Ok(text) => {
+                        match Params::load(Some((&path.display().to_string(), &text)), &[]) {
+                            Ok(p) => return self.opened(&path, p),
+                            Err(e) => e.to_string(),
+                        }
                     }
-                    Err(e) => self.say(format!("cannot open {}: {e}", path.display()), true),
-                }
+                    Err(e) => e.to_string(),
+                };
+                self.say(format!("cannot open {}: {why}", path.display()), true);
             }
             Event::Wrote { path, result } => {
                 self.jobs.file_busy = None;
@@ -327,8 +344,8 @@ impl Studio {
                     }
                 }
             }
-            Event::Chosen { kind, path } => match path {
-                Some(p) => {
+            Event::Chosen { kind, chosen } => match chosen {
+                Ok(Some(p)) => {
                     let p = p.display().to_string();
                     self.design.file_path = p.clone();
                     self.execute(match kind {
@@ -336,15 +353,28 @@ impl Studio {
                         DialogKind::Save => Command::Save(p),
                     });
                 }
-                None => self.say(
+                Ok(None) => self.say(
                     "no file chosen (where no file dialog can be shown, type the path and use \
                      Open / Save)",
                     false,
                 ),
+                Err(e) => self.say(format!("cannot show a file dialog: {e}"), true),
             },
             Event::Recorded(Ok(m)) => self.say(m, false),
-            Event::Recorded(Err(m)) => self.say(m, true),
+            Event::Recorded(Err(e)) => self.say(e.to_string(), true),
         }
+    }
+
+    /// Loads the design read from the file at `path`: it becomes the saved design, and the
+    /// file the one the design goes back to.
+    fn opened(&mut self, path: &std::path::Path, p: Params) {
+        let phi = self.design.phi_deg;
+        self.design
+            .load(p.clone(), phi, format!("{}", path.display()));
+        self.design.saved = p;
+        self.design.file_path = path.display().to_string();
+        self.design.good_path = self.design.file_path.clone();
+        self.say(format!("opened {}", path.display()), false);
     }
 
     /// Starts a recording of the current gait and cycles with the form's settings.
@@ -405,7 +435,10 @@ impl Studio {
             let svg: Content = Box::new(move || {
                 file::svg(&svg_fig, file::default_size(&svg_fig))
                     .map(String::into_bytes)
-                    .map_err(|e| format!("cannot draw {}: {e}", id.name()))
+                    .map_err(|source| ContentError::Draw {
+                        figure: id.name(),
+                        source,
+                    })
             });
             match self
                 .platform
@@ -427,7 +460,10 @@ impl Studio {
                     FigureFormat::Png => file::png(&fig, size),
                     FigureFormat::Csv => Ok(csv::to_string(&fig).into_bytes()),
                 }
-                .map_err(|e| format!("cannot draw {}: {e}", id.name()))
+                .map_err(|source| ContentError::Draw {
+                    figure: id.name(),
+                    source,
+                })
             }),
         );
     }

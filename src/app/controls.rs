@@ -6,8 +6,8 @@
 //! when committed, or refused as typed with the message under the control.
 
 use super::command::Command;
-use super::numfield::{Typed, format_value, number_box, parse_whole, shown};
-use super::platform::DialogKind;
+use super::numfield::{Typed, WholeError, format_value, number_box, parse_whole, shown};
+use super::platform::{DialogKind, Progress, RecordingProgress};
 use super::playback::{SPEEDS, Showing};
 use super::state::{Design, Jobs, ViewState};
 use crate::analysis::{EXPLORE_CYCLES, MAX_CYCLES};
@@ -15,7 +15,6 @@ use crate::model::params::{Field, PARAMS, ParamSpec};
 use crate::model::robot::{Gait, Robot};
 use crate::sim::SimError;
 use egui::{RichText, Slider, SliderClamping, Ui};
-use std::path::PathBuf;
 
 /// The parameters shown as prominent sliders at the top; the rest are under "All parameters".
 const PROMINENT: [&str; 2] = ["feet.mu", "bellows.stiffness_n_per_m"];
@@ -29,13 +28,13 @@ pub struct PanelContext {
     pub error: Option<SimError>,
     /// Length of the crawl played back, s.
     pub duration_s: f64,
-    /// The recording in progress: frames done, in all, the target.
-    pub recording: Option<(usize, usize, PathBuf)>,
+    /// The recording in progress.
+    pub recording: Option<RecordingProgress>,
     /// What recordings cannot be made here (see `Platform::record_note`).
     pub record_note: Option<&'static str>,
     pub dialog_open: bool,
     /// The fit in progress: evaluations done, the most it will make.
-    pub fitting: Option<(usize, usize)>,
+    pub fitting: Option<Progress>,
 }
 
 pub fn ui(
@@ -502,7 +501,7 @@ fn gait(ui: &mut Ui, d: &mut Design, v: &mut ViewState, cx: &PanelContext) {
         ui.label("cycles");
         let typed = typed.map(|t| match t {
             Typed::Value(x) => parse_whole(&format_value(x)).map_err(|why| (format_value(x), why)),
-            Typed::Refused { text, why } => Err((text, why)),
+            Typed::Refused { text, why } => Err((text, WholeError::Number(why))),
         });
         match typed {
             Some(Ok(n)) if (1..=MAX_CYCLES as u64).contains(&n) => {
@@ -650,15 +649,12 @@ fn record(ui: &mut Ui, d: &Design, jobs: &mut Jobs, cx: &PanelContext, out: &mut
     });
     ui.checkbox(&mut f.overlay, "caption (time, φL, φR, cycle, step)");
     match &cx.recording {
-        Some((done, total, path)) => {
-            let frac = if *total > 0 {
-                *done as f32 / *total as f32
-            } else {
-                0.0
-            };
-            ui.add(egui::ProgressBar::new(frac).text(format!(
-                "{done}/{total} frames to {}",
-                shown(&path.display().to_string())
+        Some(RecordingProgress { frames, out: file }) => {
+            ui.add(egui::ProgressBar::new(frames.fraction()).text(format!(
+                "{}/{} frames to {}",
+                frames.done,
+                frames.total,
+                shown(&file.display().to_string())
             )));
             if ui.button("Cancel recording").clicked() {
                 out.push(Command::CancelRecording);
@@ -697,14 +693,10 @@ fn fit_form(ui: &mut Ui, jobs: &mut Jobs, cx: &PanelContext, out: &mut Vec<Comma
             .on_hover_text("parameters to fit, comma-separated section.key (real-valued ones)");
     });
     match cx.fitting {
-        Some((done, total)) => {
-            let frac = if total > 0 {
-                done as f32 / total as f32
-            } else {
-                0.0
-            };
+        Some(p) => {
             ui.add(
-                egui::ProgressBar::new(frac).text(format!("{done} of at most {total} evaluations")),
+                egui::ProgressBar::new(p.fraction())
+                    .text(format!("{} of at most {} evaluations", p.done, p.total)),
             );
             if ui.button("Cancel fit").clicked() {
                 out.push(Command::CancelFit);

@@ -2,6 +2,7 @@
 //! never per keystroke, so `1,5` is not taken as 1 nor `0x10` as 0; Esc cancels the edit. What
 //! does not parse is refused with the text exactly as typed.
 
+use crate::model::number::NumberError;
 use egui::{Id, Key, Response, Ui};
 
 /// What a commit gave.
@@ -11,24 +12,31 @@ pub enum Typed {
     /// The text as typed and why it is not a value.
     Refused {
         text: String,
-        why: String,
+        why: NumberError,
     },
+}
+
+/// Why a typed text is not a whole number from 0 up.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WholeError {
+    #[error(transparent)]
+    Number(#[from] NumberError),
+    /// A number, but not a whole one from 0 up (the text as typed, trimmed).
+    #[error("{}: not a whole number from 0 up", shown(.0))]
+    NotWhole(String),
 }
 
 /// Parses a typed number as a whole, in the one number syntax of files, `--set` and links
 /// ([`crate::model::number::parse`]).
-pub fn parse_number(text: &str) -> Result<f64, String> {
-    crate::model::number::parse(text).map_err(|e| e.to_string())
+pub fn parse_number(text: &str) -> Result<f64, NumberError> {
+    crate::model::number::parse(text)
 }
 
 /// Parses a typed whole number.
-pub fn parse_whole(text: &str) -> Result<u64, String> {
+pub fn parse_whole(text: &str) -> Result<u64, WholeError> {
     let v = parse_number(text)?;
     if v.fract() != 0.0 || !(0.0..=1e15).contains(&v) {
-        return Err(format!(
-            "{}: not a whole number from 0 up",
-            shown(text.trim())
-        ));
+        return Err(WholeError::NotWhole(text.trim().to_string()));
     }
     Ok(v as u64)
 }
@@ -93,7 +101,12 @@ mod tests {
         for bad in ["1,5", "0x10", "NaN", "inf", "1e308000", "", "1.5.2", "5 mm"] {
             assert!(parse_number(bad).is_err(), "{bad}");
         }
-        assert!(parse_number("1,5").unwrap_err().contains("\"1,5\""));
+        assert!(
+            parse_number("1,5")
+                .unwrap_err()
+                .to_string()
+                .contains("\"1,5\"")
+        );
         assert_eq!(parse_whole("3"), Ok(3));
         for bad in ["-1", "2.5", "NaN", "1e300"] {
             assert!(parse_whole(bad).is_err(), "{bad}");

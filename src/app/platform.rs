@@ -5,9 +5,12 @@
 
 #[cfg(not(target_arch = "wasm32"))]
 use super::recorder::Recording;
+use crate::io::ReadError;
+use crate::model::fit::FitError;
 use crate::model::params::Params;
 use crate::model::validate::Measurement;
-use crate::record::animation::RecordSpec;
+use crate::record::animation::{RecordError, RecordSpec};
+use std::io;
 use std::path::PathBuf;
 #[cfg(not(target_arch = "wasm32"))]
 use std::sync::Arc;
@@ -23,31 +26,96 @@ pub enum DialogKind {
     Save,
 }
 
-/// Something the platform finished.
+/// Why something the platform was asked to do did not happen. The messages are what the
+/// status bar says after "cannot open FILE: ", "cannot save FILE: ", "cannot record: " and
+/// the like.
+#[derive(Debug, thiserror::Error)]
+pub enum PlatformError {
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    #[error(transparent)]
+    Write(io::Error),
+    /// What was to be written could not be made.
+    #[error(transparent)]
+    Content(#[from] super::command::ContentError),
+    /// No thread could be started for the job (`what`: "a thread", "the recording").
+    #[error("cannot start {what}: {source}")]
+    Thread {
+        what: &'static str,
+        source: io::Error,
+    },
+    /// One is under way already (`what`: "a recording", "a fit").
+    #[error("{what} is in progress")]
+    Busy { what: &'static str },
+    /// A fit ended without a design.
+    #[error(transparent)]
+    Fit(#[from] FitJobError),
+    /// A recording refused before it started, its fields named as the form names them.
+    #[error("{}", super::recorder::refusal(.0))]
+    RecordRefused(RecordError),
+    /// A recording failed or was cancelled (no file is left).
+    #[error("{}", super::recorder::failure(.0))]
+    Recording(RecordError),
+    #[error("the recording thread failed")]
+    RecorderPanicked,
+    /// A browser refused, in its own words (a JavaScript error has no type to keep).
+    #[error("{0}")]
+    Browser(String),
+    /// The file picker was closed without a file.
+    #[error("no file was picked")]
+    NothingPicked,
+}
+
+/// How far a job has got: steps done, and steps in all (0 until that is known).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Progress {
+    pub done: usize,
+    pub total: usize,
+}
+
+impl Progress {
+    /// The share done, 0 to 1 (0 while the total is unknown).
+    pub fn fraction(self) -> f32 {
+        if self.total > 0 {
+            self.done as f32 / self.total as f32
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The recording under way: frames done and in all, and the file it makes.
 #[derive(Debug, Clone, PartialEq)]
+pub struct RecordingProgress {
+    pub frames: Progress,
+    pub out: PathBuf,
+}
+
+/// Something the platform finished.
+#[derive(Debug)]
 pub enum Event {
     /// A file was read (its text) or could not be (why).
     Read {
         path: PathBuf,
-        result: Result<String, String>,
+        result: Result<String, PlatformError>,
     },
     /// A file was written, or why not.
     Wrote {
         path: PathBuf,
-        result: Result<(), String>,
+        result: Result<(), PlatformError>,
     },
-    /// A dialog was answered: the chosen path, or none.
+    /// A dialog was answered: the chosen path or none, or why no dialog could be shown.
     Chosen {
         kind: DialogKind,
-        path: Option<PathBuf>,
+        chosen: Result<Option<PathBuf>, PlatformError>,
     },
-    /// A recording ended: its summary, or why it did not.
-    Recorded(Result<String, String>),
-    /// A fit ended: the fitted design and a one-line summary, or why there is none.
+    /// A recording ended: what the status bar says of the file made, or why there is none.
+    Recorded(Result<String, PlatformError>),
+    /// A fit ended: the fitted design, or why there is none.
     Fitted {
         source: String,
         measured: Vec<Measurement>,
-        result: Result<(Params, String), String>,
+        result: Result<FittedDesign, PlatformError>,
     },
 }
 
@@ -63,17 +131,44 @@ pub struct FitJob {
     pub source: String,
 }
 
+/// What a fit gave: the fitted design and a one-line summary of it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FittedDesign {
+    pub params: Params,
+    pub summary: String,
+}
+
+/// Why a fit job gave no design.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FitJobError {
+    #[error(transparent)]
+    Fit(#[from] FitError),
+    /// A job or an answer that does not read as one (`what`: "a fit job", "the fit's
+    /// answer").
+    #[error("{what}: {why}")]
+    Wire { what: &'static str, why: String },
+    /// Why a fit run by another instance of this program failed: its message is all that
+    /// comes back as JSON.
+    #[error("{0}")]
+    Remote(String),
+    /// The browser's worker running the fit failed, in the browser's words.
+    #[error("the fit's worker failed: {0}")]
+    Worker(String),
+}
+
 impl FitJob {
     /// Runs the fit (on any thread): `progress(done, total)` as in [`crate::model::fit::fit`].
     pub fn run(
         &self,
         progress: &mut dyn FnMut(usize, usize) -> bool,
-    ) -> Result<(Params, String), String> {
+    ) -> Result<FittedDesign, FitJobError> {
         let names: Vec<&str> = self.free.iter().map(String::as_str).collect();
-        let free = crate::model::fit::free_parameters(&names).map_err(|e| e.to_string())?;
-        crate::model::fit::fit(&self.params, &free, &self.measured, progress)
-            .map(|r| (r.params.clone(), r.summary()))
-            .map_err(|e| e.to_string())
+        let free = crate::model::fit::free_parameters(&names)?;
+        let r = crate::model::fit::fit(&self.params, &free, &self.measured, progress)?;
+        Ok(FittedDesign {
+            params: r.params.clone(),
+            summary: r.summary(),
+        })
     }
 }
 
@@ -97,7 +192,11 @@ impl FitJob {
         .to_string()
     }
 
-    pub fn from_json(text: &str) -> Result<FitJob, String> {
+    pub fn from_json(text: &str) -> Result<FitJob, FitJobError> {
+        let wire = |why: String| FitJobError::Wire {
+            what: "a fit job",
+            why,
+        };
         #[derive(serde::Deserialize)]
         struct Wire {
             params: Params,
@@ -112,13 +211,13 @@ impl FitJob {
             x_mm: f64,
             y_mm: f64,
         }
-        let w: Wire = serde_json::from_str(text).map_err(|e| format!("a fit job: {e}"))?;
+        let w: Wire = serde_json::from_str(text).map_err(|e| wire(e.to_string()))?;
         let measured = w
             .measured
             .into_iter()
             .map(|m| {
                 let gait = crate::model::robot::Gait::from_name(&m.gait)
-                    .ok_or_else(|| format!("a fit job: unknown gait {:?}", m.gait))?;
+                    .ok_or_else(|| wire(format!("unknown gait {:?}", m.gait)))?;
                 Ok(Measurement {
                     gait,
                     step: m.step,
@@ -126,7 +225,7 @@ impl FitJob {
                     y_mm: m.y_mm,
                 })
             })
-            .collect::<Result<_, String>>()?;
+            .collect::<Result<_, FitJobError>>()?;
         Ok(FitJob {
             params: w.params,
             free: w.free,
@@ -136,27 +235,30 @@ impl FitJob {
     }
 
     /// [`FitJob::run`]'s outcome as JSON: `{"params": …, "summary": …}` or `{"error": …}`.
-    pub fn outcome_json(outcome: &Result<(Params, String), String>) -> String {
+    pub fn outcome_json(outcome: &Result<FittedDesign, FitJobError>) -> String {
         match outcome {
-            Ok((params, summary)) => serde_json::json!({ "params": params, "summary": summary }),
-            Err(e) => serde_json::json!({ "error": e }),
+            Ok(f) => serde_json::json!({ "params": f.params, "summary": f.summary }),
+            Err(e) => serde_json::json!({ "error": e.to_string() }),
         }
         .to_string()
     }
 
-    pub fn outcome_from_json(text: &str) -> Result<(Params, String), String> {
-        let v: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| format!("the fit's answer: {e}"))?;
+    /// The outcome [`FitJob::outcome_json`] wrote; a failure comes back as its message.
+    pub fn outcome_from_json(text: &str) -> Result<FittedDesign, FitJobError> {
+        let answer = |e: &dyn std::fmt::Display| FitJobError::Wire {
+            what: "the fit's answer",
+            why: e.to_string(),
+        };
+        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| answer(&e))?;
         if let Some(e) = v.get("error") {
-            return Err(e.as_str().unwrap_or("the fit failed").to_string());
+            return Err(FitJobError::Remote(
+                e.as_str().unwrap_or("the fit failed").to_string(),
+            ));
         }
-        let params: Params = serde_json::from_value(v["params"].clone())
-            .map_err(|e| format!("the fit's answer: {e}"))?;
-        params
-            .validate()
-            .map_err(|e| format!("the fit's answer: {e}"))?;
+        let params: Params = serde_json::from_value(v["params"].clone()).map_err(|e| answer(&e))?;
+        params.validate().map_err(|e| answer(&e))?;
         let summary = v["summary"].as_str().unwrap_or_default().to_string();
-        Ok((params, summary))
+        Ok(FittedDesign { params, summary })
     }
 }
 
@@ -170,7 +272,7 @@ struct FitProgress {
 }
 
 /// The bytes of a file to write, made where the writing happens.
-pub type Content = Box<dyn FnOnce() -> Result<Vec<u8>, String> + Send>;
+pub type Content = Box<dyn FnOnce() -> Result<Vec<u8>, super::command::ContentError> + Send>;
 
 /// What the app needs from the machine.
 pub trait Platform {
@@ -197,9 +299,9 @@ pub trait Platform {
     /// Whether a dialog is open.
     fn dialog_open(&self) -> bool;
     /// Starts a recording (an [`Event::Recorded`] follows), or says why it cannot start.
-    fn record(&mut self, spec: RecordSpec) -> Result<(), String>;
-    /// The recording in progress: frames done, frames in all, the target.
-    fn recording(&self) -> Option<(usize, usize, PathBuf)>;
+    fn record(&mut self, spec: RecordSpec) -> Result<(), PlatformError>;
+    /// The recording in progress.
+    fn recording(&self) -> Option<RecordingProgress>;
     fn cancel_recording(&mut self);
     /// What recordings this platform cannot make, said under the recording form (none
     /// natively).
@@ -207,9 +309,9 @@ pub trait Platform {
         None
     }
     /// Starts a fit (an [`Event::Fitted`] follows), or says why it cannot start.
-    fn fit(&mut self, job: FitJob) -> Result<(), String>;
+    fn fit(&mut self, job: FitJob) -> Result<(), PlatformError>;
     /// The fit in progress: model evaluations done, and the most it will make.
-    fn fitting(&self) -> Option<(usize, usize)>;
+    fn fitting(&self) -> Option<Progress>;
     fn cancel_fit(&mut self);
     /// What finished since the last call.
     fn poll(&mut self) -> Vec<Event>;
@@ -247,8 +349,13 @@ impl Native {
         }
     }
 
-    /// Runs `job` on a thread of its own and sends its event.
-    fn spawn(&self, job: impl FnOnce() -> Event + Send + 'static) {
+    /// Runs `job` on a thread of its own and sends its event; where no thread starts, sends
+    /// the event `failed` makes of why: the failure of the job asked for.
+    fn spawn(
+        &self,
+        job: impl FnOnce() -> Event + Send + 'static,
+        failed: impl FnOnce(PlatformError) -> Event,
+    ) {
         let (tx, wake) = (self.tx.clone(), Arc::clone(&self.wake));
         let started = std::thread::Builder::new()
             .name("peri-io".into())
@@ -256,11 +363,12 @@ impl Native {
                 let _ = tx.send(job());
                 wake();
             });
-        if let Err(e) = started {
-            // No thread: say so as the job's own failure.
-            let _ = self
-                .tx
-                .send(Event::Recorded(Err(format!("cannot start a thread: {e}"))));
+        if let Err(source) = started {
+            let _ = self.tx.send(failed(PlatformError::Thread {
+                what: "a thread",
+                source,
+            }));
+            (self.wake)();
         }
     }
 }
@@ -268,19 +376,33 @@ impl Native {
 #[cfg(not(target_arch = "wasm32"))]
 impl Platform for Native {
     fn read(&mut self, path: PathBuf) {
-        self.spawn(move || {
-            let result = crate::io::read_text(&path).map_err(|e| e.to_string());
-            Event::Read { path, result }
-        });
+        let asked = path.clone();
+        self.spawn(
+            move || {
+                let result = crate::io::read_text(&path).map_err(PlatformError::from);
+                Event::Read { path, result }
+            },
+            |e| Event::Read {
+                path: asked,
+                result: Err(e),
+            },
+        );
     }
 
     fn write(&mut self, path: PathBuf, content: Content) {
-        self.spawn(move || {
-            let result = content().and_then(|bytes| {
-                crate::io::write_atomic(&path, &bytes).map_err(|e| e.to_string())
-            });
-            Event::Wrote { path, result }
-        });
+        let asked = path.clone();
+        self.spawn(
+            move || {
+                let result = content().map_err(PlatformError::from).and_then(|bytes| {
+                    crate::io::write_atomic(&path, &bytes).map_err(PlatformError::Write)
+                });
+                Event::Wrote { path, result }
+            },
+            |e| Event::Wrote {
+                path: asked,
+                result: Err(e),
+            },
+        );
     }
 
     fn dialog(&mut self, kind: DialogKind, current: &str) -> bool {
@@ -289,27 +411,36 @@ impl Platform for Native {
         }
         self.dialog = true;
         let current = PathBuf::from(current.trim());
-        self.spawn(move || {
-            // The `rfd` crate: the XDG desktop portal. Where no portal answers, it returns
-            // nothing and the path field stays the way to name a file.
-            let mut d = rfd::FileDialog::new()
-                .set_title(match kind {
-                    DialogKind::Open => "Open Peri parameters",
-                    DialogKind::Save => "Save Peri parameters",
-                })
-                .add_filter("Peri parameters (TOML)", &["toml"]);
-            if let Some(dir) = current.parent().filter(|d| d.is_dir()) {
-                d = d.set_directory(dir);
-            }
-            if let Some(name) = current.file_name() {
-                d = d.set_file_name(name.to_string_lossy());
-            }
-            let path = match kind {
-                DialogKind::Open => d.pick_file(),
-                DialogKind::Save => d.save_file(),
-            };
-            Event::Chosen { kind, path }
-        });
+        self.spawn(
+            move || {
+                // The `rfd` crate: the XDG desktop portal. Where no portal answers, it returns
+                // nothing and the path field stays the way to name a file.
+                let mut d = rfd::FileDialog::new()
+                    .set_title(match kind {
+                        DialogKind::Open => "Open Peri parameters",
+                        DialogKind::Save => "Save Peri parameters",
+                    })
+                    .add_filter("Peri parameters (TOML)", &["toml"]);
+                if let Some(dir) = current.parent().filter(|d| d.is_dir()) {
+                    d = d.set_directory(dir);
+                }
+                if let Some(name) = current.file_name() {
+                    d = d.set_file_name(name.to_string_lossy());
+                }
+                let path = match kind {
+                    DialogKind::Open => d.pick_file(),
+                    DialogKind::Save => d.save_file(),
+                };
+                Event::Chosen {
+                    kind,
+                    chosen: Ok(path),
+                }
+            },
+            move |e| Event::Chosen {
+                kind,
+                chosen: Err(e),
+            },
+        );
         true
     }
 
@@ -317,18 +448,20 @@ impl Platform for Native {
         self.dialog
     }
 
-    fn record(&mut self, spec: RecordSpec) -> Result<(), String> {
+    fn record(&mut self, spec: RecordSpec) -> Result<(), PlatformError> {
         if self.recording.is_some() {
-            return Err("a recording is in progress".into());
+            return Err(PlatformError::Busy {
+                what: "a recording",
+            });
         }
         self.recording = Some(Recording::start(spec, Arc::clone(&self.wake))?);
         Ok(())
     }
 
-    fn recording(&self) -> Option<(usize, usize, PathBuf)> {
-        self.recording.as_ref().map(|r| {
-            let (done, total) = r.progress();
-            (done, total, r.out.clone())
+    fn recording(&self) -> Option<RecordingProgress> {
+        self.recording.as_ref().map(|r| RecordingProgress {
+            frames: r.progress(),
+            out: r.out.clone(),
         })
     }
 
@@ -338,37 +471,44 @@ impl Platform for Native {
         }
     }
 
-    fn fit(&mut self, job: FitJob) -> Result<(), String> {
+    fn fit(&mut self, job: FitJob) -> Result<(), PlatformError> {
         if self.fitting.is_some() {
-            return Err("a fit is in progress".into());
+            return Err(PlatformError::Busy { what: "a fit" });
         }
         let progress = Arc::new(FitProgress::default());
         let (p, wake) = (Arc::clone(&progress), Arc::clone(&self.wake));
-        self.spawn(move || {
-            let result = job.run(&mut |done, total| {
-                p.done.store(done, Ordering::Relaxed);
-                p.total.store(total, Ordering::Relaxed);
-                if done % 16 == 0 {
-                    wake();
-                }
-                !p.cancel.load(Ordering::Relaxed)
-            });
-            Event::Fitted {
-                source: job.source,
-                measured: job.measured,
-                result,
-            }
-        });
+        let (source, measured) = (job.source.clone(), job.measured.clone());
+        // Set first: the event of a thread that did not start ends it in the next poll.
         self.fitting = Some(progress);
+        self.spawn(
+            move || {
+                let result = job.run(&mut |done, total| {
+                    p.done.store(done, Ordering::Relaxed);
+                    p.total.store(total, Ordering::Relaxed);
+                    if done % 16 == 0 {
+                        wake();
+                    }
+                    !p.cancel.load(Ordering::Relaxed)
+                });
+                Event::Fitted {
+                    source: job.source,
+                    measured: job.measured,
+                    result: result.map_err(PlatformError::Fit),
+                }
+            },
+            |e| Event::Fitted {
+                source,
+                measured,
+                result: Err(e),
+            },
+        );
         Ok(())
     }
 
-    fn fitting(&self) -> Option<(usize, usize)> {
-        self.fitting.as_ref().map(|p| {
-            (
-                p.done.load(Ordering::Relaxed),
-                p.total.load(Ordering::Relaxed),
-            )
+    fn fitting(&self) -> Option<Progress> {
+        self.fitting.as_ref().map(|p| Progress {
+            done: p.done.load(Ordering::Relaxed),
+            total: p.total.load(Ordering::Relaxed),
         })
     }
 

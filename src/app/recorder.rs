@@ -2,6 +2,7 @@
 //! `peri record`, on a background thread with its own headless device, with progress shown in
 //! the window and a cancel button. A failed or cancelled recording leaves no file.
 
+use super::platform::{PlatformError, Progress};
 use crate::record::animation::{RecordError, RecordSpec, RecordSummary, record};
 use crate::scene::camera::CameraChoice;
 use std::path::PathBuf;
@@ -37,7 +38,7 @@ impl Default for RecordForm {
 
 /// A refused recording's message, naming the fields as the form labels them ("file", not the
 /// command line's `--out`).
-pub fn refusal(e: RecordError) -> String {
+pub fn refusal(e: &RecordError) -> String {
     match e {
         RecordError::Input(i) => i.as_arguments(|f| {
             match f {
@@ -51,9 +52,20 @@ pub fn refusal(e: RecordError) -> String {
     }
 }
 
+/// What the status line says of a recording that failed or was cancelled.
+pub fn failure(e: &RecordError) -> String {
+    match e {
+        RecordError::Cancelled => "recording cancelled; no file written".into(),
+        e => format!("recording failed: {e}"),
+    }
+}
+
 /// What the status line says when a recording ends: "`done` FILE (frames, size, length)" or
-/// why there is no file.
-pub fn outcome(result: Result<RecordSummary, RecordError>, done: &str) -> Result<String, String> {
+/// why there is no file ([`failure`]).
+pub fn outcome(
+    result: Result<RecordSummary, RecordError>,
+    done: &str,
+) -> Result<String, PlatformError> {
     match result {
         Ok(s) => Ok(format!(
             "{done} {} ({} frames, {}x{}{}, {:.2} s at {} fps)",
@@ -69,31 +81,26 @@ pub fn outcome(result: Result<RecordSummary, RecordError>, done: &str) -> Result
             s.seconds,
             s.fps
         )),
-        Err(RecordError::Cancelled) => Err("recording cancelled; no file written".into()),
-        Err(e) => Err(format!("recording failed: {e}")),
+        Err(e) => Err(PlatformError::Recording(e)),
     }
-}
-
-/// Progress shared with the recording thread.
-#[derive(Debug, Default)]
-struct Progress {
-    done: usize,
-    total: usize,
 }
 
 /// A recording in progress.
 pub struct Recording {
     progress: Arc<Mutex<Progress>>,
     cancel: Arc<AtomicBool>,
-    thread: Option<JoinHandle<Result<String, String>>>,
+    thread: Option<JoinHandle<Result<String, PlatformError>>>,
     pub out: PathBuf,
 }
 
 impl Recording {
     /// Checks the spec (the same messages as `peri record`) and starts the thread; `wake` asks
     /// the window for a frame when there is progress to show.
-    pub fn start(spec: RecordSpec, wake: Arc<dyn Fn() + Send + Sync>) -> Result<Recording, String> {
-        spec.check().map_err(refusal)?;
+    pub fn start(
+        spec: RecordSpec,
+        wake: Arc<dyn Fn() + Send + Sync>,
+    ) -> Result<Recording, PlatformError> {
+        spec.check().map_err(PlatformError::RecordRefused)?;
         let progress = Arc::new(Mutex::new(Progress::default()));
         let cancel = Arc::new(AtomicBool::new(false));
         let (p, c) = (Arc::clone(&progress), Arc::clone(&cancel));
@@ -111,7 +118,10 @@ impl Recording {
                 wake();
                 result
             })
-            .map_err(|e| format!("cannot start the recording: {e}"))?;
+            .map_err(|source| PlatformError::Thread {
+                what: "the recording",
+                source,
+            })?;
         Ok(Recording {
             progress,
             cancel,
@@ -120,12 +130,9 @@ impl Recording {
         })
     }
 
-    /// Frames done and in all (0, 0 until the device is open).
-    pub fn progress(&self) -> (usize, usize) {
-        self.progress
-            .lock()
-            .map(|g| (g.done, g.total))
-            .unwrap_or((0, 0))
+    /// Frames done and in all (none of none until the device is open).
+    pub fn progress(&self) -> Progress {
+        self.progress.lock().map(|g| *g).unwrap_or_default()
     }
 
     /// Asks the thread to stop; it removes its temporary file.
@@ -134,14 +141,14 @@ impl Recording {
     }
 
     /// The outcome once the thread has finished (`None` while it runs).
-    pub fn finished(&mut self) -> Option<Result<String, String>> {
+    pub fn finished(&mut self) -> Option<Result<String, PlatformError>> {
         if !self.thread.as_ref().is_some_and(|t| t.is_finished()) {
             return None;
         }
         let t = self.thread.take()?;
         Some(
             t.join()
-                .unwrap_or_else(|_| Err("the recording thread failed".into())),
+                .unwrap_or_else(|_| Err(PlatformError::RecorderPanicked)),
         )
     }
 }

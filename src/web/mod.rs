@@ -29,6 +29,7 @@ pub use platform::{Recordings, Web, download};
 
 use crate::app::Studio;
 use crate::app::command::WindowRequest;
+use crate::app::platform::PlatformError;
 use crate::model::params::Params;
 use crate::record::animation::RecordError;
 use crate::record::stepped::SteppedGif;
@@ -521,9 +522,7 @@ impl WebApp {
             let still = &self.still.headless;
             match SteppedGif::new(spec, |w, h| still.sibling(w, h)) {
                 Ok(r) => self.recording = Some(Box::new(r)),
-                Err(e) => self
-                    .recordings
-                    .finish(Err(crate::app::recorder::refusal(e))),
+                Err(e) => self.recordings.finish(Err(PlatformError::RecordRefused(e))),
             }
         }
         let Some(r) = &mut self.recording else {
@@ -551,7 +550,11 @@ impl WebApp {
                         n.to_string_lossy().into_owned()
                     });
                 let result = download(&name, &bytes)
-                    .map_err(|e| format!("recording failed: cannot download {name}: {e}"))
+                    .map_err(|e| {
+                        PlatformError::Recording(RecordError::Failure(format!(
+                            "cannot download {name}: {e}"
+                        )))
+                    })
                     .and_then(|()| {
                         crate::app::recorder::outcome(Ok(summary), "recorded and downloaded")
                     });

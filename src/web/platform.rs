@@ -2,9 +2,16 @@
 //! and there are no threads. A recording is a GIF made in memory a frame at a time by the
 //! page ([`crate::record::stepped`], driven through [`Recordings`]) and downloaded; MP4
 //! (ffmpeg) and PNG sequences stay on the desktop.
+//!
+//! What the browser refuses comes back as a JavaScript value, shown as its text: the glue
+//! functions here (`pick`, `download`, `rasterise`) carry it as a `String`, which becomes a
+//! [`PlatformError::Browser`] where it reaches the app.
 
-use crate::app::platform::{Content, DialogKind, Event, FitJob, Platform};
-use crate::model::params::Params;
+use crate::app::platform::{
+    Content, DialogKind, Event, FitJob, FitJobError, FittedDesign, Platform, PlatformError,
+    Progress, RecordingProgress,
+};
+use crate::model::fit::FitError;
 use crate::model::validate::Measurement;
 use crate::record::animation::RecordSpec;
 use std::cell::RefCell;
@@ -24,7 +31,7 @@ struct Shared {
     /// A recording asked for and not started yet; the one under way (frames done, in all,
     /// the file); whether it is to be cancelled.
     record_request: Option<RecordSpec>,
-    recording: Option<(usize, usize, PathBuf)>,
+    recording: Option<RecordingProgress>,
     cancel: bool,
     /// The fit under way in its worker: the worker, its progress (evaluations done, the most
     /// it will make), and what the outcome is reported with.
@@ -33,20 +40,20 @@ struct Shared {
 
 struct FitRun {
     worker: web_sys::Worker,
-    progress: (usize, usize),
+    progress: Progress,
     source: String,
     measured: Vec<Measurement>,
 }
 
 impl Shared {
     /// The fit ended (or was stopped): its worker is terminated and `result` reported.
-    fn fit_ended(&mut self, result: Result<(Params, String), String>) {
+    fn fit_ended(&mut self, result: Result<FittedDesign, FitJobError>) {
         if let Some(run) = self.fit.take() {
             run.worker.terminate();
             self.events.push(Event::Fitted {
                 source: run.source,
                 measured: run.measured,
-                result,
+                result: result.map_err(PlatformError::Fit),
             });
         }
     }
@@ -70,7 +77,10 @@ impl Recordings {
     pub fn take_request(&self) -> Option<RecordSpec> {
         let mut s = self.shared.borrow_mut();
         let spec = s.record_request.take()?;
-        s.recording = Some((0, 0, spec.out.clone()));
+        s.recording = Some(RecordingProgress {
+            frames: Progress::default(),
+            out: spec.out.clone(),
+        });
         s.cancel = false;
         Some(spec)
     }
@@ -82,12 +92,12 @@ impl Recordings {
 
     pub fn progress(&self, done: usize, total: usize) {
         if let Some(r) = &mut self.shared.borrow_mut().recording {
-            (r.0, r.1) = (done, total);
+            r.frames = Progress { done, total };
         }
     }
 
     /// The recording ended: what the status line says.
-    pub fn finish(&self, result: Result<String, String>) {
+    pub fn finish(&self, result: Result<String, PlatformError>) {
         let mut s = self.shared.borrow_mut();
         s.recording = None;
         s.cancel = false;
@@ -173,16 +183,16 @@ impl Web {
                             match (&*purpose, text) {
                                 (Pick::Open, Ok(_)) => Event::Chosen {
                                     kind: DialogKind::Open,
-                                    path: Some(picked),
+                                    chosen: Ok(Some(picked)),
                                 },
                                 (Pick::Open, Err(e)) => Event::Read {
                                     path: picked,
-                                    result: Err(e),
+                                    result: Err(PlatformError::Browser(e)),
                                 },
                                 // The text under the name asked for (the field keeps it).
                                 (Pick::Read(path), result) => Event::Read {
                                     path: path.clone(),
-                                    result,
+                                    result: result.map_err(PlatformError::Browser),
                                 },
                             }
                         }
@@ -218,11 +228,11 @@ fn nothing_picked(purpose: &Pick) -> Event {
     match purpose {
         Pick::Open => Event::Chosen {
             kind: DialogKind::Open,
-            path: None,
+            chosen: Ok(None),
         },
         Pick::Read(path) => Event::Read {
             path: path.clone(),
-            result: Err("no file was picked".into()),
+            result: Err(PlatformError::NothingPicked),
         },
     }
 }
@@ -352,14 +362,16 @@ impl Platform for Web {
         } else if let Err(e) = self.pick(Pick::Read(path.clone())) {
             self.push(Event::Read {
                 path,
-                result: Err(e),
+                result: Err(PlatformError::Browser(e)),
             });
         }
     }
 
     fn write(&mut self, path: PathBuf, content: Content) {
         // No thread to make the bytes on: they are made now, in this frame.
-        let result = content().and_then(|bytes| download(&file_name(&path), &bytes));
+        let result = content()
+            .map_err(PlatformError::from)
+            .and_then(|bytes| download(&file_name(&path), &bytes).map_err(PlatformError::Browser));
         self.push(Event::Wrote { path, result });
     }
 
@@ -370,15 +382,16 @@ impl Platform for Web {
         (w, h): (u32, u32),
     ) -> Option<(PathBuf, Content)> {
         let (name, asked) = (file_name(&path), path.clone());
-        let result = svg().and_then(|bytes| {
+        let result = svg().map_err(PlatformError::from).and_then(|bytes| {
             let (shared, wake) = (Rc::clone(&self.shared), Arc::clone(&self.wake));
             rasterise(&bytes, (w, h), &name, move |result| {
-                shared
-                    .borrow_mut()
-                    .events
-                    .push(Event::Wrote { path, result });
+                shared.borrow_mut().events.push(Event::Wrote {
+                    path,
+                    result: result.map_err(PlatformError::Browser),
+                });
                 wake();
             })
+            .map_err(PlatformError::Browser)
         });
         if let Err(e) = result {
             self.push(Event::Wrote {
@@ -396,9 +409,9 @@ impl Platform for Web {
         match kind {
             DialogKind::Open => match self.pick(Pick::Open) {
                 Ok(()) => self.dialog = true,
-                Err(e) => self.push(Event::Read {
-                    path: PathBuf::from(current),
-                    result: Err(e),
+                Err(e) => self.push(Event::Chosen {
+                    kind,
+                    chosen: Err(PlatformError::Browser(e)),
                 }),
             },
             // A download is the browser's save dialog: the name is the file's.
@@ -411,7 +424,7 @@ impl Platform for Web {
                 };
                 self.push(Event::Chosen {
                     kind,
-                    path: Some(name),
+                    chosen: Ok(Some(name)),
                 });
             }
         }
@@ -422,24 +435,29 @@ impl Platform for Web {
         self.dialog
     }
 
-    fn record(&mut self, spec: RecordSpec) -> Result<(), String> {
+    fn record(&mut self, spec: RecordSpec) -> Result<(), PlatformError> {
         let mut s = self.shared.borrow_mut();
         if s.recording.is_some() || s.record_request.is_some() {
-            return Err("a recording is in progress".into());
+            return Err(PlatformError::Busy {
+                what: "a recording",
+            });
         }
         spec.check_download()
-            .map_err(crate::app::recorder::refusal)?;
+            .map_err(PlatformError::RecordRefused)?;
         s.record_request = Some(spec);
         drop(s);
         (self.wake)();
         Ok(())
     }
 
-    fn recording(&self) -> Option<(usize, usize, PathBuf)> {
+    fn recording(&self) -> Option<RecordingProgress> {
         let s = self.shared.borrow();
-        s.recording
-            .clone()
-            .or_else(|| s.record_request.as_ref().map(|r| (0, 0, r.out.clone())))
+        s.recording.clone().or_else(|| {
+            s.record_request.as_ref().map(|r| RecordingProgress {
+                frames: Progress::default(),
+                out: r.out.clone(),
+            })
+        })
     }
 
     fn cancel_recording(&mut self) {
@@ -452,17 +470,17 @@ impl Platform for Web {
         )
     }
 
-    fn fit(&mut self, job: FitJob) -> Result<(), String> {
+    fn fit(&mut self, job: FitJob) -> Result<(), PlatformError> {
         // Seconds of model evaluations in one call of the fit's solver, which cannot be cut
         // into slices: it runs in a worker (another instance of this module, no shared
         // memory, so no cross-origin isolation is needed), which the page can stop.
         if self.shared.borrow().fit.is_some() {
-            return Err("a fit is in progress".into());
+            return Err(PlatformError::Busy { what: "a fit" });
         }
         let options = web_sys::WorkerOptions::new();
         options.set_type(web_sys::WorkerType::Module);
-        let worker =
-            web_sys::Worker::new_with_options("fit-worker.js", &options).map_err(js_err)?;
+        let worker = web_sys::Worker::new_with_options("fit-worker.js", &options)
+            .map_err(|e| PlatformError::Browser(js_err(e)))?;
         let on_message = {
             let (shared, wake) = (Rc::clone(&self.shared), Arc::clone(&self.wake));
             Closure::<dyn FnMut(web_sys::MessageEvent)>::new(move |e: web_sys::MessageEvent| {
@@ -473,7 +491,10 @@ impl Platform for Web {
                     let p = js_sys::Array::from(&p);
                     let n = |i| p.get(i).as_f64().unwrap_or(0.0) as usize;
                     if let Some(run) = &mut s.fit {
-                        run.progress = (n(0), n(1));
+                        run.progress = Progress {
+                            done: n(0),
+                            total: n(1),
+                        };
                     }
                 } else {
                     let answer = field("answer")
@@ -488,8 +509,9 @@ impl Platform for Web {
         let on_error = {
             let (shared, wake) = (Rc::clone(&self.shared), Arc::clone(&self.wake));
             Closure::<dyn FnMut(web_sys::ErrorEvent)>::new(move |e: web_sys::ErrorEvent| {
-                let why = format!("the fit's worker failed: {}", e.message());
-                shared.borrow_mut().fit_ended(Err(why));
+                shared
+                    .borrow_mut()
+                    .fit_ended(Err(FitJobError::Worker(e.message())));
                 wake();
             })
         };
@@ -498,22 +520,24 @@ impl Platform for Web {
         worker.set_onerror(Some(on_error.into_js_value().unchecked_ref()));
         worker
             .post_message(&JsValue::from_str(&job.to_json()))
-            .map_err(js_err)?;
+            .map_err(|e| PlatformError::Browser(js_err(e)))?;
         self.shared.borrow_mut().fit = Some(FitRun {
             worker,
-            progress: (0, 0),
+            progress: Progress::default(),
             source: job.source,
             measured: job.measured,
         });
         Ok(())
     }
 
-    fn fitting(&self) -> Option<(usize, usize)> {
+    fn fitting(&self) -> Option<Progress> {
         self.shared.borrow().fit.as_ref().map(|f| f.progress)
     }
 
     fn cancel_fit(&mut self) {
-        self.shared.borrow_mut().fit_ended(Err("cancelled".into()));
+        self.shared
+            .borrow_mut()
+            .fit_ended(Err(FitJobError::Fit(FitError::Cancelled)));
         (self.wake)();
     }
 

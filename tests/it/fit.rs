@@ -435,8 +435,9 @@ mod window {
     use egui_kittest::kittest::Queryable;
     use peri::app::Studio;
     use peri::app::command::Command;
-    use peri::app::platform::{Event, FitJob, Native, Platform};
+    use peri::app::platform::{Event, FitJob, FitJobError, Native, Platform, PlatformError};
     use peri::figures::FigureId;
+    use peri::model::fit::FitError;
     use peri::model::validate::parse_measurements;
     use std::sync::Arc;
     use std::time::{Duration, Instant};
@@ -551,7 +552,13 @@ mod window {
             }
             std::thread::sleep(Duration::from_millis(2));
         };
-        assert_eq!(result, Err("cancelled".to_string()));
+        assert!(
+            matches!(
+                result,
+                Err(PlatformError::Fit(FitJobError::Fit(FitError::Cancelled)))
+            ),
+            "{result:?}"
+        );
         assert!(p.fitting().is_none());
     }
 }
@@ -560,7 +567,8 @@ mod window {
 /// both round-trip exactly, and a broken or invalid answer is refused, not loaded.
 #[test]
 fn a_fit_job_and_its_outcome_round_trip_as_json() {
-    use peri::app::platform::FitJob;
+    use peri::app::platform::{FitJob, FitJobError, FittedDesign};
+    use peri::model::fit::FitError;
     let source = "measured.csv";
     let measured =
         peri::model::validate::parse_measurements(source, &measurements(&truth(), 0.0)).unwrap();
@@ -571,28 +579,36 @@ fn a_fit_job_and_its_outcome_round_trip_as_json() {
         source: source.into(),
     };
     assert_eq!(FitJob::from_json(&job.to_json()).unwrap(), job);
-    let ok = Ok((truth(), "k_t = 11.2".to_string()));
+    let ok = Ok(FittedDesign {
+        params: truth(),
+        summary: "k_t = 11.2".to_string(),
+    });
     assert_eq!(FitJob::outcome_from_json(&FitJob::outcome_json(&ok)), ok);
-    let failed: Result<(Params, String), String> = Err("no measurements".into());
+    // A failure comes back as its message.
+    let failed = Err(FitJobError::Fit(FitError::NoFree));
     assert_eq!(
         FitJob::outcome_from_json(&FitJob::outcome_json(&failed)),
-        failed
+        Err(FitJobError::Remote(FitError::NoFree.to_string()))
     );
     assert!(
         FitJob::from_json("{")
             .unwrap_err()
+            .to_string()
             .starts_with("a fit job:")
     );
     let bad_gait = job.to_json().replace("\"left\"", "\"sideways\"");
     assert!(
         FitJob::from_json(&bad_gait)
             .unwrap_err()
+            .to_string()
             .contains("sideways"),
         "{bad_gait}"
     );
     // An answer with a design outside the parameter table is refused.
     let out_of_range = FitJob::outcome_json(&ok).replace("\"mu\":0.51", "\"mu\":7.0");
     assert_ne!(out_of_range, FitJob::outcome_json(&ok));
-    let e = FitJob::outcome_from_json(&out_of_range).unwrap_err();
+    let e = FitJob::outcome_from_json(&out_of_range)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("feet.mu"), "{e}");
 }

@@ -472,7 +472,7 @@ fn a_fit_runs_in_a_web_worker_and_agrees_with_the_desktop() {
         measured,
         source: "synthetic.csv".into(),
     };
-    let (desktop, _) = job.run(&mut |_, _| true).unwrap();
+    let desktop = job.run(&mut |_, _| true).unwrap().params;
 
     let Some(site) = site() else { return };
     let server = StaticServer::start(&site);
@@ -494,7 +494,8 @@ fn a_fit_runs_in_a_web_worker_and_agrees_with_the_desktop() {
         120,
     );
     let answer = v["answer"].as_str().unwrap_or_else(|| panic!("{v}"));
-    let (page, summary) = FitJob::outcome_from_json(answer).unwrap();
+    let fitted = FitJob::outcome_from_json(answer).unwrap();
+    let (page, summary) = (fitted.params, fitted.summary);
     for key in [KT, Y0] {
         let (a, b) = (page.value_of(key).unwrap(), desktop.value_of(key).unwrap());
         assert!(
