@@ -3,6 +3,7 @@
 //! [`super::platform::Platform`], the GPU and the event loop through the window.
 
 use super::platform::{Content, DialogKind, Event, FitJob, FittedDesign};
+use super::state::{FitReading, Saving, Status};
 use super::studio::Studio;
 use crate::figures::{FigureId, csv, file};
 use crate::model::params::Params;
@@ -52,7 +53,7 @@ pub enum Command {
         what: String,
     },
     Undo,
-    /// Copy the design's link to the clipboard (carried out where the UI context is).
+    /// Copy the design's link to the clipboard (at the end of the frame).
     CopyLink,
     /// Close the window: asks first when the design is unsaved.
     Close,
@@ -122,21 +123,26 @@ impl Studio {
                 let (stamp, _) = self.platform.local_time();
                 let text = crate::io::design_header(&stamp) + &self.design.params.to_toml_string();
                 self.jobs.file_busy = Some(format!("saving {}…", path.display()));
-                self.jobs.saving = Some((path.clone(), self.design.params.clone()));
+                self.jobs.saving = Some(Saving {
+                    path: path.clone(),
+                    params: self.design.params.clone(),
+                });
                 self.platform
                     .write(path, Box::new(move || Ok(text.into_bytes())));
             }
             Command::Dialog(kind) => {
                 let current = self.design.file_path.clone();
                 if !self.platform.dialog(kind, &current) {
-                    self.say("a file dialog is open already", true);
+                    self.say(Status::error("a file dialog is open already"));
                 }
             }
             Command::ResetDefaults => {
                 let phi = self.design.phi_deg;
                 self.design
                     .load(Params::defaults(), phi, "reset to the defaults");
-                self.say("parameters reset to the defaults (Ctrl+Z: undo)", false);
+                self.say(Status::info(
+                    "parameters reset to the defaults (Ctrl+Z: undo)",
+                ));
             }
             Command::StartRecording => self.start_recording(),
             Command::CancelRecording => self.platform.cancel_recording(),
@@ -151,11 +157,11 @@ impl Studio {
                 what,
             } => {
                 self.design.load(params, phi_deg, what.clone());
-                self.say(format!("loaded {what} (Ctrl+Z: undo)"), false);
+                self.say(Status::info(format!("loaded {what} (Ctrl+Z: undo)")));
             }
             Command::Undo => match self.design.undo() {
-                Some(what) => self.say(format!("undone: {what}"), false),
-                None => self.say("nothing to undo", false),
+                Some(what) => self.say(Status::info(format!("undone: {what}"))),
+                None => self.say(Status::info("nothing to undo")),
             },
             Command::Close => {
                 if self.design.unsaved() {
@@ -166,12 +172,13 @@ impl Studio {
                 }
             }
             Command::Quit => self.window.push(WindowRequest::Quit),
-            Command::CopyLink => self.say(
-                "copy the link from the window (the clipboard is the UI's)",
-                true,
-            ),
+            Command::CopyLink => {
+                let link = self.link();
+                self.say(Status::info(format!("link copied: {link}")));
+                self.clipboard = Some(link);
+            }
             Command::SaveFigure { id, format, path } => self.save_figure(id, format, path),
-            Command::Refuse(why) => self.say(why, true),
+            Command::Refuse(why) => self.say(Status::error(why)),
             Command::Fit { measurements, free } => self.start_fit(&measurements, &free),
             Command::CancelFit => self.platform.cancel_fit(),
             Command::Export {
@@ -222,20 +229,23 @@ impl Studio {
             self.fit_failed(format!("cannot fit: free parameters {free:?}: {e}"));
             return;
         }
-        if self.platform.fitting().is_some() || self.jobs.fit.reading.is_some() {
-            self.say("a fit is in progress", true);
+        if self.platform.fitting().is_some() || self.jobs.fit_reading.is_some() {
+            self.say(Status::error("a fit is in progress"));
             return;
         }
         let path = PathBuf::from(measurements.trim());
         let names = names.iter().map(|n| n.trim().to_string()).collect();
-        self.jobs.fit.reading = Some((path.clone(), names));
+        self.jobs.fit_reading = Some(FitReading {
+            path: path.clone(),
+            free: names,
+        });
         self.jobs.file_busy = Some(format!("reading {}…", path.display()));
         self.platform.read(path);
     }
 
     fn fit_failed(&mut self, message: String) {
-        self.jobs.fit.last = Some((message.clone(), true));
-        self.say(message, true);
+        self.forms.fit.last = Some(Status::error(message.clone()));
+        self.say(Status::error(message));
     }
 
     /// Takes what the platform finished.
@@ -244,18 +254,16 @@ impl Studio {
             Event::Read { path, result }
                 if self
                     .jobs
-                    .fit
-                    .reading
+                    .fit_reading
                     .as_ref()
-                    .is_some_and(|(p, _)| *p == path) =>
+                    .is_some_and(|r| r.path == path) =>
             {
                 self.jobs.file_busy = None;
                 let free = self
                     .jobs
-                    .fit
-                    .reading
+                    .fit_reading
                     .take()
-                    .map(|r| r.1)
+                    .map(|r| r.free)
                     .unwrap_or_default();
                 let source = path.display().to_string();
                 let text = match result {
@@ -273,7 +281,7 @@ impl Studio {
                     source: source.clone(),
                 };
                 match self.platform.fit(job) {
-                    Ok(()) => self.say(format!("fitting to {source}…"), false),
+                    Ok(()) => self.say(Status::info(format!("fitting to {source}…"))),
                     Err(e) => self.fit_failed(format!("cannot fit to {source}: {e}")),
                 }
             }
@@ -289,11 +297,10 @@ impl Studio {
                     // The fit figure shows the fitted design against the measurements.
                     self.view.plots.measurements = Some(measured);
                     self.view.plots.tab = crate::figures::FigureId::Fit;
-                    self.jobs.fit.last = Some((summary.clone(), false));
-                    self.say(
-                        format!("fitted to {source}: {summary} (Ctrl+Z: undo)"),
-                        false,
-                    );
+                    self.forms.fit.last = Some(Status::info(summary.clone()));
+                    self.say(Status::info(format!(
+                        "fitted to {source}: {summary} (Ctrl+Z: undo)"
+                    )));
                 }
                 Err(e) => self.fit_failed(format!("fit to {source}: {e}")),
             },
@@ -308,12 +315,15 @@ impl Studio {
                     }
                     Err(e) => e.to_string(),
                 };
-                self.say(format!("cannot open {}: {why}", path.display()), true);
+                self.say(Status::error(format!(
+                    "cannot open {}: {why}",
+                    path.display()
+                )));
             }
             Event::Wrote { path, result } => {
                 self.jobs.file_busy = None;
                 let saved = match &self.jobs.saving {
-                    Some((p, _)) if *p == path => self.jobs.saving.take().map(|(_, d)| d),
+                    Some(s) if s.path == path => self.jobs.saving.take().map(|s| s.params),
                     _ => None,
                 };
                 match result {
@@ -323,7 +333,7 @@ impl Studio {
                             self.design.file_path = path.display().to_string();
                             self.design.good_path = self.design.file_path.clone();
                         }
-                        self.say(format!("saved {}", path.display()), false);
+                        self.say(Status::info(format!("saved {}", path.display())));
                         if std::mem::take(&mut self.jobs.quit_after_save) {
                             self.window.push(WindowRequest::Quit);
                         }
@@ -337,10 +347,13 @@ impl Studio {
                             self.design.file_path = self.design.good_path.clone();
                             self.view.close_error = Some(why.clone());
                         }
-                        self.say(why, true);
+                        self.say(Status::error(why));
                     }
                     Err(e) => {
-                        self.say(format!("cannot save {}: {e}", path.display()), true);
+                        self.say(Status::error(format!(
+                            "cannot save {}: {e}",
+                            path.display()
+                        )));
                     }
                 }
             }
@@ -353,15 +366,14 @@ impl Studio {
                         DialogKind::Save => Command::Save(p),
                     });
                 }
-                Ok(None) => self.say(
+                Ok(None) => self.say(Status::info(
                     "no file chosen (where no file dialog can be shown, type the path and use \
                      Open / Save)",
-                    false,
-                ),
-                Err(e) => self.say(format!("cannot show a file dialog: {e}"), true),
+                )),
+                Err(e) => self.say(Status::error(format!("cannot show a file dialog: {e}"))),
             },
-            Event::Recorded(Ok(m)) => self.say(m, false),
-            Event::Recorded(Err(e)) => self.say(e.to_string(), true),
+            Event::Recorded(Ok(m)) => self.say(Status::info(m)),
+            Event::Recorded(Err(e)) => self.say(Status::error(e.to_string())),
         }
     }
 
@@ -374,12 +386,12 @@ impl Studio {
         self.design.saved = p;
         self.design.file_path = path.display().to_string();
         self.design.good_path = self.design.file_path.clone();
-        self.say(format!("opened {}", path.display()), false);
+        self.say(Status::info(format!("opened {}", path.display())));
     }
 
     /// Starts a recording of the current gait and cycles with the form's settings.
     fn start_recording(&mut self) {
-        let f = &self.jobs.record_form;
+        let f = &self.forms.record;
         let spec = crate::record::animation::RecordSpec {
             params: self.design.params.clone(),
             gait: self.design.gait,
@@ -394,8 +406,8 @@ impl Studio {
         };
         let out = spec.out.clone();
         match self.platform.record(spec) {
-            Ok(()) => self.say(format!("recording {}…", out.display()), false),
-            Err(e) => self.say(format!("cannot record: {e}"), true),
+            Ok(()) => self.say(Status::info(format!("recording {}…", out.display()))),
+            Err(e) => self.say(Status::error(format!("cannot record: {e}"))),
         }
     }
 
@@ -421,10 +433,10 @@ impl Studio {
             .filter(|f| f.id == id)
             .and_then(|f| f.figure.as_ref().ok().cloned())
         else {
-            self.say(
-                format!("{}: the figure is not computed yet", id.name()),
-                true,
-            );
+            self.say(Status::error(format!(
+                "{}: the figure is not computed yet",
+                id.name()
+            )));
             return;
         };
         let path = PathBuf::from(path.trim());

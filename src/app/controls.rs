@@ -9,7 +9,7 @@ use super::command::Command;
 use super::numfield::{Typed, WholeError, format_value, number_box, parse_whole, shown};
 use super::platform::{DialogKind, Progress, RecordingProgress};
 use super::playback::{SPEEDS, Showing};
-use super::state::{Design, Jobs, ViewState};
+use super::state::{Design, Forms, Refused, ViewState};
 use crate::analysis::{EXPLORE_CYCLES, MAX_CYCLES};
 use crate::model::params::{Field, PARAMS, ParamSpec};
 use crate::model::robot::{Gait, Robot};
@@ -41,7 +41,7 @@ pub fn ui(
     ui: &mut Ui,
     d: &mut Design,
     v: &mut ViewState,
-    jobs: &mut Jobs,
+    forms: &mut Forms,
     cx: &PanelContext,
     out: &mut Vec<Command>,
 ) {
@@ -81,7 +81,7 @@ pub fn ui(
         {
             out.push(Command::ResetDefaults);
         }
-        if d.undo.is_some()
+        if d.can_undo()
             && ui
                 .button("Undo")
                 .on_hover_text("bring back the design before the last load (Ctrl+Z)")
@@ -90,33 +90,33 @@ pub fn ui(
             out.push(Command::Undo);
         }
         if ui
-            .selectable_label(jobs.fit.open, "Fit…")
+            .selectable_label(forms.fit.open, "Fit…")
             .on_hover_text(
                 "Fit to measurements…: parameters fitted to measured positions, as `peri fit`",
             )
             .clicked()
         {
-            jobs.fit.open = !jobs.fit.open;
+            forms.fit.open = !forms.fit.open;
         }
     });
-    if jobs.fit.open || cx.fitting.is_some() {
-        fit_form(ui, jobs, cx, out);
+    if forms.fit.open || cx.fitting.is_some() {
+        fit_form(ui, forms, cx, out);
     }
     ui.separator();
     ui.heading("Gait and playback");
     gait(ui, d, v, cx);
     ui.separator();
     ui.heading("Record");
-    record(ui, d, jobs, cx, out);
+    record(ui, d, forms, cx, out);
     ui.separator();
     ui.heading("Parameter file");
     file(ui, d, cx, out);
-    export(ui, d, jobs, out);
+    export(ui, d, forms, out);
 }
 
 /// "Export…": the current design and servo pose as a crease pattern, FOLD, OBJ or STL file
 /// (what `peri export` writes), named after the design file, in a chosen folder.
-fn export(ui: &mut Ui, d: &Design, jobs: &mut Jobs, out: &mut Vec<Command>) {
+fn export(ui: &mut Ui, d: &Design, forms: &mut Forms, out: &mut Vec<Command>) {
     use crate::export::{ExportFormat, Palette};
     egui::CollapsingHeader::new("Export…")
         .default_open(false)
@@ -125,7 +125,7 @@ fn export(ui: &mut Ui, d: &Design, jobs: &mut Jobs, out: &mut Vec<Command>) {
                 "this design, {}",
                 crate::export::servo_pose(d.phi_deg)
             ));
-            let form = &mut jobs.export;
+            let form = &mut forms.export;
             ui.horizontal(|ui| {
                 let label = ui.label("folder");
                 ui.add(egui::TextEdit::singleline(&mut form.dir).desired_width(150.0))
@@ -190,7 +190,7 @@ const EMPTY_EXPORT_FOLDER: &str =
 /// Shows a refused value's message (or the model's error for this control) under it, wrapped
 /// to the panel's width.
 fn message(ui: &mut Ui, d: &Design, cx: &PanelContext, key: &str) {
-    let msg = d.refused.get(key).map(|(_, m)| m.clone()).or_else(|| {
+    let msg = d.refused(key).map(|r| r.why.clone()).or_else(|| {
         cx.error
             .as_ref()
             .filter(|e| e.fields.iter().any(|f| f == key))
@@ -251,17 +251,15 @@ fn slider_row(
             set = Some(v);
         }
         let text = d
-            .refused
-            .get(key)
-            .map_or_else(|| format_value(value), |(t, _)| t.clone());
+            .refused(key)
+            .map_or_else(|| format_value(value), |r| r.typed.clone());
         let (b, typed) = number_box(ui, ui.scope_id().with(key), &text, BOX_WIDTH);
         b.labelled_by(label).on_hover_text(hover);
         ui.label(unit);
         match typed {
             Some(Typed::Value(x)) => set = Some(x),
             Some(Typed::Refused { text, why }) => {
-                d.refused
-                    .insert(key.to_string(), (text, format!("{key} = {why}")));
+                d.refuse(key, Refused::new(text, format!("{key} = {why}")));
             }
             None => {}
         }
@@ -312,7 +310,7 @@ pub fn set_servo(d: &mut Design, v: &mut ViewState, i: usize, deg: f64) {
     let robot = Robot::new(&d.params);
     match robot.servo_rad(key, deg) {
         Ok(_) => {
-            d.refused.remove(key);
+            d.accept(key);
             let delta = deg - d.phi_deg[i];
             d.phi_deg[i] = deg;
             if d.lock_servos {
@@ -325,8 +323,7 @@ pub fn set_servo(d: &mut Design, v: &mut ViewState, i: usize, deg: f64) {
             v.playback.playing = false;
         }
         Err(e) => {
-            d.refused
-                .insert(key.into(), (format_value(deg), e.to_string()));
+            d.refuse(key, Refused::new(format_value(deg), e.to_string()));
         }
     }
 }
@@ -398,11 +395,10 @@ pub fn set_param(d: &mut Design, name: &str, v: f64) {
     match d.params.with_value(name, v) {
         Ok(p) => {
             d.params = p;
-            d.refused.remove(name);
+            d.accept(name);
         }
         Err(e) => {
-            d.refused
-                .insert(name.to_string(), (format_value(v), e.to_string()));
+            d.refuse(name, Refused::new(format_value(v), e.to_string()));
         }
     }
 }
@@ -434,11 +430,13 @@ fn snap_order(ui: &mut Ui, d: &mut Design, cx: &PanelContext, spec: &ParamSpec) 
             match p.validate() {
                 Ok(()) => {
                     d.params = p;
-                    d.refused.remove(&spec.name());
+                    d.accept(&spec.name());
                 }
                 Err(e) => {
-                    d.refused
-                        .insert(spec.name(), (format!("{order:?}"), e.to_string()));
+                    d.refuse(
+                        spec.name(),
+                        Refused::new(format!("{order:?}"), e.to_string()),
+                    );
                 }
             }
         }
@@ -490,12 +488,11 @@ fn gait(ui: &mut Ui, d: &mut Design, v: &mut ViewState, cx: &PanelContext) {
             ));
         if r.changed() {
             d.cycles = n;
-            d.refused.remove("cycles");
+            d.accept("cycles");
         }
         let text = d
-            .refused
-            .get("cycles")
-            .map_or_else(|| d.cycles.to_string(), |(t, _)| t.clone());
+            .refused("cycles")
+            .map_or_else(|| d.cycles.to_string(), |r| r.typed.clone());
         let (b, typed) = number_box(ui, ui.scope_id().with("cycles"), &text, BOX_WIDTH);
         b.labelled_by(label);
         ui.label("cycles");
@@ -506,20 +503,19 @@ fn gait(ui: &mut Ui, d: &mut Design, v: &mut ViewState, cx: &PanelContext) {
         match typed {
             Some(Ok(n)) if (1..=MAX_CYCLES as u64).contains(&n) => {
                 d.cycles = n as usize;
-                d.refused.remove("cycles");
+                d.accept("cycles");
             }
             Some(Ok(n)) => {
-                d.refused.insert(
-                    "cycles".into(),
-                    (
+                d.refuse(
+                    "cycles",
+                    Refused::new(
                         n.to_string(),
                         format!("cycles = {n}: allowed 1..={MAX_CYCLES}"),
                     ),
                 );
             }
             Some(Err((text, why))) => {
-                d.refused
-                    .insert("cycles".into(), (text, format!("cycles = {why}")));
+                d.refuse("cycles", Refused::new(text, format!("cycles = {why}")));
             }
             None => {}
         }
@@ -594,9 +590,9 @@ pub fn cycles_text(n: usize) -> String {
 }
 
 /// The recording form: the current gait and N cycles through `peri record`'s own code.
-fn record(ui: &mut Ui, d: &Design, jobs: &mut Jobs, cx: &PanelContext, out: &mut Vec<Command>) {
+fn record(ui: &mut Ui, d: &Design, forms: &mut Forms, cx: &PanelContext, out: &mut Vec<Command>) {
     use crate::scene::camera::CameraChoice;
-    let f = &mut jobs.record_form;
+    let f = &mut forms.record;
     ui.horizontal(|ui| {
         let label = ui.label("file");
         ui.add(egui::TextEdit::singleline(&mut f.out).desired_width(170.0))
@@ -677,8 +673,8 @@ fn record(ui: &mut Ui, d: &Design, jobs: &mut Jobs, cx: &PanelContext, out: &mut
 
 /// "Fit to measurements…": the measurement file, the free parameters, Fit or the progress
 /// with Cancel, and the last fit's outcome.
-fn fit_form(ui: &mut Ui, jobs: &mut Jobs, cx: &PanelContext, out: &mut Vec<Command>) {
-    let f = &mut jobs.fit;
+fn fit_form(ui: &mut Ui, forms: &mut Forms, cx: &PanelContext, out: &mut Vec<Command>) {
+    let f = &mut forms.fit;
     ui.label(RichText::new("Fit to measurements").strong());
     ui.horizontal(|ui| {
         let label = ui.label("measured");
@@ -715,9 +711,9 @@ fn fit_form(ui: &mut Ui, jobs: &mut Jobs, cx: &PanelContext, out: &mut Vec<Comma
             }
         }
     }
-    if let Some((text, error)) = &f.last {
-        let text = RichText::new(text.as_str()).small();
-        ui.label(if *error {
+    if let Some(last) = &f.last {
+        let text = RichText::new(last.text.as_str()).small();
+        ui.label(if last.is_error() {
             text.color(ui.visuals().error_fg_color)
         } else {
             text

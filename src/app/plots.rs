@@ -13,7 +13,7 @@
 use super::command::{Command, FigureFormat};
 use super::numfield::{Typed, number_box};
 use super::playback::Showing;
-use super::state::{Design, ViewState};
+use super::state::{Design, DrawnPanel, Refused, ViewState};
 use crate::figures::axes::{AxisError, axis_bounds, axis_range, explored};
 use crate::figures::build::COARSE_MAP;
 use crate::figures::{
@@ -287,7 +287,7 @@ fn axis_row(
     ui: &mut Ui,
     axis: &mut AxisEdit<'_>,
     params: &Params,
-    refused: &mut BTreeMap<String, (String, String)>,
+    refused: &mut BTreeMap<String, Refused>,
 ) {
     let (id, name) = (axis.id, axis.name);
     // Where the refusals are kept, and how they are named.
@@ -316,7 +316,7 @@ fn axis_row(
                 refused.remove(k);
             }
             if let Some(why) = axis.choose(&chosen, params) {
-                refused.insert(keys[2].clone(), (String::new(), format!("{name}: {why}")));
+                refused.insert(keys[2].clone(), Refused::new("", format!("{name}: {why}")));
             }
         }
         let unit = ParamSpec::find(axis.key).map_or("", |s| s.unit);
@@ -326,7 +326,7 @@ fn axis_row(
             let value = if end == 0 { axis.range.0 } else { axis.range.1 };
             let text = refused
                 .get(key)
-                .map_or_else(|| fmt(value), |(t, _)| t.clone());
+                .map_or_else(|| fmt(value), |r| r.typed.clone());
             let (b, typed) = number_box(ui, egui::Id::unique(("axis end", key)), &text, 56.0);
             b.labelled_by(label).labelled_by(word_label);
             match typed {
@@ -337,12 +337,12 @@ fn axis_row(
                     }
                     Err(why) => {
                         let shown = format!("{} = {}: {why}", names[end], fmt(v));
-                        refused.insert(key.clone(), (fmt(v), shown));
+                        refused.insert(key.clone(), Refused::new(fmt(v), shown));
                     }
                 },
                 Some(Typed::Refused { text, why }) => {
                     let shown = format!("{} = {why}", names[end]);
-                    refused.insert(key.clone(), (text, shown));
+                    refused.insert(key.clone(), Refused::new(text, shown));
                 }
                 None => {}
             }
@@ -361,15 +361,15 @@ fn axis_row(
             }
             let key = axis.key.clone();
             if let Some(why) = axis.choose(&key, params) {
-                refused.insert(keys[2].clone(), (String::new(), format!("{name}: {why}")));
+                refused.insert(keys[2].clone(), Refused::new("", format!("{name}: {why}")));
             }
         }
     });
     for k in &keys {
-        if let Some((_, why)) = refused.get(k) {
+        if let Some(r) = refused.get(k) {
             ui.add(
                 egui::Label::new(
-                    egui::RichText::new(why.as_str())
+                    egui::RichText::new(r.why.as_str())
                         .color(ui.visuals().error_fg_color)
                         .small(),
                 )
@@ -396,8 +396,9 @@ fn save_buttons(ui: &mut Ui, tab: FigureId, dir: &mut String, out: &mut Vec<Comm
             });
         }
     }
-    ui.label("in");
+    let label = ui.label("in");
     ui.add(egui::TextEdit::singleline(dir).desired_width(80.0))
+        .labelled_by(label.id)
         .on_hover_text("the folder the figure files go into");
 }
 
@@ -882,15 +883,20 @@ fn plot_panel(
     });
     let b = response.transform.bounds();
     if view.plots.drawn.len() <= k {
-        view.plots
-            .drawn
-            .resize(k + 1, (egui::Rect::NOTHING, [0.0; 2], [0.0; 2]));
+        view.plots.drawn.resize(
+            k + 1,
+            DrawnPanel {
+                frame: egui::Rect::NOTHING,
+                x: [0.0; 2],
+                y: [0.0; 2],
+            },
+        );
     }
-    view.plots.drawn[k] = (
-        *response.transform.frame(),
-        [b.min()[0], b.max()[0]],
-        [b.min()[1], b.max()[1]],
-    );
+    view.plots.drawn[k] = DrawnPanel {
+        frame: *response.transform.frame(),
+        x: [b.min()[0], b.max()[0]],
+        y: [b.min()[1], b.max()[1]],
+    };
     let r = &response.response;
     if let (Some(pos), Some(pick)) = (response.inner, &panel.pick)
         && r.clicked()

@@ -1,6 +1,7 @@
-//! The window's state in typed parts: the design being edited, how it is viewed, and the
-//! background jobs. Panels get the part they edit; side effects go through
-//! [`super::command::Command`]s.
+//! The window's state in typed parts: the design being edited, how it is viewed, the forms
+//! of the controls panel, and the work under way. Panels get the part they edit; side effects
+//! go through [`super::command::Command`]s. Outside the app these are read through methods;
+//! what changes them is the UI.
 
 use super::playback::Playback;
 use super::recorder::RecordForm;
@@ -10,42 +11,95 @@ use crate::figures::FigureId;
 use crate::figures::build::{FigureInputs, MapSpec, SweepSpec};
 use crate::model::params::Params;
 use crate::model::robot::Gait;
+use crate::model::validate::Measurement;
 use crate::scene::camera::{Camera, CameraPreset};
 use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// A message of the status bar.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Status {
+    pub text: String,
+    pub kind: StatusKind,
+}
+
+/// Whether a message tells what happened or why something did not.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StatusKind {
+    Info,
+    Error,
+}
+
+impl Status {
+    pub fn info(text: impl Into<String>) -> Status {
+        Status {
+            text: text.into(),
+            kind: StatusKind::Info,
+        }
+    }
+
+    pub fn error(text: impl Into<String>) -> Status {
+        Status {
+            text: text.into(),
+            kind: StatusKind::Error,
+        }
+    }
+
+    pub fn is_error(&self) -> bool {
+        self.kind == StatusKind::Error
+    }
+}
+
+/// A value typed into a control and refused: the text exactly as typed (shown in the control
+/// until it is edited), and why, shown under it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Refused {
+    pub typed: String,
+    pub why: String,
+}
+
+impl Refused {
+    pub fn new(typed: impl Into<String>, why: impl Into<String>) -> Refused {
+        Refused {
+            typed: typed.into(),
+            why: why.into(),
+        }
+    }
+}
 
 /// What the design is and where it came from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Design {
     /// The parameters the controls show (always valid: refused values are not taken).
-    pub params: Params,
+    pub(crate) params: Params,
     /// Servo angles φL, φR of the sliders, degrees.
-    pub phi_deg: [f64; 2],
+    pub(crate) phi_deg: [f64; 2],
     /// Move both servo sliders together.
-    pub lock_servos: bool,
-    pub gait: Gait,
-    pub cycles: usize,
-    /// Values typed into a control that were refused, and why (key: `section.key`, `phi_l`,
-    /// `phi_r`, `cycles`): the text exactly as typed, and the message.
-    pub refused: BTreeMap<String, (String, String)>,
+    pub(crate) lock_servos: bool,
+    pub(crate) gait: Gait,
+    pub(crate) cycles: usize,
+    /// Values typed into a control that were refused (key: `section.key`, `phi_l`, `phi_r`,
+    /// `cycles`).
+    refused: BTreeMap<String, Refused>,
     /// Parameter file for open / save / reload.
-    pub file_path: String,
+    pub(crate) file_path: String,
     /// The file last opened or saved (or the path the window started with): what the file
     /// field goes back to when a save from the close prompt fails.
-    pub good_path: String,
+    pub(crate) good_path: String,
     /// The parameters as last opened or saved (or as the window started): differing from
     /// them is unsaved work.
-    pub saved: Params,
+    pub(crate) saved: Params,
     /// The design before the last load from a plot or a file (Ctrl+Z brings it back).
-    pub undo: Option<Box<Undo>>,
+    undo: Option<Box<Undo>>,
 }
 
 /// What one step of undo restores.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Undo {
-    pub params: Params,
-    pub phi_deg: [f64; 2],
+struct Undo {
+    params: Params,
+    phi_deg: [f64; 2],
     /// What was loaded over it, for the status bar.
-    pub what: String,
+    what: String,
 }
 
 impl Design {
@@ -65,6 +119,59 @@ impl Design {
         }
     }
 
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// Servo angles φL, φR, degrees.
+    pub fn phi_deg(&self) -> [f64; 2] {
+        self.phi_deg
+    }
+
+    pub fn gait(&self) -> Gait {
+        self.gait
+    }
+
+    /// Crawl cycles played and recorded.
+    pub fn cycles(&self) -> usize {
+        self.cycles
+    }
+
+    /// The parameter file the file field names.
+    pub fn file_path(&self) -> &str {
+        &self.file_path
+    }
+
+    /// What was typed into the control `key` and refused, if it was.
+    pub fn refused(&self, key: &str) -> Option<&Refused> {
+        self.refused.get(key)
+    }
+
+    /// Every refused value, by the key of its control.
+    pub fn refusals(&self) -> impl Iterator<Item = (&str, &Refused)> {
+        self.refused.iter().map(|(k, r)| (k.as_str(), r))
+    }
+
+    /// Records a value typed into the control `key` and refused.
+    pub(crate) fn refuse(&mut self, key: impl Into<String>, refused: Refused) {
+        self.refused.insert(key.into(), refused);
+    }
+
+    /// The control `key` took a value: what it refused before is gone.
+    pub(crate) fn accept(&mut self, key: &str) {
+        self.refused.remove(key);
+    }
+
+    /// Forgets every refused value (a design loaded over them).
+    pub(crate) fn clear_refused(&mut self) {
+        self.refused.clear();
+    }
+
+    /// Whether there is a design to go back to (Ctrl+Z).
+    pub fn can_undo(&self) -> bool {
+        self.undo.is_some()
+    }
+
     /// What the simulation thread is asked to compute for this design.
     pub fn inputs(&self) -> Inputs {
         Inputs {
@@ -82,7 +189,7 @@ impl Design {
     }
 
     /// Replaces parameters and servo angles, keeping what was there for one step of undo.
-    pub fn load(&mut self, params: Params, phi_deg: [f64; 2], what: impl Into<String>) {
+    pub(crate) fn load(&mut self, params: Params, phi_deg: [f64; 2], what: impl Into<String>) {
         self.undo = Some(Box::new(Undo {
             params: std::mem::replace(&mut self.params, params),
             phi_deg: std::mem::replace(&mut self.phi_deg, phi_deg),
@@ -92,7 +199,7 @@ impl Design {
     }
 
     /// Brings back the design before the last load; returns what was undone.
-    pub fn undo(&mut self) -> Option<String> {
+    pub(crate) fn undo(&mut self) -> Option<String> {
         let u = self.undo.take()?;
         self.params = u.params;
         self.phi_deg = u.phi_deg;
@@ -104,23 +211,31 @@ impl Design {
 /// The plot panel: which figure, and the settings of its sweeps and maps.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plots {
-    pub shown: bool,
-    pub tab: FigureId,
-    pub bellows_sweep: SweepSpec,
-    pub friction_sweep: SweepSpec,
-    pub map: MapSpec,
-    pub turning_steps: usize,
+    pub(crate) shown: bool,
+    pub(crate) tab: FigureId,
+    pub(crate) bellows_sweep: SweepSpec,
+    pub(crate) friction_sweep: SweepSpec,
+    pub(crate) map: MapSpec,
+    pub(crate) turning_steps: usize,
     /// The folder "save as" writes figures into.
-    pub save_dir: String,
-    /// Where each panel of the figure shown was drawn: its frame on screen and the data
-    /// bounds it spans (x, y), to find the data point under a screen position and back.
-    pub drawn: Vec<(egui::Rect, [f64; 2], [f64; 2])>,
+    pub(crate) save_dir: String,
+    /// Where each panel of the figure shown was drawn.
+    pub(crate) drawn: Vec<DrawnPanel>,
     /// The measurements of the last fit, for the validation and fit figures.
-    pub measurements: Option<Vec<crate::model::validate::Measurement>>,
+    pub(crate) measurements: Option<Vec<Measurement>>,
     /// Ends of a sweep or map axis typed and refused (key: the axis and the end, `map x from`,
     /// `sweep b to`, …, or `map x axis` for an axis chosen that the design leaves no range
-    /// of): the text as typed and why.
-    pub refused: BTreeMap<String, (String, String)>,
+    /// of).
+    pub(crate) refused: BTreeMap<String, Refused>,
+}
+
+/// Where a panel of a figure was drawn: its frame on screen and the data bounds it spans
+/// along x and y, to find the data point under a screen position and back.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DrawnPanel {
+    pub frame: egui::Rect,
+    pub x: [f64; 2],
+    pub y: [f64; 2],
 }
 
 impl Default for Plots {
@@ -142,14 +257,48 @@ impl Default for Plots {
 }
 
 impl Plots {
+    /// Whether the panel is shown.
+    pub fn shown(&self) -> bool {
+        self.shown
+    }
+
+    /// The figure whose tab is chosen.
+    pub fn tab(&self) -> FigureId {
+        self.tab
+    }
+
+    /// The design map's axes, ranges and grid.
+    pub fn map(&self) -> &MapSpec {
+        &self.map
+    }
+
+    /// Sets the design map's grid, designs per axis (a coarser map is quicker).
+    pub fn set_map_steps(&mut self, steps: (usize, usize)) {
+        self.map.steps = steps;
+    }
+
+    /// The panels of the figure shown, as last drawn.
+    pub fn drawn(&self) -> &[DrawnPanel] {
+        &self.drawn
+    }
+
+    /// The measurements the fit and validation figures compare with (those of the last fit).
+    pub fn measurements(&self) -> Option<&[Measurement]> {
+        self.measurements.as_deref()
+    }
+
     /// Where the data point (x, y) of panel `k` of the figure shown is on screen.
     pub fn screen_pos(&self, k: usize, x: f64, y: f64) -> Option<egui::Pos2> {
-        let (rect, bx, by) = self.drawn.get(k)?;
+        let DrawnPanel {
+            frame,
+            x: bx,
+            y: by,
+        } = self.drawn.get(k)?;
         let fx = ((x - bx[0]) / (bx[1] - bx[0])) as f32;
         let fy = ((y - by[0]) / (by[1] - by[0])) as f32;
         Some(egui::pos2(
-            rect.left() + fx * rect.width(),
-            rect.bottom() - fy * rect.height(),
+            frame.left() + fx * frame.width(),
+            frame.bottom() - fy * frame.height(),
         ))
     }
 
@@ -168,25 +317,66 @@ impl Plots {
 /// How the design is looked at.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ViewState {
-    pub options: ViewOptions,
-    pub camera: Camera,
-    pub camera_preset: CameraPreset,
+    pub(crate) options: ViewOptions,
+    pub(crate) camera: Camera,
+    pub(crate) camera_preset: CameraPreset,
     /// Frame the robot on the next frame (after a preset change, R, double-click).
-    pub reframe: bool,
-    pub playback: Playback,
-    pub show_help: bool,
-    pub show_diag: bool,
+    pub(crate) reframe: bool,
+    pub(crate) playback: Playback,
+    pub(crate) show_help: bool,
+    pub(crate) show_diag: bool,
     /// The side panels are shown (each can be hidden from the view's toolbar).
-    pub show_controls: bool,
-    pub show_readouts: bool,
-    pub plots: Plots,
+    pub(crate) show_controls: bool,
+    pub(crate) show_readouts: bool,
+    pub(crate) plots: Plots,
     /// The close prompt is open (unsaved changes).
-    pub confirm_close: bool,
+    pub(crate) confirm_close: bool,
     /// Why the last save from the close prompt failed, shown in it.
-    pub close_error: Option<String>,
+    pub(crate) close_error: Option<String>,
     /// The widths of the side panels and the height of the plot panel as the user left them
     /// (they open at their defaults).
-    pub panel_sizes: PanelSizes,
+    pub(crate) panel_sizes: PanelSizes,
+}
+
+impl ViewState {
+    pub fn options(&self) -> &ViewOptions {
+        &self.options
+    }
+
+    pub fn camera(&self) -> Camera {
+        self.camera
+    }
+
+    pub fn camera_preset(&self) -> CameraPreset {
+        self.camera_preset
+    }
+
+    pub fn playback(&self) -> &Playback {
+        &self.playback
+    }
+
+    /// Whether the F1 overlay is shown.
+    pub fn show_help(&self) -> bool {
+        self.show_help
+    }
+
+    /// Whether the F3 overlay is shown.
+    pub fn show_diag(&self) -> bool {
+        self.show_diag
+    }
+
+    /// Whether the close prompt is open.
+    pub fn confirm_close(&self) -> bool {
+        self.confirm_close
+    }
+
+    pub fn plots(&self) -> &Plots {
+        &self.plots
+    }
+
+    pub fn plots_mut(&mut self) -> &mut Plots {
+        &mut self.plots
+    }
 }
 
 /// The side panels' widths and the plot panel's height as chosen, and what the window last
@@ -270,36 +460,80 @@ impl Default for ViewState {
     }
 }
 
-/// Background work the window started.
+/// Work under way that the window started and waits for.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Jobs {
-    /// The recording form (what the user chose), kept between recordings.
-    pub record_form: RecordForm,
     /// A file being read or written, shown in the status bar until it is done.
-    pub file_busy: Option<String>,
-    /// The design file being written, and the parameters in it (they become the saved
-    /// design once written).
-    pub saving: Option<(std::path::PathBuf, Params)>,
+    pub(crate) file_busy: Option<String>,
+    /// The design file being written.
+    pub(crate) saving: Option<Saving>,
     /// Quit once the save in progress has succeeded (the close prompt's "Save").
-    pub quit_after_save: bool,
-    /// The "Fit to measurements…" form.
-    pub fit: FitForm,
-    /// The export form: where the files go, the pattern's palette.
-    pub export: ExportForm,
+    pub(crate) quit_after_save: bool,
+    /// The measurement file being read for a fit.
+    pub(crate) fit_reading: Option<FitReading>,
+}
+
+impl Jobs {
+    /// The file being read or written, as the status bar says it ("saving FILE…").
+    pub fn file_busy(&self) -> Option<&str> {
+        self.file_busy.as_deref()
+    }
+}
+
+/// A design file being written, and the parameters in it (they become the saved design once
+/// written).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Saving {
+    pub path: PathBuf,
+    pub params: Params,
+}
+
+/// A measurement file being read for a fit, and the free parameters to fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitReading {
+    pub path: PathBuf,
+    pub free: Vec<String>,
+}
+
+/// The forms of the controls panel: what the user chose, kept between uses.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Forms {
+    pub(crate) record: RecordForm,
+    pub(crate) fit: FitForm,
+    pub(crate) export: ExportForm,
+}
+
+impl Forms {
+    pub fn record(&self) -> &RecordForm {
+        &self.record
+    }
+
+    pub fn fit(&self) -> &FitForm {
+        &self.fit
+    }
+
+    pub fn export(&self) -> &ExportForm {
+        &self.export
+    }
 }
 
 /// The "Fit to measurements…" form of the parameter section, as `peri fit` takes it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FitForm {
-    pub open: bool,
+    pub(crate) open: bool,
     /// The measurement CSV (`gait,step,x_mm,y_mm`).
-    pub measurements: String,
+    pub(crate) measurements: String,
     /// Free parameters, comma-separated `section.key`.
-    pub free: String,
-    /// The measurement file being read for a fit, and the free parameters to fit.
-    pub reading: Option<(std::path::PathBuf, Vec<String>)>,
-    /// The last fit's outcome (summary or why it failed).
-    pub last: Option<(String, bool)>,
+    pub(crate) free: String,
+    /// The last fit's outcome: its summary, or why it failed.
+    pub(crate) last: Option<Status>,
+}
+
+impl FitForm {
+    /// The last fit's outcome: its summary, or why it failed.
+    pub fn last(&self) -> Option<&Status> {
+        self.last.as_ref()
+    }
 }
 
 impl Default for FitForm {
@@ -308,7 +542,6 @@ impl Default for FitForm {
             open: false,
             measurements: "measurements.csv".into(),
             free: crate::model::fit::DEFAULT_FREE.join(","),
-            reading: None,
             last: None,
         }
     }
@@ -317,8 +550,15 @@ impl Default for FitForm {
 /// Where exported files go and how the crease pattern is drawn.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExportForm {
-    pub dir: String,
-    pub palette: crate::export::Palette,
+    pub(crate) dir: String,
+    pub(crate) palette: crate::export::Palette,
+}
+
+impl ExportForm {
+    /// The colours of the crease pattern.
+    pub fn palette(&self) -> crate::export::Palette {
+        self.palette
+    }
 }
 
 impl Default for ExportForm {

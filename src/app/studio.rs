@@ -10,7 +10,7 @@ use super::controls::{self, PanelContext};
 use super::diag::Diagnostics;
 use super::platform::Platform;
 use super::playback::Showing;
-use super::state::{Design, Jobs, ViewState};
+use super::state::{Design, Forms, Jobs, Refused, Status, ViewState};
 use super::{plots, readouts, view};
 use crate::model::params::Params;
 use crate::scene::SceneData;
@@ -51,21 +51,26 @@ pub struct ViewArea {
 
 /// The state of Peri Studio.
 pub struct Studio {
-    pub sim: Sim,
-    pub design: Design,
-    pub view: ViewState,
-    pub jobs: Jobs,
+    pub(crate) sim: Sim,
+    pub(crate) design: Design,
+    pub(crate) view: ViewState,
+    /// The forms of the controls panel.
+    pub(crate) forms: Forms,
+    pub(crate) jobs: Jobs,
     /// Files, dialogs, recordings, the local time.
-    pub platform: Box<dyn Platform>,
-    /// The last message for the status bar, and whether it is an error.
-    pub status: Option<(String, bool)>,
+    pub(crate) platform: Box<dyn Platform>,
+    /// The last message for the status bar.
+    status: Option<Status>,
     /// The graphics adapter, for the status bar and F1.
-    pub adapter: String,
+    pub(crate) adapter: String,
     /// The site address "Copy link" puts before a design's fragment.
-    pub link_base: String,
-    pub diag: Diagnostics,
+    pub(crate) link_base: String,
+    pub(crate) diag: Diagnostics,
     /// Requests for the window, taken after each frame.
     pub(super) window: Vec<WindowRequest>,
+    /// Text for the clipboard, put there at the end of the frame (the clipboard is egui's:
+    /// the desktop's or the browser's).
+    pub(super) clipboard: Option<String>,
     /// The last screenshot's time stamp and how many were taken in that second.
     pub(super) last_shot: (String, u32),
     /// Where the last layout left room for the 3D view.
@@ -100,6 +105,7 @@ impl Studio {
             sim,
             design,
             view: ViewState::default(),
+            forms: Forms::default(),
             jobs: Jobs::default(),
             platform,
             status: None,
@@ -107,6 +113,7 @@ impl Studio {
             link_base: crate::link::DEFAULT_BASE.to_string(),
             diag: Diagnostics::default(),
             window: Vec::new(),
+            clipboard: None,
             last_shot: (String::new(), 0),
             view_area: None,
             scale_label: None,
@@ -135,9 +142,8 @@ impl Studio {
             Ok(link) => {
                 self.design
                     .load(link.params.clone(), link.phi_deg, "the design link");
-                self.design.refused.clear();
                 self.show_link(&link);
-                self.say("opened the design link", false);
+                self.say(Status::info("opened the design link"));
                 true
             }
             Err(e) => {
@@ -151,11 +157,10 @@ impl Studio {
                     .map_or(String::new(), |part| {
                         part.split_once('=').map_or("", |(_, v)| v).to_string()
                     });
-                self.design.refused.clear();
+                self.design.clear_refused();
                 self.design
-                    .refused
-                    .insert(e.key.clone(), (typed, e.message.clone()));
-                self.say(format!("{e}; the defaults are shown"), true);
+                    .refuse(e.key.clone(), Refused::new(typed, e.message.clone()));
+                self.say(Status::error(format!("{e}; the defaults are shown")));
                 false
             }
         }
@@ -168,7 +173,7 @@ impl Studio {
             self.design
                 .load(defaults.params.clone(), defaults.phi_deg, "the defaults");
         }
-        self.design.refused.clear();
+        self.design.clear_refused();
         self.show_link(&defaults);
     }
 
@@ -227,9 +232,48 @@ impl Studio {
             .filter(|e| e.version >= self.sim.requested_version())
     }
 
-    /// Sets a status-bar message.
-    pub fn say(&mut self, message: impl Into<String>, error: bool) {
-        self.status = Some((message.into(), error));
+    /// Sets the status bar's message.
+    pub fn say(&mut self, status: Status) {
+        self.status = Some(status);
+    }
+
+    /// The status bar's last message.
+    pub fn status(&self) -> Option<&Status> {
+        self.status.as_ref()
+    }
+
+    /// The simulation's handle: what it was asked, what it published.
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+
+    pub fn design(&self) -> &Design {
+        &self.design
+    }
+
+    pub fn view(&self) -> &ViewState {
+        &self.view
+    }
+
+    pub fn view_mut(&mut self) -> &mut ViewState {
+        &mut self.view
+    }
+
+    pub fn forms(&self) -> &Forms {
+        &self.forms
+    }
+
+    pub fn jobs(&self) -> &Jobs {
+        &self.jobs
+    }
+
+    pub fn platform(&self) -> &dyn Platform {
+        self.platform.as_ref()
+    }
+
+    /// Names the graphics adapter (in the status bar and F1).
+    pub fn set_adapter(&mut self, name: impl Into<String>) {
+        self.adapter = name.into();
     }
 
     /// Where the last frame's layout left room for the 3D view.
@@ -294,13 +338,9 @@ impl Studio {
         if panics.len() > self.panics_seen {
             self.panics_seen = panics.len();
             let last = panics.last().cloned().unwrap_or_default();
-            self.say(
-                format!(
-                    "the simulation failed ({last}); it was restarted with the last good \
-                     parameters"
-                ),
-                true,
-            );
+            self.say(Status::error(format!(
+                "the simulation failed ({last}); it was restarted with the last good parameters"
+            )));
         }
         let duration = snapshot.as_ref().map_or(0.0, |s| s.crawl_duration_s());
         let mut commands = Vec::new();
@@ -341,7 +381,7 @@ impl Studio {
                                 ui,
                                 &mut self.design,
                                 &mut self.view,
-                                &mut self.jobs,
+                                &mut self.forms,
                                 &context,
                                 &mut commands,
                             )
@@ -418,14 +458,10 @@ impl Studio {
             self.close_prompt(ui.ctx(), &mut commands);
         }
         for c in commands {
-            if c == Command::CopyLink {
-                // The clipboard is egui's (the desktop's or the browser's).
-                let link = self.link();
-                ui.ctx().copy_text(link.clone());
-                self.say(format!("link copied: {link}"), false);
-            } else {
-                self.execute(c);
-            }
+            self.execute(c);
+        }
+        if let Some(text) = self.clipboard.take() {
+            ui.ctx().copy_text(text);
         }
         self.send();
         self.diag.frame_done(now);
@@ -530,13 +566,13 @@ impl Studio {
             ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
                 ui.add(egui::Label::new(format!("adapter: {}", self.adapter)).truncate());
                 ui.with_layout(egui::Layout::left_to_right(egui::Align::Center), |ui| {
-                    let (text, error) = match (&self.jobs.file_busy, &self.status) {
-                        (Some(busy), _) => (busy.clone(), false),
-                        (None, Some((m, e))) => (m.clone(), *e),
-                        (None, None) => ("F1: help".into(), false),
+                    let status = match (&self.jobs.file_busy, &self.status) {
+                        (Some(busy), _) => Status::info(busy.as_str()),
+                        (None, Some(s)) => s.clone(),
+                        (None, None) => Status::info("F1: help"),
                     };
-                    let mut rich = egui::RichText::new(text);
-                    if error {
+                    let mut rich = egui::RichText::new(&status.text);
+                    if status.is_error() {
                         rich = rich.color(ui.visuals().error_fg_color);
                     }
                     ui.add(egui::Label::new(rich).truncate());

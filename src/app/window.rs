@@ -10,6 +10,7 @@
 
 use super::command::{Command, WindowRequest};
 use super::compositor::Compositor;
+use super::state::Status;
 use super::studio::Studio;
 use crate::render::{GpuContext, Headless};
 use std::sync::{Arc, Mutex};
@@ -451,10 +452,11 @@ impl App {
                             crate::record::png::save(&path, w, h, &rgba).map_err(|e| e.to_string())
                         });
                     match result {
-                        Ok(()) => {
-                            studio.say(format!("screenshot: {} ({w}x{h})", path.display()), false)
-                        }
-                        Err(e) => studio.say(format!("screenshot failed: {e}"), true),
+                        Ok(()) => studio.say(Status::info(format!(
+                            "screenshot: {} ({w}x{h})",
+                            path.display()
+                        ))),
+                        Err(e) => studio.say(Status::error(format!("screenshot failed: {e}"))),
                     }
                     gfx.window.request_redraw();
                 }

@@ -30,6 +30,7 @@ pub use platform::{Recordings, Web, download};
 use crate::app::Studio;
 use crate::app::command::WindowRequest;
 use crate::app::platform::PlatformError;
+use crate::app::state::Status;
 use crate::model::params::Params;
 use crate::record::animation::RecordError;
 use crate::record::stepped::SteppedGif;
@@ -376,9 +377,8 @@ impl WebApp {
         let refused: serde_json::Map<String, serde_json::Value> = self
             .studio
             .design
-            .refused
-            .iter()
-            .map(|(k, (_, why))| (k.clone(), why.clone().into()))
+            .refusals()
+            .map(|(k, r)| (k.to_string(), r.why.clone().into()))
             .collect();
         let state = serde_json::json!({
             "frames": self.frames,
@@ -386,7 +386,7 @@ impl WebApp {
             "snapshot_phi_deg": snap.as_ref().map(|s| [s.inputs.phi_l_deg, s.inputs.phi_r_deg]),
             "heading_deg": snap.as_ref().map(|s| s.pose.dynamic.heading_rad.to_degrees()),
             "link": self.studio.link(),
-            "status": self.studio.status.as_ref().map(|(m, _)| m.clone()),
+            "status": self.studio.status().map(|s| s.text.clone()),
             "refused": refused,
             "adapter": self.studio.adapter,
             "view_rect": self.studio.view_area().map(|a| {
@@ -507,10 +507,12 @@ impl WebApp {
             download(&name, &png)
         });
         match result {
-            Ok(()) => self
+            Ok(()) => self.studio.say(Status::info(format!(
+                "screenshot: {name} ({w}x{h}), downloaded"
+            ))),
+            Err(e) => self
                 .studio
-                .say(format!("screenshot: {name} ({w}x{h}), downloaded"), false),
-            Err(e) => self.studio.say(format!("screenshot failed: {e}"), true),
+                .say(Status::error(format!("screenshot failed: {e}"))),
         }
         self.shot = None;
     }
@@ -574,21 +576,23 @@ impl WebApp {
             match request {
                 WindowRequest::Quit => self
                     .studio
-                    .say("a browser tab is closed by the browser", false),
+                    .say(Status::info("a browser tab is closed by the browser")),
                 // The page cannot wait for the GPU: the view is drawn and its pixels are
                 // picked up on a later frame ([`WebApp::screenshot`]).
                 WindowRequest::Screenshot(path) => {
                     let Some(size) = self.drawn.as_ref().map(|d| d.size) else {
-                        self.studio.say("no view to take a screenshot of yet", true);
+                        self.studio
+                            .say(Status::error("no view to take a screenshot of yet"));
                         continue;
                     };
                     if self.shot.is_some() {
-                        self.studio.say("a screenshot is being taken", false);
+                        self.studio.say(Status::info("a screenshot is being taken"));
                         continue;
                     }
                     let still = &mut self.still.headless;
                     if let Err(e) = still.resize(size.0, size.1) {
-                        self.studio.say(format!("screenshot failed: {e}"), true);
+                        self.studio
+                            .say(Status::error(format!("screenshot failed: {e}")));
                         continue;
                     }
                     let camera = self.studio.view.camera;

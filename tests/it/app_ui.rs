@@ -61,12 +61,43 @@ fn type_into(h: &mut Harness<'_, Studio>, label: &str, text: &str) {
     h.step();
 }
 
+/// As [`type_into`], for a field that may be scrolled out of view first.
+fn type_into_scrolled(h: &mut Harness<'_, Studio>, label: &str, text: &str) {
+    h.get_by_role_and_label(Role::TextInput, label)
+        .scroll_to_me();
+    // Past the scroll's animation.
+    for _ in 0..20 {
+        h.step();
+    }
+    type_into(h, label, text);
+}
+
+/// Drags the servo sliders to φL, φR (degrees).
+fn set_servos(h: &mut Harness<'_, Studio>, phi_l: f64, phi_r: f64) {
+    h.get_by_role_and_label(Role::Slider, PHI_L)
+        .set_value_accesskit(phi_l);
+    h.step();
+    h.get_by_role_and_label(Role::Slider, PHI_R)
+        .set_value_accesskit(phi_r);
+    h.step();
+}
+
+/// Sets the number box (a drag value) showing `from` to `to`, as a screen reader does.
+fn set_drag_value(h: &mut Harness<'_, Studio>, from: f64, to: f64) {
+    h.get_all_by_role(Role::SpinButton)
+        .find(|n| n.accesskit_node().numeric_value() == Some(from))
+        .unwrap_or_else(|| panic!("no number box showing {from}"))
+        .set_value_accesskit(to);
+    h.step();
+    h.step();
+}
+
 /// Waits for the full figure of the tab shown.
 fn figure(h: &mut Harness<'_, Studio>, id: FigureId) -> Arc<peri::figures::Figure> {
     step_until(h, &format!("the {} figure", id.name()), |s| {
-        s.sim
-            .figure()
-            .is_some_and(|f| f.id == id && !f.coarse && f.version >= s.sim.requested_version() - 1)
+        s.sim().figure().is_some_and(|f| {
+            f.id == id && !f.coarse && f.version >= s.sim().requested_version() - 1
+        })
     });
     h.step();
     h.sim_figure(id)
@@ -78,7 +109,7 @@ trait FigureOf {
 
 impl FigureOf for Harness<'_, Studio> {
     fn sim_figure(&self, id: FigureId) -> Arc<peri::figures::Figure> {
-        let f = self.state().sim.figure().unwrap();
+        let f = self.state().sim().figure().unwrap();
         assert_eq!(f.id, id);
         f.figure.clone().unwrap()
     }
@@ -108,7 +139,7 @@ fn step_until(h: &mut Harness<'_, Studio>, what: &str, done: impl Fn(&Studio) ->
         assert!(
             Instant::now() < end,
             "timed out waiting for {what} (status: {:?})",
-            h.state().status
+            h.state().status()
         );
         std::thread::sleep(Duration::from_millis(5));
         h.step();
@@ -142,7 +173,7 @@ fn dragging_phi_r_past_phi_l_turns_left() {
     h.get_by_role_and_label(Role::Slider, PHI_R)
         .set_value_accesskit(200.0);
     h.step();
-    assert_eq!(h.state().design.phi_deg, [100.0, 200.0]);
+    assert_eq!(h.state().design().phi_deg(), [100.0, 200.0]);
     step_until(&mut h, "the snapshot for (100°, 200°)", |s| {
         s.snapshot()
             .is_some_and(|x| x.inputs.phi_l_deg == 100.0 && x.inputs.phi_r_deg == 200.0)
@@ -157,7 +188,7 @@ fn dragging_phi_r_past_phi_l_turns_left() {
     assert_eq!(slider.accesskit_node().numeric_value(), Some(200.0));
     // The plot panel's turning map, full grid, marked at the servo angles now.
     step_until(&mut h, "the turning map at (100°, 200°)", |s| {
-        s.sim.figure().is_some_and(|f| {
+        s.sim().figure().is_some_and(|f| {
             !f.coarse
                 && f.figure.as_ref().is_ok_and(|f| {
                     f.panels[0]
@@ -184,11 +215,11 @@ fn an_invalid_typed_value_is_refused_with_the_models_message() {
         .to_string();
     h.get_by_label(&expected);
     assert_eq!(
-        h.state().design.params,
+        *h.state().design().params(),
         Params::defaults(),
         "the model is unchanged"
     );
-    assert_eq!(h.state().sim.inputs().params, Params::defaults());
+    assert_eq!(h.state().sim().inputs().params, Params::defaults());
     std::thread::sleep(Duration::from_millis(50));
     h.step();
     assert_eq!(h.state().snapshot().unwrap().version, before.version);
@@ -201,12 +232,12 @@ fn an_invalid_typed_value_is_refused_with_the_models_message() {
     ] {
         type_into(&mut h, MU, typed);
         h.get_by_label_contains(shown);
-        assert_eq!(h.state().design.params.feet.mu, 0.51, "{typed}");
+        assert_eq!(h.state().design().params().feet.mu, 0.51, "{typed}");
     }
     // A servo angle beyond six cells is refused the same way, and reported as typed.
     type_into(&mut h, PHI_L, "400");
     h.get_by_label_contains("phi_l = 400: allowed 0..=300.000 degrees");
-    assert_eq!(h.state().design.phi_deg[0], 0.0);
+    assert_eq!(h.state().design().phi_deg()[0], 0.0);
     type_into(&mut h, PHI_R, "1e308");
     h.get_by_label_contains("phi_r = 1e308: allowed");
     // Cycles: a whole number in range, else refused as typed.
@@ -217,7 +248,7 @@ fn an_invalid_typed_value_is_refused_with_the_models_message() {
     ] {
         type_into(&mut h, "N  crawl cycles", typed);
         h.get_by_label_contains(shown);
-        assert_eq!(h.state().design.cycles, 3, "{typed}");
+        assert_eq!(h.state().design().cycles(), 3, "{typed}");
     }
     // A valid value clears the message and reaches the model.
     type_into(&mut h, MU, "0.3");
@@ -265,7 +296,7 @@ fn esc_in_a_text_field_cancels_typing_and_never_closes() {
         "Esc asks nothing of the window"
     );
     assert_eq!(
-        h.state().design.params.feet.mu,
+        h.state().design().params().feet.mu,
         0.51,
         "the edit was cancelled"
     );
@@ -281,7 +312,7 @@ fn esc_in_a_text_field_cancels_typing_and_never_closes() {
     h.get_by_label("Cancel").click();
     h.step();
     h.step();
-    assert!(!h.state().view.confirm_close);
+    assert!(!h.state().view().confirm_close());
     assert!(h.query_by_label("Save changes?").is_none());
     // Discard closes.
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Q);
@@ -300,8 +331,8 @@ fn ctrl_q_after_typing_a_value_asks_before_closing() {
     step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
     type_into(&mut h, MU, "0.7");
     h.step();
-    assert_eq!(h.state().design.params.feet.mu, 0.7);
-    assert!(h.state().design.unsaved());
+    assert_eq!(h.state().design().params().feet.mu, 0.7);
+    assert!(h.state().design().unsaved());
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Q);
     h.step();
     let asks_to_close = |h: &Harness<'_, Studio>| {
@@ -322,7 +353,11 @@ fn ctrl_q_after_typing_a_value_asks_before_closing() {
     assert!(!asks_to_close(&h));
     h.get_by_label("Save changes?");
     assert!(h.state_mut().take_window_requests().is_empty());
-    assert_eq!(h.state().design.params.feet.mu, 0.7, "the design is kept");
+    assert_eq!(
+        h.state().design().params().feet.mu,
+        0.7,
+        "the design is kept"
+    );
 }
 
 #[test]
@@ -351,7 +386,7 @@ fn every_key_press_counts_even_within_one_frame() {
     names.dedup();
     assert_eq!(names.len(), 5, "five different files: {names:?}");
     assert!(names[0].starts_with("peri-screenshot-20"), "{}", names[0]);
-    assert!(!h.state().view.show_help, "F1 four times: closed again");
+    assert!(!h.state().view().show_help(), "F1 four times: closed again");
 }
 
 #[test]
@@ -363,7 +398,7 @@ fn an_error_caused_by_mu_is_shown_under_mu() {
         hint: "the drive stays just above friction".into(),
     };
     let message = e.to_string();
-    h.state().sim.inject_error(e.into());
+    h.state().sim().inject_error(e.into());
     step_until(&mut h, "the error", |s| s.sim_error().is_some());
     h.step();
     // Under the μ slider and the other parameters the error names (the bellows), not under
@@ -401,42 +436,40 @@ fn save_then_open_round_trips_the_parameters() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("design.toml");
     let mut h = harness();
-    h.state_mut().design.file_path = path.display().to_string();
+    type_into(&mut h, "path", &path.display().to_string());
     h.get_by_role_and_label(Role::Slider, K_B)
         .set_value_accesskit(20.0);
     h.step();
-    assert_eq!(h.state().design.params.bellows.stiffness_n_per_m, 20.0);
-    assert!(h.state().design.unsaved());
+    assert_eq!(h.state().design().params().bellows.stiffness_n_per_m, 20.0);
+    assert!(h.state().design().unsaved());
     h.get_by_label("Save").click();
-    step_until(&mut h, "the save", |s| !s.design.unsaved());
+    step_until(&mut h, "the save", |s| !s.design().unsaved());
     let text = std::fs::read_to_string(&path).unwrap();
     // The file documents itself, and the CLI reads it.
     assert!(text.starts_with("# Peri Studio design"), "{text}");
     assert!(text.contains("assets/peri.toml"));
     let p = Params::load(Some(("design.toml", &text)), &[]).unwrap();
-    assert_eq!(p, h.state().design.params);
+    assert_eq!(p, *h.state().design().params());
     // Back to the defaults, then open the file again.
     h.get_by_label("Reset to defaults").click();
     h.step();
-    assert_eq!(h.state().design.params, Params::defaults());
+    assert_eq!(*h.state().design().params(), Params::defaults());
     h.get_by_label("Open").click();
     step_until(&mut h, "the file to open", |s| {
-        s.design.params.bellows.stiffness_n_per_m == 20.0
+        s.design().params().bellows.stiffness_n_per_m == 20.0
     });
     // A broken file is reported and changes nothing.
     std::fs::write(&path, "[feet]\nmu = 7\n").unwrap();
     h.get_by_label("Open").click();
     step_until(&mut h, "the refusal", |s| {
-        s.status
-            .as_ref()
-            .is_some_and(|(m, _)| m.contains("cannot open"))
+        s.status().is_some_and(|st| st.text.contains("cannot open"))
     });
-    assert_eq!(h.state().design.params.bellows.stiffness_n_per_m, 20.0);
+    assert_eq!(h.state().design().params().bellows.stiffness_n_per_m, 20.0);
     // A FIFO is refused without blocking the UI (nothing ever writes to it).
     let fifo = dir.join("fifo");
     let c = std::ffi::CString::new(fifo.display().to_string()).unwrap();
     assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
-    h.state_mut().design.file_path = fifo.display().to_string();
+    type_into(&mut h, "path", &fifo.display().to_string());
     let t0 = Instant::now();
     h.get_by_label("Open").click();
     h.step();
@@ -445,9 +478,8 @@ fn save_then_open_round_trips_the_parameters() {
         "the UI thread did not wait"
     );
     step_until(&mut h, "the FIFO refusal", |s| {
-        s.status
-            .as_ref()
-            .is_some_and(|(m, _)| m.contains("not a regular file"))
+        s.status()
+            .is_some_and(|st| st.text.contains("not a regular file"))
     });
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -458,34 +490,34 @@ fn play_advances_simulation_time_and_space_pauses() {
     step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
     h.get_by_label("Play").click();
     h.step();
-    assert_eq!(h.state().view.playback.showing, Showing::Crawl);
-    assert!(h.state().view.playback.playing);
+    assert_eq!(h.state().view().playback().showing, Showing::Crawl);
+    assert!(h.state().view().playback().playing);
     for _ in 0..10 {
         h.step();
     }
-    let t = h.state().view.playback.t_s;
+    let t = h.state().view().playback().t_s;
     // 10 frames of 1/60 s at 1×.
     assert!(t > 0.1 && t < 0.25, "t = {t}");
     h.key_press(egui::Key::Space);
     h.step();
-    assert!(!h.state().view.playback.playing);
-    let paused = h.state().view.playback.t_s;
+    assert!(!h.state().view().playback().playing);
+    let paused = h.state().view().playback().t_s;
     h.step();
-    assert_eq!(h.state().view.playback.t_s, paused);
+    assert_eq!(h.state().view().playback().t_s, paused);
     h.key_press(egui::Key::ArrowRight);
     h.step();
-    assert!(h.state().view.playback.t_s > paused);
+    assert!(h.state().view().playback().t_s > paused);
     h.key_press(egui::Key::Home);
     h.step();
-    assert_eq!(h.state().view.playback.t_s, 0.0);
+    assert_eq!(h.state().view().playback().t_s, 0.0);
 }
 
 #[test]
 fn a_panic_in_the_simulation_thread_is_reported_and_recovered_from() {
     let mut h = harness();
     step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
-    h.state().sim.inject_panic();
-    step_until(&mut h, "the panic report", |s| !s.sim.panics().is_empty());
+    h.state().sim().inject_panic();
+    step_until(&mut h, "the panic report", |s| !s.sim().panics().is_empty());
     h.get_by_label_contains("the simulation failed (injected test panic)");
     // The window keeps working: a slider change is computed.
     h.get_by_role_and_label(Role::Slider, PHI_R)
@@ -500,7 +532,7 @@ fn a_panic_in_the_simulation_thread_is_reported_and_recovered_from() {
 #[test]
 fn f1_lists_every_shortcut_and_the_adapter() {
     let mut h = harness();
-    h.state_mut().adapter = "test adapter".into();
+    h.state_mut().set_adapter("test adapter");
     h.key_press(egui::Key::F1);
     h.step();
     for (key, _) in peri::app::studio::SHORTCUTS {
@@ -515,40 +547,43 @@ fn record_writes_the_current_gait_and_reports_progress_and_errors() {
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("crawl.gif");
     let mut h = harness();
-    {
-        let st = h.state_mut();
-        let f = &mut st.jobs.record_form;
-        f.out = out.display().to_string();
-        f.width = 160;
-        f.height = 100;
-        f.fps = 10;
-        f.slowdown = 1.0;
-        st.design.cycles = 1;
+    // A small, short recording: the form's file, size, rate and slowdown, and one cycle.
+    type_into(
+        &mut h,
+        "file",
+        &dir.join("missing/x.gif").display().to_string(),
+    );
+    for (from, to) in [(960.0, 160.0), (540.0, 100.0), (25.0, 10.0), (3.0, 1.0)] {
+        set_drag_value(&mut h, from, to);
     }
-    h.step();
+    type_into(&mut h, CYCLES, "1");
     h.get_by_label("Record left gait, 1 cycle");
     // A target in a missing directory is refused at once, with `peri record`'s message.
-    h.state_mut().jobs.record_form.out = dir.join("missing/x.gif").display().to_string();
     h.get_by_label_contains("Record left gait").click();
     h.step();
     h.step();
-    assert!(h.state().platform.recording().is_none());
+    assert!(h.state().platform().recording().is_none());
     // Named as the form labels it, not as the command line's flag.
-    let (m, _) = h.state().status.clone().unwrap();
+    let m = h.state().status().unwrap().text.clone();
     assert!(
         m.starts_with("cannot record: file = ") && !m.contains("--"),
         "{m}"
     );
-    h.state_mut().jobs.record_form.out = out.display().to_string();
+    type_into(&mut h, "file", &out.display().to_string());
+    let f = h.state().forms().record();
+    assert_eq!((f.width, f.height, f.fps, f.slowdown), (160, 100, 10, 1.0));
     h.get_by_label_contains("Record left gait").click();
     h.step();
-    assert!(h.state().platform.recording().is_some());
+    assert!(h.state().platform().recording().is_some());
     step_until(&mut h, "the recording to finish", |s| {
-        s.platform.recording().is_none()
+        s.platform().recording().is_none()
     });
     h.step();
-    let (text, ok) = h.state().status.clone().unwrap();
-    assert!(!ok && text.starts_with("recorded "), "{text}");
+    let status = h.state().status().unwrap().clone();
+    assert!(
+        !status.is_error() && status.text.starts_with("recorded "),
+        "{status:?}"
+    );
     let bytes = std::fs::read(&out).unwrap();
     assert_eq!(&bytes[..6], b"GIF89a");
     // Only the target is left in the directory (no temporaries).
@@ -567,12 +602,12 @@ fn every_plot_tab_shows_its_figure() {
     for id in FigureId::ALL {
         h.get_by_label(id.short()).click();
         h.step();
-        assert_eq!(h.state().view.plots.tab, id);
+        assert_eq!(h.state().view().plots().tab(), id);
         let fig = figure(&mut h, id);
         assert_eq!(fig.id, id);
         h.step();
         assert_eq!(
-            h.state().view.plots.drawn.len(),
+            h.state().view().plots().drawn().len(),
             fig.panels.len(),
             "{}",
             id.name()
@@ -604,7 +639,7 @@ fn moving_phi_r_moves_the_turning_map_marker_and_the_paths_plot() {
         .set_value_accesskit(120.0);
     h.step();
     step_until(&mut h, "the marker to move", |s| {
-        s.sim
+        s.sim()
             .figure()
             .is_some_and(|f| f.figure.as_ref().is_ok_and(|f| marker(f) == [0.0, 120.0]))
     });
@@ -624,7 +659,7 @@ fn moving_phi_r_moves_the_turning_map_marker_and_the_paths_plot() {
         .set_value_accesskit(200.0);
     h.step();
     step_until(&mut h, "the paths plot to follow", |s| {
-        s.sim.figure().is_some_and(|f| {
+        s.sim().figure().is_some_and(|f| {
             f.id == FigureId::Paths && f.figure.as_ref().is_ok_and(|f| pose(f) != a)
         })
     });
@@ -650,15 +685,15 @@ fn clicking_a_pareto_point_loads_it_and_ctrl_z_restores_the_design() {
     h.step();
     let pos = h
         .state()
-        .view
-        .plots
+        .view()
+        .plots()
         .screen_pos(0, points[i][0], points[i][1])
         .unwrap();
     click_at(&mut h, pos);
     step_until(&mut h, "the design to load", |s| {
-        s.design.params.bellows.stiffness_n_per_m != 10.5
+        s.design().params().bellows.stiffness_n_per_m != 10.5
     });
-    let loaded = h.state().design.params.bellows.stiffness_n_per_m;
+    let loaded = h.state().design().params().bellows.stiffness_n_per_m;
     // The point clicked (or one within a few pixels of it) is the design loaded.
     let j = values
         .iter()
@@ -666,8 +701,8 @@ fn clicking_a_pareto_point_loads_it_and_ctrl_z_restores_the_design() {
         .expect("a swept value");
     let at = h
         .state()
-        .view
-        .plots
+        .view()
+        .plots()
         .screen_pos(0, points[j][0], points[j][1])
         .unwrap();
     assert!(
@@ -677,14 +712,18 @@ fn clicking_a_pareto_point_loads_it_and_ctrl_z_restores_the_design() {
     );
     let mut p = Params::defaults();
     p.bellows.stiffness_n_per_m = loaded;
-    assert_eq!(h.state().design.params, p, "only that parameter changed");
+    assert_eq!(
+        h.state().design().params(),
+        &p,
+        "only that parameter changed"
+    );
     step_until(&mut h, "the model to follow", |s| {
         s.snapshot()
             .is_some_and(|x| x.inputs.params.bellows.stiffness_n_per_m == loaded)
     });
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     h.step();
-    assert_eq!(h.state().design.params, Params::defaults());
+    assert_eq!(*h.state().design().params(), Params::defaults());
 }
 
 #[test]
@@ -697,18 +736,18 @@ fn clicking_a_turning_map_cell_sets_both_servos() {
     };
     let (x, y) = (map.x[5], map.y[20]);
     h.step();
-    let pos = h.state().view.plots.screen_pos(0, x, y).unwrap();
-    eprintln!("click {pos:?} drawn {:?}", h.state().view.plots.drawn);
+    let pos = h.state().view().plots().screen_pos(0, x, y).unwrap();
+    eprintln!("click {pos:?} drawn {:?}", h.state().view().plots().drawn());
     click_at(&mut h, pos);
     step_until(&mut h, "the servos to move", |s| {
-        s.design.phi_deg != [0.0, 0.0]
+        s.design().phi_deg() != [0.0, 0.0]
     });
-    assert_eq!(h.state().design.phi_deg, [x, y]);
+    assert_eq!(h.state().design().phi_deg(), [x, y]);
     let slider = h.get_by_role_and_label(Role::Slider, PHI_R);
     assert_eq!(slider.accesskit_node().numeric_value(), Some(y));
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     h.step();
-    assert_eq!(h.state().design.phi_deg, [0.0, 0.0]);
+    assert_eq!(h.state().design().phi_deg(), [0.0, 0.0]);
 }
 
 #[test]
@@ -720,8 +759,8 @@ fn dragging_along_the_torque_plot_scrubs_the_playback() {
     h.step();
     let expansion = h.state().snapshot().unwrap().timeline.last().unwrap().t_s;
     let (t0, t1) = (0.2 * expansion, 0.6 * expansion);
-    let a = h.state().view.plots.screen_pos(0, t0, 0.0).unwrap();
-    let b = h.state().view.plots.screen_pos(0, t1, 0.0).unwrap();
+    let a = h.state().view().plots().screen_pos(0, t0, 0.0).unwrap();
+    let b = h.state().view().plots().screen_pos(0, t1, 0.0).unwrap();
     h.hover_at(a);
     h.step();
     h.drag_at(a);
@@ -732,7 +771,7 @@ fn dragging_along_the_torque_plot_scrubs_the_playback() {
     }
     h.drop_at(b);
     h.step();
-    let p = &h.state().view.playback;
+    let p = &h.state().view().playback();
     assert_eq!(p.showing, Showing::Crawl);
     assert!(!p.playing);
     // Within a pixel of where the drag ended.
@@ -752,13 +791,15 @@ fn the_figure_shown_is_saved_as_svg_png_and_csv() {
     step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
     h.get_by_label(FigureId::FreeTwist.short()).click();
     let fig = figure(&mut h, FigureId::FreeTwist);
-    h.state_mut().view.plots.save_dir = dir.display().to_string();
+    type_into(&mut h, "in", &dir.display().to_string());
     for ext in ["svg", "png", "csv"] {
         h.get_by_label(ext).click();
         h.step();
         let path = dir.join(format!("free_twist.{ext}"));
         step_until(&mut h, &format!("{ext} written"), |_| path.exists());
-        step_until(&mut h, "the save to finish", |s| s.jobs.file_busy.is_none());
+        step_until(&mut h, "the save to finish", |s| {
+            s.jobs().file_busy().is_none()
+        });
     }
     // The same bytes as the file backend (the CLI's) makes of the same figure.
     let svg = std::fs::read_to_string(dir.join("free_twist.svg")).unwrap();
@@ -777,9 +818,8 @@ fn export_writes_the_current_design_and_pose_in_four_formats() {
     let dir = std::env::temp_dir().join(format!("peri-app-export-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let mut h = harness();
-    h.state_mut().design.phi_deg = [100.0, 200.0];
-    h.state_mut().design.file_path = "bench.toml".into();
-    h.state_mut().jobs.export.dir = dir.display().to_string();
+    set_servos(&mut h, 100.0, 200.0);
+    type_into(&mut h, "path", "bench.toml");
     // The export form is at the foot of the controls: scrolled into view, then clicked.
     let click = |h: &mut Harness<'_, Studio>, label: &str| {
         h.get_by_label(label).scroll_to_me();
@@ -795,9 +835,10 @@ fn export_writes_the_current_design_and_pose_in_four_formats() {
     for _ in 0..20 {
         h.step();
     }
+    type_into_scrolled(&mut h, "folder", &dir.display().to_string());
     h.get_by_label("this design, both servos from rest to φL = 100°, φR = 200°");
     click(&mut h, "print");
-    assert_eq!(h.state().jobs.export.palette, Palette::Print);
+    assert_eq!(h.state().forms().export().palette(), Palette::Print);
     let files = [
         (ExportFormat::PatternSvg, "bench-pattern.svg"),
         (ExportFormat::Fold, "bench.fold"),
@@ -809,7 +850,7 @@ fn export_writes_the_current_design_and_pose_in_four_formats() {
         let path = dir.join(name);
         step_until(&mut h, name, |_| path.exists());
         step_until(&mut h, "the export to finish", |s| {
-            s.jobs.file_busy.is_none()
+            s.jobs().file_busy().is_none()
         });
         // The same bytes as `peri export` makes of this design and pose: every sheet of a
         // print pattern (two of A4 here), the first at the path given.
@@ -840,10 +881,16 @@ fn copy_link_puts_the_design_on_the_clipboard_and_the_link_opens_it_again() {
     let mut h = harness();
     h.get_by_role_and_label(Role::Slider, K_B)
         .set_value_accesskit(20.0);
-    h.state_mut().design.phi_deg = [100.0, 200.0];
-    h.state_mut().design.gait = peri::model::robot::Gait::Left;
-    h.state_mut().view.camera_preset = peri::scene::camera::CameraPreset::Top;
     h.step();
+    set_servos(&mut h, 100.0, 200.0);
+    // The left gait, the camera from the top.
+    for label in ["left", "top"] {
+        h.query_all_by_label(label)
+            .find(|n| n.accesskit_node().role() != Role::Label)
+            .unwrap_or_else(|| panic!("no {label:?} to click"))
+            .click();
+        h.step();
+    }
     h.get_by_label("Copy link").scroll_to_me();
     for _ in 0..20 {
         h.step();
@@ -871,21 +918,16 @@ fn copy_link_puts_the_design_on_the_clipboard_and_the_link_opens_it_again() {
     assert_eq!(
         link,
         Link {
-            params: s.design.params.clone(),
+            params: s.design().params().clone(),
             phi_deg: [100.0, 200.0],
             gait: peri::model::robot::Gait::Left,
             camera: peri::scene::camera::CameraPreset::Top,
         }
     );
-    assert!(
-        s.status
-            .as_ref()
-            .is_some_and(|(m, _)| m.contains(url.as_str()))
-    );
+    assert!(s.status().is_some_and(|st| st.text.contains(url.as_str())));
     // Opened in another window: the same design, pose, gait and camera.
     let mut other = harness();
-    other.state_mut().design.params = link.params.clone();
-    other.state_mut().show_link(&link);
+    assert!(other.state_mut().open_link(url));
     assert_eq!(other.state().link(), *url);
 }
 
@@ -895,13 +937,13 @@ fn a_bad_link_shows_the_defaults_and_the_refusal_under_its_control() {
     h.state_mut()
         .open_link("http://localhost:8000/#feet.mu=0.3&phi_l=100&phi_r=200&gait=right");
     h.step();
-    assert_eq!(h.state().design.params.feet.mu, 0.3);
-    assert_eq!(h.state().design.phi_deg, [100.0, 200.0]);
-    assert_eq!(h.state().design.gait, peri::model::robot::Gait::Right);
+    assert_eq!(h.state().design().params().feet.mu, 0.3);
+    assert_eq!(h.state().design().phi_deg(), [100.0, 200.0]);
+    assert_eq!(h.state().design().gait(), peri::model::robot::Gait::Right);
     h.state_mut().open_link("#feet.mu=7&phi_l=100");
     h.step();
-    assert_eq!(h.state().design.params, Params::defaults());
-    assert_eq!(h.state().design.phi_deg, [0.0, 0.0]);
+    assert_eq!(*h.state().design().params(), Params::defaults());
+    assert_eq!(h.state().design().phi_deg(), [0.0, 0.0]);
     // Under μ: the parameter table's message, as `--set feet.mu=7` gives it.
     let why = Params::load(None, &["feet.mu=7".to_string()])
         .unwrap_err()
@@ -909,9 +951,8 @@ fn a_bad_link_shows_the_defaults_and_the_refusal_under_its_control() {
     h.get_by_label(&why);
     assert!(
         h.state()
-            .status
-            .as_ref()
-            .is_some_and(|(m, err)| *err && m.contains("feet.mu"))
+            .status()
+            .is_some_and(|st| st.is_error() && st.text.contains("feet.mu"))
     );
 }
 
@@ -1025,16 +1066,16 @@ fn choose(h: &mut Harness<'_, Studio>, current: &str, label: &str) {
 /// Waits for the design map of the axes and ranges now chosen: the figure, or why there is
 /// none.
 fn design_map(h: &mut Harness<'_, Studio>) -> Result<Arc<peri::figures::Figure>, String> {
-    let spec = h.state().view.plots.map.clone();
+    let spec = h.state().view().plots().map().clone();
     let (xs, ys) = (spec.xs(), spec.ys());
     step_until(
         h,
         &format!("the design map of {} × {}", spec.x_key, spec.y_key),
         |s| {
-            s.sim.figure().is_some_and(|f| {
+            s.sim().figure().is_some_and(|f| {
                 f.id == FigureId::DesignMap
                     && !f.coarse
-                    && f.version + 1 >= s.sim.requested_version()
+                    && f.version + 1 >= s.sim().requested_version()
                     && match &f.figure {
                         Ok(fig) => {
                             let same = matches!(&fig.panels[0].pick,
@@ -1043,12 +1084,12 @@ fn design_map(h: &mut Harness<'_, Studio>) -> Result<Arc<peri::figures::Figure>,
                             same && matches!(&fig.panels[0].series[0].item,
                                 Item::Heatmap(m) if m.x == xs && m.y == ys)
                         }
-                        Err(_) => f.version >= s.sim.requested_version(),
+                        Err(_) => f.version >= s.sim().requested_version(),
                     }
             })
         },
     );
-    let f = h.state().sim.figure().unwrap();
+    let f = h.state().sim().figure().unwrap();
     f.figure.clone().map_err(|e| e.to_string())
 }
 
@@ -1072,14 +1113,14 @@ fn sliders_span_the_explored_range_and_typed_values_the_allowed_one() {
     for _ in 0..5 {
         h.step();
     }
-    assert_eq!(h.state().design.params.bellows.stiffness_n_per_m, 500.0);
-    assert_eq!(h.state().design.cycles, 100);
+    assert_eq!(h.state().design().params().bellows.stiffness_n_per_m, 500.0);
+    assert_eq!(h.state().design().cycles(), 100);
     assert_eq!(range(&h, K_B), (Some(0.0), Some(50.0)));
     assert_eq!(range(&h, CYCLES), (Some(1.0), Some(20.0)));
     let k_b = h.get_by_role_and_label(Role::Slider, K_B);
     assert_eq!(k_b.accesskit_node().numeric_value(), Some(500.0));
     type_into(&mut h, CYCLES, "1000");
-    assert_eq!(h.state().design.cycles, 1000);
+    assert_eq!(h.state().design().cycles(), 1000);
     // Every slider carries its unit ("–" for a dimensionless one) beside its box.
     for label in [K_B, MU, CYCLES, PHI_L] {
         let r = h.get_by_role_and_label(Role::TextInput, label).rect();
@@ -1098,7 +1139,7 @@ fn sliders_span_the_explored_range_and_typed_values_the_allowed_one() {
     for _ in 0..20 {
         h.step();
     }
-    let p = h.state().design.params.clone();
+    let p = h.state().design().params().clone();
     for spec in peri::model::params::PARAMS
         .iter()
         .filter(|s| s.is_numeric())
@@ -1123,7 +1164,7 @@ fn every_design_map_axis_gives_a_map_at_the_defaults() {
     step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
     h.get_by_label(FigureId::DesignMap.short()).click();
     // A small grid: the axes are what is tested.
-    h.state_mut().view.plots.map.steps = (5, 5);
+    h.state_mut().view_mut().plots_mut().set_map_steps((5, 5));
     h.step();
     h.remove_cursor();
     h.step();
@@ -1164,18 +1205,18 @@ fn the_map_axis_ranges_are_typed_and_checked_against_the_design() {
     let mut h = harness();
     step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
     h.get_by_label(FigureId::DesignMap.short()).click();
-    h.state_mut().view.plots.map.steps = (5, 5);
+    h.state_mut().view_mut().plots_mut().set_map_steps((5, 5));
     h.step();
     // Away from the tab, whose tooltip would cover the axis row.
     h.remove_cursor();
     h.step();
     choose(&mut h, "k_b  bellows stiffness", "R  cell radius");
     // What the tower spacing (2R ≤ 44 mm) and the folded height (H1 ≤ 2R) allow.
-    let (lo, hi) = h.state().view.plots.map.x_range;
+    let (lo, hi) = h.state().view().plots().map().x_range;
     assert!(lo >= 6.0 && hi <= 22.0 && lo < hi, "{lo}…{hi}");
     type_into(&mut h, "x from", "8");
     type_into(&mut h, "x to", "20");
-    assert_eq!(h.state().view.plots.map.x_range, (8.0, 20.0));
+    assert_eq!(h.state().view().plots().map().x_range, (8.0, 20.0));
     let fig = design_map(&mut h).unwrap();
     let Item::Heatmap(m) = &fig.panels[0].series[0].item else {
         panic!("no heat map")
@@ -1188,7 +1229,7 @@ fn the_map_axis_ranges_are_typed_and_checked_against_the_design() {
     h.get_by_label_contains("\"1,5\": not a number");
     type_into(&mut h, "x from", "21");
     h.get_by_label_contains("x from = 21");
-    assert_eq!(h.state().view.plots.map.x_range, (8.0, 20.0));
+    assert_eq!(h.state().view().plots().map().x_range, (8.0, 20.0));
     // Whole numbers of sides only.
     choose(&mut h, "R  cell radius", "n  sides");
     type_into(&mut h, "x to", "7.5");
@@ -1207,7 +1248,7 @@ fn the_pareto_legend_leaves_the_front_clear() {
     h.get_by_label(FigureId::ParetoBellows.short()).click();
     let fig = figure(&mut h, FigureId::ParetoBellows);
     h.step();
-    let (frame, _, _) = h.state().view.plots.drawn[0];
+    let frame = h.state().view().plots().drawn()[0].frame;
     let texts = painted_texts(&h);
     let names: Vec<&str> = fig.panels[0]
         .series
@@ -1239,10 +1280,15 @@ fn every_sensitivity_bar_is_labelled_and_the_map_has_ticks() {
     let texts = painted_texts(&h);
     for (k, panel) in fig.panels.iter().enumerate() {
         assert_eq!(panel.categories.len(), 12);
-        let (frame, _, _) = h.state().view.plots.drawn[k];
+        let frame = h.state().view().plots().drawn()[k].frame;
         let mut rows: Vec<egui::Rect> = Vec::new();
         for (row, name) in panel.categories.iter().enumerate() {
-            let at = h.state().view.plots.screen_pos(k, 0.0, row as f64).unwrap();
+            let at = h
+                .state()
+                .view()
+                .plots()
+                .screen_pos(k, 0.0, row as f64)
+                .unwrap();
             let label = texts.iter().find(|(t, r, clip, _)| {
                 t == name
                     && (r.center().y - at.y).abs() < 3.0
@@ -1259,10 +1305,10 @@ fn every_sensitivity_bar_is_labelled_and_the_map_has_ticks() {
     }
     // The design map's x axis (k_b over 0–50 N/m): ticks along it, not a lone "0".
     h.get_by_label(FigureId::DesignMap.short()).click();
-    h.state_mut().view.plots.map.steps = (5, 5);
+    h.state_mut().view_mut().plots_mut().set_map_steps((5, 5));
     figure(&mut h, FigureId::DesignMap);
     h.step();
-    let (frame, _, _) = h.state().view.plots.drawn[0];
+    let frame = h.state().view().plots().drawn()[0].frame;
     let ticks: Vec<String> = painted_texts(&h)
         .into_iter()
         .filter(|(t, r, _, _)| {
@@ -1367,14 +1413,29 @@ fn a_design_map_error_is_shown_whole() {
     let mut h = harness();
     step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
     h.get_by_label(FigureId::DesignMap.short()).click();
-    // A range no design allows: the map says why.
-    {
-        let m = &mut h.state_mut().view.plots.map;
-        m.x_key = "cell.radius_mm".into();
-        m.x_range = (2.0, 200.0);
-        m.steps = (5, 5);
-    }
+    h.state_mut().view_mut().plots_mut().set_map_steps((5, 5));
     h.step();
+    h.remove_cursor();
+    h.step();
+    // The cell radius from 12 to 20 mm, then a tower spacing that leaves no room for a radius
+    // over 15 mm (2R ≤ l): the map says why it has no designs.
+    choose(&mut h, "k_b  bellows stiffness", "R  cell radius");
+    type_into(&mut h, "x from", "12");
+    type_into(&mut h, "x to", "20");
+    assert_eq!(h.state().view().plots().map().x_range, (12.0, 20.0));
+    h.get_by_label("All parameters").click();
+    for _ in 0..20 {
+        h.step();
+    }
+    type_into_scrolled(&mut h, "l  tower spacing", "30");
+    assert_eq!(h.state().design().params().plate.spacing_mm, 30.0);
+    step_until(&mut h, "the design map's error", |s| {
+        s.sim().figure().is_some_and(|f| {
+            f.id == FigureId::DesignMap
+                && f.figure.is_err()
+                && f.version >= s.sim().requested_version()
+        })
+    });
     let e = design_map(&mut h).unwrap_err();
     for _ in 0..3 {
         h.step();
@@ -1399,8 +1460,7 @@ fn a_design_map_error_is_shown_whole() {
 #[test]
 fn export_refuses_an_empty_folder() {
     let mut h = harness();
-    h.state_mut().design.file_path = "peri-empty-folder-check.toml".into();
-    h.state_mut().jobs.export.dir = "  ".into();
+    type_into(&mut h, "path", "peri-empty-folder-check.toml");
     let click = |h: &mut Harness<'_, Studio>, label: &str| {
         h.get_by_label(label).scroll_to_me();
         for _ in 0..20 {
@@ -1413,6 +1473,7 @@ fn export_refuses_an_empty_folder() {
     for _ in 0..20 {
         h.step();
     }
+    type_into_scrolled(&mut h, "folder", "  ");
     let stray = std::path::Path::new("peri-empty-folder-check.fold");
     click(&mut h, peri::export::ExportFormat::Fold.describe());
     h.step();
@@ -1421,7 +1482,7 @@ fn export_refuses_an_empty_folder() {
     let wrote = stray.exists();
     let _ = std::fs::remove_file(stray);
     assert!(!wrote, "written into the working directory");
-    assert!(h.state().jobs.file_busy.is_none());
+    assert!(h.state().jobs().file_busy().is_none());
     // Under the field: what is expected.
     let field = h
         .get_all_by_role_and_label(Role::TextInput, "folder")
@@ -1447,10 +1508,10 @@ fn a_failed_save_from_the_close_prompt_keeps_the_last_good_path() {
     let good = dir.join("good.toml").display().to_string();
     let bad = dir.join("missing/bad.toml").display().to_string();
     let mut h = harness();
-    h.state_mut().design.file_path = good.clone();
+    type_into(&mut h, "path", &good);
     h.get_by_label("Save").click();
     step_until(&mut h, "the first save", |s| {
-        s.jobs.file_busy.is_none() && std::path::Path::new(&good).exists()
+        s.jobs().file_busy().is_none() && std::path::Path::new(&good).exists()
     });
     h.get_by_role_and_label(Role::Slider, MU)
         .set_value_accesskit(0.3);
@@ -1459,14 +1520,16 @@ fn a_failed_save_from_the_close_prompt_keeps_the_last_good_path() {
     h.step();
     h.step();
     // Typed into the prompt's field (the design's file path).
-    h.state_mut().design.file_path = bad.clone();
+    type_into(&mut h, "save to", &bad);
     h.step();
     h.get_by_label("Save and close").click();
     h.step();
-    step_until(&mut h, "the failed save", |s| s.jobs.file_busy.is_none());
+    step_until(&mut h, "the failed save", |s| {
+        s.jobs().file_busy().is_none()
+    });
     h.step();
     assert!(h.state_mut().take_window_requests().is_empty(), "closed");
-    assert_eq!(h.state().design.file_path, good);
+    assert_eq!(h.state().design().file_path(), good);
     // The prompt stays, saying why.
     h.get_by_label("Save changes?");
     let prompt = h.get_by_label("Save changes?").rect();

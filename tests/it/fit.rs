@@ -431,11 +431,13 @@ mod window {
     //! The window's "Fit to measurements…": the form, the job off the UI thread, the fitted
     //! design loaded with one step of undo, cancel.
     use super::*;
+    use egui::accesskit::Role;
     use egui_kittest::Harness;
     use egui_kittest::kittest::Queryable;
     use peri::app::Studio;
     use peri::app::command::Command;
     use peri::app::platform::{Event, FitJob, FitJobError, Native, Platform, PlatformError};
+    use peri::app::state::StatusKind;
     use peri::figures::FigureId;
     use peri::model::fit::FitError;
     use peri::model::validate::parse_measurements;
@@ -472,26 +474,35 @@ mod window {
         let mut h = harness();
         h.get_by_label("Fit…").click();
         h.step();
-        h.state_mut().jobs.fit.measurements = m.display().to_string();
+        let field = h.get_by_role_and_label(Role::TextInput, "measured");
+        field.click();
+        h.step();
+        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+        h.step();
+        h.get_by_role_and_label(Role::TextInput, "measured")
+            .type_text(&m.display().to_string());
+        h.step();
+        h.key_press(egui::Key::Enter);
         h.step();
         h.get_by_label("Fit").click();
-        step_until(&mut h, "the fit", |s| s.jobs.fit.last.is_some());
+        step_until(&mut h, "the fit", |s| s.forms().fit().last().is_some());
         let s = h.state();
-        let (summary, error) = s.jobs.fit.last.clone().unwrap();
-        assert!(!error, "{summary}");
+        let last = s.forms().fit().last().unwrap().clone();
+        let summary = last.text;
+        assert_eq!(last.kind, StatusKind::Info, "{summary}");
         assert!(
             summary.contains("k_t = 11.2000") && summary.contains("y0 = 33.0000"),
             "{summary}"
         );
         assert!(summary.contains("weakly identifiable"), "{summary}");
-        assert!((s.design.params.drive.stiffness_nmm_per_rad - TRUE_KT).abs() < 1e-3);
-        assert!((s.design.params.bellows.preload_mm - TRUE_Y0).abs() < 1e-2);
-        assert!(s.status.as_ref().unwrap().0.contains("Ctrl+Z: undo"));
+        assert!((s.design().params().drive.stiffness_nmm_per_rad - TRUE_KT).abs() < 1e-3);
+        assert!((s.design().params().bellows.preload_mm - TRUE_Y0).abs() < 1e-2);
+        assert!(s.status().unwrap().text.contains("Ctrl+Z: undo"));
         // The fit figure shows the fitted design against the measurements: residuals near 0.
-        assert_eq!(s.view.plots.tab, FigureId::Fit);
-        assert_eq!(s.view.plots.measurements.as_ref().map(Vec::len), Some(12));
+        assert_eq!(s.view().plots().tab(), FigureId::Fit);
+        assert_eq!(s.view().plots().measurements().map(<[_]>::len), Some(12));
         step_until(&mut h, "the fit figure", |s| {
-            s.sim.figure().is_some_and(|f| {
+            s.sim().figure().is_some_and(|f| {
                 f.id == FigureId::Fit
                     && f.figure.as_ref().is_ok_and(|fig| {
                         fig.panels.len() == 3
@@ -503,31 +514,30 @@ mod window {
             })
         });
         h.state_mut().execute(Command::Undo);
-        assert_eq!(h.state().design.params, Params::defaults());
+        assert_eq!(*h.state().design().params(), Params::defaults());
 
         // A bad free list and a missing file are said, and nothing loads.
         h.state_mut().execute(Command::Fit {
             measurements: m.display().to_string(),
             free: "cell.sides".into(),
         });
-        let (text, error) = h.state().jobs.fit.last.clone().unwrap();
+        let last = h.state().forms().fit().last().unwrap().clone();
         assert!(
-            error && text.contains("`cell.sides` cannot be fitted"),
-            "{text}"
+            last.is_error() && last.text.contains("`cell.sides` cannot be fitted"),
+            "{last:?}"
         );
         h.state_mut().execute(Command::Fit {
             measurements: "/nonexistent/m.csv".into(),
             free: "feet.mu".into(),
         });
         step_until(&mut h, "the refusal", |s| {
-            s.jobs
-                .fit
-                .last
-                .as_ref()
-                .is_some_and(|(t, _)| t.contains("/nonexistent/m.csv"))
+            s.forms()
+                .fit()
+                .last()
+                .is_some_and(|l| l.text.contains("/nonexistent/m.csv"))
         });
-        assert!(h.state().jobs.fit.last.as_ref().unwrap().1);
-        assert_eq!(h.state().design.params, Params::defaults());
+        assert!(h.state().forms().fit().last().unwrap().is_error());
+        assert_eq!(*h.state().design().params(), Params::defaults());
     }
 
     #[test]
