@@ -14,7 +14,7 @@ use super::state::{Design, Forms, Jobs, Refused, Status, ViewState};
 use super::{plots, readouts, view};
 use crate::model::params::Params;
 use crate::scene::SceneData;
-use crate::sim::{FigureRequest, Inputs, Sim, SimError, Snapshot};
+use crate::sim::{FigureRequest, Inputs, Model, Sim, SimError, Snapshot};
 use std::sync::Arc;
 use web_time::Instant;
 
@@ -93,14 +93,24 @@ impl Studio {
         platform: Box<dyn Platform>,
         wake: Arc<dyn Fn() + Send + Sync>,
     ) -> Studio {
+        Self::with_model(params, platform, wake, crate::sim::model())
+    }
+
+    /// As [`Studio::new`], the simulation computing its snapshots with `model`.
+    pub fn with_model(
+        params: Params,
+        platform: Box<dyn Platform>,
+        wake: Arc<dyn Fn() + Send + Sync>,
+        model: Model,
+    ) -> Studio {
         let design = Design::new(params);
         let sent = design.inputs();
         // A browser has no threads: there the shell runs the model between frames
         // (`Studio::pump`).
         #[cfg(not(target_arch = "wasm32"))]
-        let sim = Sim::spawn(sent.clone(), move || wake());
+        let sim = Sim::spawn_with(sent.clone(), move || wake(), model);
         #[cfg(target_arch = "wasm32")]
-        let sim = Sim::polled(sent.clone(), move || wake());
+        let sim = Sim::polled_with(sent.clone(), move || wake(), model);
         Studio {
             sim,
             design,

@@ -21,6 +21,10 @@
 //! spent and goes on at the next pump from the designs it kept ([`MetricsMemo`]), so no frame
 //! waits for a whole map. Both modes run the same [`Worker`] stages, so they publish the same
 //! snapshots.
+//!
+//! The model is a function handed to the handle ([`Sim::spawn_with`], [`Sim::polled_with`]):
+//! [`model`] for the app, and for tests one that fails or panics on an input they choose, so
+//! that the paths that report and recover run as they do for a real failure.
 
 use crate::analysis::{Answer, AnswerError, compute};
 use crate::figures::build::{FigureInputs, build_resumable, coarse, place_current, relevant};
@@ -35,6 +39,16 @@ use std::time::Duration;
 use web_time::Instant;
 
 pub use crate::analysis::{Inputs, MAX_CYCLES, TIMELINE_DT_S};
+
+/// What the simulation computes for a request: the answer (`None` if `superseded()` became
+/// true on the way), or why there is none.
+pub type Model =
+    Arc<dyn Fn(&Inputs, &dyn Fn() -> bool) -> Result<Option<Answer>, AnswerError> + Send + Sync>;
+
+/// The model of [`crate::analysis`], as the command line computes it.
+pub fn model() -> Model {
+    Arc::new(compute)
+}
 
 /// One answer, as published: the pure answer with its version and timing.
 #[derive(Debug, Clone, PartialEq)]
@@ -107,9 +121,6 @@ struct Inbox {
     version: u64,
     requested_at: Instant,
     shutdown: bool,
-    /// Test hooks: the next computation panics, or fails with this error.
-    panic_next: bool,
-    fail_next: Option<AnswerError>,
 }
 
 /// What the thread has published.
@@ -152,6 +163,7 @@ struct Shared {
     outbox: Mutex<Outbox>,
     /// Called after each publication (e.g. to ask the UI for a repaint).
     notify: Box<dyn Fn() + Send + Sync>,
+    model: Model,
 }
 
 /// Locks a mutex, recovering it if a panicking thread poisoned it: the data behind these locks
@@ -207,7 +219,16 @@ impl Sim {
     /// Starts the thread computing `inputs`; `notify` is called whenever something new is
     /// published.
     pub fn spawn(inputs: Inputs, notify: impl Fn() + Send + Sync + 'static) -> Sim {
-        let shared = Self::shared(inputs, notify);
+        Self::spawn_with(inputs, notify, model())
+    }
+
+    /// As [`Sim::spawn`], computing snapshots with `model`.
+    pub fn spawn_with(
+        inputs: Inputs,
+        notify: impl Fn() + Send + Sync + 'static,
+        model: Model,
+    ) -> Sim {
+        let shared = Self::shared(inputs, notify, model);
         let worker = Arc::clone(&shared);
         let thread = std::thread::Builder::new()
             .name("peri-sim".into())
@@ -223,8 +244,17 @@ impl Sim {
     /// The same handle without a thread (for a browser): nothing is computed until the caller
     /// runs [`Sim::pump`]; `notify` is called whenever something new is published.
     pub fn polled(inputs: Inputs, notify: impl Fn() + Send + Sync + 'static) -> Sim {
+        Self::polled_with(inputs, notify, model())
+    }
+
+    /// As [`Sim::polled`], computing snapshots with `model`.
+    pub fn polled_with(
+        inputs: Inputs,
+        notify: impl Fn() + Send + Sync + 'static,
+        model: Model,
+    ) -> Sim {
         Sim {
-            shared: Self::shared(inputs, notify),
+            shared: Self::shared(inputs, notify, model),
             thread: None,
             polled: Some(Arc::new(Mutex::new(Worker::default()))),
         }
@@ -254,7 +284,11 @@ impl Sim {
         self.polled.is_some()
     }
 
-    fn shared(inputs: Inputs, notify: impl Fn() + Send + Sync + 'static) -> Arc<Shared> {
+    fn shared(
+        inputs: Inputs,
+        notify: impl Fn() + Send + Sync + 'static,
+        model: Model,
+    ) -> Arc<Shared> {
         Arc::new(Shared {
             inbox: Mutex::new(Inbox {
                 inputs,
@@ -262,12 +296,11 @@ impl Sim {
                 version: 1,
                 requested_at: Instant::now(),
                 shutdown: false,
-                panic_next: false,
-                fail_next: None,
             }),
             wake: Condvar::new(),
             outbox: Mutex::new(Outbox::default()),
             notify: Box::new(notify),
+            model,
         })
     }
 
@@ -344,19 +377,6 @@ impl Sim {
     /// bursts).
     pub fn computed(&self) -> u64 {
         lock(&self.shared.outbox).computed
-    }
-
-    /// Makes the next computation panic (to test recovery), and requests one.
-    pub fn inject_panic(&self) {
-        lock(&self.shared.inbox).panic_next = true;
-        self.request(|_| {});
-    }
-
-    /// Makes the next computation fail with `e` (to test where errors are shown), and
-    /// requests one.
-    pub fn inject_error(&self, e: AnswerError) {
-        lock(&self.shared.inbox).fail_next = Some(e);
-        self.request(|_| {});
     }
 
     /// Waits (for tests and headless use) until a snapshot or error for `version` or newer is
@@ -477,8 +497,6 @@ struct Job {
     figure: Option<FigureRequest>,
     version: u64,
     requested_at: Instant,
-    panic_now: bool,
-    fail_now: Option<AnswerError>,
     stage: Stage,
 }
 
@@ -502,7 +520,7 @@ impl Worker {
     /// Takes the newest request if it is newer than the last one taken (dropping the work on
     /// an older one, which is superseded).
     fn take(&mut self, shared: &Shared) {
-        let mut inbox = lock(&shared.inbox);
+        let inbox = lock(&shared.inbox);
         if inbox.version == self.handled || inbox.shutdown {
             return;
         }
@@ -512,8 +530,6 @@ impl Worker {
             figure: inbox.figure.clone(),
             version: inbox.version,
             requested_at: inbox.requested_at,
-            panic_now: std::mem::take(&mut inbox.panic_next),
-            fail_now: inbox.fail_next.take(),
             stage: Stage::Snapshot,
         });
     }
@@ -538,19 +554,13 @@ impl Worker {
             Stage::Snapshot => {
                 let inputs = &job.inputs;
                 let result = catch_unwind(AssertUnwindSafe(|| {
-                    if job.panic_now {
-                        panic!("injected test panic");
-                    }
-                    if let Some(e) = job.fail_now.clone() {
-                        return Err(e);
-                    }
                     // A request that only changed the figure keeps the snapshot it has.
                     let current = lock(&shared.outbox).latest.clone();
                     if let Some(s) = current.filter(|s| s.inputs == *inputs) {
                         return Ok(Some(s));
                     }
                     let t0 = Instant::now();
-                    compute(inputs, &superseded).map(|a| {
+                    (shared.model)(inputs, &superseded).map(|a| {
                         a.map(|answer| {
                             Arc::new(Snapshot {
                                 version,

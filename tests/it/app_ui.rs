@@ -12,6 +12,7 @@ use peri::app::platform::Native;
 use peri::app::playback::Showing;
 use peri::figures::{FigureId, Item, MarkKind, Pick};
 use peri::model::params::Params;
+use peri::sim::{Inputs, Model};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -31,19 +32,22 @@ fn snapshot_options() -> egui_kittest::SnapshotOptions {
 }
 
 fn harness() -> Harness<'static, Studio> {
-    Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .with_step_dt(1.0 / 60.0)
-        .build_ui_state(|ui, st: &mut Studio| st.ui(ui), studio())
+    harness_with(peri::sim::model())
 }
 
-fn studio() -> Studio {
+/// The window with its snapshots computed by `model`.
+fn harness_with(model: Model) -> Harness<'static, Studio> {
     let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(|| {});
-    Studio::new(
+    let studio = Studio::with_model(
         Params::defaults(),
         Box::new(Native::new(wake.clone())),
         wake,
-    )
+        model,
+    );
+    Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .with_step_dt(1.0 / 60.0)
+        .build_ui_state(|ui, st: &mut Studio| st.ui(ui), studio)
 }
 
 /// Types `text` into the number box labelled `label` and presses Enter.
@@ -391,14 +395,22 @@ fn every_key_press_counts_even_within_one_frame() {
 
 #[test]
 fn an_error_caused_by_mu_is_shown_under_mu() {
-    let mut h = harness();
-    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
-    let e = peri::model::tower::TowerError::NoRest {
+    // The model, but at μ = 0.42, where the tower does not come to rest.
+    let no_rest = || peri::model::tower::TowerError::NoRest {
         settle_s: 30.0,
         hint: "the drive stays just above friction".into(),
     };
-    let message = e.to_string();
-    h.state().sim().inject_error(e.into());
+    let message = no_rest().to_string();
+    let mut h = harness_with(Arc::new(
+        move |inputs: &Inputs, superseded: &dyn Fn() -> bool| {
+            if inputs.params.feet.mu == 0.42 {
+                return Err(no_rest().into());
+            }
+            peri::analysis::compute(inputs, superseded)
+        },
+    ));
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    type_into(&mut h, MU, "0.42");
     step_until(&mut h, "the error", |s| s.sim_error().is_some());
     h.step();
     // Under the μ slider and the other parameters the error names (the bellows), not under
@@ -514,11 +526,21 @@ fn play_advances_simulation_time_and_space_pauses() {
 
 #[test]
 fn a_panic_in_the_simulation_thread_is_reported_and_recovered_from() {
-    let mut h = harness();
+    // The model, but for φR = 123°, where it panics.
+    let mut h = harness_with(Arc::new(
+        |inputs: &Inputs, superseded: &dyn Fn() -> bool| {
+            if inputs.phi_r_deg == 123.0 {
+                panic!("the model failed at φR = 123°");
+            }
+            peri::analysis::compute(inputs, superseded)
+        },
+    ));
     step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
-    h.state().sim().inject_panic();
+    h.get_by_role_and_label(Role::Slider, PHI_R)
+        .set_value_accesskit(123.0);
+    h.step();
     step_until(&mut h, "the panic report", |s| !s.sim().panics().is_empty());
-    h.get_by_label_contains("the simulation failed (injected test panic)");
+    h.get_by_label_contains("the simulation failed (the model failed at φR = 123°)");
     // The window keeps working: a slider change is computed.
     h.get_by_role_and_label(Role::Slider, PHI_R)
         .set_value_accesskit(50.0);

@@ -2,7 +2,7 @@
 //! good snapshot and name the parameter, a panic is reported and recovered from.
 
 use peri::model::params::Params;
-use peri::sim::{Inputs, Sim};
+use peri::sim::{Inputs, Model, Sim};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
@@ -16,6 +16,16 @@ fn spawn() -> (Sim, Arc<AtomicUsize>) {
         n.fetch_add(1, Ordering::SeqCst);
     });
     (sim, notified)
+}
+
+/// The model, but for a servo angle φL of 13°, where it panics.
+fn panicking_at_13_deg() -> Model {
+    Arc::new(|inputs: &Inputs, superseded: &dyn Fn() -> bool| {
+        if inputs.phi_l_deg == 13.0 {
+            panic!("the model failed at φL = 13°");
+        }
+        peri::analysis::compute(inputs, superseded)
+    })
 }
 
 #[test]
@@ -99,15 +109,15 @@ fn an_invalid_request_keeps_the_last_good_snapshot_and_names_the_key() {
 
 #[test]
 fn a_panic_is_reported_and_the_thread_goes_on_with_the_last_good_inputs() {
-    let (sim, _) = spawn();
+    let sim = Sim::spawn_with(Inputs::default(), || {}, panicking_at_13_deg());
     let v = sim.request(|i| i.phi_r_deg = 150.0);
     assert!(sim.wait_for(v, WAIT));
-    sim.inject_panic();
+    sim.request(|i| i.phi_l_deg = 13.0);
     let deadline = std::time::Instant::now() + WAIT;
     while sim.panics().is_empty() && std::time::Instant::now() < deadline {
         std::thread::sleep(Duration::from_millis(2));
     }
-    assert_eq!(sim.panics(), ["injected test panic"]);
+    assert_eq!(sim.panics(), ["the model failed at φL = 13°"]);
     // The thread recomputes the last good inputs and keeps answering.
     let v = sim.request(|i| i.phi_l_deg = 75.0);
     assert!(sim.wait_for(v, WAIT));
@@ -146,7 +156,7 @@ fn a_polled_sim_answers_only_when_pumped_with_the_threads_snapshots() {
 /// Latest wins when polled too: a burst between two frames is one computation.
 #[test]
 fn a_polled_sim_coalesces_a_burst_between_pumps() {
-    let sim = Sim::polled(Inputs::default(), || {});
+    let sim = Sim::polled_with(Inputs::default(), || {}, panicking_at_13_deg());
     let mut last = 0;
     for i in 0..500 {
         last = sim.request(|inp| inp.phi_r_deg = (i % 300) as f64);
@@ -158,9 +168,12 @@ fn a_polled_sim_coalesces_a_burst_between_pumps() {
     let v = sim.request(|i| i.params.plate.mass_kg = 0.0);
     assert!(sim.wait_for(v, WAIT));
     assert_eq!(sim.error().unwrap().fields, ["plate.mass_kg"]);
-    sim.inject_panic();
+    sim.request(|i| {
+        i.params = Params::defaults();
+        i.phi_l_deg = 13.0;
+    });
     while sim.pump(Duration::from_millis(5)) {}
-    assert_eq!(sim.panics(), ["injected test panic"]);
+    assert_eq!(sim.panics(), ["the model failed at φL = 13°"]);
 }
 
 /// A figure comes after the snapshot, coarse pass first; a pass over many designs is sliced:
