@@ -8,12 +8,17 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT, Queryable};
 use peri::app::Studio;
 use peri::app::command::WindowRequest;
-use peri::app::platform::Native;
+use peri::app::platform::{
+    Content, DialogKind, Event, FitJob, Native, Platform, PlatformError, Progress,
+    RecordingProgress,
+};
 use peri::app::playback::Showing;
 use peri::figures::{FigureId, Item, MarkKind, Pick};
 use peri::model::params::Params;
+use peri::record::animation::RecordSpec;
 use peri::sim::{Inputs, Model};
-use std::sync::Arc;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// Labels of the servo controls.
@@ -561,6 +566,337 @@ fn f1_lists_every_shortcut_and_the_adapter() {
         h.get_by_label(key);
     }
     h.get_by_label("graphics adapter: test adapter");
+}
+
+/// A platform that writes down the files it is asked to read and write, and does nothing else.
+struct Witness {
+    asked: Arc<Mutex<Vec<String>>>,
+}
+
+impl Platform for Witness {
+    fn read(&mut self, path: PathBuf) {
+        self.note(format!("read {}", path.display()));
+    }
+    fn write(&mut self, path: PathBuf, _: Content) {
+        self.note(format!("write {}", path.display()));
+    }
+    fn dialog(&mut self, kind: DialogKind, _: &str) -> bool {
+        self.note(format!("dialog {kind:?}"));
+        true
+    }
+    fn dialog_open(&self) -> bool {
+        false
+    }
+    fn record(&mut self, spec: RecordSpec) -> Result<(), PlatformError> {
+        self.note(format!("record {}", spec.out.display()));
+        Ok(())
+    }
+    fn recording(&self) -> Option<RecordingProgress> {
+        None
+    }
+    fn cancel_recording(&mut self) {}
+    fn fit(&mut self, job: FitJob) -> Result<(), PlatformError> {
+        self.note(format!("fit {}", job.source));
+        Ok(())
+    }
+    fn fitting(&self) -> Option<Progress> {
+        None
+    }
+    fn cancel_fit(&mut self) {}
+    fn poll(&mut self) -> Vec<Event> {
+        Vec::new()
+    }
+    fn local_time(&self) -> (String, String) {
+        ("2025-01-02 03:04:05".into(), "20250102-030405".into())
+    }
+}
+
+impl Witness {
+    fn note(&self, what: String) {
+        self.asked.lock().unwrap().push(what);
+    }
+}
+
+/// The window on a [`Witness`] platform, with what it was asked, once the first snapshot is in.
+fn witnessed() -> (Harness<'static, Studio>, Arc<Mutex<Vec<String>>>) {
+    let asked = Arc::new(Mutex::new(Vec::new()));
+    let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(|| {});
+    let platform = Witness {
+        asked: Arc::clone(&asked),
+    };
+    let studio = Studio::new(Params::defaults(), Box::new(platform), wake);
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .with_step_dt(1.0 / 60.0)
+        .build_ui_state(|ui, st: &mut Studio| st.ui(ui), studio);
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    (h, asked)
+}
+
+/// The camera once the window has drawn the scene (which frames the robot where asked).
+fn drawn_camera(h: &mut Harness<'_, Studio>) -> peri::scene::camera::Camera {
+    h.step();
+    h.state_mut()
+        .build_scene(&mut peri::scene::SceneData::default());
+    h.state().view().camera()
+}
+
+/// The middle of the 3D view.
+fn view_centre(h: &Harness<'_, Studio>) -> egui::Pos2 {
+    h.state().view_area().expect("a 3D view").rect.center()
+}
+
+/// Drags over the 3D view with `button` (and `modifiers` held), 60 points right and 30 down.
+fn drag_view(h: &mut Harness<'_, Studio>, button: egui::PointerButton, modifiers: egui::Modifiers) {
+    let a = view_centre(h);
+    h.hover_at(a);
+    h.step();
+    h.event(egui::Event::ModifiersChanged(modifiers));
+    h.event(egui::Event::PointerButton {
+        pos: a,
+        button,
+        pressed: true,
+        modifiers,
+    });
+    h.step();
+    for k in 1..=6 {
+        h.hover_at(a + egui::vec2(10.0, 5.0) * k as f32);
+        h.step();
+    }
+    h.event(egui::Event::PointerButton {
+        pos: a + egui::vec2(60.0, 30.0),
+        button,
+        pressed: false,
+        modifiers,
+    });
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    h.step();
+}
+
+/// Turns the mouse wheel over the 3D view.
+fn wheel_view(h: &mut Harness<'_, Studio>) {
+    h.hover_at(view_centre(h));
+    h.step();
+    h.event(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Point,
+        delta: egui::vec2(0.0, 120.0),
+        phase: egui::TouchPhase::Move,
+        source: egui::MouseWheelSource::Wheel,
+        modifiers: egui::Modifiers::NONE,
+    });
+    // egui spreads a wheel's turn over a few frames.
+    for _ in 0..30 {
+        h.step();
+    }
+}
+
+/// What each shortcut of the F1 list does, done through the keyboard and the mouse: every row
+/// of the list is checked against its effect, and a row without a check here fails.
+#[test]
+fn every_listed_shortcut_does_what_f1_says() {
+    use egui::{Key, Modifiers, PointerButton};
+    let ctrl = |h: &Harness<'_, Studio>, key| h.key_press_modifiers(Modifiers::COMMAND, key);
+    let file = "peri-design.toml";
+    for (shortcut, what) in peri::app::studio::SHORTCUTS {
+        let (mut h, asked) = witnessed();
+        let asked = move || std::mem::take(&mut *asked.lock().unwrap());
+        let playback = |h: &Harness<'_, Studio>| {
+            let p = h.state().view().playback();
+            (p.showing, p.playing, p.t_s)
+        };
+        match *shortcut {
+            "Space" => {
+                h.key_press(Key::Space);
+                h.step();
+                let (showing, playing, _) = playback(&h);
+                assert!(showing == Showing::Crawl && playing, "{what}");
+                h.key_press(Key::Space);
+                h.step();
+                assert!(!playback(&h).1, "{what}: paused");
+            }
+            "← / →" => {
+                h.key_press(Key::ArrowRight);
+                h.step();
+                let (showing, playing, t) = playback(&h);
+                assert!(showing == Showing::Crawl && !playing && t > 0.0, "{what}");
+                h.key_press(Key::ArrowLeft);
+                h.step();
+                assert_eq!(playback(&h).2, 0.0, "{what}");
+            }
+            "Home" => {
+                for _ in 0..3 {
+                    h.key_press(Key::ArrowRight);
+                }
+                h.step();
+                assert!(playback(&h).2 > 0.0);
+                h.key_press(Key::Home);
+                h.step();
+                assert_eq!(playback(&h).2, 0.0, "{what}");
+            }
+            "R" | "double-click" => {
+                let framed = drawn_camera(&mut h);
+                wheel_view(&mut h);
+                assert_ne!(drawn_camera(&mut h), framed, "the wheel moved nothing");
+                if *shortcut == "R" {
+                    h.key_press(Key::R);
+                } else {
+                    let at = view_centre(&h);
+                    for _ in 0..2 {
+                        for pressed in [true, false] {
+                            h.event(egui::Event::PointerButton {
+                                pos: at,
+                                button: PointerButton::Primary,
+                                pressed,
+                                modifiers: Modifiers::NONE,
+                            });
+                        }
+                    }
+                }
+                h.step();
+                assert_eq!(drawn_camera(&mut h), framed, "{shortcut}: {what}");
+            }
+            "F1" => {
+                h.key_press(Key::F1);
+                h.step();
+                h.step();
+                h.get_by_label("Peri Studio — help (F1)");
+                h.key_press(Key::F1);
+                h.step();
+                h.step();
+                assert!(
+                    h.query_by_label("Peri Studio — help (F1)").is_none(),
+                    "{what}"
+                );
+            }
+            "F3" => {
+                h.key_press(Key::F3);
+                h.step();
+                h.step();
+                h.get_by_label("Diagnostics (F3)");
+                h.key_press(Key::F3);
+                h.step();
+                h.step();
+                assert!(h.query_by_label("Diagnostics (F3)").is_none(), "{what}");
+            }
+            "Ctrl+P" => {
+                ctrl(&h, Key::P);
+                h.step();
+                let shot = std::path::absolute("peri-screenshot-20250102-030405.png").unwrap();
+                assert_eq!(
+                    h.state_mut().take_window_requests(),
+                    [WindowRequest::Screenshot(shot)],
+                    "{what}"
+                );
+            }
+            "Ctrl+S" => {
+                ctrl(&h, Key::S);
+                h.step();
+                assert_eq!(asked(), [format!("write {file}")], "{what}");
+            }
+            "Ctrl+O" | "Ctrl+L" => {
+                let key = if *shortcut == "Ctrl+O" {
+                    Key::O
+                } else {
+                    Key::L
+                };
+                ctrl(&h, key);
+                h.step();
+                assert_eq!(asked(), [format!("read {file}")], "{shortcut}: {what}");
+            }
+            "Ctrl+Z" => {
+                h.get_by_role_and_label(Role::Slider, MU)
+                    .set_value_accesskit(0.3);
+                h.step();
+                h.get_by_label("Reset to defaults").click();
+                h.step();
+                assert_eq!(*h.state().design().params(), Params::defaults());
+                ctrl(&h, Key::Z);
+                h.step();
+                assert_eq!(h.state().design().params().feet.mu, 0.3, "{what}");
+            }
+            "Esc" => {
+                // Typing cancelled: the box shows the value again, and nothing is applied.
+                h.get_by_role_and_label(Role::TextInput, MU).click();
+                h.step();
+                h.get_by_role_and_label(Role::TextInput, MU).type_text("7");
+                h.step();
+                h.key_press(Key::Escape);
+                h.step();
+                h.step();
+                assert_eq!(h.state().design().params().feet.mu, 0.51, "{what}");
+                // The overlay on top closed: the close prompt over the help.
+                h.get_by_role_and_label(Role::Slider, MU)
+                    .set_value_accesskit(0.3);
+                h.key_press(Key::F1);
+                h.step();
+                ctrl(&h, Key::Q);
+                h.step();
+                h.step();
+                h.get_by_label("Save changes?");
+                h.key_press(Key::Escape);
+                h.step();
+                h.step();
+                assert!(h.query_by_label("Save changes?").is_none(), "{what}");
+                assert!(h.state().view().show_help());
+                h.key_press(Key::Escape);
+                h.step();
+                h.step();
+                assert!(!h.state().view().show_help(), "{what}");
+                assert!(h.state_mut().take_window_requests().is_empty());
+            }
+            "Ctrl+Q" => {
+                ctrl(&h, Key::Q);
+                h.step();
+                assert_eq!(h.state_mut().take_window_requests(), [WindowRequest::Quit]);
+                h.get_by_role_and_label(Role::Slider, MU)
+                    .set_value_accesskit(0.3);
+                h.step();
+                ctrl(&h, Key::Q);
+                h.step();
+                h.step();
+                h.get_by_label("Save changes?");
+                assert!(h.state_mut().take_window_requests().is_empty(), "{what}");
+            }
+            "left drag" => {
+                let before = drawn_camera(&mut h);
+                drag_view(&mut h, PointerButton::Primary, Modifiers::NONE);
+                let after = drawn_camera(&mut h);
+                assert!(
+                    after.yaw != before.yaw && after.target == before.target,
+                    "{what}: {before:?} → {after:?}"
+                );
+            }
+            "right drag / Shift+drag" => {
+                for (button, modifiers) in [
+                    (PointerButton::Secondary, Modifiers::NONE),
+                    (PointerButton::Primary, Modifiers::SHIFT),
+                ] {
+                    let before = drawn_camera(&mut h);
+                    drag_view(&mut h, button, modifiers);
+                    let after = drawn_camera(&mut h);
+                    assert!(
+                        after.target != before.target && after.yaw == before.yaw,
+                        "{what} ({button:?}, {modifiers:?}): {before:?} → {after:?}"
+                    );
+                }
+            }
+            "wheel" => {
+                let before = drawn_camera(&mut h);
+                wheel_view(&mut h);
+                let after = drawn_camera(&mut h);
+                assert!(
+                    after.distance < before.distance && after.target == before.target,
+                    "{what}: {before:?} → {after:?}"
+                );
+            }
+            other => panic!("the shortcut {other:?} ({what}) has no check of what it does"),
+        }
+        assert_eq!(
+            asked(),
+            Vec::<String>::new(),
+            "{shortcut} asked the platform"
+        );
+    }
 }
 
 #[test]
