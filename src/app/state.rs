@@ -1,7 +1,7 @@
 //! The window's state in typed parts: the design being edited, how it is viewed, the forms
 //! of the controls panel, and the work under way. Panels get the part they edit; side effects
-//! go through [`super::command::Command`]s. Outside the app these are read through methods;
-//! what changes them is the UI.
+//! go through [`super::command::Command`]s. Outside the app they are read through methods; the
+//! UI is what changes them.
 
 use super::playback::Playback;
 use super::recorder::RecordForm;

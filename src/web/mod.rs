@@ -89,6 +89,9 @@ pub fn start() {
     });
 }
 
+/// Starts the app on the page's canvas. Why it cannot (here or in `WebApp::new`) is only ever
+/// shown in the page's message, made of the browser's and eframe's errors as text: it stays
+/// text.
 async fn run() -> Result<(), String> {
     let document = web_sys::window()
         .and_then(|w| w.document())
