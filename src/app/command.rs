@@ -2,7 +2,8 @@
 //! ([`Studio::execute`]) after the panels have been laid out: files through the
 //! [`super::platform::Platform`], the GPU and the event loop through the window.
 
-use super::platform::{Content, DialogKind, Event, FitJob};
+use super::platform::{Content, DialogKind, Event, FitJob, FittedDesign};
+use super::state::{FitReading, Saving, Status};
 use super::studio::Studio;
 use crate::figures::{FigureId, csv, file};
 use crate::model::params::Params;
@@ -52,7 +53,7 @@ pub enum Command {
         what: String,
     },
     Undo,
-    /// Copy the design's link to the clipboard (carried out where the UI context is).
+    /// Copy the design's link to the clipboard (at the end of the frame).
     CopyLink,
     /// Close the window: asks first when the design is unsaved.
     Close,
@@ -81,6 +82,26 @@ pub enum Command {
     Refuse(String),
 }
 
+/// Why the bytes of a file to write could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum ContentError {
+    #[error("cannot export this pose: {0}")]
+    Pose(#[from] crate::model::tower::TowerError),
+    /// A sheet after the first of a print pattern (numbered from 1) could not be written.
+    #[error("cannot write sheet {sheet} of the pattern: {source}")]
+    Sheet {
+        sheet: usize,
+        source: std::io::Error,
+    },
+    #[error("cannot encode the screenshot: {0}")]
+    Screenshot(std::io::Error),
+    #[error("cannot draw {figure}: {source}")]
+    Draw {
+        figure: &'static str,
+        source: crate::figures::file::DrawError,
+    },
+}
+
 /// What only the window can do (it owns the GPU and the event loop).
 #[derive(Debug, Clone, PartialEq)]
 pub enum WindowRequest {
@@ -104,21 +125,26 @@ impl Studio {
                 let (stamp, _) = self.platform.local_time();
                 let text = crate::io::design_header(&stamp) + &self.design.params.to_toml_string();
                 self.jobs.file_busy = Some(format!("saving {}…", path.display()));
-                self.jobs.saving = Some((path.clone(), self.design.params.clone()));
+                self.jobs.saving = Some(Saving {
+                    path: path.clone(),
+                    params: self.design.params.clone(),
+                });
                 self.platform
                     .write(path, Box::new(move || Ok(text.into_bytes())));
             }
             Command::Dialog(kind) => {
                 let current = self.design.file_path.clone();
                 if !self.platform.dialog(kind, &current) {
-                    self.say("a file dialog is open already", true);
+                    self.say(Status::error("a file dialog is open already"));
                 }
             }
             Command::ResetDefaults => {
                 let phi = self.design.phi_deg;
                 self.design
                     .load(Params::defaults(), phi, "reset to the defaults");
-                self.say("parameters reset to the defaults (Ctrl+Z: undo)", false);
+                self.say(Status::info(
+                    "parameters reset to the defaults (Ctrl+Z: undo)",
+                ));
             }
             Command::StartRecording => self.start_recording(),
             Command::CancelRecording => self.platform.cancel_recording(),
@@ -133,11 +159,11 @@ impl Studio {
                 what,
             } => {
                 self.design.load(params, phi_deg, what.clone());
-                self.say(format!("loaded {what} (Ctrl+Z: undo)"), false);
+                self.say(Status::info(format!("loaded {what} (Ctrl+Z: undo)")));
             }
             Command::Undo => match self.design.undo() {
-                Some(what) => self.say(format!("undone: {what}"), false),
-                None => self.say("nothing to undo", false),
+                Some(what) => self.say(Status::info(format!("undone: {what}"))),
+                None => self.say(Status::info("nothing to undo")),
             },
             Command::Close => {
                 if self.design.unsaved() {
@@ -148,12 +174,13 @@ impl Studio {
                 }
             }
             Command::Quit => self.window.push(WindowRequest::Quit),
-            Command::CopyLink => self.say(
-                "copy the link from the window (the clipboard is the UI's)",
-                true,
-            ),
+            Command::CopyLink => {
+                let link = self.link();
+                self.say(Status::info(format!("link copied: {link}")));
+                self.clipboard = Some(link);
+            }
             Command::SaveFigure { id, format, path } => self.save_figure(id, format, path),
-            Command::Refuse(why) => self.say(why, true),
+            Command::Refuse(why) => self.say(Status::error(why)),
             Command::Fit { measurements, free } => self.start_fit(&measurements, &free),
             Command::CancelFit => self.platform.cancel_fit(),
             Command::Export {
@@ -175,16 +202,18 @@ impl Studio {
                             Default::default(),
                             &params,
                             phi,
-                        )
-                        .map_err(|e| format!("cannot export this pose: {e}"))?;
+                        )?;
                         // Sheet 1 goes where the platform writes; the sheets after it (a
                         // print pattern on paper) beside it, as `peri export` names them.
                         let mut sheets = files.files.into_iter();
                         let first = sheets.next().unwrap_or_default();
                         for (k, bytes) in sheets.enumerate() {
                             let extra = crate::export::sheet_path(&target, k + 1);
-                            crate::io::write_atomic(&extra, &bytes).map_err(|e| {
-                                format!("cannot write sheet {} of the pattern: {e}", k + 2)
+                            crate::io::write_atomic(&extra, &bytes).map_err(|source| {
+                                ContentError::Sheet {
+                                    sheet: k + 2,
+                                    source,
+                                }
                             })?;
                         }
                         Ok(first)
@@ -202,20 +231,23 @@ impl Studio {
             self.fit_failed(format!("cannot fit: free parameters {free:?}: {e}"));
             return;
         }
-        if self.platform.fitting().is_some() || self.jobs.fit.reading.is_some() {
-            self.say("a fit is in progress", true);
+        if self.platform.fitting().is_some() || self.jobs.fit_reading.is_some() {
+            self.say(Status::error("a fit is in progress"));
             return;
         }
         let path = PathBuf::from(measurements.trim());
         let names = names.iter().map(|n| n.trim().to_string()).collect();
-        self.jobs.fit.reading = Some((path.clone(), names));
+        self.jobs.fit_reading = Some(FitReading {
+            path: path.clone(),
+            free: names,
+        });
         self.jobs.file_busy = Some(format!("reading {}…", path.display()));
         self.platform.read(path);
     }
 
     fn fit_failed(&mut self, message: String) {
-        self.jobs.fit.last = Some((message.clone(), true));
-        self.say(message, true);
+        self.forms.fit.last = Some(Status::error(message.clone()));
+        self.say(Status::error(message));
     }
 
     /// Takes what the platform finished.
@@ -224,33 +256,34 @@ impl Studio {
             Event::Read { path, result }
                 if self
                     .jobs
-                    .fit
-                    .reading
+                    .fit_reading
                     .as_ref()
-                    .is_some_and(|(p, _)| *p == path) =>
+                    .is_some_and(|r| r.path == path) =>
             {
                 self.jobs.file_busy = None;
                 let free = self
                     .jobs
-                    .fit
-                    .reading
+                    .fit_reading
                     .take()
-                    .map(|r| r.1)
+                    .map(|r| r.free)
                     .unwrap_or_default();
                 let source = path.display().to_string();
-                let job = result
-                    .and_then(|text| {
-                        crate::model::validate::parse_measurements(&source, &text)
-                            .map_err(|e| e.to_string())
-                    })
-                    .map(|measured| FitJob {
-                        params: self.design.params.clone(),
-                        free,
-                        measured,
-                        source: source.clone(),
-                    });
-                match job.and_then(|j| self.platform.fit(j)) {
-                    Ok(()) => self.say(format!("fitting to {source}…"), false),
+                let text = match result {
+                    Ok(text) => text,
+                    Err(e) => return self.fit_failed(format!("cannot fit to {source}: {e}")),
+                };
+                let measured = match crate::model::validate::parse_measurements(&source, &text) {
+                    Ok(m) => m,
+                    Err(e) => return self.fit_failed(format!("cannot fit to {source}: {e}")),
+                };
+                let job = FitJob {
+                    params: self.design.params.clone(),
+                    free,
+                    measured,
+                    source: source.clone(),
+                };
+                match self.platform.fit(job) {
+                    Ok(()) => self.say(Status::info(format!("fitting to {source}…"))),
                     Err(e) => self.fit_failed(format!("cannot fit to {source}: {e}")),
                 }
             }
@@ -259,52 +292,51 @@ impl Studio {
                 measured,
                 result,
             } => match result {
-                Ok((params, summary)) => {
+                Ok(FittedDesign { params, summary }) => {
                     let phi = self.design.phi_deg;
                     self.design
                         .load(params, phi, format!("the fit to {source}"));
                     // The fit figure shows the fitted design against the measurements.
                     self.view.plots.measurements = Some(measured);
                     self.view.plots.tab = crate::figures::FigureId::Fit;
-                    self.jobs.fit.last = Some((summary.clone(), false));
-                    self.say(
-                        format!("fitted to {source}: {summary} (Ctrl+Z: undo)"),
-                        false,
-                    );
+                    self.forms.fit.last = Some(Status::info(summary.clone()));
+                    self.say(Status::info(format!(
+                        "fitted to {source}: {summary} (Ctrl+Z: undo)"
+                    )));
                 }
                 Err(e) => self.fit_failed(format!("fit to {source}: {e}")),
             },
             Event::Read { path, result } => {
                 self.jobs.file_busy = None;
-                let loaded = result.and_then(|text| {
-                    Params::load(Some((&path.display().to_string(), &text)), &[])
-                        .map_err(|e| e.to_string())
-                });
-                match loaded {
-                    Ok(p) => {
-                        let phi = self.design.phi_deg;
-                        self.design
-                            .load(p.clone(), phi, format!("{}", path.display()));
-                        self.design.saved = p;
-                        self.design.file_path = path.display().to_string();
-                        self.design.good_path = self.design.file_path.clone();
-                        self.say(format!("opened {}", path.display()), false);
+                let why = match result {
+                    Ok(text) => {
+                        match Params::load(Some((&path.display().to_string(), &text)), &[]) {
+                            Ok(p) => return self.opened(&path, p),
+                            Err(e) => e.to_string(),
+                        }
                     }
-                    Err(e) => self.say(format!("cannot open {}: {e}", path.display()), true),
-                }
+                    Err(e) => e.to_string(),
+                };
+                self.say(Status::error(format!(
+                    "cannot open {}: {why}",
+                    path.display()
+                )));
             }
             Event::Wrote { path, result } if self.shots_writing.iter().any(|(p, _)| *p == path) => {
                 let i = self.shots_writing.iter().position(|(p, _)| *p == path);
                 let (_, (w, h)) = self.shots_writing.remove(i.unwrap_or_default());
                 match result {
-                    Ok(()) => self.say(format!("screenshot: {} ({w}x{h})", path.display()), false),
-                    Err(e) => self.say(format!("screenshot failed: {e}"), true),
+                    Ok(()) => self.say(Status::info(format!(
+                        "screenshot: {} ({w}x{h})",
+                        path.display()
+                    ))),
+                    Err(e) => self.say(Status::error(format!("screenshot failed: {e}"))),
                 }
             }
             Event::Wrote { path, result } => {
                 self.jobs.file_busy = None;
                 let saved = match &self.jobs.saving {
-                    Some((p, _)) if *p == path => self.jobs.saving.take().map(|(_, d)| d),
+                    Some(s) if s.path == path => self.jobs.saving.take().map(|s| s.params),
                     _ => None,
                 };
                 match result {
@@ -314,7 +346,7 @@ impl Studio {
                             self.design.file_path = path.display().to_string();
                             self.design.good_path = self.design.file_path.clone();
                         }
-                        self.say(format!("saved {}", path.display()), false);
+                        self.say(Status::info(format!("saved {}", path.display())));
                         if std::mem::take(&mut self.jobs.quit_after_save) {
                             self.window.push(WindowRequest::Quit);
                         }
@@ -328,15 +360,18 @@ impl Studio {
                             self.design.file_path = self.design.good_path.clone();
                             self.view.close_error = Some(why.clone());
                         }
-                        self.say(why, true);
+                        self.say(Status::error(why));
                     }
                     Err(e) => {
-                        self.say(format!("cannot save {}: {e}", path.display()), true);
+                        self.say(Status::error(format!(
+                            "cannot save {}: {e}",
+                            path.display()
+                        )));
                     }
                 }
             }
-            Event::Chosen { kind, path } => match path {
-                Some(p) => {
+            Event::Chosen { kind, chosen } => match chosen {
+                Ok(Some(p)) => {
                     let p = p.display().to_string();
                     self.design.file_path = p.clone();
                     self.execute(match kind {
@@ -344,20 +379,32 @@ impl Studio {
                         DialogKind::Save => Command::Save(p),
                     });
                 }
-                None => self.say(
+                Ok(None) => self.say(Status::info(
                     "no file chosen (where no file dialog can be shown, type the path and use \
                      Open / Save)",
-                    false,
-                ),
+                )),
+                Err(e) => self.say(Status::error(format!("cannot show a file dialog: {e}"))),
             },
-            Event::Recorded(Ok(m)) => self.say(m, false),
-            Event::Recorded(Err(m)) => self.say(m, true),
+            Event::Recorded(Ok(m)) => self.say(Status::info(m)),
+            Event::Recorded(Err(e)) => self.say(Status::error(e.to_string())),
         }
+    }
+
+    /// Loads the design read from the file at `path`: it becomes the saved design, and the
+    /// file the one the design goes back to.
+    fn opened(&mut self, path: &std::path::Path, p: Params) {
+        let phi = self.design.phi_deg;
+        self.design
+            .load(p.clone(), phi, format!("{}", path.display()));
+        self.design.saved = p;
+        self.design.file_path = path.display().to_string();
+        self.design.good_path = self.design.file_path.clone();
+        self.say(Status::info(format!("opened {}", path.display())));
     }
 
     /// Starts a recording of the current gait and cycles with the form's settings.
     fn start_recording(&mut self) {
-        let f = &self.jobs.record_form;
+        let f = &self.forms.record;
         let spec = crate::record::animation::RecordSpec {
             params: self.design.params.clone(),
             gait: self.design.gait,
@@ -372,8 +419,8 @@ impl Studio {
         };
         let out = spec.out.clone();
         match self.platform.record(spec) {
-            Ok(()) => self.say(format!("recording {}…", out.display()), false),
-            Err(e) => self.say(format!("cannot record: {e}"), true),
+            Ok(()) => self.say(Status::info(format!("recording {}…", out.display()))),
+            Err(e) => self.say(Status::error(format!("cannot record: {e}"))),
         }
     }
 
@@ -399,7 +446,7 @@ impl Studio {
         let path = shot.path.clone();
         self.platform.write(
             path,
-            Box::new(move || shot.png().map_err(|e| e.to_string())),
+            Box::new(move || shot.png().map_err(ContentError::Screenshot)),
         );
     }
 
@@ -410,10 +457,10 @@ impl Studio {
             .filter(|f| f.id == id)
             .and_then(|f| f.figure.as_ref().ok().cloned())
         else {
-            self.say(
-                format!("{}: the figure is not computed yet", id.name()),
-                true,
-            );
+            self.say(Status::error(format!(
+                "{}: the figure is not computed yet",
+                id.name()
+            )));
             return;
         };
         let path = PathBuf::from(path.trim());
@@ -424,7 +471,10 @@ impl Studio {
             let svg: Content = Box::new(move || {
                 file::svg(&svg_fig, file::default_size(&svg_fig))
                     .map(String::into_bytes)
-                    .map_err(|e| format!("cannot draw {}: {e}", id.name()))
+                    .map_err(|source| ContentError::Draw {
+                        figure: id.name(),
+                        source,
+                    })
             });
             match self
                 .platform
@@ -446,7 +496,10 @@ impl Studio {
                     FigureFormat::Png => file::png(&fig, size),
                     FigureFormat::Csv => Ok(csv::to_string(&fig).into_bytes()),
                 }
-                .map_err(|e| format!("cannot draw {}: {e}", id.name()))
+                .map_err(|source| ContentError::Draw {
+                    figure: id.name(),
+                    source,
+                })
             }),
         );
     }

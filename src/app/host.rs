@@ -10,6 +10,7 @@
 //! own; once it has been still for [`SETTLE`] it is drawn again whole, with multisampling.
 
 use super::Studio;
+use super::state::Status;
 use crate::render::headless::{MAX_SIDE, PendingRead};
 use crate::render::{GpuContext, Headless, RenderError};
 use crate::scene::SceneData;
@@ -154,7 +155,7 @@ impl ViewHost {
         if self.shot.is_some() {
             match self.finish_screenshot() {
                 Some(Ok(shot)) => studio.write_screenshot(shot),
-                Some(Err(e)) => studio.say(format!("screenshot failed: {e}"), true),
+                Some(Err(e)) => studio.say(Status::error(format!("screenshot failed: {e}"))),
                 None => again = true,
             }
         }
@@ -259,12 +260,15 @@ impl ViewHost {
 
     /// Starts a screenshot of the view as it is now, to be written to `path`: drawn whole at
     /// the view's size, its pixels picked up by a later [`ViewHost::frame`] (neither a page nor
-    /// a window waits for the GPU).
-    pub fn start_screenshot(
-        &mut self,
-        path: PathBuf,
-        camera: Camera,
-    ) -> Result<(), ScreenshotError> {
+    /// a window waits for the GPU), which hands them to the studio to write. A screenshot that
+    /// cannot start says why in the studio's status bar.
+    pub fn screenshot(&mut self, studio: &mut Studio, path: PathBuf) {
+        if let Err(e) = self.start_screenshot(path, studio.view().camera()) {
+            studio.say(Status::error(format!("screenshot failed: {e}")));
+        }
+    }
+
+    fn start_screenshot(&mut self, path: PathBuf, camera: Camera) -> Result<(), ScreenshotError> {
         let size = self.drawn.as_ref().ok_or(ScreenshotError::NoView)?.size;
         if self.shot.is_some() {
             return Err(ScreenshotError::Busy);

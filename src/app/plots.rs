@@ -13,8 +13,8 @@
 use super::command::{Command, FigureFormat};
 use super::numfield::{Typed, number_box};
 use super::playback::Showing;
-use super::state::{Design, ViewState};
-use crate::figures::axes::{axis_bounds, axis_range, explored};
+use super::state::{Design, DrawnPanel, Refused, ViewState};
+use crate::figures::axes::{AxisError, axis_bounds, axis_range, explored};
 use crate::figures::build::COARSE_MAP;
 use crate::figures::{
     Cursor, Figure, FigureId, Heatmap, Item, Mark, Panel, Pick, Rgb, Shape, Stroke,
@@ -192,7 +192,7 @@ impl AxisEdit<'_> {
     /// design and the other axis allow ([`axis_range`]). Returns why there is no such range,
     /// if there is none (the axis then spans the exploration range, and the figure says why
     /// it has no data).
-    pub fn choose(&mut self, key: &str, params: &Params) -> Option<String> {
+    pub fn choose(&mut self, key: &str, params: &Params) -> Option<AxisError> {
         key.clone_into(self.key);
         match axis_range(params, key, self.other) {
             Ok(r) => {
@@ -209,14 +209,13 @@ impl AxisEdit<'_> {
     /// A typed end (`end` 0: from, 1: to): the new range, or why not. A range end is a value
     /// of the parameter the design allows (with the other axis anywhere along its range), a
     /// whole number for a whole-number parameter, and from below to.
-    fn typed_end(&self, end: usize, v: f64, params: &Params) -> Result<(f64, f64), String> {
+    fn typed_end(&self, end: usize, v: f64, params: &Params) -> Result<(f64, f64), EndError> {
         let spec = ParamSpec::find(self.key);
         let unit = spec.map_or("", |s| s.unit);
         let whole = spec.is_some_and(|s| matches!(s.field, Field::Integer { .. }));
         if whole && v.fract() != 0.0 {
-            return Err(format!(
-                "{} takes whole numbers",
-                spec.map_or(self.key.as_str(), |s| s.symbol)
+            return Err(EndError::NotWhole(
+                spec.map_or(self.key.as_str(), |s| s.symbol).to_string(),
             ));
         }
         let (lo, hi) = axis_bounds(params, self.key, self.other)?;
@@ -225,11 +224,7 @@ impl AxisEdit<'_> {
                 let sym = ParamSpec::find(k).map_or(k, |s| s.symbol);
                 format!(" and {sym} anywhere from {} to {}", fmt(a), fmt(b))
             });
-            return Err(format!(
-                "allowed {}…{} {unit} with this design{with}",
-                fmt(lo),
-                fmt(hi)
-            ));
+            return Err(EndError::Outside { lo, hi, unit, with });
         }
         let mut r = *self.range;
         if end == 0 {
@@ -243,10 +238,42 @@ impl AxisEdit<'_> {
             } else {
                 ("from", "above", r.0)
             };
-            return Err(format!("not {other} {} {name} = {}", self.name, fmt(at)));
+            return Err(EndError::Order {
+                other,
+                axis: self.name,
+                end: name,
+                at,
+            });
         }
         Ok(r)
     }
+}
+
+/// Why a typed end of an axis range is refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+enum EndError {
+    /// The parameter (its symbol) takes whole numbers.
+    #[error("{0} takes whole numbers")]
+    NotWhole(String),
+    #[error(transparent)]
+    Axis(#[from] AxisError),
+    /// Beyond what the design allows (`with`: the other axis, as " and SYMBOL anywhere from A to
+    /// B", or empty).
+    #[error("allowed {}…{} {unit} with this design{with}", fmt(*.lo), fmt(*.hi))]
+    Outside {
+        lo: f64,
+        hi: f64,
+        unit: &'static str,
+        with: String,
+    },
+    /// The end would pass the other end (`other`: "below" or "above" the `end` of the `axis`).
+    #[error("not {other} {axis} {end} = {}", fmt(*.at))]
+    Order {
+        other: &'static str,
+        axis: &'static str,
+        end: &'static str,
+        at: f64,
+    },
 }
 
 fn fmt(v: f64) -> String {
@@ -260,7 +287,7 @@ fn axis_row(
     ui: &mut Ui,
     axis: &mut AxisEdit<'_>,
     params: &Params,
-    refused: &mut BTreeMap<String, (String, String)>,
+    refused: &mut BTreeMap<String, Refused>,
 ) {
     let (id, name) = (axis.id, axis.name);
     // Where the refusals are kept, and how they are named.
@@ -289,7 +316,7 @@ fn axis_row(
                 refused.remove(k);
             }
             if let Some(why) = axis.choose(&chosen, params) {
-                refused.insert(keys[2].clone(), (String::new(), format!("{name}: {why}")));
+                refused.insert(keys[2].clone(), Refused::new("", format!("{name}: {why}")));
             }
         }
         let unit = ParamSpec::find(axis.key).map_or("", |s| s.unit);
@@ -299,7 +326,7 @@ fn axis_row(
             let value = if end == 0 { axis.range.0 } else { axis.range.1 };
             let text = refused
                 .get(key)
-                .map_or_else(|| fmt(value), |(t, _)| t.clone());
+                .map_or_else(|| fmt(value), |r| r.typed.clone());
             let (b, typed) = number_box(ui, egui::Id::unique(("axis end", key)), &text, 56.0);
             b.labelled_by(label).labelled_by(word_label);
             match typed {
@@ -310,12 +337,12 @@ fn axis_row(
                     }
                     Err(why) => {
                         let shown = format!("{} = {}: {why}", names[end], fmt(v));
-                        refused.insert(key.clone(), (fmt(v), shown));
+                        refused.insert(key.clone(), Refused::new(fmt(v), shown));
                     }
                 },
                 Some(Typed::Refused { text, why }) => {
                     let shown = format!("{} = {why}", names[end]);
-                    refused.insert(key.clone(), (text, shown));
+                    refused.insert(key.clone(), Refused::new(text, shown));
                 }
                 None => {}
             }
@@ -334,15 +361,15 @@ fn axis_row(
             }
             let key = axis.key.clone();
             if let Some(why) = axis.choose(&key, params) {
-                refused.insert(keys[2].clone(), (String::new(), format!("{name}: {why}")));
+                refused.insert(keys[2].clone(), Refused::new("", format!("{name}: {why}")));
             }
         }
     });
     for k in &keys {
-        if let Some((_, why)) = refused.get(k) {
+        if let Some(r) = refused.get(k) {
             ui.add(
                 egui::Label::new(
-                    egui::RichText::new(why.as_str())
+                    egui::RichText::new(r.why.as_str())
                         .color(ui.visuals().error_fg_color)
                         .small(),
                 )
@@ -369,8 +396,9 @@ fn save_buttons(ui: &mut Ui, tab: FigureId, dir: &mut String, out: &mut Vec<Comm
             });
         }
     }
-    ui.label("in");
+    let label = ui.label("in");
     ui.add(egui::TextEdit::singleline(dir).desired_width(80.0))
+        .labelled_by(label.id)
         .on_hover_text("the folder the figure files go into");
 }
 
@@ -855,15 +883,20 @@ fn plot_panel(
     });
     let b = response.transform.bounds();
     if view.plots.drawn.len() <= k {
-        view.plots
-            .drawn
-            .resize(k + 1, (egui::Rect::NOTHING, [0.0; 2], [0.0; 2]));
+        view.plots.drawn.resize(
+            k + 1,
+            DrawnPanel {
+                frame: egui::Rect::NOTHING,
+                x: [0.0; 2],
+                y: [0.0; 2],
+            },
+        );
     }
-    view.plots.drawn[k] = (
-        *response.transform.frame(),
-        [b.min()[0], b.max()[0]],
-        [b.min()[1], b.max()[1]],
-    );
+    view.plots.drawn[k] = DrawnPanel {
+        frame: *response.transform.frame(),
+        x: [b.min()[0], b.max()[0]],
+        y: [b.min()[1], b.max()[1]],
+    };
     let r = &response.response;
     if let (Some(pos), Some(pick)) = (response.inner, &panel.pick)
         && r.clicked()

@@ -266,7 +266,7 @@ pub fn cycles_arg(s: &str) -> Result<Cycles, String> {
 pub fn servo_angle(flag: &str, deg: f64, params: &Params) -> Result<f64, CliError> {
     crate::model::robot::Robot::new(params)
         .servo_rad(flag, deg)
-        .map_err(CliError::Input)
+        .map_err(|e| CliError::Input(e.to_string()))
 }
 
 /// Runs the parsed command.

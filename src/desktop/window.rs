@@ -391,9 +391,7 @@ impl App {
                     event_loop.exit()
                 }
                 WindowRequest::Screenshot(path) => {
-                    if let Err(e) = gfx.host.start_screenshot(path, studio.view.camera) {
-                        studio.say(format!("screenshot failed: {e}"), true);
-                    }
+                    gfx.host.screenshot(studio, path);
                     gfx.window.request_redraw();
                 }
             }

@@ -30,6 +30,8 @@ pub use platform::{Recordings, Web, download};
 use crate::app::Studio;
 use crate::app::command::WindowRequest;
 use crate::app::host::{HostOptions, Picture, ViewHost};
+use crate::app::platform::PlatformError;
+use crate::app::state::Status;
 use crate::model::params::Params;
 use crate::record::animation::RecordError;
 use crate::record::stepped::SteppedGif;
@@ -85,6 +87,9 @@ pub fn start() {
     });
 }
 
+/// Starts the app on the page's canvas. Why it cannot (here or in `WebApp::new`) is only ever
+/// shown in the page's message, made of the browser's and eframe's errors as text: it stays
+/// text.
 async fn run() -> Result<(), String> {
     let document = web_sys::window()
         .and_then(|w| w.document())
@@ -343,9 +348,8 @@ impl WebApp {
         let refused: serde_json::Map<String, serde_json::Value> = self
             .studio
             .design
-            .refused
-            .iter()
-            .map(|(k, (_, why))| (k.clone(), why.clone().into()))
+            .refusals()
+            .map(|(k, r)| (k.to_string(), r.why.clone().into()))
             .collect();
         let state = serde_json::json!({
             "frames": self.frames,
@@ -353,7 +357,7 @@ impl WebApp {
             "snapshot_phi_deg": snap.as_ref().map(|s| [s.inputs.phi_l_deg, s.inputs.phi_r_deg]),
             "heading_deg": snap.as_ref().map(|s| s.pose.dynamic.heading_rad.to_degrees()),
             "link": self.studio.link(),
-            "status": self.studio.status.as_ref().map(|(m, _)| m.clone()),
+            "status": self.studio.status().map(|s| s.text.clone()),
             "refused": refused,
             "adapter": self.studio.adapter,
             "view_rect": self.studio.view_area().map(|a| {
@@ -408,9 +412,7 @@ impl WebApp {
             let host = &self.host;
             match SteppedGif::new(spec, |w, h| host.sibling(w, h)) {
                 Ok(r) => self.recording = Some(Box::new(r)),
-                Err(e) => self
-                    .recordings
-                    .finish(Err(crate::app::recorder::refusal(e))),
+                Err(e) => self.recordings.finish(Err(PlatformError::RecordRefused(e))),
             }
         }
         let Some(r) = &mut self.recording else {
@@ -438,7 +440,11 @@ impl WebApp {
                         n.to_string_lossy().into_owned()
                     });
                 let result = download(&name, &bytes)
-                    .map_err(|e| format!("recording failed: cannot download {name}: {e}"))
+                    .map_err(|e| {
+                        PlatformError::Recording(RecordError::Failure(format!(
+                            "cannot download {name}: {e}"
+                        )))
+                    })
                     .and_then(|()| {
                         crate::app::recorder::outcome(Ok(summary), "recorded and downloaded")
                     });
@@ -458,14 +464,11 @@ impl WebApp {
             match request {
                 WindowRequest::Quit => self
                     .studio
-                    .say("a browser tab is closed by the browser", false),
+                    .say(Status::info("a browser tab is closed by the browser")),
                 // The page cannot wait for the GPU: the view is drawn and its pixels are
                 // picked up on a later frame (and downloaded by the platform's `write`).
                 WindowRequest::Screenshot(path) => {
-                    let camera = self.studio.view.camera;
-                    if let Err(e) = self.host.start_screenshot(path, camera) {
-                        self.studio.say(format!("screenshot failed: {e}"), true);
-                    }
+                    self.host.screenshot(&mut self.studio, path);
                 }
             }
         }

@@ -431,12 +431,15 @@ mod window {
     //! The window's "Fit to measurements…": the form, the job off the UI thread, the fitted
     //! design loaded with one step of undo, cancel.
     use super::*;
+    use egui::accesskit::Role;
     use egui_kittest::Harness;
     use egui_kittest::kittest::Queryable;
     use peri::app::Studio;
     use peri::app::command::Command;
-    use peri::app::platform::{Event, FitJob, Native, Platform};
+    use peri::app::platform::{Event, FitJob, FitJobError, Native, Platform, PlatformError};
+    use peri::app::state::StatusKind;
     use peri::figures::FigureId;
+    use peri::model::fit::FitError;
     use peri::model::validate::parse_measurements;
     use std::sync::Arc;
     use std::time::{Duration, Instant};
@@ -471,26 +474,35 @@ mod window {
         let mut h = harness();
         h.get_by_label("Fit…").click();
         h.step();
-        h.state_mut().jobs.fit.measurements = m.display().to_string();
+        let field = h.get_by_role_and_label(Role::TextInput, "measured");
+        field.click();
+        h.step();
+        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+        h.step();
+        h.get_by_role_and_label(Role::TextInput, "measured")
+            .type_text(&m.display().to_string());
+        h.step();
+        h.key_press(egui::Key::Enter);
         h.step();
         h.get_by_label("Fit").click();
-        step_until(&mut h, "the fit", |s| s.jobs.fit.last.is_some());
+        step_until(&mut h, "the fit", |s| s.forms().fit().last().is_some());
         let s = h.state();
-        let (summary, error) = s.jobs.fit.last.clone().unwrap();
-        assert!(!error, "{summary}");
+        let last = s.forms().fit().last().unwrap().clone();
+        let summary = last.text;
+        assert_eq!(last.kind, StatusKind::Info, "{summary}");
         assert!(
             summary.contains("k_t = 11.2000") && summary.contains("y0 = 33.0000"),
             "{summary}"
         );
         assert!(summary.contains("weakly identifiable"), "{summary}");
-        assert!((s.design.params.drive.stiffness_nmm_per_rad - TRUE_KT).abs() < 1e-3);
-        assert!((s.design.params.bellows.preload_mm - TRUE_Y0).abs() < 1e-2);
-        assert!(s.status.as_ref().unwrap().0.contains("Ctrl+Z: undo"));
+        assert!((s.design().params().drive.stiffness_nmm_per_rad - TRUE_KT).abs() < 1e-3);
+        assert!((s.design().params().bellows.preload_mm - TRUE_Y0).abs() < 1e-2);
+        assert!(s.status().unwrap().text.contains("Ctrl+Z: undo"));
         // The fit figure shows the fitted design against the measurements: residuals near 0.
-        assert_eq!(s.view.plots.tab, FigureId::Fit);
-        assert_eq!(s.view.plots.measurements.as_ref().map(Vec::len), Some(12));
+        assert_eq!(s.view().plots().tab(), FigureId::Fit);
+        assert_eq!(s.view().plots().measurements().map(<[_]>::len), Some(12));
         step_until(&mut h, "the fit figure", |s| {
-            s.sim.figure().is_some_and(|f| {
+            s.sim().figure().is_some_and(|f| {
                 f.id == FigureId::Fit
                     && f.figure.as_ref().is_ok_and(|fig| {
                         fig.panels.len() == 3
@@ -502,31 +514,30 @@ mod window {
             })
         });
         h.state_mut().execute(Command::Undo);
-        assert_eq!(h.state().design.params, Params::defaults());
+        assert_eq!(*h.state().design().params(), Params::defaults());
 
         // A bad free list and a missing file are said, and nothing loads.
         h.state_mut().execute(Command::Fit {
             measurements: m.display().to_string(),
             free: "cell.sides".into(),
         });
-        let (text, error) = h.state().jobs.fit.last.clone().unwrap();
+        let last = h.state().forms().fit().last().unwrap().clone();
         assert!(
-            error && text.contains("`cell.sides` cannot be fitted"),
-            "{text}"
+            last.is_error() && last.text.contains("`cell.sides` cannot be fitted"),
+            "{last:?}"
         );
         h.state_mut().execute(Command::Fit {
             measurements: "/nonexistent/m.csv".into(),
             free: "feet.mu".into(),
         });
         step_until(&mut h, "the refusal", |s| {
-            s.jobs
-                .fit
-                .last
-                .as_ref()
-                .is_some_and(|(t, _)| t.contains("/nonexistent/m.csv"))
+            s.forms()
+                .fit()
+                .last()
+                .is_some_and(|l| l.text.contains("/nonexistent/m.csv"))
         });
-        assert!(h.state().jobs.fit.last.as_ref().unwrap().1);
-        assert_eq!(h.state().design.params, Params::defaults());
+        assert!(h.state().forms().fit().last().unwrap().is_error());
+        assert_eq!(*h.state().design().params(), Params::defaults());
     }
 
     #[test]
@@ -551,7 +562,13 @@ mod window {
             }
             std::thread::sleep(Duration::from_millis(2));
         };
-        assert_eq!(result, Err("cancelled".to_string()));
+        assert!(
+            matches!(
+                result,
+                Err(PlatformError::Fit(FitJobError::Fit(FitError::Cancelled)))
+            ),
+            "{result:?}"
+        );
         assert!(p.fitting().is_none());
     }
 }
@@ -560,7 +577,8 @@ mod window {
 /// both round-trip exactly, and a broken or invalid answer is refused, not loaded.
 #[test]
 fn a_fit_job_and_its_outcome_round_trip_as_json() {
-    use peri::app::platform::FitJob;
+    use peri::app::platform::{FitJob, FitJobError, FittedDesign};
+    use peri::model::fit::FitError;
     let source = "measured.csv";
     let measured =
         peri::model::validate::parse_measurements(source, &measurements(&truth(), 0.0)).unwrap();
@@ -571,28 +589,36 @@ fn a_fit_job_and_its_outcome_round_trip_as_json() {
         source: source.into(),
     };
     assert_eq!(FitJob::from_json(&job.to_json()).unwrap(), job);
-    let ok = Ok((truth(), "k_t = 11.2".to_string()));
+    let ok = Ok(FittedDesign {
+        params: truth(),
+        summary: "k_t = 11.2".to_string(),
+    });
     assert_eq!(FitJob::outcome_from_json(&FitJob::outcome_json(&ok)), ok);
-    let failed: Result<(Params, String), String> = Err("no measurements".into());
+    // A failure comes back as its message.
+    let failed = Err(FitJobError::Fit(FitError::NoFree));
     assert_eq!(
         FitJob::outcome_from_json(&FitJob::outcome_json(&failed)),
-        failed
+        Err(FitJobError::Remote(FitError::NoFree.to_string()))
     );
     assert!(
         FitJob::from_json("{")
             .unwrap_err()
+            .to_string()
             .starts_with("a fit job:")
     );
     let bad_gait = job.to_json().replace("\"left\"", "\"sideways\"");
     assert!(
         FitJob::from_json(&bad_gait)
             .unwrap_err()
+            .to_string()
             .contains("sideways"),
         "{bad_gait}"
     );
     // An answer with a design outside the parameter table is refused.
     let out_of_range = FitJob::outcome_json(&ok).replace("\"mu\":0.51", "\"mu\":7.0");
     assert_ne!(out_of_range, FitJob::outcome_json(&ok));
-    let e = FitJob::outcome_from_json(&out_of_range).unwrap_err();
+    let e = FitJob::outcome_from_json(&out_of_range)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("feet.mu"), "{e}");
 }

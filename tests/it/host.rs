@@ -38,10 +38,7 @@ fn shell(options: HostOptions, shot_to: PathBuf) -> Harness<'static, Shell> {
                 s.studio.ui(ui);
                 for r in s.studio.take_window_requests() {
                     if let WindowRequest::Screenshot(_) = r {
-                        let camera = s.studio.view.camera;
-                        if let Err(e) = s.host.start_screenshot(s.shot_to.clone(), camera) {
-                            s.studio.say(format!("screenshot failed: {e}"), true);
-                        }
+                        s.host.screenshot(&mut s.studio, s.shot_to.clone());
                     }
                 }
                 s.last = Some(s.host.frame(&mut s.studio, Instant::now()));
@@ -102,11 +99,11 @@ fn a_moving_scene_is_drawn_small_then_whole_once_still_and_a_screenshot_is_writt
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::P);
     step_until(&mut h, "the screenshot", |s| {
         s.studio
-            .status
-            .as_ref()
-            .is_some_and(|(m, _)| m.starts_with("screenshot"))
+            .status()
+            .is_some_and(|m| m.text.starts_with("screenshot"))
     });
-    let (said, error) = h.state().studio.status.clone().unwrap();
+    let status = h.state().studio.status().cloned().unwrap();
+    let (error, said) = (status.is_error(), status.text);
     let path = dir.path().join("shot.png");
     assert!(!error, "{said}");
     assert_eq!(
@@ -129,13 +126,12 @@ fn a_moving_scene_is_drawn_small_then_whole_once_still_and_a_screenshot_is_writt
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::P);
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::P);
     h.step();
-    let (said, _) = h.state().studio.status.clone().unwrap();
+    let said = h.state().studio.status().unwrap().text.clone();
     assert_eq!(said, "screenshot failed: a screenshot is being taken");
     step_until(&mut h, "the first of the two", |s| {
         s.studio
-            .status
-            .as_ref()
-            .is_some_and(|(m, _)| m.starts_with("screenshot:"))
+            .status()
+            .is_some_and(|m| m.text.starts_with("screenshot:"))
     });
     assert!(path.exists());
 }

@@ -5,7 +5,7 @@ use super::common::{deg, hand_overs, kinematic_along, lead, sample, servo_axis, 
 use super::{FigureError, Parts};
 use crate::figures::palette as pal;
 use crate::figures::{Axis, Cursor, Mark, MarkKind, Panel, Series, Shape};
-use crate::model::robot::{GAIT_STEPS, Gait, Robot, TraceSample};
+use crate::model::robot::{GAIT_STEPS, Gait, Robot, ServoRangeError, TraceSample};
 use crate::model::timeline::Cycles;
 
 pub(super) fn gait_expansion(robot: &Robot, gait: Gait) -> Result<Parts, FigureError> {
@@ -79,9 +79,9 @@ pub(super) fn gait_expansion(robot: &Robot, gait: Gait) -> Result<Parts, FigureE
     ))
 }
 
-pub(super) fn servo_error(field: &'static str) -> impl Fn(String) -> FigureError {
-    move |message| FigureError::Input {
-        message,
+pub(super) fn servo_error(field: &'static str) -> impl Fn(ServoRangeError) -> FigureError {
+    move |e| FigureError::Input {
+        message: e.to_string(),
         fields: vec![field.to_string()],
     }
 }
