@@ -69,8 +69,8 @@ fn ui_pass_1280x800(b: divan::Bencher) {
     let (device, queue) = (&gpu.ctx.device, &gpu.ctx.queue);
     let egui_ctx = egui::Context::default();
     let wake: std::sync::Arc<dyn Fn() + Send + Sync> = std::sync::Arc::new(|| {});
-    let platform = Box::new(peri::app::platform::Native::new(wake.clone()));
-    let mut studio = peri::app::Studio::new(Params::defaults(), platform, wake);
+    let platform = Box::new(peri::desktop::Native::new(wake));
+    let mut studio = peri::app::Studio::new(Params::defaults(), platform);
     let format = wgpu::TextureFormat::Bgra8Unorm;
     let options = egui_wgpu::RendererOptions {
         dithering: false,

@@ -89,30 +89,16 @@ pub struct Studio {
 }
 
 impl Studio {
-    /// A studio on `params`, with its simulation thread; `wake` asks the window for a frame.
-    pub fn new(
-        params: Params,
-        platform: Box<dyn Platform>,
-        wake: Arc<dyn Fn() + Send + Sync>,
-    ) -> Studio {
-        Self::with_model(params, platform, wake, crate::sim::model())
+    /// A studio on `params`, its simulation started by the platform.
+    pub fn new(params: Params, platform: Box<dyn Platform>) -> Studio {
+        Self::with_model(params, platform, crate::sim::model())
     }
 
     /// As [`Studio::new`], the simulation computing its snapshots with `model`.
-    pub fn with_model(
-        params: Params,
-        platform: Box<dyn Platform>,
-        wake: Arc<dyn Fn() + Send + Sync>,
-        model: Model,
-    ) -> Studio {
+    pub fn with_model(params: Params, platform: Box<dyn Platform>, model: Model) -> Studio {
         let design = Design::new(params);
         let sent = design.inputs();
-        // A browser has no threads: there the shell runs the model between frames
-        // (`Studio::pump`).
-        #[cfg(not(target_arch = "wasm32"))]
-        let sim = Sim::spawn_with(sent.clone(), move || wake(), model);
-        #[cfg(target_arch = "wasm32")]
-        let sim = Sim::polled_with(sent.clone(), move || wake(), model);
+        let sim = platform.simulation(sent.clone(), model);
         Studio {
             sim,
             design,

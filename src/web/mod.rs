@@ -249,7 +249,7 @@ impl WebApp {
         let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(move || egui_ctx.request_repaint());
         let platform = Box::new(Web::new(Arc::clone(&wake)));
         let recordings = platform.recordings();
-        let mut studio = Studio::new(Params::defaults(), platform, wake);
+        let mut studio = Studio::new(Params::defaults(), platform);
         studio.adapter = adapter;
         // A design link: the page's address says which design to show; "Copy link" gives
         // this page's address with the design's fragment.

@@ -14,6 +14,7 @@ use crate::app::platform::{
 use crate::model::fit::FitError;
 use crate::model::validate::Measurement;
 use crate::record::animation::RecordSpec;
+use crate::sim::{Inputs, Model, Sim};
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -551,5 +552,10 @@ impl Platform for Web {
 
     fn local_time(&self) -> (String, String) {
         crate::io::local_time_now()
+    }
+
+    fn simulation(&self, inputs: Inputs, model: Model) -> Sim {
+        let wake = Arc::clone(&self.wake);
+        Sim::polled_with(inputs, move || wake(), model)
     }
 }

@@ -9,13 +9,14 @@ use egui_kittest::kittest::{NodeT, Queryable};
 use peri::app::Studio;
 use peri::app::command::WindowRequest;
 use peri::app::platform::{
-    Content, DialogKind, Event, FitJob, Native, Platform, PlatformError, Progress,
-    RecordingProgress,
+    Content, DialogKind, Event, FitJob, Platform, PlatformError, Progress, RecordingProgress,
 };
 use peri::app::playback::Showing;
+use peri::desktop::Native;
 use peri::figures::{FigureId, Item, MarkKind, Pick};
 use peri::model::params::Params;
 use peri::record::animation::RecordSpec;
+use peri::sim::Sim;
 use peri::sim::{Inputs, Model};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
@@ -43,12 +44,7 @@ fn harness() -> Harness<'static, Studio> {
 /// The window with its snapshots computed by `model`.
 fn harness_with(model: Model) -> Harness<'static, Studio> {
     let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(|| {});
-    let studio = Studio::with_model(
-        Params::defaults(),
-        Box::new(Native::new(wake.clone())),
-        wake,
-        model,
-    );
+    let studio = Studio::with_model(Params::defaults(), Box::new(Native::new(wake)), model);
     Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
         .with_step_dt(1.0 / 60.0)
@@ -609,6 +605,9 @@ impl Platform for Witness {
     fn local_time(&self) -> (String, String) {
         ("2025-01-02 03:04:05".into(), "20250102-030405".into())
     }
+    fn simulation(&self, inputs: Inputs, model: Model) -> Sim {
+        Sim::spawn_with(inputs, || {}, model)
+    }
 }
 
 impl Witness {
@@ -620,11 +619,10 @@ impl Witness {
 /// The window on a [`Witness`] platform, with what it was asked, once the first snapshot is in.
 fn witnessed() -> (Harness<'static, Studio>, Arc<Mutex<Vec<String>>>) {
     let asked = Arc::new(Mutex::new(Vec::new()));
-    let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(|| {});
     let platform = Witness {
         asked: Arc::clone(&asked),
     };
-    let studio = Studio::new(Params::defaults(), Box::new(platform), wake);
+    let studio = Studio::new(Params::defaults(), Box::new(platform));
     let mut h = Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
         .with_step_dt(1.0 / 60.0)

@@ -436,8 +436,9 @@ mod window {
     use egui_kittest::kittest::Queryable;
     use peri::app::Studio;
     use peri::app::command::Command;
-    use peri::app::platform::{Event, FitJob, FitJobError, Native, Platform, PlatformError};
+    use peri::app::platform::{Event, FitJob, FitJobError, Platform, PlatformError};
     use peri::app::state::StatusKind;
+    use peri::desktop::Native;
     use peri::figures::FigureId;
     use peri::model::fit::FitError;
     use peri::model::validate::parse_measurements;
@@ -446,11 +447,7 @@ mod window {
 
     fn harness() -> Harness<'static, Studio> {
         let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(|| {});
-        let studio = Studio::new(
-            Params::defaults(),
-            Box::new(Native::new(wake.clone())),
-            wake,
-        );
+        let studio = Studio::new(Params::defaults(), Box::new(Native::new(wake)));
         Harness::builder()
             .with_size(egui::vec2(1280.0, 800.0))
             .with_step_dt(1.0 / 60.0)

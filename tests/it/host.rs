@@ -6,7 +6,7 @@ use egui_kittest::Harness;
 use peri::app::Studio;
 use peri::app::command::WindowRequest;
 use peri::app::host::{Frame, HostOptions, Picture, ViewHost};
-use peri::app::platform::Native;
+use peri::desktop::Native;
 use peri::model::params::Params;
 use peri::render::Headless;
 use std::path::PathBuf;
@@ -24,11 +24,7 @@ struct Shell {
 
 fn shell(options: HostOptions, shot_to: PathBuf) -> Harness<'static, Shell> {
     let wake: Arc<dyn Fn() + Send + Sync> = Arc::new(|| {});
-    let studio = Studio::new(
-        Params::defaults(),
-        Box::new(Native::new(wake.clone())),
-        wake,
-    );
+    let studio = Studio::new(Params::defaults(), Box::new(Native::new(wake)));
     let gpu = Headless::new(64, 64).expect("a graphics adapter (install mesa-vulkan-drivers)");
     let host = ViewHost::new(gpu, options);
     Harness::builder()
