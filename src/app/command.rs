@@ -122,7 +122,7 @@ impl Studio {
             }
             Command::Save(path) => {
                 let path = PathBuf::from(path.trim());
-                let (stamp, _) = self.platform.local_time();
+                let stamp = self.platform.local_time().shown();
                 let text = crate::io::design_header(&stamp) + &self.design.params.to_toml_string();
                 self.jobs.file_busy = Some(format!("saving {}…", path.display()));
                 self.jobs.saving = Some(Saving {
@@ -149,7 +149,7 @@ impl Studio {
             Command::StartRecording => self.start_recording(),
             Command::CancelRecording => self.platform.cancel_recording(),
             Command::Screenshot => {
-                let (_, stamp) = self.platform.local_time();
+                let stamp = self.platform.local_time().stamp();
                 let path = self.screenshot_path(&stamp);
                 self.window.push(WindowRequest::Screenshot(path));
             }

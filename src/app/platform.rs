@@ -299,9 +299,8 @@ pub trait Platform {
     fn cancel_fit(&mut self);
     /// What finished since the last call.
     fn poll(&mut self) -> Vec<Event>;
-    /// The local date and time as `YYYY-MM-DD HH:MM:SS`, and as `YYYYMMDD-HHMMSS` for file
-    /// names.
-    fn local_time(&self) -> (String, String);
+    /// The local date and time (a saved design's header, a screenshot's name).
+    fn local_time(&self) -> crate::io::LocalTime;
     /// Starts the simulation of `inputs`, its snapshots computed by `model`, the way this
     /// platform runs work: natively on a thread of its own that wakes the UI when it
     /// publishes; in a browser, which has no threads, on the page's thread between frames

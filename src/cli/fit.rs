@@ -160,7 +160,7 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
     })?;
 
     if let Some(path) = &a.out {
-        let (stamp, _) = crate::io::local_time_now();
+        let stamp = crate::io::local_time_now().shown();
         let toml = fitted_toml(&report, &escape::path(&a.measurements), &stamp);
         crate::io::write_atomic(path, toml.as_bytes())
             .map_err(|e| super::output::write_error("--out", path, e))?;

@@ -234,7 +234,7 @@ impl Platform for Native {
         out
     }
 
-    fn local_time(&self) -> (String, String) {
+    fn local_time(&self) -> crate::io::LocalTime {
         crate::io::local_time_now()
     }
 

@@ -147,9 +147,55 @@ pub fn design_header(saved_at: &str) -> String {
     )
 }
 
+/// A local date and time, to the second, or none where the clock's time cannot be told.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LocalTime {
+    Known {
+        year: i32,
+        month: u32,
+        day: u32,
+        hour: u32,
+        minute: u32,
+        second: u32,
+    },
+    Unknown,
+}
+
+impl LocalTime {
+    /// As shown: `YYYY-MM-DD HH:MM:SS`.
+    pub fn shown(&self) -> String {
+        match *self {
+            LocalTime::Known {
+                year: y,
+                month: mo,
+                day: d,
+                hour: h,
+                minute: mi,
+                second: s,
+            } => format!("{y:04}-{mo:02}-{d:02} {h:02}:{mi:02}:{s:02}"),
+            LocalTime::Unknown => "unknown time".into(),
+        }
+    }
+
+    /// As used in file names: `YYYYMMDD-HHMMSS`.
+    pub fn stamp(&self) -> String {
+        match *self {
+            LocalTime::Known {
+                year: y,
+                month: mo,
+                day: d,
+                hour: h,
+                minute: mi,
+                second: s,
+            } => format!("{y:04}{mo:02}{d:02}-{h:02}{mi:02}{s:02}"),
+            LocalTime::Unknown => "unknown-time".into(),
+        }
+    }
+}
+
+/// The local date and time now (the C library's time zone).
 #[cfg(not(target_arch = "wasm32"))]
-/// The local date and time now (the C library's time zone), as shown and as used in file names.
-pub fn local_time_now() -> (String, String) {
+pub fn local_time_now() -> LocalTime {
     let t = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs()) as libc::time_t;
@@ -158,36 +204,29 @@ pub fn local_time_now() -> (String, String) {
     let mut tm: libc::tm = unsafe { std::mem::zeroed() };
     let ok = unsafe { !libc::localtime_r(&t, &mut tm).is_null() };
     if !ok {
-        return ("unknown time".into(), "unknown-time".into());
+        return LocalTime::Unknown;
     }
-    let (y, mo, d, h, mi, s) = (
-        tm.tm_year + 1900,
-        tm.tm_mon + 1,
-        tm.tm_mday,
-        tm.tm_hour,
-        tm.tm_min,
-        tm.tm_sec,
-    );
-    (
-        format!("{y:04}-{mo:02}-{d:02} {h:02}:{mi:02}:{s:02}"),
-        format!("{y:04}{mo:02}{d:02}-{h:02}{mi:02}{s:02}"),
-    )
+    let field = |v: libc::c_int| u32::try_from(v).unwrap_or(0);
+    LocalTime::Known {
+        year: tm.tm_year + 1900,
+        month: field(tm.tm_mon + 1),
+        day: field(tm.tm_mday),
+        hour: field(tm.tm_hour),
+        minute: field(tm.tm_min),
+        second: field(tm.tm_sec),
+    }
 }
 
-/// The local date and time now (the browser's time zone), as shown and as used in file names.
+/// The local date and time now (the browser's time zone).
 #[cfg(target_arch = "wasm32")]
-pub fn local_time_now() -> (String, String) {
+pub fn local_time_now() -> LocalTime {
     let t = js_sys::Date::new_0();
-    let (y, mo, d, h, mi, s) = (
-        t.get_full_year(),
-        t.get_month() + 1,
-        t.get_date(),
-        t.get_hours(),
-        t.get_minutes(),
-        t.get_seconds(),
-    );
-    (
-        format!("{y:04}-{mo:02}-{d:02} {h:02}:{mi:02}:{s:02}"),
-        format!("{y:04}{mo:02}{d:02}-{h:02}{mi:02}{s:02}"),
-    )
+    LocalTime::Known {
+        year: t.get_full_year() as i32,
+        month: t.get_month() + 1,
+        day: t.get_date(),
+        hour: t.get_hours(),
+        minute: t.get_minutes(),
+        second: t.get_seconds(),
+    }
 }

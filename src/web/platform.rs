@@ -550,7 +550,7 @@ impl Platform for Web {
         events
     }
 
-    fn local_time(&self) -> (String, String) {
+    fn local_time(&self) -> crate::io::LocalTime {
         crate::io::local_time_now()
     }
 

@@ -369,12 +369,17 @@ fn ctrl_q_after_typing_a_value_asks_before_closing() {
 fn every_key_press_counts_even_within_one_frame() {
     let mut h = harness();
     step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
-    for _ in 0..5 {
-        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::P);
-    }
-    for _ in 0..4 {
-        h.key_press(egui::Key::F1);
-    }
+    // Straight into the next frame's input (kittest's own key presses run a frame each).
+    let press = |key, modifiers| egui::Event::Key {
+        key,
+        physical_key: None,
+        pressed: true,
+        repeat: false,
+        modifiers,
+    };
+    let events = &mut h.input_mut().events;
+    events.extend((0..5).map(|_| press(egui::Key::P, egui::Modifiers::COMMAND)));
+    events.extend((0..4).map(|_| press(egui::Key::F1, egui::Modifiers::NONE)));
     h.step();
     let shots = h.state_mut().take_window_requests();
     assert_eq!(shots.len(), 5, "{shots:?}");
@@ -602,8 +607,15 @@ impl Platform for Witness {
     fn poll(&mut self) -> Vec<Event> {
         Vec::new()
     }
-    fn local_time(&self) -> (String, String) {
-        ("2025-01-02 03:04:05".into(), "20250102-030405".into())
+    fn local_time(&self) -> peri::io::LocalTime {
+        peri::io::LocalTime::Known {
+            year: 2025,
+            month: 1,
+            day: 2,
+            hour: 3,
+            minute: 4,
+            second: 5,
+        }
     }
     fn simulation(&self, inputs: Inputs, model: Model) -> Sim {
         Sim::spawn_with(inputs, || {}, model)
