@@ -253,13 +253,24 @@ pub fn finite(flag: &str, v: f64) -> Result<f64, CliError> {
     }
 }
 
-/// `--cycles N` as the command line reads it: a whole number that [`Cycles`] allows. A refusal
-/// is clap's, naming the flag and the value, with exit code 2 like any other bad argument.
-pub fn cycles_arg(s: &str) -> Result<Cycles, String> {
-    let n: u64 = s
-        .parse()
-        .map_err(|_| format!("expected a whole number, {}", Cycles::allowed()))?;
-    Cycles::try_from(n).map_err(|_| Cycles::allowed())
+/// Why `--cycles` was refused (clap puts the flag and the value before it).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CyclesArgError {
+    #[error("expected a whole number, {}", Cycles::allowed())]
+    NotWhole,
+    #[error("{}", Cycles::allowed())]
+    Range,
+}
+
+/// `--cycles N` as the command line reads it: a whole number in the one number syntax
+/// ([`crate::model::number`]) that [`Cycles`] allows. A refusal is clap's, naming the flag and
+/// the value, with exit code 2 like any other bad argument.
+pub fn cycles_arg(s: &str) -> Result<Cycles, CyclesArgError> {
+    let n = crate::model::number::parse_whole(s).map_err(|_| CyclesArgError::NotWhole)?;
+    if !(0.0..=u64::MAX as f64).contains(&n) {
+        return Err(CyclesArgError::Range);
+    }
+    Cycles::try_from(n as u64).map_err(|_| CyclesArgError::Range)
 }
 
 /// Checks a servo angle in degrees against the tower's range and converts it to radians.
