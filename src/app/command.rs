@@ -322,9 +322,10 @@ impl Studio {
                     path.display()
                 )));
             }
-            Event::Wrote { path, result } if self.shots_writing.iter().any(|(p, _)| *p == path) => {
-                let i = self.shots_writing.iter().position(|(p, _)| *p == path);
-                let (_, (w, h)) = self.shots_writing.remove(i.unwrap_or_default());
+            Event::Wrote { path, result }
+                if let Some(i) = self.shots_writing.iter().position(|(p, _)| *p == path) =>
+            {
+                let (_, (w, h)) = self.shots_writing.remove(i);
                 match result {
                     Ok(()) => self.say(Status::info(format!(
                         "screenshot: {} ({w}x{h})",

@@ -263,8 +263,11 @@ impl ViewHost {
     /// a window waits for the GPU), which hands them to the studio to write. A screenshot that
     /// cannot start says why in the studio's status bar.
     pub fn screenshot(&mut self, studio: &mut Studio, path: PathBuf) {
-        if let Err(e) = self.start_screenshot(path, studio.view().camera()) {
-            studio.say(Status::error(format!("screenshot failed: {e}")));
+        match self.start_screenshot(path, studio.view().camera()) {
+            Ok(()) => {}
+            // The one under way is taken; this one is not.
+            Err(e @ ScreenshotError::Busy) => studio.say(Status::info(e.to_string())),
+            Err(e) => studio.say(Status::error(format!("screenshot failed: {e}"))),
         }
     }
 
@@ -287,7 +290,8 @@ impl ViewHost {
     /// The screenshot under way, once its pixels are back (`None` while they are not).
     fn finish_screenshot(&mut self) -> Option<Result<Screenshot, ScreenshotError>> {
         let shot = self.shot.as_ref()?;
-        let (w, h) = self.still.size();
+        // At the size it was taken at: the view may have been resized since.
+        let (w, h) = shot.pending.size();
         let mut rgba = vec![0u8; (w * h * 4) as usize];
         let read = self.still.finish_read(&shot.pending, &mut rgba)?;
         let shot = self.shot.take()?;

@@ -1,5 +1,5 @@
 //! The edge of the app: what the UI asks of the machine it runs on — reading and writing files,
-//! file dialogs, recordings, the local time — behind one trait, so the panels and the command
+//! file dialogs, recordings, fits, the simulation, the local time — behind one trait, so the panels and the command
 //! handler run unchanged where there are no threads or no file system (a browser). Everything
 //! that can block runs off the UI thread; answers come back as [`Event`]s, polled each frame.
 

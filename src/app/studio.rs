@@ -1,9 +1,9 @@
 //! The window's UI: controls on the left, readouts on the right, the 3D view in the middle with
 //! the plot panel below it, a status bar, and the F1 / F3 overlays. Each frame the panels read
 //! the newest snapshot and edit their part of the state; side effects come back as
-//! [`Command`]s, carried out after the layout. Everything here runs without a GPU (the window
-//! draws the 3D view under the UI where [`Studio::view_area`] says), so it is tested with
-//! `egui_kittest`.
+//! [`Command`]s, carried out after the layout. Everything here runs without a GPU (the view
+//! host, [`super::host`], draws the 3D view under the UI where [`Studio::view_area`] says), so
+//! it is tested with `egui_kittest`.
 
 use super::command::{Command, WindowRequest};
 use super::controls::{self, PanelContext};

@@ -61,12 +61,7 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
         })
     };
     let (w, h) = (side(w, "width")?, side(h, "height")?);
-    if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE {
-        return Err(CliError::Input(format!(
-            "--size = {s:?}: each side must be 1..={MAX_SIDE} pixels"
-        )));
-    }
-    Ok((w, h))
+    crate::record::limits::size(w, h).map_err(|e| CliError::Input(format!("--size{e}")))
 }
 
 /// Checks an output file path: the right extension and a writable place.

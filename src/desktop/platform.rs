@@ -31,6 +31,9 @@ pub struct Native {
     dialog: bool,
     recording: Option<Recording>,
     fitting: Option<Arc<FitProgress>>,
+    /// Files being written: closing waits for them, so that none is cut off half-written
+    /// (its temporary left behind).
+    writes: Vec<JoinHandle<()>>,
 }
 
 impl Native {
@@ -43,6 +46,7 @@ impl Native {
             dialog: false,
             recording: None,
             fitting: None,
+            writes: Vec::new(),
         }
     }
 
@@ -52,7 +56,7 @@ impl Native {
         &self,
         job: impl FnOnce() -> Event + Send + 'static,
         failed: impl FnOnce(PlatformError) -> Event,
-    ) {
+    ) -> Option<JoinHandle<()>> {
         let (tx, wake) = (self.tx.clone(), Arc::clone(&self.wake));
         let started = std::thread::Builder::new()
             .name("peri-io".into())
@@ -60,12 +64,25 @@ impl Native {
                 let _ = tx.send(job());
                 wake();
             });
-        if let Err(source) = started {
-            let _ = self.tx.send(failed(PlatformError::Thread {
-                what: "a thread",
-                source,
-            }));
-            (self.wake)();
+        match started {
+            Ok(thread) => Some(thread),
+            Err(source) => {
+                let _ = self.tx.send(failed(PlatformError::Thread {
+                    what: "a thread",
+                    source,
+                }));
+                (self.wake)();
+                None
+            }
+        }
+    }
+}
+
+impl Drop for Native {
+    fn drop(&mut self) {
+        // A write is bounded (a regular file: `io::write_atomic` refuses FIFOs and devices).
+        for t in self.writes.drain(..) {
+            let _ = t.join();
         }
     }
 }
@@ -87,7 +104,8 @@ impl Platform for Native {
 
     fn write(&mut self, path: PathBuf, content: Content) {
         let asked = path.clone();
-        self.spawn(
+        self.writes.retain(|t| !t.is_finished());
+        let thread = self.spawn(
             move || {
                 let result = content().map_err(PlatformError::from).and_then(|bytes| {
                     crate::io::write_atomic(&path, &bytes).map_err(PlatformError::Write)
@@ -99,6 +117,7 @@ impl Platform for Native {
                 result: Err(e),
             },
         );
+        self.writes.extend(thread);
     }
 
     fn dialog(&mut self, kind: DialogKind, current: &str) -> bool {

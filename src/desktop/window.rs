@@ -1,7 +1,8 @@
 //! The winit event loop, the window surface and the egui pass. The 3D view is the headless
 //! renderer's target (same code path as `peri render`), drawn by the view host
-//! ([`crate::app::host`]) from the newest snapshot after the UI's layout and composited under the
-//! UI, pixel for pixel, in the area the layout left for it. The UI is drawn into a texture of its own, and only where it changed (`compositor`).
+//! ([`crate::app::host`]) from the newest snapshot after the UI's layout and composited under
+//! the UI, pixel for pixel, in the area the layout left for it. The UI is drawn into a texture
+//! of its own, and only where it changed (`compositor`).
 //!
 //! Frames are drawn only when something changed: an input event egui wants repainted, a new
 //! snapshot from the simulation thread, playback, or egui's own `repaint_delay`. The redraw

@@ -29,7 +29,7 @@ fn register_font() {
 
 /// Smallest and largest image size, px per side.
 pub const MIN_SIZE: u32 = 200;
-pub const MAX_SIZE: u32 = 8192;
+pub const MAX_SIZE: u32 = crate::render::headless::MAX_SIDE;
 
 /// The default size of a figure: 620 px per panel side by side, 500 px high.
 pub fn default_size(fig: &Figure) -> (u32, u32) {

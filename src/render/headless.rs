@@ -28,10 +28,20 @@ pub struct DisplayView {
 /// Largest accepted image side, px.
 pub const MAX_SIDE: u32 = 8192;
 
-/// A frame on its way back from the GPU (see [`Headless::start_read`]).
+/// A frame on its way back from the GPU (see [`Headless::start_read`]), in a read-back buffer
+/// of its own: the target may be resized meanwhile.
 pub struct PendingRead {
     mapped: Arc<Mutex<Option<Result<(), wgpu::BufferAsyncError>>>>,
     size: (u32, u32),
+    buffer: wgpu::Buffer,
+    padded_row: u32,
+}
+
+impl PendingRead {
+    /// The frame's size in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        self.size
+    }
 }
 
 /// An offscreen renderer of a fixed size.
@@ -396,12 +406,14 @@ impl Headless {
         PendingRead {
             mapped,
             size: self.size(),
+            buffer: self.readback.clone(),
+            padded_row: self.padded_row,
         }
     }
 
     /// The pixels of a read-back started by [`Headless::start_read`], RGBA8 rows top to
-    /// bottom, into `out` (`width × height × 4` bytes): `None` while they are on their way
-    /// (it polls the device, never waits). The target must not be resized in between.
+    /// bottom, into `out` (`width × height × 4` bytes of [`PendingRead::size`]): `None` while
+    /// they are on their way (it polls the device, never waits).
     pub fn finish_read(
         &mut self,
         pending: &PendingRead,
@@ -413,42 +425,36 @@ impl Headless {
             .lock()
             .unwrap_or_else(PoisonError::into_inner)
             .take()?;
-        Some(self.copy_mapped(pending, mapped, out))
+        Some(Self::copy_mapped(pending, mapped, out))
     }
 
     fn copy_mapped(
-        &mut self,
         pending: &PendingRead,
         mapped: Result<(), wgpu::BufferAsyncError>,
         out: &mut [u8],
     ) -> Result<(), RenderError> {
         mapped.map_err(|e| RenderError::Device(e.to_string()))?;
-        let result = if pending.size != self.size() {
-            Err(RenderError::Device(
-                "the view was resized while its pixels were read back".into(),
-            ))
-        } else if out.len() != (self.width * self.height * 4) as usize {
+        let (width, height) = pending.size;
+        let result = if out.len() != (width * height * 4) as usize {
             Err(RenderError::Device(format!(
-                "a {}x{} image needs {} bytes, not {}",
-                self.width,
-                self.height,
-                self.width * self.height * 4,
+                "a {width}x{height} image needs {} bytes, not {}",
+                width * height * 4,
                 out.len()
             )))
         } else {
-            let slice = self.readback.slice(..);
+            let slice = pending.buffer.slice(..);
             slice
                 .get_mapped_range()
                 .map(|data| {
-                    let row = (self.width * 4) as usize;
+                    let row = (width * 4) as usize;
                     for (y, dst) in out.chunks_exact_mut(row).enumerate() {
-                        let start = y * self.padded_row as usize;
+                        let start = y * pending.padded_row as usize;
                         dst.copy_from_slice(&data[start..start + row]);
                     }
                 })
                 .map_err(|e| RenderError::Device(e.to_string()))
         };
-        self.readback.unmap();
+        pending.buffer.unmap();
         result
     }
 }

@@ -19,8 +19,8 @@
 //! On a software rasteriser (SwiftShader, where a browser has no GPU) the frame rate is set by
 //! the pixels the browser's GPU process shades, not by this page's thread: while the scene
 //! moves, the 3D view is drawn at half its size without multisampling (a quarter of the
-//! pixels) and shown stretched; once it has been still for [`SETTLE`](crate::app::host::SETTLE) it is drawn again at
-//! full size with multisampling. There, eframe's painter (patched, `vendor/eframe`) also
+//! pixels) and shown stretched; once it has been still for
+//! [`SETTLE`](crate::app::host::SETTLE) it is drawn again at full size with multisampling. There, eframe's painter (patched, `vendor/eframe`) also
 //! draws each frame again only where it changed, over the last frame, which it keeps.
 
 mod platform;
@@ -459,7 +459,7 @@ impl WebApp {
         }
     }
 
-    fn requests(&mut self) {
+    fn requests(&mut self, ctx: &egui::Context) {
         for request in self.studio.take_window_requests() {
             match request {
                 WindowRequest::Quit => self
@@ -469,6 +469,8 @@ impl WebApp {
                 // picked up on a later frame (and downloaded by the platform's `write`).
                 WindowRequest::Screenshot(path) => {
                     self.host.screenshot(&mut self.studio, path);
+                    // The next frames pick up its pixels.
+                    ctx.request_repaint();
                 }
             }
         }
@@ -508,7 +510,7 @@ impl eframe::App for WebApp {
         let t2 = web_time::Instant::now();
         let ctx = ui.ctx().clone();
         self.view(&ctx, slot);
-        self.requests();
+        self.requests(&ctx);
         self.record(&ctx);
         self.follow_address(&ctx);
         self.frames += 1;

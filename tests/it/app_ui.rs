@@ -379,7 +379,7 @@ fn every_key_press_counts_even_within_one_frame() {
     };
     let events = &mut h.input_mut().events;
     events.extend((0..5).map(|_| press(egui::Key::P, egui::Modifiers::COMMAND)));
-    events.extend((0..4).map(|_| press(egui::Key::F1, egui::Modifiers::NONE)));
+    events.extend((0..3).map(|_| press(egui::Key::F1, egui::Modifiers::NONE)));
     h.step();
     let shots = h.state_mut().take_window_requests();
     assert_eq!(shots.len(), 5, "{shots:?}");
@@ -396,7 +396,7 @@ fn every_key_press_counts_even_within_one_frame() {
     names.dedup();
     assert_eq!(names.len(), 5, "five different files: {names:?}");
     assert!(names[0].starts_with("peri-screenshot-20"), "{}", names[0]);
-    assert!(!h.state().view().show_help(), "F1 four times: closed again");
+    assert!(h.state().view().show_help(), "F1 three times: open");
 }
 
 #[test]

@@ -32,12 +32,14 @@ fn shell(options: HostOptions, shot_to: PathBuf) -> Harness<'static, Shell> {
         .build_ui_state(
             |ui, s: &mut Shell| {
                 s.studio.ui(ui);
+                s.last = Some(s.host.frame(&mut s.studio, Instant::now()));
+                // As the page does: a screenshot asked for in this frame is picked up from the
+                // next one on.
                 for r in s.studio.take_window_requests() {
                     if let WindowRequest::Screenshot(_) = r {
                         s.host.screenshot(&mut s.studio, s.shot_to.clone());
                     }
                 }
-                s.last = Some(s.host.frame(&mut s.studio, Instant::now()));
             },
             Shell {
                 studio,
@@ -122,8 +124,9 @@ fn a_moving_scene_is_drawn_small_then_whole_once_still_and_a_screenshot_is_writt
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::P);
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::P);
     h.step();
-    let said = h.state().studio.status().unwrap().text.clone();
-    assert_eq!(said, "screenshot failed: a screenshot is being taken");
+    let said = h.state().studio.status().cloned().unwrap();
+    assert_eq!(said.text, "a screenshot is being taken");
+    assert!(!said.is_error(), "the one under way is taken");
     step_until(&mut h, "the first of the two", |s| {
         s.studio
             .status()
@@ -159,4 +162,53 @@ fn a_view_larger_than_the_device_takes_is_drawn_at_the_largest_size() {
         .min(peri::render::headless::MAX_SIDE);
     let area = s.studio.view_area().unwrap();
     assert_eq!(s.host.shown().size(), (max, area.px.1));
+}
+
+/// Ctrl+P, then the window resized before the pixels are back: the screenshot is the view as
+/// it was when asked for, whole, and the view goes on at its new size.
+#[test]
+fn a_view_resized_while_its_screenshot_is_read_back_still_gives_the_screenshot() {
+    let dir = tempfile::tempdir().unwrap();
+    let options = HostOptions {
+        moving_scale: 1.0,
+        gamma_view: false,
+    };
+    let path = dir.path().join("shot.png");
+    let mut h = shell(options, path.clone());
+    step_until(&mut h, "the first picture", |s| {
+        s.studio.snapshot().is_some() && s.last.is_some_and(|f| f.rect.is_some())
+    });
+    std::thread::sleep(peri::app::host::SETTLE + Duration::from_millis(20));
+    h.step();
+    let asked = h.state().studio.view_area().unwrap().px;
+    h.input_mut().events.push(egui::Event::Key {
+        key: egui::Key::P,
+        physical_key: None,
+        pressed: true,
+        repeat: false,
+        modifiers: egui::Modifiers::COMMAND,
+    });
+    h.step();
+    h.set_size(egui::vec2(1000.0, 700.0));
+    step_until(&mut h, "the screenshot", |s| {
+        s.studio
+            .status()
+            .is_some_and(|m| m.text.starts_with("screenshot"))
+    });
+    let said = h.state().studio.status().cloned().unwrap();
+    assert_eq!(
+        said.text,
+        format!("screenshot: {} ({}x{})", path.display(), asked.0, asked.1)
+    );
+    let img = image::open(&path).unwrap().to_rgba8();
+    assert_eq!((img.width(), img.height()), asked);
+    let background = *img.get_pixel(0, 0);
+    assert!(img.pixels().filter(|p| **p != background).count() > 1000);
+    std::thread::sleep(peri::app::host::SETTLE + Duration::from_millis(20));
+    h.step();
+    h.step();
+    let s = h.state();
+    let now = s.studio.view_area().unwrap().px;
+    assert_ne!(now, asked, "the window was resized");
+    assert_eq!(s.host.shown().size(), now);
 }
