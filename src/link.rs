@@ -3,7 +3,8 @@
 //! `…#feet.mu=0.3&phi_l=100&phi_r=200&gait=left&camera=iso`.
 //!
 //! The fragment holds every parameter that differs from the defaults (as `section.key=value`,
-//! the `--set` syntax, read by the same parameter table with the same messages), then the
+//! the `--set` syntax, read by the same parameter table with the same messages) and every
+//! tolerance that differs from its default (`tolerance.feet.mu=20%25`, the `%` escaped), then the
 //! servo angles `phi_l`, `phi_r` (degrees), the `gait` and the `camera` preset. Numbers are
 //! written in their shortest exact form, so every value reads back exactly. Pure: text in,
 //! text out.
@@ -101,7 +102,8 @@ fn decode_text(s: &str) -> Option<String> {
 }
 
 /// The parameters of `p` that differ from the defaults, as `section.key=value` (the `--set`
-/// syntax), in the table's order.
+/// syntax), in the table's order, then the tolerances that differ from theirs, as
+/// `tolerance.section.key=spread`.
 pub fn changed_parameters(p: &Params) -> Vec<String> {
     let d = Params::defaults();
     PARAMS
@@ -122,6 +124,7 @@ pub fn changed_parameters(p: &Params) -> Vec<String> {
             };
             Some(format!("{}={value}", spec.name()))
         })
+        .chain(p.tolerance.changed())
         .collect()
 }
 

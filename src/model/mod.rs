@@ -11,5 +11,6 @@ pub mod params;
 pub mod robot;
 pub mod solve1d;
 pub mod timeline;
+pub mod tolerance;
 pub mod tower;
 pub mod validate;

@@ -8,6 +8,7 @@
 //! and solver of the model (docs/model.md §2–§7), which then finish in bounded time.
 
 use super::number::{self, NumberError};
+use super::tolerance::{self, Tolerances};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use toml::{Table, Value};
@@ -73,6 +74,10 @@ pub struct Params {
     pub plate: PlateParams,
     pub bellows: BellowsParams,
     pub feet: FeetParams,
+    /// The fabrication tolerance of every real parameter (docs/model.md §12); a file without a
+    /// `[tolerance]` table has the defaults.
+    #[serde(default)]
+    pub tolerance: Tolerances,
 }
 
 /// A rejected parameter file, override or value.
@@ -118,15 +123,28 @@ pub enum ParamError {
     },
     #[error("malformed --set `{arg}`: {why} (expected section.key=value, e.g. feet.mu=0.4)")]
     SetSyntax { arg: String, why: String },
+    /// A tolerance on a parameter that is not a real number.
+    #[error(
+        "`{field}`: {kind} has no tolerance (it is the same in every robot built); the \
+         parameters with a tolerance are {known}"
+    )]
+    NotReal {
+        field: String,
+        kind: String,
+        known: String,
+    },
+    #[error("`{field}` is given twice in {source_name}")]
+    Twice { field: String, source_name: String },
 }
 
 impl ParamError {
     /// The `section.key` names the error is about (empty for syntax errors).
     pub fn fields(&self) -> Vec<String> {
         match self {
-            ParamError::Type { field, .. } | ParamError::Range { field, .. } => {
-                vec![field.clone()]
-            }
+            ParamError::Type { field, .. }
+            | ParamError::Range { field, .. }
+            | ParamError::NotReal { field, .. }
+            | ParamError::Twice { field, .. } => vec![field.clone()],
             ParamError::Combination { fields, .. } => fields.clone(),
             ParamError::UnknownKey { section, key, .. } => vec![format!("{section}.{key}")],
             _ => Vec::new(),
@@ -750,15 +768,17 @@ pub fn markdown_table() -> String {
     s
 }
 
+/// The sections of a parameter file: the parameters' and the tolerances'.
 fn sections() -> impl Iterator<Item = &'static str> {
     PARAMS
         .iter()
         .enumerate()
         .filter(|(i, s)| *i == 0 || PARAMS[i - 1].section != s.section)
         .map(|(_, s)| s.section)
+        .chain([tolerance::SECTION])
 }
 
-fn did_you_mean<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) -> String {
+pub(super) fn did_you_mean<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) -> String {
     let best = candidates
         .map(|c| (strsim::jaro_winkler(word, c), c))
         .filter(|(score, _)| *score > 0.7)
@@ -868,8 +888,12 @@ fn check_number_literals(text: &str) -> Result<(), ParamError> {
 }
 
 /// Applies a parsed document's values to `p`.
-fn apply_table(p: &mut Params, user: &Table) -> Result<(), ParamError> {
+fn apply_table(p: &mut Params, user: &Table, source_name: &str) -> Result<(), ParamError> {
     for (section, value) in user {
+        if let (tolerance::SECTION, Value::Table(entries)) = (section.as_str(), value) {
+            tolerance::apply_table(entries, source_name, &mut p.tolerance)?;
+            continue;
+        }
         let Value::Table(entries) = value else {
             if !sections().any(|s| s == section) {
                 lookup(section, "")?;
@@ -894,13 +918,11 @@ fn apply_table(p: &mut Params, user: &Table) -> Result<(), ParamError> {
 }
 
 /// The one form of a parameter key wherever it is written (`--set`, a design link): white space
-/// around the section and the key dropped, `" feet . mu "` → `"feet.mu"`. Two spellings of one
-/// key are the same key (a link that gives `feet.mu` and `feet.mu+` gives it twice).
+/// around the section and the key dropped, `" feet . mu "` → `"feet.mu"` (and around every
+/// part of a tolerance's key, `"tolerance . feet . mu"` → `"tolerance.feet.mu"`). Two spellings
+/// of one key are the same key (a link that gives `feet.mu` and `feet.mu+` gives it twice).
 pub fn normalise_key(raw: &str) -> String {
-    match raw.split_once('.') {
-        Some((section, key)) => format!("{}.{}", section.trim(), key.trim()),
-        None => raw.trim().to_string(),
-    }
+    raw.split('.').map(str::trim).collect::<Vec<_>>().join(".")
 }
 
 /// Parses one `section.key=value` override. The key is normalised as every key is (white space
@@ -1001,6 +1023,7 @@ impl Params {
                 free_length_mm: 0.0,
             },
             feet: FeetParams { mu: 0.0 },
+            tolerance: Tolerances::defaults(),
         };
         for spec in PARAMS {
             match spec.field {
@@ -1017,9 +1040,13 @@ impl Params {
     pub fn load(file: Option<(&str, &str)>, sets: &[String]) -> Result<Params, ParamError> {
         let mut p = Params::defaults();
         if let Some((name, text)) = file {
-            apply_table(&mut p, &parse_table(text, name)?)?;
+            apply_table(&mut p, &parse_table(text, name)?, name)?;
         }
         for arg in sets {
+            if let Some(done) = tolerance::parse_set(arg, &mut p.tolerance) {
+                done?;
+                continue;
+            }
             let (spec, value) = parse_set(arg)?;
             spec.set_toml(&mut p, &value)?;
         }
@@ -1064,6 +1091,7 @@ impl Params {
         for spec in PARAMS {
             spec.check(self)?;
         }
+        self.tolerance.validate()?;
         let c = &self.cell;
         let (lo, hi) = twist_bounds_deg(c.sides);
         let t = c.folded_twist_deg;

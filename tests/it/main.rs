@@ -29,6 +29,7 @@ mod scene;
 mod shaders;
 mod sim;
 mod snapshots;
+mod tolerance;
 mod web_e2e;
 mod webdriver;
 mod window_e2e;
