@@ -26,6 +26,7 @@ use super::params::{self, Field, PARAMS, ParamError, ParamSpec, Params, fmt_num}
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 /// The section of the parameter file, `--set` and design links that holds the tolerances.
 pub const SECTION: &str = "tolerance";
@@ -164,7 +165,8 @@ impl Tolerance {
         } else {
             spec.unit
         };
-        let with_unit = |t: &str| !spec.unit.is_empty() && t.len() > spec.unit.len() && t.ends_with(spec.unit);
+        let with_unit =
+            |t: &str| !spec.unit.is_empty() && t.len() > spec.unit.len() && t.ends_with(spec.unit);
         let not_dist = |w: &str| {
             syntax_err(format!(
                 "{}: not a distribution; normal or uniform",
@@ -233,10 +235,8 @@ impl Tolerance {
             })
         };
         match self.spread {
-            Spread::Abs(a) if !(a.is_finite() && a >= 0.0) => {
-                bad("a finite spread of at least 0")
-            }
-            Spread::Rel(r) if !(r >= 0.0 && r < 1.0) => bad("a relative spread in [0, 100)%"),
+            Spread::Abs(a) if !(a.is_finite() && a >= 0.0) => bad("a finite spread of at least 0"),
+            Spread::Rel(r) if !(0.0..1.0).contains(&r) => bad("a relative spread in [0, 100)%"),
             _ => Ok(()),
         }
     }
@@ -315,9 +315,10 @@ const DEFAULTS: &[(&str, Tolerance)] = &[
 ];
 
 /// The tolerance of every parameter, by its row in [`PARAMS`] (the whole numbers and the snap
-/// order are exact: they are the same in every robot built).
+/// order are exact: they are the same in every robot built). Shared: a design is cloned
+/// often (every point of a sweep), its tolerances seldom change.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Tolerances([Tolerance; PARAMS.len()]);
+pub struct Tolerances(Arc<[Tolerance; PARAMS.len()]>);
 
 impl Default for Tolerances {
     fn default() -> Self {
@@ -328,7 +329,7 @@ impl Default for Tolerances {
 impl Tolerances {
     /// Every parameter exact.
     pub fn exact() -> Tolerances {
-        Tolerances([Tolerance::EXACT; PARAMS.len()])
+        Tolerances(Arc::new([Tolerance::EXACT; PARAMS.len()]))
     }
 
     /// The documented defaults (docs/model.md §12).
@@ -336,7 +337,7 @@ impl Tolerances {
         let mut t = Tolerances::exact();
         for (name, tol) in DEFAULTS {
             if let Some(i) = PARAMS.iter().position(|s| s.name() == *name) {
-                t.0[i] = *tol;
+                Arc::make_mut(&mut t.0)[i] = *tol;
             }
         }
         t
@@ -352,14 +353,14 @@ impl Tolerances {
     pub fn set(&mut self, name: &str, tol: Tolerance) -> Result<(), ParamError> {
         let (i, spec) = lookup(name)?;
         tol.check(spec)?;
-        self.0[i] = tol;
+        Arc::make_mut(&mut self.0)[i] = tol;
         Ok(())
     }
 
     /// Sets the tolerance of `section.key` from its text.
     pub fn set_text(&mut self, name: &str, text: &str) -> Result<(), ParamError> {
         let (i, spec) = lookup(name)?;
-        self.0[i] = Tolerance::parse(spec, text)?;
+        Arc::make_mut(&mut self.0)[i] = Tolerance::parse(spec, text)?;
         Ok(())
     }
 
@@ -367,7 +368,7 @@ impl Tolerances {
     pub fn iter(&self) -> impl Iterator<Item = (&'static ParamSpec, Tolerance)> + '_ {
         PARAMS
             .iter()
-            .zip(self.0)
+            .zip(self.0.iter().copied())
             .filter(|(spec, _)| is_real(spec))
     }
 
@@ -385,7 +386,7 @@ impl Tolerances {
     /// Every tolerance finite, non-negative, relative ones below 100 %, none on a parameter
     /// that is not real.
     pub fn validate(&self) -> Result<(), ParamError> {
-        for (spec, tol) in PARAMS.iter().zip(self.0) {
+        for (spec, tol) in PARAMS.iter().zip(self.0.iter().copied()) {
             if is_real(spec) {
                 tol.check(spec)?;
             } else if tol != Tolerance::EXACT {
@@ -504,8 +505,7 @@ pub(super) fn apply_table(
             return Err(ParamError::Type {
                 field: field_name(spec),
                 value: value.to_string(),
-                expected: "a tolerance as text, e.g. \"10%\", \"0.2 mm\" or \"10% uniform\""
-                    .into(),
+                expected: "a tolerance as text, e.g. \"10%\", \"0.2 mm\" or \"10% uniform\"".into(),
             });
         };
         into.set_text(&name, text)?;
@@ -622,7 +622,11 @@ fn perturb(x0: f64, s: f64, dist: Dist, u: f64, lo: f64, hi: f64) -> f64 {
         }
     };
     // Catches rounding only (and a range that the distribution does not reach at all).
-    if x.is_finite() { x.clamp(lo, hi) } else { x0.clamp(lo, hi) }
+    if x.is_finite() {
+        x.clamp(lo, hi)
+    } else {
+        x0.clamp(lo, hi)
+    }
 }
 
 /// `n` perturbed designs of `params` under the tolerances `tol` (at most [`MAX_SAMPLES`]).
@@ -650,7 +654,7 @@ pub fn samples(
     Ok((0..n)
         .map(|i| {
             let mut q = params.clone();
-            for (d, (spec, t)) in PARAMS.iter().zip(tol.0).enumerate() {
+            for (d, (spec, t)) in PARAMS.iter().zip(tol.0.iter().copied()).enumerate() {
                 let Field::Real { get, set, .. } = spec.field else {
                     continue;
                 };
@@ -660,7 +664,10 @@ pub fn samples(
                     continue;
                 };
                 if s > 0.0 {
-                    set(&mut q, perturb(x0, s, t.dist, unit_point(i, d, seed), lo, hi));
+                    set(
+                        &mut q,
+                        perturb(x0, s, t.dist, unit_point(i, d, seed), lo, hi),
+                    );
                 }
             }
             q
@@ -697,7 +704,18 @@ mod tests {
 
     #[test]
     fn percentages_read_back_exactly() {
-        for f in [0.1, 0.02, 0.05, 0.123456789, 1.0 / 3.0, 0.07, 0.999, 1e-9, 0.5, 2.0 / 3.0] {
+        for f in [
+            0.1,
+            0.02,
+            0.05,
+            0.123456789,
+            1.0 / 3.0,
+            0.07,
+            0.999,
+            1e-9,
+            0.5,
+            2.0 / 3.0,
+        ] {
             let t = percent_text(f);
             assert!(number::parse(&t).is_ok(), "{t}");
             assert_eq!(fraction_of_percent(&t), f, "{t}");

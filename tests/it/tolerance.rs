@@ -24,11 +24,19 @@ fn message(r: Result<Params, ParamError>) -> String {
 fn a_design_without_a_tolerance_table_has_the_defaults() {
     let d = Params::defaults();
     assert_eq!(d.tolerance, Tolerances::defaults());
-    assert_eq!(Params::from_toml_str("[feet]\nmu = 0.3\n").unwrap().tolerance, d.tolerance);
+    assert_eq!(
+        Params::from_toml_str("[feet]\nmu = 0.3\n")
+            .unwrap()
+            .tolerance,
+        d.tolerance
+    );
     assert_eq!(Params::from_toml_str(DEFAULT_TOML).unwrap(), d);
     let t = &d.tolerance;
     assert_eq!(t.get("cell.radius_mm"), Some(Tolerance::abs(0.2)));
-    assert_eq!(t.get("drive.stiffness_nmm_per_rad"), Some(Tolerance::rel(0.1)));
+    assert_eq!(
+        t.get("drive.stiffness_nmm_per_rad"),
+        Some(Tolerance::rel(0.1))
+    );
     assert_eq!(t.get("bellows.preload_mm"), Some(Tolerance::abs(2.0)));
     assert_eq!(t.get("plate.mass_kg"), Some(Tolerance::rel(0.02)));
     assert_eq!(t.get("feet.mu"), Some(Tolerance::rel(0.1)));
@@ -36,8 +44,8 @@ fn a_design_without_a_tolerance_table_has_the_defaults() {
     assert_eq!(t.get("cell.sides"), None);
     assert_eq!(t.get("drive.snap_order"), None);
     // Every real parameter has a documented default.
-    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/model.md"))
-        .unwrap();
+    let doc =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/model.md")).unwrap();
     let section = &doc[doc.find("## 12. Fabrication tolerance").expect("docs §12")..];
     for (spec, tol) in t.iter() {
         let row = format!("| `{}` | {} |", spec.name(), tol.text(spec));
@@ -52,25 +60,42 @@ fn one_syntax_in_a_file_in_set_and_in_a_link() {
     let mu = |p: Params| p.tolerance.get("feet.mu").unwrap();
     let file = |body: &str| Params::from_toml_str(&format!("[tolerance]\n{body}\n"));
     // Relative, absolute with or without the unit, uniform, exact.
-    assert_eq!(mu(file("\"feet.mu\" = \"20%\"").unwrap()), Tolerance::rel(0.2));
+    assert_eq!(
+        mu(file("\"feet.mu\" = \"20%\"").unwrap()),
+        Tolerance::rel(0.2)
+    );
     assert_eq!(mu(file("feet.mu = \"20 %\"").unwrap()), Tolerance::rel(0.2));
-    assert_eq!(mu(file("feet.mu = \"0.05\"").unwrap()), Tolerance::abs(0.05));
+    assert_eq!(
+        mu(file("feet.mu = \"0.05\"").unwrap()),
+        Tolerance::abs(0.05)
+    );
     assert_eq!(
         mu(file("feet.mu = \" 5% uniform \"").unwrap()),
         Tolerance::rel(0.05).uniform()
     );
-    assert_eq!(mu(file("feet.mu = \"0.05 normal\"").unwrap()), Tolerance::abs(0.05));
+    assert_eq!(
+        mu(file("feet.mu = \"0.05 normal\"").unwrap()),
+        Tolerance::abs(0.05)
+    );
     assert_eq!(mu(file("feet.mu = \"0\"").unwrap()), Tolerance::EXACT);
     let y0 = |p: Params| p.tolerance.get("bellows.preload_mm").unwrap();
     for text in ["1 mm", "1mm", "1", "1e0 mm normal"] {
-        assert_eq!(y0(file(&format!("\"bellows.preload_mm\" = \"{text}\"")).unwrap()), Tolerance::abs(1.0), "{text}");
+        assert_eq!(
+            y0(file(&format!("\"bellows.preload_mm\" = \"{text}\"")).unwrap()),
+            Tolerance::abs(1.0),
+            "{text}"
+        );
     }
     assert_eq!(
         y0(Params::from_toml_str("[tolerance.bellows]\npreload_mm = \"1 mm uniform\"\n").unwrap()),
         Tolerance::abs(1.0).uniform()
     );
     // --set, its key normalised as every key is.
-    let p = set(&[" tolerance . feet . mu =15% uniform", "tolerance.drive.speed_rpm=0"]).unwrap();
+    let p = set(&[
+        " tolerance . feet . mu =15% uniform",
+        "tolerance.drive.speed_rpm=0",
+    ])
+    .unwrap();
     assert_eq!(mu(p.clone()), Tolerance::rel(0.15).uniform());
     assert_eq!(p.tolerance.get("drive.speed_rpm"), Some(Tolerance::EXACT));
     // The other tolerances keep their defaults; a file's are overridden by --set.
@@ -82,7 +107,11 @@ fn one_syntax_in_a_file_in_set_and_in_a_link() {
     .unwrap();
     assert_eq!(mu(p), Tolerance::abs(0.1));
     // A link: what differs from the defaults, `%` escaped; read back exactly.
-    let p = set(&["tolerance.feet.mu=15% uniform", "tolerance.bellows.preload_mm=0.5"]).unwrap();
+    let p = set(&[
+        "tolerance.feet.mu=15% uniform",
+        "tolerance.bellows.preload_mm=0.5",
+    ])
+    .unwrap();
     let link = Link {
         params: p,
         ..Link::default()
@@ -94,7 +123,10 @@ fn one_syntax_in_a_file_in_set_and_in_a_link() {
          &phi_l=0&phi_r=0&gait=left&camera=iso"
     );
     assert_eq!(parse(&f).unwrap(), link);
-    assert_eq!(parse("#tolerance.feet.mu=15%25+uniform&tolerance.bellows.preload_mm=0.5").unwrap(), link);
+    assert_eq!(
+        parse("#tolerance.feet.mu=15%25+uniform&tolerance.bellows.preload_mm=0.5").unwrap(),
+        link
+    );
     // Tolerances are part of the design: equality (and so the window's unsaved mark) sees them.
     assert_ne!(link.params, Params::defaults());
 }
@@ -103,13 +135,18 @@ fn one_syntax_in_a_file_in_set_and_in_a_link() {
 fn saving_keeps_every_tolerance() {
     let mut p = Params::defaults();
     let t = &mut p.tolerance;
-    t.set("feet.mu", Tolerance::rel(0.123456789).uniform()).unwrap();
+    t.set("feet.mu", Tolerance::rel(0.123456789).uniform())
+        .unwrap();
     t.set("cell.radius_mm", Tolerance::EXACT).unwrap();
     t.set("plate.mass_kg", Tolerance::abs(0.001)).unwrap();
-    t.set("drive.stiffness_nmm_per_rad", Tolerance::rel(1.0 / 3.0)).unwrap();
+    t.set("drive.stiffness_nmm_per_rad", Tolerance::rel(1.0 / 3.0))
+        .unwrap();
     let text = p.to_toml_string();
     assert!(text.contains("[tolerance]\n"), "{text}");
-    assert!(text.contains("\"feet.mu\" = \"12.3456789% uniform\""), "{text}");
+    assert!(
+        text.contains("\"feet.mu\" = \"12.3456789% uniform\""),
+        "{text}"
+    );
     assert!(text.contains("\"cell.radius_mm\" = \"0 mm\""), "{text}");
     assert_eq!(Params::from_toml_str(&text).unwrap(), p);
     // And through JSON (the page's worker gets designs so).
@@ -118,7 +155,10 @@ fn saving_keeps_every_tolerance() {
     // A JSON design without tolerances has the defaults.
     let mut v = serde_json::to_value(Params::defaults()).unwrap();
     v.as_object_mut().unwrap().remove("tolerance");
-    assert_eq!(serde_json::from_value::<Params>(v).unwrap(), Params::defaults());
+    assert_eq!(
+        serde_json::from_value::<Params>(v).unwrap(),
+        Params::defaults()
+    );
 }
 
 #[test]
@@ -237,22 +277,30 @@ fn bad_tolerances_are_refused_naming_the_field_value_and_what_is_allowed() {
     );
     // A value that is not text.
     assert_eq!(
-        Params::from_toml_str("[tolerance]\nfeet.mu = 0.1\n").unwrap_err().to_string(),
+        Params::from_toml_str("[tolerance]\nfeet.mu = 0.1\n")
+            .unwrap_err()
+            .to_string(),
         "`tolerance.feet.mu` = 0.1: expected a tolerance as text, e.g. \"10%\", \"0.2 mm\" or \
          \"10% uniform\""
     );
     assert_eq!(
-        Params::from_toml_str("tolerance = 3\n").unwrap_err().to_string(),
+        Params::from_toml_str("tolerance = 3\n")
+            .unwrap_err()
+            .to_string(),
         "`tolerance` = 3: expected a table [tolerance]"
     );
     assert!(
-        Params::from_toml_str("[tolerence]\n").unwrap_err().to_string().contains(
-            "[bellows], [feet], [tolerance] (did you mean `tolerance`?)"
-        )
+        Params::from_toml_str("[tolerence]\n")
+            .unwrap_err()
+            .to_string()
+            .contains("[bellows], [feet], [tolerance] (did you mean `tolerance`?)")
     );
     // A link: the key at fault and the same message; twice is refused as every key.
     let e = parse("#tolerance.feet.mu=-1%25").unwrap_err();
-    assert_eq!((e.key.as_str(), e.message.as_str()), ("tolerance.feet.mu", cases[1].1.as_str()));
+    assert_eq!(
+        (e.key.as_str(), e.message.as_str()),
+        ("tolerance.feet.mu", cases[1].1.as_str())
+    );
     let e = parse("#tolerance.feet.mu=1%25&tolerance.feet.mu%20=2%25").unwrap_err();
     assert_eq!(e.message, "\"tolerance.feet.mu\" is given twice");
     // Tolerances built in code are checked by the gate.
@@ -260,7 +308,11 @@ fn bad_tolerances_are_refused_naming_the_field_value_and_what_is_allowed() {
     p.tolerance = Tolerances::exact();
     assert!(p.tolerance.set("feet.mu", Tolerance::abs(-0.1)).is_err());
     assert!(p.tolerance.set("feet.mu", Tolerance::rel(1.0)).is_err());
-    assert!(p.tolerance.set("feet.mu", Tolerance::abs(f64::NAN)).is_err());
+    assert!(
+        p.tolerance
+            .set("feet.mu", Tolerance::abs(f64::NAN))
+            .is_err()
+    );
     assert!(p.tolerance.set("cell.sides", Tolerance::abs(1.0)).is_err());
     assert_eq!(p.tolerance, Tolerances::exact());
 }
@@ -277,7 +329,10 @@ fn the_command_line_refuses_a_bad_tolerance_with_exit_code_2() {
     );
     rejects(
         &["--link", "#tolerance.feet.mu=5%25%20triangular", "summary"],
-        &["--link: design link: `tolerance.feet.mu`", "\"triangular\": not a distribution"],
+        &[
+            "--link: design link: `tolerance.feet.mu`",
+            "\"triangular\": not a distribution",
+        ],
     );
     peri()
         .args(["--set", "tolerance.feet.mu=5% uniform", "summary"])
@@ -321,7 +376,10 @@ fn samples_are_the_same_bits_for_the_same_seed_on_every_thread() {
     assert_eq!(bits(&a), bits(&b));
     assert_ne!(bits(&a), bits(&samples(&p, &p.tolerance, 64, 8).unwrap()));
     // The first samples of a longer run are those of a shorter one.
-    assert_eq!(bits(&a[..16]), bits(&samples(&p, &p.tolerance, 16, 7).unwrap()));
+    assert_eq!(
+        bits(&a[..16]),
+        bits(&samples(&p, &p.tolerance, 16, 7).unwrap())
+    );
     // Pinned values: the same on every machine (software libm, IEEE arithmetic).
     let mu = values(&a[..3], "feet.mu");
     assert_eq!(mu, PINNED_MU, "{mu:?}");
@@ -333,7 +391,9 @@ fn samples_are_the_same_bits_for_the_same_seed_on_every_thread() {
     }
     assert!(samples(&p, &p.tolerance, 0, 7).unwrap().is_empty());
     assert_eq!(
-        samples(&p, &p.tolerance, MAX_SAMPLES + 1, 7).unwrap_err().to_string(),
+        samples(&p, &p.tolerance, MAX_SAMPLES + 1, 7)
+            .unwrap_err()
+            .to_string(),
         "`samples` = 65537 is out of range: allowed at most 65536 samples (the Sobol points of \
          one seed)"
     );
@@ -384,22 +444,42 @@ fn samples_follow_the_specified_distributions() {
         let v = values(&samples(&p, &only(name, tol), n, 3).unwrap(), name);
         let (mean, se) = mean_and_se(&v);
         let x0 = p.value_of(name).unwrap();
-        assert!((mean - x0).abs() < 0.005 * sigma, "{name}: mean {mean} of {x0}");
-        assert!((sd(&v) / sigma - 1.0).abs() < 0.01, "{name}: σ {} of {sigma}", sd(&v));
-        assert!((se / (sigma / (n as f64).sqrt()) - 1.0).abs() < 0.01, "{name}: se {se}");
+        assert!(
+            (mean - x0).abs() < 0.005 * sigma,
+            "{name}: mean {mean} of {x0}"
+        );
+        assert!(
+            (sd(&v) / sigma - 1.0).abs() < 0.01,
+            "{name}: σ {} of {sigma}",
+            sd(&v)
+        );
+        assert!(
+            (se / (sigma / (n as f64).sqrt()) - 1.0).abs() < 0.01,
+            "{name}: se {se}"
+        );
     }
     // Uniform: inside ± the spread, σ = spread/√3.
     let tol = Tolerance::abs(2.0).uniform();
-    let v = values(&samples(&p, &only("bellows.preload_mm", tol), n, 3).unwrap(), "bellows.preload_mm");
+    let v = values(
+        &samples(&p, &only("bellows.preload_mm", tol), n, 3).unwrap(),
+        "bellows.preload_mm",
+    );
     assert!(v.iter().all(|y| (29.5..=33.5).contains(y)), "{v:?}");
     let (mean, _) = mean_and_se(&v);
     assert!((mean - 31.5).abs() < 0.005, "{mean}");
-    assert!((sd(&v) / (2.0 / 3f64.sqrt()) - 1.0).abs() < 0.01, "{}", sd(&v));
+    assert!(
+        (sd(&v) / (2.0 / 3f64.sqrt()) - 1.0).abs() < 0.01,
+        "{}",
+        sd(&v)
+    );
     assert!(v.iter().any(|y| *y < 29.52) && v.iter().any(|y| *y > 33.48));
     // Truncated at the range's end: a friction of 0 (its lower bound) with σ = 0.1 is a half
     // normal, mean σ√(2/π), never below 0.
     let q = p.with_value("feet.mu", 0.0).unwrap();
-    let v = values(&samples(&q, &only("feet.mu", Tolerance::abs(0.1)), n, 3).unwrap(), "feet.mu");
+    let v = values(
+        &samples(&q, &only("feet.mu", Tolerance::abs(0.1)), n, 3).unwrap(),
+        "feet.mu",
+    );
     assert!(v.iter().all(|m| *m >= 0.0 && *m <= 2.0));
     let (mean, _) = mean_and_se(&v);
     let half = 0.1 * (2.0 / std::f64::consts::PI).sqrt();
@@ -407,7 +487,10 @@ fn samples_follow_the_specified_distributions() {
     // Cut uniform: a bellows stiffness of 0.5 N/m ± 2 is uniform on [0, 2.5].
     let q = p.with_value("bellows.stiffness_n_per_m", 0.5).unwrap();
     let tol = Tolerance::abs(2.0).uniform();
-    let v = values(&samples(&q, &only("bellows.stiffness_n_per_m", tol), n, 3).unwrap(), "bellows.stiffness_n_per_m");
+    let v = values(
+        &samples(&q, &only("bellows.stiffness_n_per_m", tol), n, 3).unwrap(),
+        "bellows.stiffness_n_per_m",
+    );
     assert!(v.iter().all(|k| (0.0..=2.5).contains(k)));
     assert!((mean_and_se(&v).0 - 1.25).abs() < 0.01);
     // Wide tolerances on every parameter, a design at its combined limits (preload at the free
@@ -431,7 +514,11 @@ fn samples_follow_the_specified_distributions() {
             q.validate().unwrap();
             for spec in PARAMS {
                 if let (Some(v), Some((lo, hi))) = (spec.get(&q), spec.bounds(&q)) {
-                    assert!(v >= lo && v <= hi, "{}: {v} outside [{lo}, {hi}]", spec.name());
+                    assert!(
+                        v >= lo && v <= hi,
+                        "{}: {v} outside [{lo}, {hi}]",
+                        spec.name()
+                    );
                 }
             }
         }
