@@ -212,13 +212,14 @@ impl Tolerance {
             ));
         }
         let spread = if relative {
-            if v >= 100.0 {
+            let fraction = fraction_of_percent(number_text) + 0.0;
+            if v >= 100.0 || fraction >= 1.0 {
                 return Err(range_err(
                     shown.clone(),
                     "a relative spread below 100% (a spread of 100 % or more reaches zero)",
                 ));
             }
-            Spread::Rel(fraction_of_percent(number_text) + 0.0)
+            Spread::Rel(fraction)
         } else {
             Spread::Abs(v)
         };

@@ -5,9 +5,7 @@
 use crate::common::{peri, rejects};
 use peri::link::{Link, fragment, parse};
 use peri::model::params::{DEFAULT_TOML, PARAMS, ParamError, Params};
-use peri::model::tolerance::{
-    Dist, MAX_SAMPLES, Spread, Tolerance, Tolerances, mean_and_se, normal_cdf, samples,
-};
+use peri::model::tolerance::{MAX_SAMPLES, Spread, Tolerance, Tolerances, mean_and_se, samples};
 
 fn set(args: &[&str]) -> Result<Params, ParamError> {
     Params::load(
@@ -351,10 +349,9 @@ fn values(ps: &[Params], name: &str) -> Vec<f64> {
     ps.iter().map(|p| p.value_of(name).unwrap()).collect()
 }
 
+/// The sample standard deviation (through the standard error).
 fn sd(v: &[f64]) -> f64 {
-    let (m, se) = mean_and_se(v);
-    let _ = m;
-    se * (v.len() as f64).sqrt()
+    mean_and_se(v).1 * (v.len() as f64).sqrt()
 }
 
 #[test]
@@ -523,7 +520,6 @@ fn samples_follow_the_specified_distributions() {
             }
         }
     }
-    let _ = (Dist::Normal, Spread::Abs(0.0), normal_cdf(0.0));
 }
 
 #[test]
@@ -535,4 +531,44 @@ fn mean_and_standard_error_of_a_known_case() {
     assert_eq!(mean_and_se(&[5.0]), (5.0, f64::INFINITY));
     assert!(mean_and_se(&[]).0.is_nan());
     assert_eq!(mean_and_se(&[2.0, 2.0, 2.0]), (2.0, 0.0));
+}
+
+#[test]
+fn a_relative_spread_never_reaches_100_percent() {
+    for text in [
+        "99.999999999999995%",
+        "99.9999999999999999%",
+        "99.99999999999999%",
+    ] {
+        if let Ok(p) = set(&[&format!("tolerance.feet.mu={text}")]) {
+            let Some(Tolerance {
+                spread: Spread::Rel(r),
+                ..
+            }) = p.tolerance.get("feet.mu")
+            else {
+                panic!("{text}: not relative");
+            };
+            assert!(r < 1.0, "{text}: {r}");
+        }
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(crate::common::fixed(256))]
+    #[test]
+    fn every_tolerance_reads_back_from_its_text(
+        fraction in 0.0f64..1.0,
+        abs in 0.0f64..1e3,
+        uniform: bool,
+        row in 0usize..12,
+    ) {
+        let (spec, _) = Tolerances::defaults().iter().nth(row).unwrap();
+        for mut tol in [Tolerance::rel(fraction), Tolerance::abs(abs)] {
+            if uniform {
+                tol = tol.uniform();
+            }
+            let text = tol.text(spec);
+            proptest::prop_assert_eq!(Tolerance::parse(spec, &text), Ok(tol), "{}", text);
+        }
+    }
 }
