@@ -32,6 +32,14 @@ fn table1_gait(b: divan::Bencher, gait: &str) {
     b.bench(|| r.gait(divan::black_box(g)).unwrap());
 }
 
+/// One design evaluation, what a design-map cell computes: the model built from the
+/// parameters (including its settled rest) and the metrics D, ψ, κ.
+#[divan::bench]
+fn design_metrics(b: divan::Bencher) {
+    let p = Params::defaults();
+    b.bench(|| Robot::new(divan::black_box(&p)).metrics().unwrap());
+}
+
 /// 256 values of the bellows stiffness, 0–50 N/m, across all cores (rayon).
 #[divan::bench(sample_count = 20)]
 fn sweep_256_bellows(b: divan::Bencher) {

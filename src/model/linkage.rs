@@ -109,9 +109,7 @@ fn solve_in_order(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f6
         let vv = v(l, d1, d3, psi);
         vv[0] * vv[0] + vv[1] * vv[1]
     };
-    let grid: Vec<f64> = (0..=SAMPLES)
-        .map(|i| -PI + 2.0 * PI * i as f64 / SAMPLES as f64)
-        .collect();
+    let grid = |i: usize| -PI + 2.0 * PI * i as f64 / SAMPLES as f64;
     if d2.abs() <= 1e-12 * scale {
         // Parallelogram: with Δ1 = Δ3 = D the loop closes at tan(ψ/2) = D/l; otherwise take the
         // least-squares ψ. β = ψ/2 either way.
@@ -149,20 +147,23 @@ fn solve_in_order(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f6
             }
         }
     }
-    let hv: Vec<f64> = grid.iter().map(|&p| h(p)).collect();
+    let mut hv = [0.0; SAMPLES + 1];
+    for (i, v) in hv.iter_mut().enumerate() {
+        *v = h(grid(i));
+    }
     let mut roots = Vec::new();
     for i in 0..SAMPLES {
         if hv[i] == 0.0 {
-            roots.push(grid[i]);
+            roots.push(grid(i));
         } else if hv[i] * hv[i + 1] < 0.0 {
-            roots.push(bisect(grid[i], grid[i + 1], h));
+            roots.push(bisect(grid(i), grid(i + 1), h));
         }
         // A pair of close roots between samples hides in a local minimum of h.
         if i > 0 && hv[i] > 0.0 && hv[i] <= hv[i - 1] && hv[i] <= hv[i + 1] {
-            let m = min_norm(l, d1, d3, grid[i - 1], grid[i + 1]);
+            let m = min_norm(l, d1, d3, grid(i - 1), grid(i + 1));
             if h(m) < 0.0 {
-                roots.push(bisect(grid[i - 1].max(m - 2.0 * PI / SAMPLES as f64), m, h));
-                roots.push(bisect(m, grid[i + 1].min(m + 2.0 * PI / SAMPLES as f64), h));
+                roots.push(bisect(grid(i - 1).max(m - 2.0 * PI / SAMPLES as f64), m, h));
+                roots.push(bisect(m, grid(i + 1).min(m + 2.0 * PI / SAMPLES as f64), h));
             }
         }
     }
@@ -194,9 +195,9 @@ fn solve_in_order(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f6
         2.0 * (r[0] * dr[0] + r[1] * dr[1])
     };
     let best = (1..SAMPLES)
-        .min_by(|&a, &b| res(grid[a]).total_cmp(&res(grid[b])))
+        .min_by(|&a, &b| res(grid(a)).total_cmp(&res(grid(b))))
         .unwrap_or(SAMPLES / 2);
-    let (a, b) = (grid[best - 1], grid[best + 1]);
+    let (a, b) = (grid(best - 1), grid(best + 1));
     let psi = if slope(a) < 0.0 && slope(b) > 0.0 {
         bisect(a, b, slope)
     } else {

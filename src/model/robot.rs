@@ -403,14 +403,8 @@ impl Robot {
         schedule: &[(f64, f64)],
         states: &[(TowerState, TowerState)],
     ) -> Vec<PosePair> {
-        let settled = self
-            .tower
-            .cells(&self.tower.rest_state().unwrap_or_else(|_| {
-                // Unreachable: `states` came from runs that started at the settled rest.
-                self.tower.folded_state()
-            }));
         let mut out = vec![PosePair {
-            dynamic: self.pose(&settled, &settled, None),
+            dynamic: self.rest_pose(),
             kinematic: self.kinematic_pose(0.0, 0.0, None),
         }];
         for (k, (l, r)) in states.iter().enumerate() {
@@ -426,6 +420,25 @@ impl Robot {
             });
         }
         out
+    }
+
+    /// The dynamic model's pose at the settled rest (step 0 of every gait).
+    fn rest_pose(&self) -> RobotPose {
+        let settled = self
+            .tower
+            .cells(&self.tower.rest_state().unwrap_or_else(|_| {
+                // Unreachable where called: the runs started at the settled rest.
+                self.tower.folded_state()
+            }));
+        self.pose(&settled, &settled, None)
+    }
+
+    /// The dynamic pose after the last of a gait's steps, each step's loop solve continued
+    /// from the one before (as in [`Robot::gait`], without the kinematic poses).
+    fn last_dynamic_pose(&self, states: &[(TowerState, TowerState)]) -> RobotPose {
+        states.iter().fold(self.rest_pose(), |prev, (l, r)| {
+            self.pose(&self.tower.cells(l), &self.tower.cells(r), Some(&prev))
+        })
     }
 
     /// Integrates a stop-and-stare schedule once, keeping every step so that the motion can be
@@ -515,11 +528,7 @@ impl Robot {
         let run_slow = self.tower_run(&slow)?;
         let last = |r: &[TowerState]| self.tower.cells(&r[GAIT_STEPS - 1]);
         let forward = self.pose(&last(&run_fast), &last(&run_fast), None);
-        let left = self.assemble_gait(
-            &left_gait,
-            &run_slow.into_iter().zip(run_fast).collect::<Vec<_>>(),
-        )[GAIT_STEPS]
-            .dynamic;
+        let left = self.last_dynamic_pose(&run_slow.into_iter().zip(run_fast).collect::<Vec<_>>());
         let psi = left.heading_rad;
         let chord = left.x_mm.hypot(left.y_mm);
         let half = (psi.abs() / 2.0).sin();
