@@ -1,8 +1,12 @@
 //! The compliant servo drive of the active cell (docs/model.md §3) and the free-twist force curve
 //! a universal testing machine measures (docs/model.md §2).
 
-use super::kresling::Kresling;
-use super::solve1d::{bisect, descend_to_min, golden};
+use super::kresling::{EnergyDerivs, Kresling};
+use super::solve1d::{bisect, descend_to_min, descend_to_min_last_step, golden};
+
+/// A Newton step of the twist solve shorter than this is taken by extrapolating the state
+/// evaluated before it rather than by evaluating the cell again (see [`Drive::state`]), rad.
+const LAST_STEP_RAD: f64 = 1e-7;
 
 /// The active cell driven through a torsional compliance k_t.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,14 +59,30 @@ impl Drive {
     pub fn state(&self, h: f64, phic: f64, theta_ref: f64) -> DriveState {
         let kt = self.kt_nmm_per_rad;
         let mut last = (theta_ref, None);
-        descend_to_min(theta_ref, |th| {
-            let d = self.cell.derivs(h, th);
-            last = (th, Some(d));
-            (d.e_t + kt * self.stretch(th, phic), d.e_tt + kt)
-        });
-        match last {
-            (theta, Some(d)) => self.build_state(h, phic, theta, &d),
-            (theta, None) => self.state_at(h, phic, theta),
+        let (_, untaken) = descend_to_min_last_step(
+            theta_ref,
+            |th| {
+                let d = self.cell.derivs(h, th);
+                last = (th, Some(d));
+                (d.e_t + kt * self.stretch(th, phic), d.e_tt + kt)
+            },
+            LAST_STEP_RAD,
+        );
+        match (last, untaken) {
+            // The last Newton step δ, taken by Taylor expansion of what was evaluated before it
+            // (E to second order, its first derivatives to first): the neglected terms are of
+            // order δ² ≤ 1e-14, as is Newton's own error after the step.
+            ((theta, Some(d)), Some(step)) => {
+                let moved = EnergyDerivs {
+                    e: d.e + step * (d.e_t + 0.5 * step * d.e_tt),
+                    e_h: d.e_h + step * d.e_ht,
+                    e_t: d.e_t + step * d.e_tt,
+                    ..d
+                };
+                self.build_state(h, phic, theta + step, &moved)
+            }
+            ((theta, Some(d)), None) => self.build_state(h, phic, theta, &d),
+            ((theta, None), _) => self.state_at(h, phic, theta),
         }
     }
 
@@ -86,7 +106,7 @@ impl Drive {
         h: f64,
         phic: f64,
         theta: f64,
-        d: &super::kresling::EnergyDerivs,
+        d: &EnergyDerivs,
     ) -> DriveState {
         let s = self.stretch(theta, phic);
         let kt = self.kt_nmm_per_rad;

@@ -9,13 +9,42 @@
 /// minimum. Because it only ever walks downhill from `x0`, it follows a minimum continuously
 /// and, when that minimum has vanished (a fold), lands on the next one in the direction of
 /// descent — the continuation rule of docs/model.md §3.
-pub fn descend_to_min(x0: f64, mut d: impl FnMut(f64) -> (f64, f64)) -> f64 {
+pub fn descend_to_min(x0: f64, d: impl FnMut(f64) -> (f64, f64)) -> f64 {
+    descend(x0, d, 0.0).0
+}
+
+/// As [`descend_to_min`], but once the Newton step from an evaluated point is shorter than
+/// `last_step` (where f is convex and the step stays in the bracket), the point is returned
+/// with that step untaken: Newton's error after it is of the order of the step squared, so the
+/// caller can extrapolate what it evaluated there by one step instead of evaluating again.
+/// Returns the minimum and, when the step was left to the caller, the step (from the last point
+/// `d` was called at).
+pub fn descend_to_min_last_step(
+    x0: f64,
+    d: impl FnMut(f64) -> (f64, f64),
+    last_step: f64,
+) -> (f64, Option<f64>) {
+    descend(x0, d, last_step)
+}
+
+fn descend(x0: f64, mut d: impl FnMut(f64) -> (f64, f64), last_step: f64) -> (f64, Option<f64>) {
     const MAX_STEP: f64 = 0.05;
     const TOL: f64 = 1e-12;
+    // The last Newton step, left to the caller, if it is short enough and lands in [lo, hi].
+    let untaken = |x: f64, g: f64, h: f64, lo: f64, hi: Option<f64>| {
+        let step = -g / h;
+        (h > 0.0
+            && step.abs() < last_step
+            && hi.is_none_or(|hi| (x + step - lo) * (x + step - hi) <= 0.0))
+        .then_some(step)
+    };
     let (mut g, mut h) = d(x0);
     // Already at the minimum (to the tolerance): a rounding-level slope must not start a walk.
     if g == 0.0 || (h > 0.0 && (g / h).abs() < TOL) {
-        return x0;
+        return (x0, None);
+    }
+    if let Some(step) = untaken(x0, g, h, x0, None) {
+        return (x0 + step, Some(step));
     }
     let dir = if g < 0.0 { 1.0 } else { -1.0 };
     // f′·dir < 0 at `lo`; f′·dir ≥ 0 at `hi` once a sign change has been seen.
@@ -40,12 +69,12 @@ pub fn descend_to_min(x0: f64, mut d: impl FnMut(f64) -> (f64, f64)) -> f64 {
             }
         };
         if (xn - x).abs() < TOL {
-            return xn;
+            return (xn, None);
         }
         (g, h) = d(xn);
         x = xn;
         if g == 0.0 || (h > 0.0 && (g / h).abs() < TOL) {
-            return x;
+            return (x, None);
         }
         if g * dir < 0.0 {
             lo = x;
@@ -53,10 +82,13 @@ pub fn descend_to_min(x0: f64, mut d: impl FnMut(f64) -> (f64, f64)) -> f64 {
             hi = Some(x);
         }
         if hi.is_some_and(|hi| (hi - lo).abs() < TOL) {
-            return x;
+            return (x, None);
+        }
+        if let Some(step) = untaken(x, g, h, lo, hi) {
+            return (x + step, Some(step));
         }
     }
-    x
+    (x, None)
 }
 
 /// Golden-section minimum of `f` on [a, b].
