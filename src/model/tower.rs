@@ -571,6 +571,9 @@ impl TowerModel {
         };
         let t_stop = servo.t_stop();
         let mut stepper = Dopri5::<4>::new(self.tol);
+        // The active cell's last quasi-static state while the plate slides: each step's first
+        // stage continues from the previous step's last (see `rhs`).
+        let warm = std::cell::Cell::new(None);
         let mut steps = 0usize;
         loop {
             if steps > self.budget.max_steps {
@@ -585,6 +588,7 @@ impl TowerModel {
                     s.phi_rad = phi;
                     self.hand_over(s);
                     stepper.reset();
+                    warm.set(None);
                 }
                 Phase::Done => {
                     s.phi_rad = servo.target;
@@ -604,12 +608,14 @@ impl TowerModel {
                     }
                     s.stuck = false;
                     stepper.reset();
+                    warm.set(None);
                 }
                 Phase::Gripped { t_end } => {
                     self.march_stuck(&servo, s, t_end, &mut steps, trace.as_deref_mut());
                     if !s.stuck {
                         stepper.reset();
                     }
+                    warm.set(None);
                 }
                 Phase::Sliding { t_end } => {
                     if s.t_s >= t_stop {
@@ -622,7 +628,7 @@ impl TowerModel {
                         }
                     }
                     steps += 1;
-                    self.slide(s, &servo, t_end, &mut stepper, trace.as_deref_mut())
+                    self.slide(s, &servo, t_end, &mut stepper, &warm, trace.as_deref_mut())
                         .map_err(|_| TowerError::Budget {
                             steps,
                             t_s: s.t_s,
@@ -641,12 +647,12 @@ impl TowerModel {
         servo: &Servo,
         t_end: f64,
         stepper: &mut Dopri5<4>,
+        warm: &std::cell::Cell<Option<DriveState>>,
         trace: Option<&mut Vec<TraceStep>>,
     ) -> Result<(), super::ode::StepUnderflow> {
         let snapshot = s.clone();
-        let warm = std::cell::Cell::new(None);
         let step = {
-            let mut f = |t: f64, x: &Vec4| self.rhs(servo, &snapshot, &warm, t, x);
+            let mut f = |t: f64, x: &Vec4| self.rhs(servo, &snapshot, warm, t, x);
             stepper.step(&mut f, s.t_s, &s.x, t_end)?
         };
         let mut end_t = step.t1();
@@ -682,6 +688,7 @@ impl TowerModel {
         if switched {
             s.stuck = true;
             stepper.reset();
+            warm.set(None);
         }
         Ok(())
     }
