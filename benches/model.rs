@@ -1,7 +1,8 @@
-//! Model benchmarks: one cell expansion, a full Table-1 gait, a 256-point design sweep, a fit of
-//! k_t and y0 to twelve measured positions. Run with `cargo bench --bench model`. Targets: a
-//! gait ≤ 1 ms on one core, the 256-point sweep ≤ 100 ms on 2 cores, the fit ≤ 1 s (its budget:
-//! at most 672 model evaluations).
+//! Model benchmarks: one cell expansion, a full Table-1 gait, one design evaluation (a design
+//! map's cell), a 256-point design sweep, a fit of k_t and y0 to twelve measured positions. Run
+//! with `cargo bench --bench model`. Targets: a gait ≤ 1 ms on one core, the 256-point sweep
+//! ≤ 100 ms on 2 cores, the fit ≤ 1 s (its budget: at most 672 model evaluations). Where a
+//! design evaluation's time goes: docs/model.md §7, "Cost of a design evaluation".
 
 use peri::model::design::{sweep, sweep_values};
 use peri::model::params::Params;

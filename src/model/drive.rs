@@ -101,13 +101,7 @@ impl Drive {
         self.state(h, phic, start)
     }
 
-    fn build_state(
-        &self,
-        h: f64,
-        phic: f64,
-        theta: f64,
-        d: &EnergyDerivs,
-    ) -> DriveState {
+    fn build_state(&self, h: f64, phic: f64, theta: f64, d: &EnergyDerivs) -> DriveState {
         let s = self.stretch(theta, phic);
         let kt = self.kt_nmm_per_rad;
         let v_tt = d.e_tt + kt;

@@ -405,8 +405,9 @@ impl TowerModel {
         ds.force_n + self.forces.bellows_n(y)
     }
 
-    /// Right-hand side for the current mode. `warm` carries θ* from one stage to the next within
-    /// a step (all stages lie close together, so this only saves Newton iterations).
+    /// Right-hand side for the current mode. `warm` carries θ* from one stage to the next, and
+    /// from a step's last stage to the next step's first (all lie close together, so this only
+    /// saves Newton iterations).
     fn rhs(
         &self,
         servo: &Servo,
