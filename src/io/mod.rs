@@ -164,31 +164,29 @@ pub enum LocalTime {
 impl LocalTime {
     /// As shown: `YYYY-MM-DD HH:MM:SS`.
     pub fn shown(&self) -> String {
-        match *self {
-            LocalTime::Known {
-                year: y,
-                month: mo,
-                day: d,
-                hour: h,
-                minute: mi,
-                second: s,
-            } => format!("{y:04}-{mo:02}-{d:02} {h:02}:{mi:02}:{s:02}"),
-            LocalTime::Unknown => "unknown time".into(),
-        }
+        self.format("unknown time", |y, mo, d, h, mi, s| {
+            format!("{y:04}-{mo:02}-{d:02} {h:02}:{mi:02}:{s:02}")
+        })
     }
 
     /// As used in file names: `YYYYMMDD-HHMMSS`.
     pub fn stamp(&self) -> String {
+        self.format("unknown-time", |y, mo, d, h, mi, s| {
+            format!("{y:04}{mo:02}{d:02}-{h:02}{mi:02}{s:02}")
+        })
+    }
+
+    fn format(&self, unknown: &str, f: impl Fn(i32, u32, u32, u32, u32, u32) -> String) -> String {
         match *self {
             LocalTime::Known {
-                year: y,
-                month: mo,
-                day: d,
-                hour: h,
-                minute: mi,
-                second: s,
-            } => format!("{y:04}{mo:02}{d:02}-{h:02}{mi:02}{s:02}"),
-            LocalTime::Unknown => "unknown-time".into(),
+                year,
+                month,
+                day,
+                hour,
+                minute,
+                second,
+            } => f(year, month, day, hour, minute, second),
+            LocalTime::Unknown => unknown.into(),
         }
     }
 }
