@@ -31,6 +31,9 @@ pub struct HostOptions {
     /// The picture is shown by a UI that samples its textures as gamma-encoded bytes (egui's
     /// own textures): every target keeps a gamma view ([`Headless::gamma_view`]).
     pub gamma_view: bool,
+    /// Draw a moving picture while the scene moves where the adapter is a software
+    /// rasteriser (else the still picture is drawn every time, as on a GPU).
+    pub moving_on_cpu: bool,
 }
 
 /// Which target holds the picture to show.
@@ -121,7 +124,7 @@ impl ViewHost {
             // needed.
             still.gamma_view();
         }
-        let cpu = still.ctx.info.device_type == wgpu::DeviceType::Cpu;
+        let cpu = options.moving_on_cpu && still.ctx.info.device_type == wgpu::DeviceType::Cpu;
         ViewHost {
             still,
             moving: None,

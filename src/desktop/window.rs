@@ -204,6 +204,7 @@ impl App {
             HostOptions {
                 moving_scale: 1.0,
                 gamma_view: false,
+                moving_on_cpu: true,
             },
         );
         self.egui_state = Some(egui_winit::State::new(

@@ -270,6 +270,7 @@ impl WebApp {
                 HostOptions {
                     moving_scale: MOVING_SCALE,
                     gamma_view: true,
+                    moving_on_cpu: true,
                 },
             ),
             textures: Textures::default(),

@@ -70,6 +70,7 @@ fn a_moving_scene_is_drawn_small_then_whole_once_still_and_a_screenshot_is_writt
     let options = HostOptions {
         moving_scale: 0.5,
         gamma_view: true,
+        moving_on_cpu: true,
     };
     let mut h = shell(options, dir.path().join("shot.png"));
     step_until(&mut h, "the first picture", |s| {
@@ -141,6 +142,7 @@ fn a_view_larger_than_the_device_takes_is_drawn_at_the_largest_size() {
     let options = HostOptions {
         moving_scale: 1.0,
         gamma_view: false,
+        moving_on_cpu: true,
     };
     let mut h = shell(options, dir.path().join("shot.png"));
     step_until(&mut h, "the first picture", |s| {
@@ -172,6 +174,8 @@ fn a_view_resized_while_its_screenshot_is_read_back_still_gives_the_screenshot()
     let options = HostOptions {
         moving_scale: 1.0,
         gamma_view: false,
+        // As on a GPU: the still picture, resized at once, while the read-back is under way.
+        moving_on_cpu: false,
     };
     let path = dir.path().join("shot.png");
     let mut h = shell(options, path.clone());
