@@ -133,9 +133,10 @@ class Tower:
             th, f = self.theta_force(c.h1 + y - s["frozen"], phi(t) - s["pos"] * c.dth, theta_ref)
             return th, f + self.kb * (self.y0 - y)
 
-        def power(t, th):
-            # Servo power τ φ̇ with τ = k_t (φc − (θ1 − θ*)).
-            rate = om if t < t_stop else 0.0
+        def power(t, th, turning):
+            # Servo power τ φ̇ with τ = k_t (φc − (θ1 − θ*)); φ̇ = ω through a segment that
+            # starts before the servo stops (segments end exactly at the stop).
+            rate = om if turning else 0.0
             return self.kt * (phi(t) - s["pos"] * c.dth - (c.th1 - th)) * rate
 
         while True:
@@ -184,12 +185,13 @@ class Tower:
                     continue
             # Sliding.
             warm = [s["theta"]]
+            turning = s["t"] < t_stop
 
             # The same state as the Rust integrator: y, v and the servo and friction work.
             def rhs(t, x):
                 th, fd = drive(t, x[0], warm[0])
                 warm[0] = th
-                return [x[1], (fd - self.fric) / self.mass * 1000.0, power(t, th), self.fric * x[1]]
+                return [x[1], (fd - self.fric) / self.mass * 1000.0, power(t, th, turning), self.fric * x[1]]
 
             def stop(t, x):
                 return x[1]

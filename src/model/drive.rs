@@ -6,7 +6,7 @@ use super::solve1d::{bisect, descend_to_min, descend_to_min_last_step, golden};
 
 /// A Newton step of the twist solve shorter than this is taken by extrapolating the state
 /// evaluated before it rather than by evaluating the cell again (see [`Drive::state`]), rad.
-const LAST_STEP_RAD: f64 = 1e-6;
+const LAST_STEP_RAD: f64 = 1e-5;
 
 /// The active cell driven through a torsional compliance k_t.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -71,7 +71,8 @@ impl Drive {
         match (last, untaken) {
             // The last Newton step δ, taken by Taylor expansion of what was evaluated before it
             // (E to second order, its first derivatives to first): the neglected terms are of
-            // order δ² ≤ 1e-12, as is Newton's own error after the step (the solve's tolerance).
+            // order δ² ≤ 1e-10, as is Newton's own error after the step: four orders below
+            // what the integrator resolves (rtol 1e-6).
             ((theta, Some(d)), Some(step)) => {
                 let moved = EnergyDerivs {
                     e: d.e + step * (d.e_t + 0.5 * step * d.e_tt),

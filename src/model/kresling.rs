@@ -108,15 +108,17 @@ impl Kresling {
     fn bar(&self, h: f64, (s, c): (f64, f64)) -> Bar {
         let r2 = self.radius_mm * self.radius_mm;
         let len = (h * h + 2.0 * r2 * (1.0 - c)).sqrt();
-        let d_h = h / len;
-        let d_t = r2 * s / len;
+        // One division: every derivative carries a factor 1/len.
+        let inv = 1.0 / len;
+        let d_h = h * inv;
+        let d_t = r2 * s * inv;
         Bar {
             len,
             d_h,
             d_t,
-            d_hh: (1.0 - d_h * d_h) / len,
-            d_ht: -d_h * d_t / len,
-            d_tt: (r2 * c - d_t * d_t) / len,
+            d_hh: (1.0 - d_h * d_h) * inv,
+            d_ht: -d_h * d_t * inv,
+            d_tt: (r2 * c - d_t * d_t) * inv,
         }
     }
 
@@ -164,8 +166,9 @@ impl Kresling {
             (self.kb_n_per_mm, self.b0_mm, sb, cb),
         ] {
             let len = (h * h + 2.0 * r2 * (1.0 - cs)).sqrt();
-            let d_t = r2 * sn / len;
-            let d_tt = (r2 * cs - d_t * d_t) / len;
+            let inv = 1.0 / len;
+            let d_t = r2 * sn * inv;
+            let d_tt = (r2 * cs - d_t * d_t) * inv;
             let e = len - l0;
             out.0 += n * k * e * d_t;
             out.1 += n * k * (d_t * d_t + e * d_tt);

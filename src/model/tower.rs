@@ -234,9 +234,6 @@ impl Servo {
             self.phi0 + self.omega * (t - self.t0).max(0.0)
         }
     }
-    pub fn rate(&self, t: f64) -> f64 {
-        if t < self.t_stop() { self.omega } else { 0.0 }
-    }
 }
 
 /// Quantities of one tower at one instant.
@@ -424,7 +421,14 @@ impl TowerModel {
             None => self.active(s.pos, s.frozen_mm, s.theta_ref, x[0], servo.phi(t)),
         };
         warm.set(Some(ds));
-        let power = ds.torque_nmm * servo.rate(t);
+        // The servo turns through the whole of a segment that starts before it stops (segments
+        // end exactly at the stop): the rate's left limit, also at the segment's last instant.
+        let rate = if s.t_s < servo.t_stop() {
+            servo.omega
+        } else {
+            0.0
+        };
+        let power = ds.torque_nmm * rate;
         if s.stuck {
             return [0.0, 0.0, power, 0.0];
         }

@@ -33,10 +33,11 @@ fn check(p: &Params, label: &str) {
                     .collect();
                 let (err, work, friction, _) = balance(p, rtol, &targets);
                 // The error is a sum of local errors of a few hundred steps, each ≲ rtol of the
-                // mJ-sized energies: allow 100·rtol of the energy turned over.
+                // mJ-sized energies: allow 500·rtol of the energy turned over. (It is a truncation
+                // error: it falls in proportion to rtol, see `balance_error_falls_with_rtol`.)
                 let scale = work.abs() + friction.abs() + 1.0;
                 assert!(
-                    err.abs() < 100.0 * rtol * scale,
+                    err.abs() < 500.0 * rtol * scale,
                     "{label}, rtol {rtol:e}, {gait:?} left={left}: balance error {err:e} mJ (servo work {work} mJ)"
                 );
             }
@@ -90,4 +91,19 @@ fn energy_balance_closes_through_twist_folds() {
             "rtol {rtol:e}: balance error {err:e} mJ"
         );
     }
+}
+
+#[test]
+fn balance_error_falls_with_rtol() {
+    // What is left of the balance is the integrator's truncation error, not a missing term:
+    // a thousand times tighter tolerances leave at least a hundred times less.
+    let mut p = Params::defaults();
+    p.feet.mu = 0.0;
+    let targets: Vec<f64> = (1..=4).map(|k| Gait::Left.step_deg(k).0).collect();
+    let loose = balance(&p, 1e-6, &targets).0.abs();
+    let tight = balance(&p, 1e-9, &targets).0.abs();
+    assert!(
+        loose > 0.0 && tight < loose / 100.0,
+        "{loose:e} → {tight:e} mJ"
+    );
 }

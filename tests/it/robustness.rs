@@ -51,10 +51,10 @@ proptest! {
 #[test]
 fn running_out_of_work_budget_is_an_error_naming_the_parameters() {
     let mut robot = Robot::new(&Params::defaults());
-    robot.tower.budget.max_steps = 50;
+    robot.tower.budget.max_steps = 10;
     let e = robot
         .gait(Gait::Left)
-        .expect_err("50 steps cannot run a gait");
+        .expect_err("10 steps cannot run a gait");
     let text = e.to_string();
     assert!(
         text.contains("gave up after") && text.contains("plate.mass_kg"),
