@@ -13,6 +13,7 @@ pub mod pose;
 pub mod record;
 pub mod render;
 pub mod report;
+pub mod robust;
 pub mod summary;
 pub mod sweep;
 pub mod trace;
@@ -190,6 +191,13 @@ pub enum Command {
     /// A design whose left gait does not turn has no finite turning radius: its `radius_mm` is
     /// null (JSON) or empty (CSV), and its curvature 0.
     Sweep(sweep::Args),
+    /// One design as built: D, ψ and κ over its fabrication tolerances (mean, σ, P10/P50/P90
+    /// with standard errors), and how likely each cell is to snap within its step, a tower to
+    /// stall and the loop to stay open.
+    ///
+    /// The samples are scrambled Sobol points of the design's tolerances (its [tolerance]
+    /// table, or --set tolerance.SECTION.KEY=10%), the same on every machine for one --seed.
+    Robust(robust::Args),
     /// Compare both models with measured front-plate positions.
     Validate(validate::Args),
     /// Fit free parameters (default k_t and y0) to measured front-plate positions.
@@ -331,6 +339,7 @@ fn run_command(cli: &Cli, params: &Params, out: &mut impl std::io::Write) -> Cli
         Command::Trace(a) => trace::run(a, params, format, out),
         Command::Loop(a) => loop_cmd::run(a, params, format, out),
         Command::Sweep(a) => sweep::run(a, params, format, out),
+        Command::Robust(a) => robust::run(a, params, format, out),
         Command::Validate(a) => validate::run(a, params, format, out),
         Command::Fit(a) => fit::run(a, params, format, out),
         Command::Map(a) => map::run(a, params, format, out),

@@ -168,6 +168,31 @@ pub fn free_twist_curve(cell: &Kresling, samples: usize) -> Vec<FreeTwistPoint> 
         .collect()
 }
 
+/// The snap height of [`free_twist_summary`] (where the free-twist force first turns from
+/// resisting to pushing: the energy maximum between the stable states), found with a coarse
+/// walk along the curve and bisection instead of the summary's 2000 samples: cheap enough for
+/// every design of a tolerance study. The stroke is walked in 64 steps, continued from the
+/// folded state as the curve is; the first sign change from + to − is bisected. Where the
+/// force never turns, H2.
+pub fn snap_height_mm(cell: &Kresling) -> f64 {
+    const WALK: usize = 64;
+    let mut theta = cell.theta1_rad;
+    let mut prev: Option<FreeTwistPoint> = None;
+    for i in 1..=WALK {
+        let h = cell.h1_mm + cell.stroke_mm() * i as f64 / WALK as f64;
+        let p = free_point(cell, h, theta);
+        theta = p.theta_rad;
+        if let Some(a) = prev
+            && a.force_n > 0.0
+            && p.force_n <= 0.0
+        {
+            return bisect(a.h_mm, p.h_mm, |h| free_point(cell, h, a.theta_rad).force_n);
+        }
+        prev = Some(p);
+    }
+    cell.h2_mm
+}
+
 /// Derived numbers of the free-twist curve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FreeTwistSummary {

@@ -9,6 +9,7 @@ pub mod number;
 pub mod ode;
 pub mod params;
 pub mod robot;
+pub mod robust;
 pub mod solve1d;
 pub mod timeline;
 pub mod tolerance;

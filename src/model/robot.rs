@@ -1,6 +1,7 @@
 //! The whole robot: two towers, the vector loop, Table-1 gaits, traces, crawl cycles and the
 //! design metrics of docs/model.md §7.
 
+use super::drive::snap_height_mm;
 use super::linkage::{LoopPose, solve_loop};
 use super::params::{CELLS_PER_TOWER, Params};
 use super::tower::{CellSet, TowerError, TowerModel, TowerSample, TowerState, TraceStep};
@@ -200,6 +201,25 @@ pub struct DesignMetrics {
     pub radius_mm: f64,
     /// Turning curvature κ = 1/ρ, 1/m.
     pub curvature_per_m: f64,
+}
+
+/// A loop solve whose residual is above this does not close (docs/model.md §6), mm.
+pub const LOOP_CLOSED_MM: f64 = 1e-6;
+
+/// One design evaluation: the metrics and the events behind them (docs/model.md §12).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Evaluation {
+    pub metrics: DesignMetrics,
+    /// By position in the deployment order, for each cell the forward gait hands over: whether
+    /// it passed its snap-through extension (the free-twist curve's energy maximum) before its
+    /// hand-over; `None` for the cells the gait does not reach.
+    pub snapped: [Option<bool>; CELLS_PER_TOWER],
+    /// In some step of the forward or left gait a tower's plate did not move at all: the drive
+    /// never overcame the feet.
+    pub stalled: bool,
+    /// Some loop solve of the forward or left gait did not close (residual above
+    /// [`LOOP_CLOSED_MM`]).
+    pub loop_open: bool,
 }
 
 /// The assembled model of the robot.
@@ -433,14 +453,6 @@ impl Robot {
         self.pose(&settled, &settled, None)
     }
 
-    /// The dynamic pose after the last of a gait's steps, each step's loop solve continued
-    /// from the one before (as in [`Robot::gait`], without the kinematic poses).
-    fn last_dynamic_pose(&self, states: &[(TowerState, TowerState)]) -> RobotPose {
-        states.iter().fold(self.rest_pose(), |prev, (l, r)| {
-            self.pose(&self.tower.cells(l), &self.tower.cells(r), Some(&prev))
-        })
-    }
-
     /// Integrates a stop-and-stare schedule once, keeping every step so that the motion can be
     /// sampled at any instant afterwards (a trace, an animation, a scrub bar).
     pub fn simulate(&self, schedule: &[(f64, f64)]) -> Result<Timeline, TowerError> {
@@ -520,15 +532,42 @@ impl Robot {
 
     /// D and κ of the current design.
     pub fn metrics(&self) -> Result<DesignMetrics, TowerError> {
+        self.evaluate().map(|e| e.metrics)
+    }
+
+    /// D and κ of the current design with what happened on the way ([`Evaluation`]).
+    pub fn evaluate(&self) -> Result<Evaluation, TowerError> {
         // The forward gait's towers and the left gait's right tower share one schedule.
         let (fwd, left_gait) = (Gait::Forward.schedule_rad(), Gait::Left.schedule_rad());
         let (slow, fast): (Vec<f64>, Vec<f64>) = left_gait.iter().copied().unzip();
         debug_assert!(fwd.iter().map(|p| p.0).eq(fast.iter().copied()));
         let run_fast = self.tower_run(&fast)?;
         let run_slow = self.tower_run(&slow)?;
+        let rest = self.tower.rest_state()?;
+        let stalled = [&run_fast, &run_slow].iter().any(|run| {
+            std::iter::once(&rest)
+                .chain(run.iter())
+                .zip(run.iter())
+                .any(|(before, after)| after.x[0] == before.x[0])
+        });
+        let snap_ext = snap_height_mm(self.tower.cell()) - self.tower.cell().h1_mm;
+        let mut snapped = [None; CELLS_PER_TOWER];
+        if let Some(end) = run_fast.last() {
+            for (k, s) in snapped.iter_mut().enumerate().take(end.pos) {
+                *s = Some(end.frozen_ext_mm[self.tower.order[k]] >= snap_ext);
+            }
+        }
         let last = |r: &[TowerState]| self.tower.cells(&r[GAIT_STEPS - 1]);
         let forward = self.pose(&last(&run_fast), &last(&run_fast), None);
-        let left = self.last_dynamic_pose(&run_slow.into_iter().zip(run_fast).collect::<Vec<_>>());
+        let mut loop_open = forward.residual_mm > LOOP_CLOSED_MM;
+        let left = run_slow
+            .iter()
+            .zip(&run_fast)
+            .fold(self.rest_pose(), |prev, (l, r)| {
+                let p = self.pose(&self.tower.cells(l), &self.tower.cells(r), Some(&prev));
+                loop_open |= p.residual_mm > LOOP_CLOSED_MM;
+                p
+            });
         let psi = left.heading_rad;
         let chord = left.x_mm.hypot(left.y_mm);
         let half = (psi.abs() / 2.0).sin();
@@ -537,15 +576,20 @@ impl Robot {
         } else {
             f64::INFINITY
         };
-        Ok(DesignMetrics {
-            forward_mm: forward.y_mm,
-            heading_rad: psi,
-            radius_mm: radius,
-            curvature_per_m: if radius.is_finite() && radius > 0.0 {
-                1000.0 / radius
-            } else {
-                0.0
+        Ok(Evaluation {
+            metrics: DesignMetrics {
+                forward_mm: forward.y_mm,
+                heading_rad: psi,
+                radius_mm: radius,
+                curvature_per_m: if radius.is_finite() && radius > 0.0 {
+                    1000.0 / radius
+                } else {
+                    0.0
+                },
             },
+            snapped,
+            stalled,
+            loop_open,
         })
     }
 }

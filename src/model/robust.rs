@@ -1,0 +1,481 @@
+//! Designs as built (docs/model.md §12): a design's metrics over its fabrication tolerances,
+//! as distributions with standard errors, and the probabilities of the events behind them.
+//!
+//! Every statistic of a design comes from the same scrambled Sobol samples
+//! ([`tolerance::samples`]); every design of a sweep or a map uses the same sample offsets
+//! (common random numbers), so neighbouring designs differ by the design, not by the sampling.
+
+use super::design::SweepError;
+use super::params::{CELLS_PER_TOWER, ParamError, Params};
+use super::robot::{DesignMetrics, Evaluation, Robot};
+use super::tolerance;
+use super::tower::TowerError;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Samples of one design's distribution unless told otherwise.
+pub const DEFAULT_SAMPLES: usize = 256;
+/// The seed of the Sobol scrambling unless told otherwise.
+pub const DEFAULT_SEED: u32 = 0;
+
+/// Which number of a distribution a sweep, a map or a front uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, clap::ValueEnum)]
+pub enum Stat {
+    /// The design as designed: no tolerance.
+    #[default]
+    Nominal,
+    /// The expected value as built.
+    Mean,
+    /// The 10th percentile: nine in ten built robots do at least this well.
+    P10,
+    /// The median.
+    P50,
+    /// The 90th percentile.
+    P90,
+    /// The standard deviation: how widely built robots scatter.
+    Sd,
+    /// Mean minus one standard deviation (a cautious expected value).
+    MeanMinusSd,
+    /// The probability that a tower stalls in some step (the same for every metric).
+    PStall,
+}
+
+impl Stat {
+    pub const ALL: [Stat; 8] = [
+        Stat::Nominal,
+        Stat::Mean,
+        Stat::P10,
+        Stat::P50,
+        Stat::P90,
+        Stat::Sd,
+        Stat::MeanMinusSd,
+        Stat::PStall,
+    ];
+
+    /// The name the command line and files use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stat::Nominal => "nominal",
+            Stat::Mean => "mean",
+            Stat::P10 => "p10",
+            Stat::P50 => "p50",
+            Stat::P90 => "p90",
+            Stat::Sd => "sd",
+            Stat::MeanMinusSd => "mean-minus-sd",
+            Stat::PStall => "p-stall",
+        }
+    }
+
+    /// A label for axes and legends.
+    pub fn label(self) -> &'static str {
+        match self {
+            Stat::Nominal => "as designed",
+            Stat::Mean => "mean as built",
+            Stat::P10 => "P10 as built",
+            Stat::P50 => "median as built",
+            Stat::P90 => "P90 as built",
+            Stat::Sd => "σ as built",
+            Stat::MeanMinusSd => "mean − σ as built",
+            Stat::PStall => "P(stall)",
+        }
+    }
+
+    /// Whether the statistic needs samples.
+    pub fn sampled(self) -> bool {
+        self != Stat::Nominal
+    }
+
+    /// Whether the statistic is a spread or a probability, not a value of the metric (it has
+    /// no Pareto front of its own: more is not better).
+    pub fn is_spread(self) -> bool {
+        matches!(self, Stat::Sd | Stat::PStall)
+    }
+}
+
+/// Mean, spread and percentiles of one metric over the samples that ran, each with its
+/// standard error.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Stats {
+    /// Samples the statistics are over.
+    pub n: usize,
+    pub mean: f64,
+    pub mean_se: f64,
+    pub sd: f64,
+    pub sd_se: f64,
+    pub p10: f64,
+    pub p10_se: f64,
+    pub p50: f64,
+    pub p50_se: f64,
+    pub p90: f64,
+    pub p90_se: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+impl Stats {
+    /// The statistics of `values` (NaN everywhere for none).
+    pub fn of(values: &[f64]) -> Stats {
+        let mut v: Vec<f64> = values.to_vec();
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        let (mean, mean_se) = tolerance::mean_and_se(&v);
+        let sd = mean_se * (n as f64).sqrt();
+        let (p10, p10_se) = percentile(&v, 0.1);
+        let (p50, p50_se) = percentile(&v, 0.5);
+        let (p90, p90_se) = percentile(&v, 0.9);
+        Stats {
+            n,
+            mean,
+            mean_se,
+            sd: if n >= 2 { sd } else { f64::NAN },
+            // The standard deviation of a sample of n is known to about σ/√(2(n − 1)).
+            sd_se: if n >= 2 {
+                sd / (2.0 * (n as f64 - 1.0)).sqrt()
+            } else {
+                f64::INFINITY
+            },
+            p10,
+            p10_se,
+            p50,
+            p50_se,
+            p90,
+            p90_se,
+            min: v.first().copied().unwrap_or(f64::NAN),
+            max: v.last().copied().unwrap_or(f64::NAN),
+        }
+    }
+
+    /// The statistic `stat` (NaN for [`Stat::Nominal`] and [`Stat::PStall`], which are not
+    /// statistics of this metric) and its standard error.
+    pub fn get(&self, stat: Stat) -> (f64, f64) {
+        match stat {
+            Stat::Mean => (self.mean, self.mean_se),
+            Stat::P10 => (self.p10, self.p10_se),
+            Stat::P50 => (self.p50, self.p50_se),
+            Stat::P90 => (self.p90, self.p90_se),
+            Stat::Sd => (self.sd, self.sd_se),
+            Stat::MeanMinusSd => (self.mean - self.sd, self.mean_se.hypot(self.sd_se)),
+            Stat::Nominal | Stat::PStall => (f64::NAN, f64::NAN),
+        }
+    }
+}
+
+/// The `q` quantile of sorted `v` (linear between order statistics) and its standard error,
+/// distribution-free: half the distance between the order statistics one binomial standard
+/// deviation, √(n q (1 − q)), either side of rank n q.
+fn percentile(v: &[f64], q: f64) -> (f64, f64) {
+    let n = v.len();
+    if n == 0 {
+        return (f64::NAN, f64::NAN);
+    }
+    let at = |r: f64| {
+        let r = r.clamp(0.0, (n - 1) as f64);
+        let (i, f) = (r.floor() as usize, r - r.floor());
+        let j = (i + 1).min(n - 1);
+        v[i] + f * (v[j] - v[i])
+    };
+    let rank = q * (n - 1) as f64;
+    let half = (n as f64 * q * (1.0 - q)).sqrt();
+    let se = if n >= 2 {
+        0.5 * (at(rank + half) - at(rank - half))
+    } else {
+        f64::INFINITY
+    };
+    (at(rank), se)
+}
+
+/// A probability estimated from samples, with its standard error √(p(1 − p)/n).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Probability {
+    pub p: f64,
+    pub se: f64,
+    /// Samples it is over.
+    pub n: usize,
+}
+
+impl Probability {
+    fn of(hits: usize, n: usize) -> Probability {
+        if n == 0 {
+            return Probability {
+                p: f64::NAN,
+                se: f64::NAN,
+                n,
+            };
+        }
+        let p = hits as f64 / n as f64;
+        Probability {
+            p,
+            se: (p * (1.0 - p) / n as f64).sqrt(),
+            n,
+        }
+    }
+}
+
+/// One design as built: its nominal metrics and their distributions over its tolerances.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robust {
+    /// The design as designed.
+    pub nominal: Result<Evaluation, TowerError>,
+    pub samples: usize,
+    pub seed: u32,
+    /// Samples whose run failed (the model gave up or the plate never came to rest).
+    pub failed: Probability,
+    /// Forward locomotion D per cycle, mm.
+    pub forward_mm: Stats,
+    /// Heading change ψ per cycle of the left gait, degrees.
+    pub heading_deg: Stats,
+    /// Turning curvature κ, 1/m.
+    pub curvature_per_m: Stats,
+    /// By position in the deployment order: the probability that the cell snaps within its
+    /// step of the forward gait (over the samples whose gait reaches it).
+    pub snaps: Vec<Probability>,
+    /// The probability that a tower stalls in some step.
+    pub stall: Probability,
+    /// The probability that a loop solve does not close.
+    pub loop_open: Probability,
+}
+
+/// A design's metric the robust statistics are about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum)]
+pub enum Metric {
+    /// Forward locomotion D, mm.
+    Forward,
+    /// Heading change ψ of the left gait, degrees.
+    Heading,
+    /// Turning curvature κ, 1/m.
+    Curvature,
+}
+
+impl Metric {
+    fn nominal(self, m: &DesignMetrics) -> f64 {
+        match self {
+            Metric::Forward => m.forward_mm,
+            Metric::Heading => m.heading_rad.to_degrees(),
+            Metric::Curvature => m.curvature_per_m,
+        }
+    }
+}
+
+impl Robust {
+    /// The distribution of one metric.
+    pub fn stats(&self, metric: Metric) -> &Stats {
+        match metric {
+            Metric::Forward => &self.forward_mm,
+            Metric::Heading => &self.heading_deg,
+            Metric::Curvature => &self.curvature_per_m,
+        }
+    }
+
+    /// The value of `metric` under `stat` and its standard error (0 for the nominal value; NaN
+    /// where the nominal design fails or no sample ran).
+    pub fn value(&self, metric: Metric, stat: Stat) -> (f64, f64) {
+        match stat {
+            Stat::Nominal => self
+                .nominal
+                .as_ref()
+                .map_or((f64::NAN, f64::NAN), |e| (metric.nominal(&e.metrics), 0.0)),
+            Stat::PStall => (self.stall.p, self.stall.se),
+            s => self.stats(metric).get(s),
+        }
+    }
+
+    /// The metrics under `stat` as one [`DesignMetrics`] (the turning radius from κ), for the
+    /// code that draws and marks fronts of designs.
+    pub fn metrics(&self, stat: Stat) -> DesignMetrics {
+        let kappa = self.value(Metric::Curvature, stat).0;
+        DesignMetrics {
+            forward_mm: self.value(Metric::Forward, stat).0,
+            heading_rad: self.value(Metric::Heading, stat).0.to_radians(),
+            // A spread of κ has no radius.
+            radius_mm: if kappa > 0.0 && !stat.is_spread() {
+                1000.0 / kappa
+            } else {
+                f64::INFINITY
+            },
+            curvature_per_m: kappa,
+        }
+    }
+}
+
+/// One sample of a design as built: its perturbed design and what it did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    pub params: Params,
+    pub result: Result<Evaluation, TowerError>,
+}
+
+/// Why a robust evaluation could not be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RobustError {
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    #[error("abandoned: the inputs changed")]
+    Cancelled,
+}
+
+impl From<RobustError> for SweepError {
+    fn from(e: RobustError) -> SweepError {
+        match e {
+            RobustError::Param(p) => SweepError::Param(p),
+            RobustError::Cancelled => SweepError::Cancelled,
+        }
+    }
+}
+
+/// Checks a number of samples: at least 2 (a spread needs two), at most
+/// [`tolerance::MAX_SAMPLES`].
+pub fn check_samples(n: usize) -> Result<usize, ParamError> {
+    if (2..=tolerance::MAX_SAMPLES).contains(&n) {
+        Ok(n)
+    } else {
+        Err(ParamError::Range {
+            field: "samples".into(),
+            value: n.to_string(),
+            allowed: format!("2..={} samples", tolerance::MAX_SAMPLES),
+        })
+    }
+}
+
+/// The statistics of one design from its samples' results.
+fn summarise(
+    nominal: Result<Evaluation, TowerError>,
+    results: &[Result<Evaluation, TowerError>],
+    seed: u32,
+) -> Robust {
+    let ok: Vec<&Evaluation> = results.iter().filter_map(|r| r.as_ref().ok()).collect();
+    let col =
+        |f: &dyn Fn(&Evaluation) -> f64| Stats::of(&ok.iter().map(|e| f(e)).collect::<Vec<_>>());
+    let reached = ok
+        .iter()
+        .map(|e| e.snapped.iter().take_while(|s| s.is_some()).count())
+        .max()
+        .unwrap_or(0);
+    let snaps = (0..reached.min(CELLS_PER_TOWER))
+        .map(|k| {
+            let over: Vec<bool> = ok.iter().filter_map(|e| e.snapped[k]).collect();
+            Probability::of(over.iter().filter(|&&s| s).count(), over.len())
+        })
+        .collect();
+    Robust {
+        nominal,
+        samples: results.len(),
+        seed,
+        failed: Probability::of(results.len() - ok.len(), results.len()),
+        forward_mm: col(&|e| e.metrics.forward_mm),
+        heading_deg: col(&|e| e.metrics.heading_rad.to_degrees()),
+        curvature_per_m: col(&|e| e.metrics.curvature_per_m),
+        snaps,
+        stall: Probability::of(ok.iter().filter(|e| e.stalled).count(), ok.len()),
+        loop_open: Probability::of(ok.iter().filter(|e| e.loop_open).count(), ok.len()),
+    }
+}
+
+/// One design as built from `n` samples of its own tolerances (`params.tolerance`), in
+/// parallel; `done` is called once per finished sample, and `cancel` gives up. With
+/// `keep_samples` the samples themselves come back too (for `--samples-out`).
+pub fn robust(
+    params: &Params,
+    n: usize,
+    seed: u32,
+    keep_samples: bool,
+    done: &(dyn Fn() + Sync),
+    cancel: &(dyn Fn() -> bool + Sync),
+) -> Result<(Robust, Vec<Sample>), RobustError> {
+    check_samples(n)?;
+    let designs = tolerance::samples(params, &params.tolerance, n, seed)?;
+    let nominal = Robot::new(params).evaluate();
+    let stop = AtomicBool::new(false);
+    let results: Vec<Result<Evaluation, TowerError>> = designs
+        .par_iter()
+        .map(|q| {
+            if stop.load(Ordering::Relaxed) || cancel() {
+                stop.store(true, Ordering::Relaxed);
+                return None;
+            }
+            let r = Robot::new(q).evaluate();
+            done();
+            Some(r)
+        })
+        .collect::<Option<_>>()
+        .ok_or(RobustError::Cancelled)?;
+    let robust = summarise(nominal, &results, seed);
+    let samples = if keep_samples {
+        designs
+            .into_iter()
+            .zip(results)
+            .map(|(params, result)| Sample { params, result })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    Ok((robust, samples))
+}
+
+/// Many designs as built, each from `n` samples of its own tolerances with the same Sobol
+/// offsets (common random numbers): the work of a sweep or a map, spread over every core as
+/// one pool of design × sample evaluations. `done` is called once per finished evaluation.
+pub fn robust_batch(
+    designs: &[Params],
+    n: usize,
+    seed: u32,
+    done: &(dyn Fn() + Sync),
+    cancel: &(dyn Fn() -> bool + Sync),
+) -> Result<Vec<Robust>, RobustError> {
+    check_samples(n)?;
+    let perturbed: Vec<Vec<Params>> = designs
+        .iter()
+        .map(|p| tolerance::samples(p, &p.tolerance, n, seed))
+        .collect::<Result<_, _>>()?;
+    let stop = AtomicBool::new(false);
+    // Index n of each design is its nominal evaluation.
+    let results: Vec<Result<Evaluation, TowerError>> = (0..designs.len() * (n + 1))
+        .into_par_iter()
+        .map(|k| {
+            if stop.load(Ordering::Relaxed) || cancel() {
+                stop.store(true, Ordering::Relaxed);
+                return None;
+            }
+            let (i, j) = (k / (n + 1), k % (n + 1));
+            let q = if j == n {
+                &designs[i]
+            } else {
+                &perturbed[i][j]
+            };
+            let r = Robot::new(q).evaluate();
+            done();
+            Some(r)
+        })
+        .collect::<Option<_>>()
+        .ok_or(RobustError::Cancelled)?;
+    Ok(results
+        .chunks(n + 1)
+        .map(|c| summarise(c[n].clone(), &c[..n], seed))
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_of_a_known_sample() {
+        let v: Vec<f64> = (0..=100).map(f64::from).collect();
+        let s = Stats::of(&v);
+        assert_eq!((s.p10, s.p50, s.p90), (10.0, 50.0, 90.0));
+        assert_eq!((s.min, s.max, s.mean), (0.0, 100.0, 50.0));
+        // √(101 · 0.5 · 0.5) ≈ 5.02 ranks either side of the median, one unit apart each.
+        assert!(
+            (s.p50_se - 101f64.sqrt() / 2.0).abs() < 1e-9,
+            "{}",
+            s.p50_se
+        );
+    }
+
+    #[test]
+    fn a_probability_and_its_standard_error() {
+        let p = Probability::of(25, 100);
+        assert_eq!(p.p, 0.25);
+        assert!((p.se - (0.25f64 * 0.75 / 100.0).sqrt()).abs() < 1e-15);
+        assert!(Probability::of(0, 0).p.is_nan());
+    }
+}
