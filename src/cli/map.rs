@@ -6,8 +6,9 @@ use super::{CliError, CliResult, Format};
 use crate::figures::FigureError;
 use crate::figures::axes::{axis_range, explored};
 use crate::figures::build::MapSpec;
-use crate::model::design::{MapError, design_map};
+use crate::model::design::{MapError, design_map, pareto_designs};
 use crate::model::params::Params;
+use crate::model::robust::robust_batch;
 use serde::Serialize;
 use std::io::Write;
 
@@ -37,6 +38,8 @@ pub struct Args {
     pub y_range: Option<String>,
     #[arg(long, value_name = "NX,NY", help = steps_help())]
     pub steps: Option<String>,
+    #[command(flatten)]
+    pub stat: super::robust::StatArgs,
 }
 
 /// The help of `--x-range` or `--y-range`, with the default it takes for `key`.
@@ -63,6 +66,26 @@ struct Row {
     radius_mm: Option<f64>,
     curvature_per_m: f64,
     pareto: bool,
+}
+
+/// A row of a map as built: the statistic's values, and the spread of each design.
+#[derive(Debug, Serialize)]
+struct BuiltRow {
+    x: f64,
+    y: f64,
+    forward_mm: f64,
+    heading_deg: f64,
+    radius_mm: Option<f64>,
+    curvature_per_m: f64,
+    pareto: bool,
+    forward_mm_se: f64,
+    forward_mm_p10: f64,
+    forward_mm_p90: f64,
+    curvature_per_m_se: f64,
+    curvature_per_m_p10: f64,
+    curvature_per_m_p90: f64,
+    p_stall: f64,
+    failed: f64,
 }
 
 fn range(flag: &str, s: &str) -> Result<(f64, f64), CliError> {
@@ -141,7 +164,11 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
         }
         FigureError::Cancelled => CliError::Failure(e.to_string()),
     })?;
+    let choice = a.stat.choice()?;
     let (xs, ys) = (spec.xs(), spec.ys());
+    if choice.stat.sampled() {
+        return run_as_built(&spec, p, choice, format, out);
+    }
     let total = xs.len() * ys.len();
     let bar = indicatif::ProgressBar::new(total as u64);
     bar.set_style(
@@ -181,5 +208,75 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
     let mut extra = serde_json::Map::new();
     extra.insert("x".into(), spec.x_key.clone().into());
     extra.insert("y".into(), spec.y_key.clone().into());
+    rows(format, &table, extra, out)
+}
+
+/// The map as built: each design's statistic over its tolerances, the same sample offsets for
+/// every design, and the front non-dominated in that statistic.
+fn run_as_built(
+    spec: &MapSpec,
+    p: &Params,
+    choice: super::robust::StatChoice,
+    format: Format,
+    out: &mut impl Write,
+) -> CliResult {
+    let (xs, ys) = (spec.xs(), spec.ys());
+    let designs: Vec<Params> = ys
+        .iter()
+        .flat_map(|&y| xs.iter().map(move |&x| (x, y)))
+        .map(|(x, y)| p.with_value(&spec.x_key, x)?.with_value(&spec.y_key, y))
+        .collect::<Result<_, _>>()
+        .map_err(|pe| CliError::Input(format!("--x-range / --y-range: {pe}")))?;
+    let bar = indicatif::ProgressBar::new((designs.len() * (choice.samples + 1)) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{prefix} [{bar:40}] {pos}/{len} evaluations, {eta} left",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_prefix(format!("map {} × {} as built", spec.x_key, spec.y_key));
+    let result = robust_batch(
+        &designs,
+        choice.samples,
+        choice.seed,
+        &|| bar.inc(1),
+        &|| false,
+    );
+    bar.finish_and_clear();
+    let robust = result.map_err(|e| CliError::Input(format!("--x-range / --y-range: {e}")))?;
+    let front = super::robust::front_stat(choice.stat);
+    let pareto = pareto_designs(&robust.iter().map(|r| r.metrics(front)).collect::<Vec<_>>());
+    let table: Vec<BuiltRow> = robust
+        .iter()
+        .zip(pareto)
+        .enumerate()
+        .map(|(k, (r, pareto))| {
+            let m = r.metrics(choice.stat);
+            let b = super::robust::AsBuilt::of(r, choice.stat);
+            BuiltRow {
+                x: r6(xs[k % xs.len()]),
+                y: r6(ys[k / xs.len()]),
+                forward_mm: r6(m.forward_mm),
+                heading_deg: r6(m.heading_rad.to_degrees()),
+                radius_mm: m.radius_mm.is_finite().then(|| r6(m.radius_mm)),
+                curvature_per_m: r6(m.curvature_per_m),
+                pareto,
+                forward_mm_se: b.forward_mm_se,
+                forward_mm_p10: b.forward_mm_p10,
+                forward_mm_p90: b.forward_mm_p90,
+                curvature_per_m_se: b.curvature_per_m_se,
+                curvature_per_m_p10: b.curvature_per_m_p10,
+                curvature_per_m_p90: b.curvature_per_m_p90,
+                p_stall: b.p_stall,
+                failed: b.failed,
+            }
+        })
+        .collect();
+    let mut extra = serde_json::Map::new();
+    extra.insert("x".into(), spec.x_key.clone().into());
+    extra.insert("y".into(), spec.y_key.clone().into());
+    extra.insert("stat".into(), choice.stat.name().into());
+    extra.insert("samples".into(), choice.samples.into());
+    extra.insert("seed".into(), choice.seed.into());
     rows(format, &table, extra, out)
 }

@@ -24,6 +24,7 @@ mod params;
 mod record;
 mod render_cli;
 mod report;
+mod robust;
 mod robustness;
 mod scene;
 mod shaders;
