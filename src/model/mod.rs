@@ -2,6 +2,7 @@
 
 pub mod design;
 pub mod drive;
+pub mod events;
 pub mod fit;
 pub mod kresling;
 pub mod linkage;
