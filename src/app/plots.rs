@@ -135,11 +135,11 @@ fn contents(
 fn settings(ui: &mut Ui, view: &mut ViewState, design: &Design) {
     let p = &mut view.plots;
     match p.tab {
-        FigureId::ParetoBellows | FigureId::ParetoFriction => {
-            let (id, sweep) = if p.tab == FigureId::ParetoBellows {
-                ("sweep b", &mut p.bellows_sweep)
-            } else {
-                ("sweep f", &mut p.friction_sweep)
+        FigureId::ParetoBellows | FigureId::ParetoFriction | FigureId::Events => {
+            let (id, sweep) = match p.tab {
+                FigureId::ParetoBellows => ("sweep b", &mut p.bellows_sweep),
+                FigureId::ParetoFriction => ("sweep f", &mut p.friction_sweep),
+                _ => ("sweep e", &mut p.events_sweep),
             };
             let mut axis = AxisEdit {
                 id,

@@ -215,6 +215,8 @@ pub struct Plots {
     pub(crate) tab: FigureId,
     pub(crate) bellows_sweep: SweepSpec,
     pub(crate) friction_sweep: SweepSpec,
+    /// The event audit's sweep (fewer designs than `peri figures`' by default).
+    pub(crate) events_sweep: SweepSpec,
     pub(crate) map: MapSpec,
     pub(crate) turning_steps: usize,
     /// The folder "save as" writes figures into.
@@ -246,6 +248,10 @@ impl Default for Plots {
             tab: FigureId::TurningMap,
             bellows_sweep: d.bellows_sweep,
             friction_sweep: d.friction_sweep,
+            events_sweep: SweepSpec {
+                steps: SweepSpec::LIVE_EVENT_STEPS,
+                ..d.events_sweep
+            },
             map: d.map,
             turning_steps: d.turning_steps,
             save_dir: ".".into(),
@@ -307,6 +313,7 @@ impl Plots {
         let mut s = FigureInputs::new(Params::defaults());
         s.bellows_sweep = self.bellows_sweep.clone();
         s.friction_sweep = self.friction_sweep.clone();
+        s.events_sweep = self.events_sweep.clone();
         s.map = self.map.clone();
         s.turning_steps = self.turning_steps;
         s.measurements = self.measurements.clone();

@@ -30,10 +30,11 @@ pub enum FigureId {
     TurningMap,
     DesignMap,
     Sensitivity,
+    Events,
 }
 
 impl FigureId {
-    pub const ALL: [FigureId; 14] = [
+    pub const ALL: [FigureId; 15] = [
         FigureId::FreeTwist,
         FigureId::CellExpansion,
         FigureId::GaitExpansion,
@@ -48,6 +49,7 @@ impl FigureId {
         FigureId::TurningMap,
         FigureId::DesignMap,
         FigureId::Sensitivity,
+        FigureId::Events,
     ];
 
     /// File name stem and `--only` name.
@@ -67,6 +69,7 @@ impl FigureId {
             FigureId::TurningMap => "turning_map",
             FigureId::DesignMap => "design_map",
             FigureId::Sensitivity => "sensitivity",
+            FigureId::Events => "events",
         }
     }
 
@@ -87,6 +90,7 @@ impl FigureId {
             FigureId::TurningMap => "turning map",
             FigureId::DesignMap => "design map",
             FigureId::Sensitivity => "sensitivity",
+            FigureId::Events => "events",
         }
     }
 
@@ -317,6 +321,8 @@ pub enum MarkKind {
     Snap,
     /// The design or servo angles now loaded (cross).
     Current,
+    /// A discontinuity of a metric along a sweep (vertical line).
+    Jump,
 }
 
 /// An annotation at a point, or a vertical line at `at[0]` when `vertical`.
@@ -355,6 +361,7 @@ impl Mark {
             MarkKind::HandOver => palette::HAND_OVER,
             MarkKind::Snap => palette::SNAP,
             MarkKind::Current => palette::CURRENT,
+            MarkKind::Jump => palette::JUMP,
         }
     }
 
@@ -363,7 +370,7 @@ impl Mark {
             MarkKind::Stable | MarkKind::Unstable => Shape::Circle,
             MarkKind::Extremum => Shape::Diamond,
             MarkKind::Snap => Shape::Triangle,
-            MarkKind::HandOver | MarkKind::Current => Shape::Cross,
+            MarkKind::HandOver | MarkKind::Current | MarkKind::Jump => Shape::Cross,
         }
     }
 

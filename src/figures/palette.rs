@@ -56,6 +56,8 @@ pub const EXTREMUM: Rgb = Rgb(0x55, 0x55, 0x55);
 pub const HAND_OVER: Rgb = Rgb(0x99, 0x99, 0x99);
 pub const SNAP: Rgb = Rgb(0xe3, 0x77, 0xc2);
 pub const CURRENT: Rgb = Rgb(0x00, 0x00, 0x00);
+/// A discontinuity of a metric along a sweep.
+pub const JUMP: Rgb = Rgb(0xb0, 0x50, 0x50);
 
 /// The three gaits (forward, left, right).
 pub const GAITS: [Rgb; 3] = [

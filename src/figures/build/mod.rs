@@ -10,6 +10,7 @@
 mod cell;
 mod common;
 mod error;
+mod events;
 mod maps;
 mod motion;
 mod pareto;
@@ -18,6 +19,7 @@ mod spec;
 mod validation;
 
 pub use error::FigureError;
+pub use events::event_values;
 pub use spec::{MAX_DESIGNS, MapSpec, SweepSpec};
 
 use super::{Figure, FigureId, MarkKind, Panel};
@@ -26,6 +28,7 @@ use crate::model::params::Params;
 use crate::model::robot::{Gait, Robot};
 use crate::model::validate::Measurement;
 use cell::{cell_expansion, cell_heights, free_twist};
+use events::events;
 use maps::{design, turning};
 use motion::{floor_path, gait_expansion, paths, torque};
 use pareto::pareto;
@@ -54,6 +57,8 @@ pub struct FigureInputs {
     pub measurements: Option<Vec<Measurement>>,
     pub bellows_sweep: SweepSpec,
     pub friction_sweep: SweepSpec,
+    /// The sweep of the event audit (`events`).
+    pub events_sweep: SweepSpec,
     pub map: MapSpec,
     /// Points per axis of the turning map.
     pub turning_steps: usize,
@@ -70,6 +75,7 @@ impl FigureInputs {
             measurements: None,
             bellows_sweep: SweepSpec::bellows(),
             friction_sweep: SweepSpec::friction(),
+            events_sweep: SweepSpec::events(),
             map: MapSpec::default(),
             turning_steps: 32,
         }
@@ -88,6 +94,7 @@ pub fn relevant(id: FigureId, inp: &FigureInputs) -> FigureInputs {
         FigureId::Validation | FigureId::Fit => k.measurements = inp.measurements.clone(),
         FigureId::ParetoBellows => k.bellows_sweep = inp.bellows_sweep.clone(),
         FigureId::ParetoFriction => k.friction_sweep = inp.friction_sweep.clone(),
+        FigureId::Events => k.events_sweep = inp.events_sweep.clone(),
         FigureId::DesignMap => k.map = inp.map.clone(),
         FigureId::TurningMap => k.turning_steps = inp.turning_steps,
         FigureId::FreeTwist
@@ -120,6 +127,9 @@ pub fn coarse(id: FigureId, inp: &FigureInputs) -> Option<FigureInputs> {
         }
         FigureId::ParetoFriction if inp.friction_sweep.steps > COARSE_SWEEP => {
             c.friction_sweep.steps = COARSE_SWEEP
+        }
+        FigureId::Events if inp.events_sweep.steps > COARSE_SWEEP => {
+            c.events_sweep.steps = COARSE_SWEEP
         }
         _ => return None,
     }
@@ -173,6 +183,7 @@ pub fn build_resumable(
         FigureId::TurningMap => turning(&robot, inp, cancel)?,
         FigureId::DesignMap => design(&inp.params, &inp.map, cancel, memo)?,
         FigureId::Sensitivity => sensitivity(&inp.params, cancel, memo)?,
+        FigureId::Events => events(&inp.params, &inp.events_sweep, cancel, memo)?,
     };
     Ok(Figure {
         id,

@@ -129,6 +129,21 @@ impl SweepSpec {
         SweepSpec::over("feet.mu")
     }
 
+    /// The event audit's sweep: [`SweepSpec::EVENT_STEPS`] designs over the exploration range
+    /// of the drive stiffness k_t.
+    pub fn events() -> SweepSpec {
+        SweepSpec {
+            steps: SweepSpec::EVENT_STEPS,
+            ..SweepSpec::over("drive.stiffness_nmm_per_rad")
+        }
+    }
+
+    /// Designs of the event audit's sweep unless told otherwise (`peri figures`).
+    pub const EVENT_STEPS: usize = 1024;
+
+    /// Designs of the event audit's sweep in the window (bounded, as it is redrawn live).
+    pub const LIVE_EVENT_STEPS: usize = 256;
+
     pub fn values(&self) -> Vec<f64> {
         axis_values(&self.key, self.range, self.steps)
     }
