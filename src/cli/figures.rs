@@ -51,6 +51,19 @@ pub struct Args {
         help = format!("Crawl cycles of the floor path ({})", Cycles::allowed())
     )]
     pub cycles: Cycles,
+    /// Parameter swept by the event audit figure `events` (`section.key`, a real parameter).
+    #[arg(
+        long,
+        value_name = "KEY",
+        default_value = "drive.stiffness_nmm_per_rad"
+    )]
+    pub events_key: String,
+    /// Range of the event audit's sweep, A:B [default: the parameter's exploration range].
+    #[arg(long, value_name = "A:B", allow_hyphen_values = true)]
+    pub events_range: Option<String>,
+    /// Designs of the event audit's sweep.
+    #[arg(long, value_name = "N", default_value_t = crate::figures::build::SweepSpec::EVENT_STEPS)]
+    pub events_steps: usize,
     /// Image size in pixels, WIDTHxHEIGHT (default: 620 px per panel by 500 px).
     #[arg(long, value_name = "WxH")]
     pub size: Option<String>,
@@ -137,6 +150,14 @@ pub fn run(a: &Args, p: &Params, format: Format) -> CliResult {
     super::servo_angle("--phi-r", a.phi_r, p)?;
     inputs.gait = a.gait;
     inputs.cycles = a.cycles.get();
+    inputs.events_sweep = crate::figures::build::SweepSpec {
+        key: a.events_key.clone(),
+        range: match &a.events_range {
+            Some(r) => super::map::range("--events-range", r)?,
+            None => crate::figures::axes::explored(&a.events_key),
+        },
+        steps: a.events_steps,
+    };
     if let Some(path) = &a.measurements {
         let text = read_text("--measurements", path)?;
         inputs.measurements = Some(parse_measurements(&crate::escape::path(path), &text)?);
@@ -198,5 +219,21 @@ pub fn run(a: &Args, p: &Params, format: Format) -> CliResult {
 
 /// A figure's error as the CLI says it: spec fields become flags.
 fn figure_error(id: FigureId, e: FigureError) -> CliError {
+    // The event audit's sweep fields are its flags here.
+    if let FigureError::Input { message, fields } = &e
+        && id == FigureId::Events
+        && let Some((field, flag)) = fields.first().and_then(|f| {
+            let flag = match f.as_str() {
+                "key" => "--events-key",
+                "range" => "--events-range",
+                "steps" => "--events-steps",
+                _ => return None,
+            };
+            Some((f, flag))
+        })
+    {
+        let rest = message.strip_prefix(field.as_str()).unwrap_or(message);
+        return CliError::Input(format!("{}: {flag}{rest}", id.name()));
+    }
     CliError::Input(format!("{}: {e}", id.name()))
 }

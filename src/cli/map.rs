@@ -65,7 +65,8 @@ struct Row {
     pareto: bool,
 }
 
-fn range(flag: &str, s: &str) -> Result<(f64, f64), CliError> {
+/// A range `A:B` given to `flag`.
+pub(super) fn range(flag: &str, s: &str) -> Result<(f64, f64), CliError> {
     let bad = |why: &str| {
         CliError::Input(format!(
             "{flag} = {}: {why}; expected A:B, e.g. 0:50",

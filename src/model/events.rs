@@ -161,10 +161,16 @@ pub struct EventChange {
 }
 
 impl EventChange {
-    /// E.g. "slow tower step 3: cell 2 handed over part-way → after its snap".
+    /// E.g. "slow tower step 3: cell 2 handed over part-way → cell 2 handed over after its
+    /// snap".
     pub fn label(&self) -> String {
+        format!("{}: {} → {}", self.place(), self.below, self.above)
+    }
+
+    /// Where it is: "slow tower step 3", "left gait step 4" (the loop).
+    pub fn place(&self) -> String {
         let run = self.run.map_or("left gait", Run::name);
-        format!("{run} step {}: {} → {}", self.step, self.below, self.above)
+        format!("{run} step {}", self.step)
     }
 
     /// E.g. "snap (slow 3)": the kind, the run and the step.
@@ -172,7 +178,7 @@ impl EventChange {
         let run = match self.run {
             Some(Run::Fast) => "fast",
             Some(Run::Slow) => "slow",
-            None => "loop",
+            None => "left gait",
         };
         format!("{} ({run} {})", self.kind.short(), self.step)
     }
@@ -434,6 +440,7 @@ impl DesignEvents {
                 step_changes(run, k + 1, sa, sb, &mut out);
             }
         }
+        let towers_alike = out.is_empty();
         for (k, (&ra, &rb)) in self
             .loop_residual_mm
             .iter()
@@ -443,7 +450,9 @@ impl DesignEvents {
             let closed = |r: f64| r <= LOOP_CLOSED_MM;
             let beta = |e: &DesignEvents| e.loop_beta_rad.get(k).copied().unwrap_or(f64::NAN);
             let (ba, bb) = (beta(self), beta(above));
-            if closed(ra) && closed(rb) && (ba - bb).abs() > BRANCH_RAD {
+            // With the same tower events on both sides the links hardly differ, and a closed
+            // loop whose middle links swing is on another root.
+            if towers_alike && closed(ra) && closed(rb) && (ba - bb).abs() > BRANCH_RAD {
                 let what = |b: f64| format!("the loop closes with β = {:.2}°", b.to_degrees());
                 out.push(EventChange {
                     run: None,

@@ -16,6 +16,7 @@ fn small() -> FigureInputs {
     let mut i = FigureInputs::new(Params::defaults());
     i.bellows_sweep.steps = 24;
     i.friction_sweep.steps = 24;
+    i.events_sweep.steps = 24;
     i.map.steps = (6, 5);
     i.turning_steps = 9;
     i.cycles = 3;
@@ -398,7 +399,7 @@ fn peri_figures_writes_every_figure() {
         .assert()
         .success();
     let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
-    assert!(err.contains("wrote 14 figures (svg)"), "{err}");
+    assert!(err.contains("wrote 15 figures (svg)"), "{err}");
     let mut names: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

@@ -10,6 +10,7 @@ mod cell;
 mod cli;
 mod drive;
 mod energy;
+mod events;
 mod export;
 mod figures;
 mod fit;
