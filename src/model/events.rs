@@ -186,17 +186,16 @@ impl EventChange {
 
 /// The signature of one tower run through `targets` (rad), from the settled rest.
 pub fn run_events(robot: &Robot, targets: &[f64]) -> Result<Vec<StepEvents>, TowerError> {
-    Ok(traced_run(robot, targets)?.1)
+    Ok(traced_run(robot, snap_extension(robot), targets)?.1)
 }
 
 /// A tower run with its states after each step and each step's events.
 fn traced_run(
     robot: &Robot,
+    snap_ext: f64,
     targets: &[f64],
 ) -> Result<(Vec<TowerState>, Vec<StepEvents>), TowerError> {
     let tower = &robot.tower;
-    let cell = tower.cell();
-    let snap_ext = free_twist_summary(cell).snap_height_mm - cell.h1_mm;
     let mut s = tower.rest_state()?;
     let mut states = Vec::with_capacity(targets.len());
     let mut events = Vec::with_capacity(targets.len());
@@ -301,9 +300,20 @@ fn step_events(
 
 /// The event signature of a design (the runs behind [`Robot::metrics`]).
 pub fn design_events(robot: &Robot) -> Result<DesignEvents, TowerError> {
+    design_events_at(robot, snap_extension(robot))
+}
+
+/// A cell's snap-through extension: where its free-twist force crosses zero, H_snap − H1, mm.
+fn snap_extension(robot: &Robot) -> f64 {
+    let cell = robot.tower.cell();
+    free_twist_summary(cell).snap_height_mm - cell.h1_mm
+}
+
+/// As [`design_events`], with the cell's snap-through extension known.
+fn design_events_at(robot: &Robot, snap_ext: f64) -> Result<DesignEvents, TowerError> {
     let (slow_t, fast_t): (Vec<f64>, Vec<f64>) = Gait::Left.schedule_rad().into_iter().unzip();
-    let (fast_s, fast) = traced_run(robot, &fast_t)?;
-    let (slow_s, slow) = traced_run(robot, &slow_t)?;
+    let (fast_s, fast) = traced_run(robot, snap_ext, &fast_t)?;
+    let (slow_s, slow) = traced_run(robot, snap_ext, &slow_t)?;
     let tower = &robot.tower;
     let rest = tower.cells(&tower.rest_state()?);
     let mut prev = robot.pose(&rest, &rest, None);
@@ -594,7 +604,8 @@ impl Jump {
 /// sweep's span, for a value near 0).
 pub const BRACKET_REL: f64 = 1e-7;
 
-/// Most candidate steps one sweep refines (the largest first), to bound the work.
+/// Most candidate steps one sweep refines, of each metric (the largest first), to bound the
+/// work: one per 8 designs of the sweep, at least 4 and at most 96.
 pub const MAX_CANDIDATES: usize = 96;
 
 /// Most model evaluations spent on refining one candidate step.
@@ -613,8 +624,9 @@ const TREND_CAP: f64 = 10.0;
 /// The neighbour steps of a sweep worth refining: indices i of steps from `values[i]` to
 /// `values[i + 1]` where |Δf| exceeds the metric's floor and either 6 × the median |Δf| of the
 /// 8 steps on either side (the local trend) or 10 × the floor (where the neighbours scatter as
-/// much, as where κ is erratic, every large step is looked at). At most [`MAX_CANDIDATES`], the
-/// largest. Points without metrics are left out (a step touching one is not a candidate).
+/// much, as where κ is erratic, every large step is looked at). At most one per 8 designs (at
+/// least 4, at most [`MAX_CANDIDATES`]), the largest. Points without metrics are left out (a
+/// step touching one is not a candidate).
 pub fn candidates(metrics: &[Option<DesignMetrics>], metric: Metric) -> Vec<usize> {
     let f: Vec<Option<f64>> = metrics
         .iter()
@@ -647,9 +659,10 @@ pub fn candidates(metrics: &[Option<DesignMetrics>], metric: Metric) -> Vec<usiz
             d > trend.min(TREND_CAP * metric.floor())
         })
         .collect();
-    if out.len() > MAX_CANDIDATES {
+    let most = (metrics.len() / 8).clamp(4, MAX_CANDIDATES);
+    if out.len() > most {
         out.sort_by(|&a, &b| steps[b].unwrap_or(0.0).total_cmp(&steps[a].unwrap_or(0.0)));
-        out.truncate(MAX_CANDIDATES);
+        out.truncate(most);
         out.sort_unstable();
     }
     out
@@ -661,8 +674,18 @@ fn metrics_at(base: &Params, key: &str, v: f64, tol: Option<Tolerances>) -> Opti
     robot_at(base, key, v, tol)?.metrics().ok()
 }
 
-fn events_at(base: &Params, key: &str, v: f64, tol: Option<Tolerances>) -> Option<DesignEvents> {
-    design_events(&robot_at(base, key, v, tol)?).ok()
+/// The events of design `base` with `key` = `v`; `snap_ext` the cells' snap-through extension
+/// where the swept parameter leaves the cell as it is.
+fn events_at(
+    base: &Params,
+    key: &str,
+    v: f64,
+    tol: Option<Tolerances>,
+    snap_ext: Option<f64>,
+) -> Option<DesignEvents> {
+    let robot = robot_at(base, key, v, tol)?;
+    let snap = snap_ext.unwrap_or_else(|| snap_extension(&robot));
+    design_events_at(&robot, snap).ok()
 }
 
 /// The robot of design `base` with `key` = `v`, integrated at `tol` if given (the settled rest
@@ -687,6 +710,14 @@ struct Refine<'a> {
     evaluations: usize,
     /// Integrator tolerances other than the model's, for a check.
     tol: Option<Tolerances>,
+    /// The cells' snap-through extension, where the swept parameter does not change the cell.
+    snap_ext: Option<f64>,
+}
+
+/// The cells' snap-through extension of every design of a sweep of `key` from `base`, where the
+/// parameter is not one of the cell's (then it is the same for all), mm.
+fn common_snap(base: &Params, key: &str) -> Option<f64> {
+    (!key.starts_with("cell.")).then(|| snap_extension(&Robot::new(base)))
 }
 
 impl Refine<'_> {
@@ -735,8 +766,8 @@ fn refine(r: &mut Refine, (a, fa): (f64, f64), (b, fb): (f64, f64)) -> Option<Ve
     r.brackets((a, fa), (b, fb), &mut found)?;
     let jump = |(lo, flo): (f64, f64), (hi, fhi): (f64, f64), discontinuous: bool| {
         let changes = match (
-            events_at(r.base, r.key, lo, r.tol),
-            events_at(r.base, r.key, hi, r.tol),
+            events_at(r.base, r.key, lo, r.tol, r.snap_ext),
+            events_at(r.base, r.key, hi, r.tol, r.snap_ext),
         ) {
             (Some(ea), Some(eb)) => ea.changes(&eb),
             _ => Vec::new(),
@@ -780,6 +811,7 @@ pub fn find_jumps(
         (Some(a), Some(b)) => (b - a).abs(),
         _ => return Some(Vec::new()),
     };
+    let snap_ext = common_snap(base, key);
     let work: Vec<(Metric, usize)> = [Metric::Forward, Metric::Curvature]
         .into_iter()
         .flat_map(|m| candidates(metrics, m).into_iter().map(move |i| (m, i)))
@@ -787,10 +819,18 @@ pub fn find_jumps(
     let jumps: Vec<Option<Vec<Jump>>> = work
         .par_iter()
         .map(|&(metric, i)| {
-            let (Some(ma), Some(mb)) = (metrics.get(i)?.as_ref(), metrics.get(i + 1)?.as_ref())
-            else {
+            let (Some(&va), Some(&vb), Some(Some(ma)), Some(Some(mb))) = (
+                values.get(i),
+                values.get(i + 1),
+                metrics.get(i),
+                metrics.get(i + 1),
+            ) else {
                 return Some(Vec::new());
             };
+            // Only an increasing step is a bracket.
+            if vb <= va {
+                return Some(Vec::new());
+            }
             let mut r = Refine {
                 base,
                 key,
@@ -799,12 +839,9 @@ pub fn find_jumps(
                 cancel,
                 evaluations: 0,
                 tol: None,
+                snap_ext,
             };
-            refine(
-                &mut r,
-                (values[i], metric.of(ma)),
-                (values[i + 1], metric.of(mb)),
-            )
+            refine(&mut r, (va, metric.of(ma)), (vb, metric.of(mb)))
         })
         .collect();
     if cancel() {
@@ -837,6 +874,7 @@ pub fn recheck(
         cancel: &never,
         evaluations: 0,
         tol: Some(tol),
+        snap_ext: common_snap(base, key),
     };
     let fa = jump.metric.of(&metrics_at(base, key, a, Some(tol))?);
     let fb = jump.metric.of(&metrics_at(base, key, b, Some(tol))?);
