@@ -88,7 +88,8 @@ struct BuiltRow {
     failed: f64,
 }
 
-fn range(flag: &str, s: &str) -> Result<(f64, f64), CliError> {
+/// A range `A:B` given to `flag`.
+pub(super) fn range(flag: &str, s: &str) -> Result<(f64, f64), CliError> {
     let bad = |why: &str| {
         CliError::Input(format!(
             "{flag} = {}: {why}; expected A:B, e.g. 0:50",
