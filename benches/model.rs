@@ -1,5 +1,6 @@
 //! Model benchmarks: one cell expansion, a full Table-1 gait, one design evaluation (a design
-//! map's cell), a 256-point design sweep, a fit of k_t and y0 to twelve measured positions. Run
+//! map's cell), one design as built (32 and 256 samples), design maps as built (16³, 64³), a
+//! 256-point design sweep, a fit of k_t and y0 to twelve measured positions. Run
 //! with `cargo bench --bench model`. Targets: a gait ≤ 1 ms on one core, the 256-point sweep
 //! ≤ 100 ms on 2 cores, the fit ≤ 1 s (its budget: at most 672 model evaluations). Where a
 //! design evaluation's time goes: docs/model.md §7, "Cost of a design evaluation".
@@ -39,6 +40,37 @@ fn table1_gait(b: divan::Bencher, gait: &str) {
 fn design_metrics(b: divan::Bencher) {
     let p = Params::defaults();
     b.bench(|| Robot::new(divan::black_box(&p)).metrics().unwrap());
+}
+
+/// One design as built, what the window shows while a slider is dragged: its distributions
+/// over the default tolerances from 32 samples (the coarse pass) and from 256, across all
+/// cores. Target: 256 samples ≤ 100 ms on 2 cores.
+#[divan::bench(args = [32, 256], sample_count = 20)]
+fn design_as_built(b: divan::Bencher, samples: usize) {
+    use peri::model::robust::robust;
+    let p = Params::defaults();
+    b.bench(|| robust(divan::black_box(&p), samples, 0, false, &|| {}, &|| false).unwrap());
+}
+
+/// A design map as built: NX × NY designs (k_b × μ over their map ranges), each from the
+/// same N samples of its tolerances. Targets on 2 cores: the coarse 16 × 16 × 16 pass ≤ 300 ms,
+/// 64 × 64 × 64 ≤ 20 s.
+#[divan::bench(args = [16, 64], sample_count = 1, sample_size = 1)]
+fn map_as_built(b: divan::Bencher, n: usize) {
+    use peri::model::robust::robust_batch;
+    let p = Params::defaults();
+    let designs: Vec<Params> = sweep_values(0.0, 50.0, n)
+        .into_iter()
+        .flat_map(|kb| {
+            sweep_values(0.1, 1.0, n).into_iter().map(move |mu| (kb, mu))
+        })
+        .map(|(kb, mu)| {
+            p.with_value("bellows.stiffness_n_per_m", kb)
+                .and_then(|q| q.with_value("feet.mu", mu))
+                .unwrap()
+        })
+        .collect();
+    b.bench(|| robust_batch(divan::black_box(&designs), n, 0, &|| {}, &|| false).unwrap());
 }
 
 /// 256 values of the bellows stiffness, 0–50 N/m, across all cores (rayon).
