@@ -4,7 +4,9 @@ use super::input::read_text;
 use super::output::{r6, rows};
 use super::{CliError, CliResult, Format};
 use crate::escape;
-use crate::model::fit::{DEFAULT_FREE, FitError, FitReport, StepFit, fit, free_parameters};
+use crate::model::fit::{
+    DEFAULT_FREE, FitError, FitOptions, FitReport, StepFit, fit_with, free_parameters,
+};
 use crate::model::params::Params;
 use crate::model::validate::parse_measurements;
 use serde::Serialize;
@@ -24,6 +26,11 @@ pub struct Args {
     /// Write the fitted design as a parameter file (TOML), for `--params` and the window.
     #[arg(long, value_name = "FILE.toml")]
     pub out: Option<PathBuf>,
+    /// The measurement noise, mm: the standard deviation of each measured coordinate. The fit
+    /// explained the measurements where its RMS residual is at most three times it; without
+    /// it, 1 % of the largest measured distance from the start.
+    #[arg(long, value_name = "MM")]
+    pub noise_mm: Option<f64>,
 }
 
 /// One fitted parameter (a row of the output).
@@ -101,6 +108,7 @@ pub fn fitted_toml(report: &FitReport, measurements: &str, saved_at: &str) -> St
     if let Some(why) = &report.uncertainty {
         text.push_str(&format!("# {why}.\n"));
     }
+    text.push_str(&format!("# {}.\n", report.verdict.text()));
     text.push_str(&format!(
         "# RMS residual {:.3e} mm over {} coordinates.\n\n",
         (report.ssr_after / report.residuals as f64).sqrt(),
@@ -127,6 +135,8 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
             super::output::shown(a.free.as_deref().unwrap_or(""))
         ))
     })?;
+    let noise_mm = crate::model::fit::check_noise(a.noise_mm)
+        .map_err(|e| CliError::Input(format!("--noise-mm: {e}")))?;
     if let Some(path) = &a.out {
         super::render::check_out(path, &["toml"])?;
     }
@@ -143,7 +153,8 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
     );
     bar.set_prefix("fit");
     let t0 = std::time::Instant::now();
-    let result = fit(p, &free, &measured, &mut |done, total| {
+    let options = FitOptions { noise_mm };
+    let result = fit_with(p, &free, &measured, options, &mut |done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
         true
@@ -183,11 +194,26 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
     let win = &report.refinements[report.winner];
     let start_values: Map<String, Value> = keys
         .iter()
-        .zip(&report.starts[win.start].0)
+        .zip(&report.scan[win.start].0)
         .map(|(k, v)| (k.clone(), Value::from(r6(*v))))
         .collect();
     let rms = |ssr: f64| r6((ssr / report.residuals as f64).sqrt());
     let mut extra = Map::new();
+    // First, so that a reader sees it before the values: did the fit explain the data?
+    let v = &report.verdict;
+    extra.insert("verdict".into(), v.word().into());
+    extra.insert("verdict_text".into(), v.text().into());
+    extra.insert("noise_mm".into(), r6(v.noise_mm).into());
+    extra.insert(
+        "noise".into(),
+        (if v.noise_stated {
+            "stated"
+        } else {
+            "estimated"
+        })
+        .into(),
+    );
+    extra.insert("rms_per_noise".into(), r6(v.ratio).into());
     extra.insert(
         "correlation".into(),
         json!({
@@ -244,7 +270,7 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
             "termination": win.termination,
         }),
     );
-    extra.insert("starts".into(), report.starts.len().into());
+    extra.insert("scan_points".into(), report.scan.len().into());
     extra.insert(
         "refined".into(),
         Value::from(
@@ -254,6 +280,11 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
                 .map(|r| {
                     json!({
                         "start": r.start,
+                        "start_values": keys
+                            .iter()
+                            .zip(&report.scan[r.start].0)
+                            .map(|(k, v)| (k.clone(), Value::from(r6(*v))))
+                            .collect::<Map<String, Value>>(),
                         "ssr_start_mm2": r.ssr_start,
                         "ssr_mm2": r.ssr,
                         "evaluations": r.evaluations,
@@ -271,15 +302,16 @@ pub fn run(a: &Args, p: &Params, format: Format, out: &mut impl Write) -> CliRes
         a.out.as_deref().map(|p: &Path| escape::path(p)).into(),
     );
     if format == Format::Csv {
+        super::output::err_line(format_args!("verdict: {}", report.verdict.text()));
         super::output::err_line(format_args!(
-            "rms_before_mm = {}, rms_after_mm = {:.6}, winning start {} of {}, {} evaluations \
-             (budget {}), {:.3} s",
+            "rms_before_mm = {}, rms_after_mm = {:.6}, winning start: scan point {} of {}, {} \
+             evaluations (budget {}), {:.3} s",
             report
                 .ssr_before
                 .map_or("null".into(), |s| format!("{:.6}", rms(s))),
             rms(report.ssr_after),
             win.start,
-            report.starts.len(),
+            report.scan.len(),
             report.evaluations,
             report.budget,
             wall_s
