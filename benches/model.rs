@@ -1,7 +1,8 @@
 //! Model benchmarks: one cell expansion, a full Table-1 gait, one design evaluation (a design
 //! map's cell), a 256-point design sweep, a fit of k_t and y0 to twelve measured positions. Run
 //! with `cargo bench --bench model`. Targets: a gait ≤ 1 ms on one core, the 256-point sweep
-//! ≤ 100 ms on 2 cores, the fit ≤ 1 s (its budget: at most 672 model evaluations). Where a
+//! ≤ 100 ms on 2 cores, the fit ≤ 10 s on 2 cores (its budget: at most 12 697 model
+//! evaluations, `peri::model::fit::max_evaluations(2)`). Where a
 //! design evaluation's time goes: docs/model.md §7, "Cost of a design evaluation".
 
 use peri::model::design::{sweep, sweep_values};
@@ -51,7 +52,7 @@ fn sweep_256_bellows(b: divan::Bencher) {
 
 /// `peri fit`'s default: k_t and y0 fitted to steps 1–4 of the three gaits of a design with
 /// other values of both (from the defaults).
-#[divan::bench(sample_count = 10)]
+#[divan::bench(sample_count = 3)]
 fn fit_kt_and_y0(b: divan::Bencher) {
     use peri::model::fit::{DEFAULT_FREE, fit, free_parameters};
     use peri::model::validate::Measurement;

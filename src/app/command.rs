@@ -292,12 +292,19 @@ impl Studio {
                 measured,
                 result,
             } => match result {
-                Ok(FittedDesign { params, summary }) => {
+                Ok(FittedDesign {
+                    params,
+                    summary,
+                    explained: _,
+                    landscape,
+                }) => {
                     let phi = self.design.phi_deg;
                     self.design
                         .load(params, phi, format!("the fit to {source}"));
-                    // The fit figure shows the fitted design against the measurements.
+                    // The fit figure shows the fitted design against the measurements, and the
+                    // objective's landscape with the search.
                     self.view.plots.measurements = Some(measured);
+                    self.view.plots.landscape = landscape.map(|l| *l);
                     self.view.plots.tab = crate::figures::FigureId::Fit;
                     self.forms.fit.last = Some(Status::info(summary.clone()));
                     self.say(Status::info(format!(

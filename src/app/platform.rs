@@ -4,7 +4,7 @@
 //! that can block runs off the UI thread; answers come back as [`Event`]s, polled each frame.
 
 use crate::io::ReadError;
-use crate::model::fit::FitError;
+use crate::model::fit::{FitError, LANDSCAPE_CELLS, Landscape};
 use crate::model::params::Params;
 use crate::model::validate::Measurement;
 use crate::record::animation::{RecordError, RecordSpec};
@@ -124,11 +124,15 @@ pub struct FitJob {
     pub source: String,
 }
 
-/// What a fit gave: the fitted design and a one-line summary of it.
+/// What a fit gave: the fitted design, a one-line summary of it, whether it explained the
+/// measurements, and the objective's landscape over its two leading free parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FittedDesign {
     pub params: Params,
     pub summary: String,
+    pub explained: bool,
+    /// Boxed: it is large, and travels in an [`Event`].
+    pub landscape: Option<Box<Landscape>>,
 }
 
 /// Why a fit job gave no design.
@@ -150,17 +154,35 @@ pub enum FitJobError {
 }
 
 impl FitJob {
-    /// Runs the fit (on any thread): `progress(done, total)` as in [`crate::model::fit::fit`].
+    /// Runs the fit, then its landscape (on any thread): `progress(done, total)` as in
+    /// [`crate::model::fit::fit`], over both.
     pub fn run(
         &self,
         progress: &mut dyn FnMut(usize, usize) -> bool,
     ) -> Result<FittedDesign, FitJobError> {
         let names: Vec<&str> = self.free.iter().map(String::as_str).collect();
         let free = crate::model::fit::free_parameters(&names)?;
-        let r = crate::model::fit::fit(&self.params, &free, &self.measured, progress)?;
+        let cells = if free.len() >= 2 {
+            LANDSCAPE_CELLS * LANDSCAPE_CELLS
+        } else {
+            0
+        };
+        let mut fit_total = 0;
+        let r = crate::model::fit::fit(&self.params, &free, &self.measured, &mut |d, t| {
+            fit_total = t;
+            progress(d, t + cells)
+        })?;
+        let done = r.evaluations;
+        let total = fit_total.max(done) + cells;
+        let landscape =
+            crate::model::fit::landscape(&r, &self.measured, LANDSCAPE_CELLS, &mut |d, _| {
+                progress(done + d, total)
+            })?;
         Ok(FittedDesign {
             params: r.params.clone(),
             summary: r.summary(),
+            explained: r.verdict.explained,
+            landscape: landscape.map(Box::new),
         })
     }
 }
@@ -227,10 +249,14 @@ impl FitJob {
         })
     }
 
-    /// [`FitJob::run`]'s outcome as JSON: `{"params": …, "summary": …}` or `{"error": …}`.
+    /// [`FitJob::run`]'s outcome as JSON: `{"params": …, "summary": …, "explained": …,
+    /// "landscape": …}` or `{"error": …}`.
     pub fn outcome_json(outcome: &Result<FittedDesign, FitJobError>) -> String {
         match outcome {
-            Ok(f) => serde_json::json!({ "params": f.params, "summary": f.summary }),
+            Ok(f) => serde_json::json!({
+                "params": f.params, "summary": f.summary, "explained": f.explained,
+                "landscape": f.landscape,
+            }),
             Err(e) => serde_json::json!({ "error": e.to_string() }),
         }
         .to_string()
@@ -251,7 +277,15 @@ impl FitJob {
         let params: Params = serde_json::from_value(v["params"].clone()).map_err(|e| answer(&e))?;
         params.validate().map_err(|e| answer(&e))?;
         let summary = v["summary"].as_str().unwrap_or_default().to_string();
-        Ok(FittedDesign { params, summary })
+        let explained = v["explained"].as_bool().unwrap_or(true);
+        let landscape: Option<Landscape> =
+            serde_json::from_value(v["landscape"].clone()).map_err(|e| answer(&e))?;
+        Ok(FittedDesign {
+            params,
+            summary,
+            explained,
+            landscape: landscape.map(Box::new),
+        })
     }
 }
 

@@ -223,6 +223,8 @@ pub struct Plots {
     pub(crate) drawn: Vec<DrawnPanel>,
     /// The measurements of the last fit, for the validation and fit figures.
     pub(crate) measurements: Option<Vec<Measurement>>,
+    /// The objective's landscape of the last fit, for the fit figure.
+    pub(crate) landscape: Option<crate::model::fit::Landscape>,
     /// Ends of a sweep or map axis typed and refused (key: the axis and the end, `map x from`,
     /// `sweep b to`, …, or `map x axis` for an axis chosen that the design leaves no range
     /// of).
@@ -251,6 +253,7 @@ impl Default for Plots {
             save_dir: ".".into(),
             drawn: Vec::new(),
             measurements: None,
+            landscape: None,
             refused: BTreeMap::new(),
         }
     }
@@ -287,6 +290,11 @@ impl Plots {
         self.measurements.as_deref()
     }
 
+    /// The objective's landscape of the last fit.
+    pub fn landscape(&self) -> Option<&crate::model::fit::Landscape> {
+        self.landscape.as_ref()
+    }
+
     /// Where the data point (x, y) of panel `k` of the figure shown is on screen.
     pub fn screen_pos(&self, k: usize, x: f64, y: f64) -> Option<egui::Pos2> {
         let DrawnPanel {
@@ -310,6 +318,7 @@ impl Plots {
         s.map = self.map.clone();
         s.turning_steps = self.turning_steps;
         s.measurements = self.measurements.clone();
+        s.landscape = self.landscape.clone();
         s
     }
 }

@@ -5,7 +5,7 @@
 //! whose output jumps where a discrete event changes (a cell completes its snap within its step
 //! or is handed over part-way, a plate stalls): the sum of squares is only piecewise smooth,
 //! and the piece that holds the answer can be a fraction of a per cent of a parameter wide. The
-//! fit therefore searches in three stages:
+//! fit therefore searches in stages:
 //!
 //! 1. **Global scan.** [`scan_points`] scrambled Sobol points (the `sobol_burley` crate, a fixed
 //!    seed) over every free parameter's search range ([`Span`]: its exploration range narrowed
@@ -14,15 +14,19 @@
 //!    evolution: it needs no tuning, covers the whole range evenly whatever the jumps, every
 //!    point is independent (evaluated in parallel with rayon, the same result on every thread
 //!    count), its budget is fixed in advance, and its points draw the objective's landscape.
-//! 2. **Levenberg–Marquardt** (the `levenberg-marquardt` crate on nalgebra, a finite-difference
-//!    Jacobian) from the best [`REFINED_STARTS`] scan points that lie apart from each other.
-//! 3. **Shrinking boxes** around each refinement's best point: [`BOX_ROUNDS`] rounds of
-//!    scrambled Sobol points in a box that starts at the scan's spacing, shrinks by
-//!    [`BOX_SHRINK`] each round and moves to the best point found; then Levenberg–Marquardt
-//!    again from the box's best. A derivative-free step that crosses the jumps a local
-//!    optimiser stops at; written here (a few lines on the Sobol sampler) because it reuses
-//!    the scan's sampler and parallel evaluation, where a Nelder–Mead crate would evaluate one
-//!    point at a time.
+//! 2. **Screening.** The scan's coordinates are cut into [`NICHES`] cells; the best scan point
+//!    of each gets a short shrinking box search ([`SCREEN_ROUNDS`] rounds of Sobol points
+//!    around it). The best points overall often lie on a broad plateau, while the answer lies
+//!    in a valley narrower than the scan's spacing that only the niche's best point touches.
+//! 3. **Refinement** of the best [`REFINED_STARTS`] screened points that lie apart from each
+//!    other: Levenberg–Marquardt (the `levenberg-marquardt` crate on nalgebra, a
+//!    finite-difference Jacobian), then the valley search ([`valley_search`]: boxes of Sobol
+//!    points aligned with the local principal directions, long along the valley and thin
+//!    across it, that follow the valley across the jumps a local optimiser stops at), then
+//!    Levenberg–Marquardt again. The box searches are written here (a few lines on the Sobol
+//!    sampler) because they reuse the scan's sampler and its parallel batches, where a
+//!    Nelder–Mead or CMA-ES crate evaluates one point at a time with its own random numbers.
+//!    A refinement that matches the measurements to [`EXACT_MM`] ends the search.
 //!
 //! The refinement with the smallest sum of squares wins.
 //!
@@ -44,9 +48,10 @@
 //! quotient on the other side.
 //!
 //! **Budget.** [`max_evaluations`] model evaluations at most (each runs every measured gait
-//! once): for two free parameters 4096 scan points, three refinements of at most
-//! 2 × [`LM_EVALUATIONS`] optimiser evaluations and [`BOX_ROUNDS`] × 64 box points each, and a
-//! few more: 9913 in all, a few seconds on two cores.
+//! once). For two free parameters: 4097 scan points, 64 × 3 × 16 screening points, three
+//! refinements of at most 2 × [`LM_EVALUATIONS`] optimiser evaluations and [`VALLEY_ROUNDS`]
+//! × (4 + 32) valley points each, and 6 more: 12 697 in all, a few seconds on two cores
+//! (noise-free measurements end after the first refinement, about 7600).
 //!
 //! **Verdict.** The fit explained the measurements when the RMS residual is at most
 //! [`EXPLAINED_FACTOR`] times the measurement noise: the noise stated with the measurements
@@ -505,8 +510,8 @@ impl Axis {
 }
 
 /// One free parameter's search range for the scan and the boxes: t ∈ [0, 1] ↦ a value,
-/// linear or logarithmic; values outside the allowed range (a box reaching past the search
-/// range) are moved inside it by [`EDGE`].
+/// linear or logarithmic; a value outside the allowed range (a box reaching past the search
+/// range) is moved onto its bound.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Span {
     pub lo: f64,
@@ -539,8 +544,7 @@ impl Span {
             self.lo + t * (self.hi - self.lo)
         };
         let (a, b) = self.bounds;
-        let edge = EDGE * (b - a);
-        v.clamp(a + edge, b - edge)
+        v.clamp(a, b)
     }
 
     pub fn coordinate(&self, v: f64) -> f64 {
@@ -639,6 +643,9 @@ impl Target<'_> {
         )
     }
 }
+
+/// The end of a run: its best point (SSR, free values) and why it stopped.
+type RunEnd = ((f64, Vec<f64>), Option<Stop>);
 
 /// Counts and reports evaluations, and keeps the best point of the current run.
 struct Evaluator<'a> {
@@ -741,7 +748,7 @@ impl Evaluator<'_> {
     }
 
     /// Ends a run: its best point and why it stopped (`Err` where the caller cancelled).
-    fn end(&mut self) -> Result<((f64, Vec<f64>), Option<Stop>), FitError> {
+    fn end(&mut self) -> Result<RunEnd, FitError> {
         let stopped = self.stopped.take();
         if stopped == Some(Stop::Cancelled) {
             return Err(FitError::Cancelled);
@@ -1681,7 +1688,7 @@ mod tests {
             assert!((s.coordinate(s.value(t)) - t).abs() < 1e-6);
         }
         // A box reaching past the range stays inside the allowed one.
-        assert!(s.value(-10.0) > 0.1 && s.value(10.0) < 10_000.0);
+        assert!(s.value(-10.0) >= 0.1 && s.value(10.0) <= 10_000.0);
         let y0 = Span::of(ParamSpec::find("bellows.preload_mm").unwrap(), &p).unwrap();
         assert!(!y0.log && y0.lo == 0.0 && y0.hi == 100.0, "{y0:?}");
         // The scan's points lie in [0, 1) and do not repeat.
@@ -1690,7 +1697,7 @@ mod tests {
         for (i, a) in pts.iter().enumerate() {
             assert!(pts[..i].iter().all(|b| b != a));
         }
-        assert_eq!(max_evaluations(2), 11_321);
+        assert_eq!(max_evaluations(2), 12_697);
         assert_eq!(
             (
                 niche_cells(1),
@@ -1766,12 +1773,8 @@ mod tests {
         let truth = start.with_value("bellows.preload_mm", 30.0).unwrap();
         let free = free_parameters(&["bellows.preload_mm", "bellows.free_length_mm"]).unwrap();
         let r = fit(&start, &free, &synthetic(&truth), &mut |_, _| true).unwrap();
-        assert!(
-            r.starts.iter().any(|(_, ssr)| ssr.is_none()),
-            "{:?}",
-            r.starts
-        );
-        assert!(r.starts.iter().any(|(_, ssr)| ssr.is_some()));
+        assert!(r.scan.iter().any(|(_, ssr)| ssr.is_none()));
+        assert!(r.scan.iter().any(|(_, ssr)| ssr.is_some()));
         assert!((r.fitted[0].value - 30.0).abs() < 1e-3, "{:?}", r.fitted);
         assert!(r.params.validate().is_ok());
         assert!(r.fitted[1].value >= r.fitted[0].value);

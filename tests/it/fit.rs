@@ -116,13 +116,23 @@ fn noise_free_measurements_give_back_the_true_values() {
         (&weak[0]["a"], &weak[0]["b"]),
         (&Value::from(KT), &Value::from(Y0))
     );
-    // A 5 × 5 grid, 3 refinements, within the budget.
-    assert_eq!(v["starts"], 25);
-    assert_eq!(v["refined"].as_array().unwrap().len(), 3);
+    // The starting design and 4096 scan points, at most 3 refinements, within the budget.
+    assert_eq!(v["scan_points"], 4097);
+    let refined = v["refined"].as_array().unwrap().len();
+    assert!((1..=3).contains(&refined), "{refined}");
     let win = v["winning_start"]["index"].as_u64().unwrap();
-    assert!(win < 25);
+    assert!(win < 4097);
     assert!(v["evaluations"].as_u64().unwrap() <= v["budget"].as_u64().unwrap());
-    assert_eq!(v["budget"], 64 + 3 * 200 + 2 * 2 + 4);
+    assert_eq!(
+        v["budget"],
+        peri::model::fit::max_evaluations(2) as u64,
+        "{}",
+        v["budget"]
+    );
+    // The measurements are explained.
+    assert_eq!(v["verdict"], "explained");
+    assert_eq!(v["noise"], "estimated");
+    assert!(num(&v["noise_mm"]) > 0.1, "{}", v["noise_mm"]);
     assert!(num(&v["wall_s"]) >= 0.0);
 
     // The written design loads everywhere `--params` does, with the fitted values.
@@ -231,7 +241,7 @@ fn friction_alone_is_fitted_and_csv_lists_the_parameters() {
         (num(&row(&v, "feet.mu")["fitted"]) - 0.53).abs() < 1e-4,
         "{v}"
     );
-    assert_eq!(v["starts"], 5);
+    assert_eq!(v["scan_points"], 2049);
     assert_eq!(v["correlation"]["matrix"], serde_json::json!([[1.0]]));
     let out = peri()
         .args([
@@ -455,7 +465,9 @@ mod window {
     }
 
     fn step_until(h: &mut Harness<'_, Studio>, what: &str, done: impl Fn(&Studio) -> bool) {
-        let end = Instant::now() + Duration::from_secs(30);
+        // A guard against a hang, not a timing requirement: the fit and its landscape take
+        // seconds, more on a busy machine.
+        let end = Instant::now() + Duration::from_secs(300);
         while !done(h.state()) {
             assert!(Instant::now() < end, "timed out waiting for {what}");
             std::thread::sleep(Duration::from_millis(5));
@@ -492,6 +504,16 @@ mod window {
             "{summary}"
         );
         assert!(summary.contains("weakly identifiable"), "{summary}");
+        assert!(
+            summary.contains("the fit explains the measurements"),
+            "{summary}"
+        );
+        // The landscape over k_t and y0, with the search and the result in it.
+        let l = s.view().plots().landscape().expect("a landscape");
+        assert_eq!((l.x.len(), l.y.len()), (48, 48));
+        assert!(l.rms_mm.iter().flatten().any(|v| *v > 1.0));
+        assert!(!l.paths.is_empty() && !l.scan.is_empty());
+        assert!((l.result[0] - TRUE_KT).abs() < 1e-3, "{:?}", l.result);
         assert!((s.design().params().drive.stiffness_nmm_per_rad - TRUE_KT).abs() < 1e-3);
         assert!((s.design().params().bellows.preload_mm - TRUE_Y0).abs() < 1e-2);
         assert!(s.status().unwrap().text.contains("Ctrl+Z: undo"));
@@ -502,7 +524,8 @@ mod window {
             s.sim().figure().is_some_and(|f| {
                 f.id == FigureId::Fit
                     && f.figure.as_ref().is_ok_and(|fig| {
-                        fig.panels.len() == 3
+                        fig.panels.len() == 4
+                            && fig.panels[3].heatmap().is_some()
                             && fig.panels[2]
                                 .series
                                 .iter()
@@ -589,6 +612,17 @@ fn a_fit_job_and_its_outcome_round_trip_as_json() {
     let ok = Ok(FittedDesign {
         params: truth(),
         summary: "k_t = 11.2".to_string(),
+        explained: false,
+        landscape: Some(Box::new(peri::model::fit::Landscape {
+            keys: [KT.into(), Y0.into()],
+            log: [true, false],
+            x: vec![1.0, 10.0],
+            y: vec![20.0, 30.0],
+            rms_mm: vec![Some(1.5), None, Some(0.25), Some(3.0)],
+            scan: vec![[2.0, 25.0]],
+            paths: vec![vec![[2.0, 25.0], [3.0, 26.5]]],
+            result: [3.0, 26.5],
+        })),
     });
     assert_eq!(FitJob::outcome_from_json(&FitJob::outcome_json(&ok)), ok);
     // A failure comes back as its message.
@@ -618,4 +652,181 @@ fn a_fit_job_and_its_outcome_round_trip_as_json() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("feet.mu"), "{e}");
+}
+
+/// Six true designs spread over the search ranges of k_t (1–1000 N·mm/rad, logarithmic) and
+/// y0 (0–100 mm), away from the defaults (11.5 N·mm/rad, 31.5 mm).
+const SIX_TRUTHS: [(f64, f64); 6] = [
+    (4.0, 70.0),
+    (7.0, 15.0),
+    (25.0, 50.0),
+    (60.0, 20.0),
+    (150.0, 60.0),
+    (300.0, 10.0),
+];
+
+fn fit_to(truth_kt: f64, truth_y0: f64, noise_mm: f64) -> peri::model::fit::FitReport {
+    use peri::model::fit::{DEFAULT_FREE, fit, free_parameters};
+    let truth = Params::defaults()
+        .with_value(KT, truth_kt)
+        .and_then(|p| p.with_value(Y0, truth_y0))
+        .unwrap();
+    let text = measurements(&truth, noise_mm);
+    let measured = peri::model::validate::parse_measurements("m.csv", &text).unwrap();
+    let free = free_parameters(&DEFAULT_FREE).unwrap();
+    fit(&Params::defaults(), &free, &measured, &mut |_, _| true).unwrap()
+}
+
+#[test]
+fn six_hidden_truths_are_found_from_noise_free_measurements() {
+    for (kt, y0) in SIX_TRUTHS {
+        let r = fit_to(kt, y0, 0.0);
+        let (_, rms) = r.rms_mm();
+        assert!(
+            rms <= 0.01,
+            "truth ({kt}, {y0}): RMS {rms} mm: {}",
+            r.summary()
+        );
+        for (f, truth) in r.fitted.iter().zip([kt, y0]) {
+            assert!(
+                (f.value - truth).abs() <= 0.01 * truth,
+                "truth ({kt}, {y0}): {} = {}: {}",
+                f.spec.symbol,
+                f.value,
+                r.summary()
+            );
+        }
+        assert!(r.verdict.explained, "{}", r.summary());
+        assert!(r.evaluations <= r.budget);
+    }
+}
+
+#[test]
+fn six_hidden_truths_are_found_within_their_errors_from_noisy_measurements() {
+    for (kt, y0) in SIX_TRUTHS {
+        let r = fit_to(kt, y0, 0.05);
+        assert!(r.verdict.explained, "truth ({kt}, {y0}): {}", r.summary());
+        for (i, (f, truth)) in r.fitted.iter().zip([kt, y0]).enumerate() {
+            let within = f
+                .std_error
+                .is_some_and(|se| (f.value - truth).abs() <= 2.0 * se);
+            let weak = r.weak_pairs.iter().any(|&(a, b, _)| a == i || b == i);
+            assert!(
+                within || weak,
+                "truth ({kt}, {y0}): {} = {} ± {:?}: {}",
+                f.spec.symbol,
+                f.value,
+                f.std_error,
+                r.summary()
+            );
+        }
+    }
+}
+
+/// The case of a narrow valley cut into pieces by the model's jumps: the RMS residual along
+/// k_t at y0 = 33.2 mm is 5.19 mm at 13.5 N·mm/rad, 0.39 mm at 13.6, 0 at 13.7 and 9.06 mm at
+/// 13.9; the fit finds the piece that holds the answer.
+#[test]
+fn a_truth_in_a_narrow_piece_of_the_valley_is_found() {
+    let r = fit_to(13.7, 33.2, 0.0);
+    assert!(r.rms_mm().1 <= 0.01, "{}", r.summary());
+    assert!(
+        (r.fitted[0].value - 13.7).abs() <= 0.01 * 13.7,
+        "{}",
+        r.summary()
+    );
+    assert!(
+        (r.fitted[1].value - 33.2).abs() <= 0.01 * 33.2,
+        "{}",
+        r.summary()
+    );
+}
+
+/// Poses the model cannot make (every measured position 1.5 times what the model gives at
+/// k_t = 13.7 N·mm/rad, y0 = 33.2 mm): the best fit found is reported, with the verdict that
+/// it did not explain them, exit 0.
+#[test]
+fn measurements_the_model_cannot_explain_get_that_verdict() {
+    let dir = tempfile::tempdir().unwrap();
+    let design = Params::defaults()
+        .with_value(KT, 13.7)
+        .and_then(|p| p.with_value(Y0, 33.2))
+        .unwrap();
+    let text = measurements(&design, 0.0);
+    let scaled: String = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 0 {
+                return format!("{l}\n");
+            }
+            let f: Vec<&str> = l.split(',').collect();
+            let x: f64 = f[2].parse().unwrap();
+            let y: f64 = f[3].parse().unwrap();
+            format!("{},{},{},{}\n", f[0], f[1], 1.5 * x, 1.5 * y)
+        })
+        .collect();
+    let m = temp(&dir, "scaled.csv", &scaled);
+    let v = fit_json(&m, &[]);
+    assert_eq!(v["verdict"], "not explained", "{v}");
+    let text = v["verdict_text"].as_str().unwrap();
+    assert!(text.contains("did not explain"), "{text}");
+    assert!(num(&v["rms_after_mm"]) > 3.0 * num(&v["noise_mm"]));
+    assert!(num(&v["rms_per_noise"]) > 3.0);
+    // The CSV form says it on stderr, and the fitted file says it too.
+    let out_toml = dir.path().join("best.toml");
+    let out = peri()
+        .args(["fit", "--measurements", m.to_str().unwrap()])
+        .args(["--format", "csv", "--out", out_toml.to_str().unwrap()])
+        .assert()
+        .success()
+        .get_output()
+        .clone();
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("verdict: the fit did not explain the measurements"),
+        "{err}"
+    );
+    let toml = std::fs::read_to_string(&out_toml).unwrap();
+    assert!(
+        toml.contains("# the fit did not explain the measurements"),
+        "{toml}"
+    );
+    // The library's report says it in its summary, first.
+    let measured = peri::model::validate::parse_measurements("s.csv", &scaled).unwrap();
+    let free = peri::model::fit::free_parameters(&[KT, Y0]).unwrap();
+    let r = peri::model::fit::fit(&Params::defaults(), &free, &measured, &mut |_, _| true).unwrap();
+    assert!(!r.verdict.explained);
+    assert!(
+        r.summary()
+            .starts_with("the fit did not explain the measurements"),
+        "{}",
+        r.summary()
+    );
+}
+
+/// A stated noise decides the verdict: noisy measurements (±0.05 mm) are explained at their
+/// noise, and not at a noise a hundred times smaller; a bad noise is refused, naming the flag.
+#[test]
+fn the_cli_prints_the_verdict_against_a_stated_noise() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = temp(&dir, "m.csv", &measurements(&truth(), 0.05));
+    let v = fit_json(&m, &["--noise-mm", "0.03"]);
+    assert_eq!(v["noise"], "stated");
+    assert_eq!(num(&v["noise_mm"]), 0.03);
+    assert_eq!(v["verdict"], "explained", "{v}");
+    let small = fit_json(&m, &["--noise-mm", "0.0003"]);
+    assert_eq!(small["verdict"], "not explained", "{small}");
+    let text = small["verdict_text"].as_str().unwrap();
+    assert!(
+        text.contains("did not explain") && text.contains("the stated measurement noise"),
+        "{text}"
+    );
+    for bad in ["0", "-1", "nan", "1000"] {
+        let flag = format!("--noise-mm={bad}");
+        rejects(
+            &["fit", "--measurements", m.to_str().unwrap(), &flag],
+            &["--noise-mm", "must be a number above 0 and at most 100 mm"],
+        );
+    }
 }

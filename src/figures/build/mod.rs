@@ -52,6 +52,8 @@ pub struct FigureInputs {
     pub cycles: usize,
     /// Measured front-plate positions, if any.
     pub measurements: Option<Vec<Measurement>>,
+    /// The objective's landscape of a fit (the fit figure shows it), if any.
+    pub landscape: Option<crate::model::fit::Landscape>,
     pub bellows_sweep: SweepSpec,
     pub friction_sweep: SweepSpec,
     pub map: MapSpec,
@@ -68,6 +70,7 @@ impl FigureInputs {
             gait: Gait::Forward,
             cycles: FLOOR_PATH_CYCLES.get(),
             measurements: None,
+            landscape: None,
             bellows_sweep: SweepSpec::bellows(),
             friction_sweep: SweepSpec::friction(),
             map: MapSpec::default(),
@@ -85,7 +88,11 @@ pub fn relevant(id: FigureId, inp: &FigureInputs) -> FigureInputs {
         FigureId::Paths => (k.phi_l_deg, k.phi_r_deg) = (inp.phi_l_deg, inp.phi_r_deg),
         FigureId::GaitExpansion | FigureId::Torque => k.gait = inp.gait,
         FigureId::FloorPath => k.cycles = inp.cycles,
-        FigureId::Validation | FigureId::Fit => k.measurements = inp.measurements.clone(),
+        FigureId::Validation => k.measurements = inp.measurements.clone(),
+        FigureId::Fit => {
+            k.measurements = inp.measurements.clone();
+            k.landscape = inp.landscape.clone();
+        }
         FigureId::ParetoBellows => k.bellows_sweep = inp.bellows_sweep.clone(),
         FigureId::ParetoFriction => k.friction_sweep = inp.friction_sweep.clone(),
         FigureId::DesignMap => k.map = inp.map.clone(),
@@ -165,7 +172,9 @@ pub fn build_resumable(
         FigureId::Paths => paths(&robot, [inp.phi_l_deg, inp.phi_r_deg])?,
         FigureId::CellHeights => cell_heights(&robot),
         FigureId::Validation => validation(&robot, inp.measurements.as_deref())?,
-        FigureId::Fit => fit_residuals(&robot, inp.measurements.as_deref())?,
+        FigureId::Fit => {
+            fit_residuals(&robot, inp.measurements.as_deref(), inp.landscape.as_ref())?
+        }
         FigureId::ParetoBellows => pareto(&inp.params, &inp.bellows_sweep, cancel, memo)?,
         FigureId::ParetoFriction => pareto(&inp.params, &inp.friction_sweep, cancel, memo)?,
         FigureId::Torque => torque(&robot, inp.gait)?,

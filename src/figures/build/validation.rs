@@ -3,7 +3,9 @@
 
 use super::{FigureError, Parts};
 use crate::figures::palette as pal;
-use crate::figures::{Axis, Panel, Series, Shape};
+use crate::figures::{Axis, Corner, Heatmap, Item, Mark, MarkKind, Panel, Scale, Series, Shape};
+use crate::model::fit::Landscape;
+use crate::model::params::ParamSpec;
 use crate::model::robot::{Gait, Robot, RobotPose};
 use crate::model::tower::TowerError;
 use crate::model::validate::{Measurement, compare};
@@ -133,6 +135,7 @@ pub(super) fn validation(
 pub(super) fn fit_residuals(
     robot: &Robot,
     measured: Option<&[Measurement]>,
+    landscape: Option<&Landscape>,
 ) -> Result<Parts, FigureError> {
     let step_axis = || Axis::new("gait step", "step");
     let mut ys = Panel::new(
@@ -226,5 +229,94 @@ pub(super) fn fit_residuals(
     if !res.series.is_empty() {
         panels.push(res);
     }
+    let mut caption = caption;
+    if let Some(l) = landscape {
+        panels.push(landscape_panel(l));
+        caption.push_str(
+            " The last panel: the fit's RMS residual over its two leading free parameters (the \
+             others at their fitted values), with the scan's points, the refinements' paths and \
+             the result.",
+        );
+    }
     Ok(("Model against measured positions".into(), caption, panels))
+}
+
+/// The objective over a fit's two leading free parameters: a heat map of log₁₀ of the RMS
+/// residual, the scan's points, each refinement's path and the result.
+pub(super) fn landscape_panel(l: &Landscape) -> Panel {
+    let axis = |i: usize| {
+        let (symbol, unit) =
+            ParamSpec::find(&l.keys[i]).map_or((l.keys[i].as_str(), ""), |s| (s.symbol, s.unit));
+        let unit = if unit.is_empty() { "1" } else { unit };
+        if l.log[i] {
+            Axis::new(
+                format!("log₁₀ {symbol} ({symbol} in {unit})"),
+                format!("log10_{}", l.keys[i]),
+            )
+        } else {
+            Axis::new(format!("{symbol} ({unit})"), l.keys[i].clone())
+        }
+    };
+    let at = |i: usize, v: f64| if l.log[i] { v.log10() } else { v };
+    let xy = |p: &[f64; 2]| [at(0, p[0]), at(1, p[1])];
+    let mut panel = Panel::new("RMS residual over the free parameters", axis(0), axis(1));
+    let values: Vec<f64> = l
+        .rms_mm
+        .iter()
+        .map(|v| v.map_or(f64::NAN, |v| v.max(1e-6).log10()))
+        .collect();
+    let finite = values.iter().copied().filter(|v| v.is_finite());
+    let lo = finite.clone().fold(f64::INFINITY, f64::min);
+    let hi = finite.fold(f64::NEG_INFINITY, f64::max);
+    let range = if lo < hi {
+        (lo, hi)
+    } else {
+        (lo - 1.0, lo + 1.0)
+    };
+    let value = Axis::new("log₁₀ RMS residual (RMS in mm)", "log10_rms_mm");
+    panel.series.push(Series {
+        name: value.label.clone(),
+        colour: pal::CURRENT,
+        item: Item::Heatmap(Heatmap {
+            x: l.x.iter().map(|&v| at(0, v)).collect(),
+            y: l.y.iter().map(|&v| at(1, v)).collect(),
+            outlined: vec![false; values.len()],
+            values,
+            value,
+            scale: Scale::Sequential,
+            range: if range.0.is_finite() {
+                range
+            } else {
+                (0.0, 1.0)
+            },
+        }),
+    });
+    panel.series.push(Series {
+        name: "scan points".into(),
+        colour: pal::DOMINATED,
+        item: Item::Points {
+            points: l.scan.iter().map(xy).collect(),
+            shape: Shape::Circle,
+            radius: 1.2,
+            filled: true,
+        },
+    });
+    for (k, path) in l.paths.iter().enumerate() {
+        let colour = pal::VARIANTS[(k + 1) % pal::VARIANTS.len()];
+        let mut s = Series::line(
+            format!("refinement {}", k + 1),
+            colour,
+            path.iter().map(xy).collect(),
+        );
+        if let Item::Line { width, .. } = &mut s.item {
+            *width = 1.5;
+        }
+        panel.series.push(s);
+    }
+    let r = xy(&l.result);
+    panel
+        .marks
+        .push(Mark::point(MarkKind::Current, "fitted", r[0], r[1]));
+    panel.legend = Corner::UpperRight;
+    panel
 }
