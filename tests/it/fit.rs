@@ -830,3 +830,25 @@ fn the_cli_prints_the_verdict_against_a_stated_noise() {
         );
     }
 }
+
+/// The scan, the screening and the valley search evaluate in parallel batches whose results
+/// keep their order: one thread and two give the same fit, to the last bit.
+#[test]
+fn the_fit_is_the_same_on_every_thread_count() {
+    use peri::model::fit::{fit, free_parameters};
+    let measured =
+        peri::model::validate::parse_measurements("m.csv", &measurements(&truth(), 0.05)).unwrap();
+    let free = free_parameters(&["feet.mu"]).unwrap();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| fit(&Params::defaults(), &free, &measured, &mut |_, _| true).unwrap())
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one.fitted[0].value.to_bits(), two.fitted[0].value.to_bits());
+    assert_eq!(one.ssr_after.to_bits(), two.ssr_after.to_bits());
+    assert_eq!(one.evaluations, two.evaluations);
+    assert_eq!(one.refinements, two.refinements);
+}
