@@ -63,7 +63,9 @@ fn map_as_built(b: divan::Bencher, n: usize) {
     let designs: Vec<Params> = sweep_values(0.0, 50.0, n)
         .into_iter()
         .flat_map(|kb| {
-            sweep_values(0.1, 1.0, n).into_iter().map(move |mu| (kb, mu))
+            sweep_values(0.1, 1.0, n)
+                .into_iter()
+                .map(move |mu| (kb, mu))
         })
         .map(|(kb, mu)| {
             p.with_value("bellows.stiffness_n_per_m", kb)

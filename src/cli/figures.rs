@@ -67,6 +67,10 @@ pub struct Args {
     /// Image size in pixels, WIDTHxHEIGHT (default: 620 px per panel by 500 px).
     #[arg(long, value_name = "WxH")]
     pub size: Option<String>,
+    /// The Pareto figures as built: each swept design's statistic over its tolerances, P10–P90
+    /// bands, and the front non-dominated in the statistic.
+    #[command(flatten)]
+    pub stat: super::robust::StatArgs,
 }
 
 /// The figures named by `--only`, checked.
@@ -149,6 +153,12 @@ pub fn run(a: &Args, p: &Params, format: Format) -> CliResult {
     super::servo_angle("--phi-l", a.phi_l, p)?;
     super::servo_angle("--phi-r", a.phi_r, p)?;
     inputs.gait = a.gait;
+    let choice = a.stat.choice()?;
+    inputs.stat = crate::model::robust::StatSpec {
+        stat: choice.stat,
+        samples: choice.samples,
+        seed: choice.seed,
+    };
     inputs.cycles = a.cycles.get();
     inputs.events_sweep = crate::figures::build::SweepSpec {
         key: a.events_key.clone(),

@@ -245,7 +245,7 @@ fn run_as_built(
     );
     bar.finish_and_clear();
     let robust = result.map_err(|e| CliError::Input(format!("--x-range / --y-range: {e}")))?;
-    let front = super::robust::front_stat(choice.stat);
+    let front = choice.stat.front();
     let pareto = pareto_designs(&robust.iter().map(|r| r.metrics(front)).collect::<Vec<_>>());
     let table: Vec<BuiltRow> = robust
         .iter()

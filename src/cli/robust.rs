@@ -339,9 +339,3 @@ impl AsBuilt {
         }
     }
 }
-
-/// Which statistic a front is non-dominated in: the chosen one, or for a spread (σ, P(stall)),
-/// where more is not better, the mean.
-pub fn front_stat(stat: Stat) -> Stat {
-    if stat.is_spread() { Stat::Mean } else { stat }
-}

@@ -90,6 +90,32 @@ impl Stat {
     pub fn is_spread(self) -> bool {
         matches!(self, Stat::Sd | Stat::PStall)
     }
+
+    /// Which statistic a front is non-dominated in: this one, or for a spread (σ, P(stall)),
+    /// where more is not better, the mean.
+    pub fn front(self) -> Stat {
+        if self.is_spread() { Stat::Mean } else { self }
+    }
+}
+
+/// Which number of each design a figure, a sweep or a map uses, and for one as built the
+/// samples per design and the seed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct StatSpec {
+    pub stat: Stat,
+    pub samples: usize,
+    pub seed: u32,
+}
+
+impl Default for StatSpec {
+    /// As designed.
+    fn default() -> StatSpec {
+        StatSpec {
+            stat: Stat::Nominal,
+            samples: 64,
+            seed: DEFAULT_SEED,
+        }
+    }
 }
 
 /// Mean, spread and percentiles of one metric over the samples that ran, each with its

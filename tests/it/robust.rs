@@ -283,3 +283,67 @@ fn a_map_as_built_has_a_row_per_design_in_csv() {
     );
     assert_eq!(lines.count(), 6);
 }
+
+#[test]
+fn the_pareto_figure_as_built_has_bands_and_says_its_statistic() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("f");
+    peri()
+        .args([
+            "figures",
+            "--out",
+            out.to_str().unwrap(),
+            "--only",
+            "pareto_friction",
+            "--stat",
+            "p10",
+            "--samples",
+            "8",
+            "--format",
+            "csv",
+        ])
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(out.join("pareto_friction.csv")).unwrap();
+    assert!(
+        text.contains("Pareto front over μ, P10 as built (8 samples)"),
+        "{}",
+        &text[..200]
+    );
+    for band in [
+        "D P10 as built",
+        "D P90 as built",
+        "κ P10 as built",
+        "κ P90 as built",
+    ] {
+        assert!(text.contains(band), "no {band}");
+    }
+    // The D line is the P10: below (or on) the P90 band everywhere.
+    let col = |series: &str| -> Vec<f64> {
+        text.lines()
+            .filter(|l| {
+                l.contains(&format!(",{series},")) || l.contains(&format!(",\"{series}\","))
+            })
+            .map(|l| l.split(',').nth_back(2).unwrap().parse::<f64>().unwrap())
+            .collect()
+    };
+    let (d, hi) = (col("D, P10 as built"), col("D P90 as built"));
+    assert!(!d.is_empty() && d.len() == hi.len());
+    assert!(d.iter().zip(&hi).all(|(a, b)| a <= b));
+    // As designed, no bands.
+    let plain = dir.path().join("g");
+    peri()
+        .args([
+            "figures",
+            "--out",
+            plain.to_str().unwrap(),
+            "--only",
+            "pareto_friction",
+            "--format",
+            "csv",
+        ])
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(plain.join("pareto_friction.csv")).unwrap();
+    assert!(!text.contains("as built"));
+}

@@ -59,6 +59,9 @@ pub struct FigureInputs {
     pub landscape: Option<crate::model::fit::Landscape>,
     pub bellows_sweep: SweepSpec,
     pub friction_sweep: SweepSpec,
+    /// Which number of each swept design the Pareto figures use: as designed, or a statistic
+    /// as built.
+    pub stat: crate::model::robust::StatSpec,
     /// The sweep of the event audit (`events`).
     pub events_sweep: SweepSpec,
     pub map: MapSpec,
@@ -78,6 +81,7 @@ impl FigureInputs {
             landscape: None,
             bellows_sweep: SweepSpec::bellows(),
             friction_sweep: SweepSpec::friction(),
+            stat: Default::default(),
             events_sweep: SweepSpec::events(),
             map: MapSpec::default(),
             turning_steps: 32,
@@ -185,8 +189,10 @@ pub fn build_resumable(
         FigureId::Fit => {
             fit_residuals(&robot, inp.measurements.as_deref(), inp.landscape.as_ref())?
         }
-        FigureId::ParetoBellows => pareto(&inp.params, &inp.bellows_sweep, cancel, memo)?,
-        FigureId::ParetoFriction => pareto(&inp.params, &inp.friction_sweep, cancel, memo)?,
+        FigureId::ParetoBellows => pareto(&inp.params, &inp.bellows_sweep, inp.stat, cancel, memo)?,
+        FigureId::ParetoFriction => {
+            pareto(&inp.params, &inp.friction_sweep, inp.stat, cancel, memo)?
+        }
         FigureId::Torque => torque(&robot, inp.gait)?,
         FigureId::FloorPath => floor_path(&robot, inp.cycles)?,
         FigureId::TurningMap => turning(&robot, inp, cancel)?,

@@ -5,25 +5,102 @@ use super::common::{d_axis, k_axis, param_axis};
 use super::{Cancel, FigureError, Parts, SweepSpec};
 use crate::figures::palette as pal;
 use crate::figures::{Mark, MarkKind, Panel, Pick, Series, Shape};
-use crate::model::design::{MetricsMemo, sweep_resumable};
+use crate::model::design::{MetricsMemo, SweepPoint, pareto_designs, sweep_resumable};
 use crate::model::params::{ParamSpec, Params};
+use crate::model::robot::DesignMetrics;
 use crate::model::robot::Robot;
+use crate::model::robust::{RobustError, StatSpec, robust_batch};
+
+/// P10 and P90 of D and of κ of each swept design as built.
+struct Bands {
+    d: Vec<[f64; 2]>,
+    k: Vec<[f64; 2]>,
+}
+
+/// The swept designs as built under `stat`: the statistic's metrics of each, the front
+/// non-dominated in it, the P10–P90 bands, and the current design's metrics.
+fn as_built(
+    p: &Params,
+    spec: &SweepSpec,
+    values: &[f64],
+    stat: StatSpec,
+    cancel: Cancel,
+) -> Result<(Vec<SweepPoint>, Bands, DesignMetrics), FigureError> {
+    let mut designs: Vec<Params> = values
+        .iter()
+        .map(|&v| p.with_value(&spec.key, v))
+        .collect::<Result<_, _>>()
+        .map_err(|e| FigureError::input(&spec.key, e.to_string()))?;
+    designs.push(p.clone());
+    let mut robust =
+        robust_batch(&designs, stat.samples, stat.seed, &|| {}, cancel).map_err(|e| match e {
+            RobustError::Cancelled => FigureError::Cancelled,
+            RobustError::Param(pe) => FigureError::input(&spec.key, pe.to_string()),
+        })?;
+    let current = robust.pop().map(|r| r.metrics(stat.stat));
+    let front = pareto_designs(
+        &robust
+            .iter()
+            .map(|r| r.metrics(stat.stat.front()))
+            .collect::<Vec<_>>(),
+    );
+    let points = values
+        .iter()
+        .zip(&robust)
+        .zip(front)
+        .map(|((&value, r), pareto)| SweepPoint {
+            value,
+            metrics: r.metrics(stat.stat),
+            pareto,
+        })
+        .collect();
+    let band = |s: &crate::model::robust::Stats| [s.p10, s.p90];
+    let bands = Bands {
+        d: robust.iter().map(|r| band(&r.forward_mm)).collect(),
+        k: robust.iter().map(|r| band(&r.curvature_per_m)).collect(),
+    };
+    Ok((
+        points,
+        bands,
+        current.unwrap_or(DesignMetrics {
+            forward_mm: f64::NAN,
+            heading_rad: f64::NAN,
+            radius_mm: f64::NAN,
+            curvature_per_m: f64::NAN,
+        }),
+    ))
+}
 
 pub(super) fn pareto(
     p: &Params,
     spec: &SweepSpec,
+    stat: StatSpec,
     cancel: Cancel,
     memo: &MetricsMemo,
 ) -> Result<Parts, FigureError> {
     let values = spec.values();
-    let points = sweep_resumable(p, &spec.key, &values, &|| {}, cancel, memo)?;
+    let (points, bands, current) = if stat.stat.sampled() {
+        let (points, bands, current) = as_built(p, spec, &values, stat, cancel)?;
+        (points, Some(bands), current)
+    } else {
+        let points = sweep_resumable(p, &spec.key, &values, &|| {}, cancel, memo)?;
+        (points, None, Robot::new(p).metrics()?)
+    };
     if cancel() {
         return Err(FigureError::Cancelled);
     }
-    let current = Robot::new(p).metrics()?;
     let here = p.value_of(&spec.key).unwrap_or(f64::NAN);
     let sym = ParamSpec::find(&spec.key).map_or(spec.key.as_str(), |s| s.symbol);
-    let mut front = Panel::new(format!("Pareto front over {sym}"), d_axis(), k_axis());
+    let which = if stat.stat.sampled() {
+        format!(", {} ({} samples)", stat.stat.label(), stat.samples)
+    } else {
+        String::new()
+    };
+    let mut front = Panel::new(
+        format!("Pareto front over {sym}{which}"),
+        d_axis(),
+        k_axis(),
+    );
     let dk: Vec<[f64; 2]> = points
         .iter()
         .map(|pt| [pt.metrics.forward_mm, pt.metrics.curvature_per_m])
@@ -66,8 +143,15 @@ pub(super) fn pareto(
         points: dk,
     });
     let mut vs_d = Panel::new(format!("D over {sym}"), param_axis(&spec.key), d_axis());
+    let metric = |m: &str| {
+        if stat.stat.sampled() {
+            format!("{m}, {}", stat.stat.label())
+        } else {
+            m.to_string()
+        }
+    };
     vs_d.series.push(Series::line(
-        "D",
+        metric("D"),
         pal::DYNAMIC,
         points
             .iter()
@@ -80,9 +164,35 @@ pub(super) fn pareto(
         here,
         current.forward_mm,
     ));
+    if let Some(b) = &bands {
+        for (i, name) in [(0, "D P10 as built"), (1, "D P90 as built")] {
+            vs_d.series.push(Series::dashed(
+                name,
+                pal::DYNAMIC,
+                points
+                    .iter()
+                    .zip(&b.d)
+                    .map(|(pt, q)| [pt.value, q[i]])
+                    .collect(),
+            ));
+        }
+    }
     let mut vs_k = Panel::new(format!("κ over {sym}"), param_axis(&spec.key), k_axis());
+    if let Some(b) = &bands {
+        for (i, name) in [(0, "κ P10 as built"), (1, "κ P90 as built")] {
+            vs_k.series.push(Series::dashed(
+                name,
+                pal::SECOND,
+                points
+                    .iter()
+                    .zip(&b.k)
+                    .map(|(pt, q)| [pt.value, q[i]])
+                    .collect(),
+            ));
+        }
+    }
     vs_k.series.push(Series::line(
-        "κ",
+        metric("κ"),
         pal::SECOND,
         points
             .iter()
@@ -128,7 +238,7 @@ pub(super) fn pareto(
             param_axis(&spec.key).label
         ),
         format!(
-            "{} designs from {sym} = {} to {}: {n_opt} non-dominated; higher {sym} gives {} D and {} κ overall.",
+            "{} designs from {sym} = {} to {}{which}: {n_opt} non-dominated; higher {sym} gives {} D and {} κ overall.",
             points.len(),
             spec.range.0,
             spec.range.1,
