@@ -143,6 +143,7 @@ pub(super) fn text(n: &Numbers, w: &Writer) -> Section {
     Section {
         claim: Claim::BellowsFriction,
         verdict,
+        as_built: None,
         finding,
         body: b,
         figures: vec![n.fig.clone()],

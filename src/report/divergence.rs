@@ -231,6 +231,7 @@ pub(super) fn text(n: &Numbers, w: &Writer) -> Section {
     Section {
         claim: Claim::Divergence,
         verdict,
+        as_built: None,
         finding,
         body: b,
         figures: vec![n.fig.clone()],

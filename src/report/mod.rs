@@ -112,6 +112,10 @@ pub struct Section {
     pub verdict: Verdict,
     /// One line for the summary table.
     pub finding: String,
+    /// Whether the claimed trend holds for the expected values as built (over the design's
+    /// tolerances), and in short why; `None` for a claim about one design's motion rather than
+    /// a trend over designs.
+    pub as_built: Option<(Verdict, String)>,
     /// The section's Markdown, without its heading.
     pub body: String,
     pub figures: Vec<(String, Figure)>,
@@ -155,11 +159,17 @@ pub fn build(p: &Params, figures_dir: &str) -> Result<Report, FigureError> {
         .collect::<Result<Vec<_>, _>>()?;
     let mut md = String::new();
     md.push_str(&header(p));
-    md.push_str("| # | claim | verdict | in short |\n|---|---|---|---|\n");
+    md.push_str(
+        "| # | claim | verdict | in short | expected values as built |\n|---|---|---|---|---|\n",
+    );
     for (i, s) in sections.iter().enumerate() {
+        let built = match &s.as_built {
+            Some((v, why)) => format!("**{}**: {why}", v.word()),
+            None => "— (one design's motion, not a trend over designs)".to_string(),
+        };
         let _ = writeln!(
             md,
-            "| {} | {} | **{}** | {} |",
+            "| {} | {} | **{}** | {} | {built} |",
             i + 1,
             s.claim.title(),
             s.verdict.word(),

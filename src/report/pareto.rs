@@ -11,6 +11,7 @@ use crate::figures::{Figure, FigureError, FigureId, FigureInputs};
 use crate::model::design::{SweepPoint, sweep, sweep_values};
 use crate::model::params::fmt_num;
 use crate::model::robot::{DesignMetrics, Gait, Robot};
+use crate::model::robust::{DEFAULT_SEED, Robust, RobustError, robust_batch};
 
 /// What the paper says of one sweep, and how the report shows it.
 struct Said {
@@ -88,6 +89,19 @@ pub(super) struct Numbers {
     r_psi: f64,
     /// Where κ does not follow the claim: how its jumps line up with the towers'.
     jumps: Option<Jumps>,
+    /// The same sweep as built: the designs, and the rank correlations with the parameter of
+    /// the mean D and the mean κ over each design's tolerances.
+    built: Built,
+}
+
+/// Designs and samples of the report's sweeps as built.
+pub const BUILT_DESIGNS: usize = 64;
+pub const BUILT_SAMPLES: usize = 32;
+
+/// The claim's trends for the expected values as built.
+struct Built {
+    rd: f64,
+    rk: f64,
 }
 
 /// A trend as claimed: a rank correlation of at least 0.5 in the claimed direction.
@@ -126,6 +140,22 @@ pub(super) fn compute(m: &Model, claim: Claim) -> Result<Numbers, FigureError> {
         }
     });
     let (rd, rk) = (spearman(&values, &dv), spearman(&values, &kv));
+    let built_values = sweep_values(spec.range.0, spec.range.1, BUILT_DESIGNS);
+    let designs: Vec<crate::model::params::Params> = built_values
+        .iter()
+        .map(|&v| p.with_value(&spec.key, v))
+        .collect::<Result<_, _>>()?;
+    let robust = robust_batch(&designs, BUILT_SAMPLES, DEFAULT_SEED, &|| {}, &|| false).map_err(
+        |e| match e {
+            RobustError::Cancelled => FigureError::Cancelled,
+            RobustError::Param(pe) => FigureError::from(pe),
+        },
+    )?;
+    let mean = |f: fn(&Robust) -> f64| robust.iter().map(f).collect::<Vec<_>>();
+    let built = Built {
+        rd: spearman(&built_values, &mean(|r| r.forward_mm.mean)),
+        rk: spearman(&built_values, &mean(|r| r.curvature_per_m.mean)),
+    };
     let jumps = if agrees(rk, said.more_k) {
         None
     } else {
@@ -147,6 +177,7 @@ pub(super) fn compute(m: &Model, claim: Claim) -> Result<Numbers, FigureError> {
         rd,
         rk,
         jumps,
+        built,
     })
 }
 
@@ -204,6 +235,22 @@ impl Numbers {
             agrees(self.rd, self.said.more_d),
             agrees(self.rk, self.said.more_k),
         )
+    }
+
+    /// Whether the mean D and mean κ as built follow the claim.
+    fn ok_built(&self) -> (bool, bool) {
+        (
+            agrees(self.built.rd, self.said.more_d),
+            agrees(self.built.rk, self.said.more_k),
+        )
+    }
+
+    fn verdict_built(&self) -> Verdict {
+        match self.ok_built() {
+            (true, true) => Verdict::Reproduced,
+            (false, false) => Verdict::NotReproduced,
+            _ => Verdict::Partly,
+        }
     }
 
     fn verdict(&self) -> Verdict {
@@ -363,7 +410,31 @@ pub(super) fn text(n: &Numbers, w: &Writer) -> Section {
             },
         );
     }
+    let built = n.verdict_built();
+    let _ = write!(
+        b,
+        "\n\n**As built** (the mean over {BUILT_SAMPLES} samples of the design's tolerances, the \
+         same sample offsets for each of {BUILT_DESIGNS} designs from {sym} = {} to {}): the \
+         expected D {} with {sym} (rank correlation {}) and the expected κ {} ({}): **{}**.",
+        fmt_num(n.spec.range.0),
+        fmt_num(n.spec.range.1),
+        trend(n.built.rd),
+        f.d(n.built.rd, 2),
+        trend(n.built.rk),
+        f.d(n.built.rk, 2),
+        built.word(),
+    );
     b.push('\n');
+    let as_built = Some((
+        built,
+        format!(
+            "mean D {} ({}), mean κ {} ({})",
+            trend(n.built.rd),
+            f.d(n.built.rd, 2),
+            trend(n.built.rk),
+            f.d(n.built.rk, 2)
+        ),
+    ));
     let finding = format!(
         "D {} (rank corr. {}), κ {} (rank corr. {})",
         trend(rd),
@@ -374,6 +445,7 @@ pub(super) fn text(n: &Numbers, w: &Writer) -> Section {
     Section {
         claim: n.claim,
         verdict,
+        as_built,
         finding,
         body: b,
         figures: vec![n.fig.clone()],

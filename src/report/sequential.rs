@@ -319,6 +319,7 @@ pub(super) fn text(n: &Numbers, w: &Writer) -> Section {
     Section {
         claim: Claim::Sequential,
         verdict,
+        as_built: None,
         finding,
         body: b,
         figures: vec![n.fig.clone()],

@@ -161,6 +161,7 @@ pub(super) fn text(n: &Numbers, w: &Writer) -> Section {
     Section {
         claim: Claim::Turning,
         verdict,
+        as_built: None,
         finding,
         body: b,
         figures: vec![n.fig.clone()],
