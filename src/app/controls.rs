@@ -6,7 +6,7 @@
 //! when committed, or refused as typed with the message under the control.
 
 use super::command::Command;
-use super::numfield::{Typed, WholeError, format_value, number_box, parse_whole, shown};
+use super::numfield::{Typed, WholeError, format_value, number_box, parse_whole, shown, text_box};
 use super::platform::{DialogKind, Progress, RecordingProgress};
 use super::playback::{SPEEDS, Showing};
 use super::state::{Design, Forms, Refused, ViewState};
@@ -381,6 +381,70 @@ fn param_slider(ui: &mut Ui, d: &mut Design, cx: &PanelContext, spec: &ParamSpec
         set_param(d, &name, v);
     }
     message(ui, d, cx, &name);
+    if matches!(spec.field, Field::Real { .. }) {
+        tolerance_row(ui, d, cx, spec);
+    }
+}
+
+/// Width of a tolerance box, points.
+const TOLERANCE_WIDTH: f32 = 96.0;
+
+/// The accessible name of the tolerance box of the parameter `section.key`.
+pub fn tolerance_label(name: &str) -> String {
+    format!("tolerance of {name}")
+}
+
+/// A real parameter's fabrication tolerance under its slider: its text (`10%`, `0.2 mm`,
+/// `10% uniform`), applied whole when committed through the parser of parameter files, or
+/// refused as typed with the parser's message under it.
+fn tolerance_row(ui: &mut Ui, d: &mut Design, cx: &PanelContext, spec: &ParamSpec) {
+    let name = spec.name();
+    let Some(tol) = d.params.tolerance.get(&name) else {
+        return;
+    };
+    let key = format!("{}.{name}", crate::model::tolerance::SECTION);
+    let hover = format!(
+        "{key}: how far {name} may lie from its value in a robot as built — relative (10%), \
+         absolute ({}), optionally uniform (10% uniform; normal is the default); 0: exact",
+        match spec.unit {
+            "" => "0.05".to_string(),
+            unit => format!("0.2 {unit}"),
+        }
+    );
+    ui.horizontal(|ui| {
+        ui.add_space(12.0);
+        ui.label(RichText::new("± as built").small())
+            .on_hover_text(&hover);
+        let text = d
+            .refused(&key)
+            .map_or_else(|| tol.text(spec), |r| r.typed.clone());
+        let (b, typed) = text_box(ui, ui.scope_id().with(&key), &text, TOLERANCE_WIDTH);
+        let b = b.on_hover_text(&hover);
+        let accessible = tolerance_label(&name);
+        ui.ctx()
+            .accesskit_node_builder(b.id, |n| n.set_label(accessible));
+        if let Some(typed) = typed {
+            set_tolerance(d, spec, &typed);
+        }
+    });
+    message(ui, d, cx, &key);
+}
+
+/// Sets the tolerance of `spec` from its text if the parser of parameter files reads it;
+/// else keeps the design and records the parser's message under the control.
+pub fn set_tolerance(d: &mut Design, spec: &ParamSpec, text: &str) {
+    let name = spec.name();
+    let key = format!("{}.{name}", crate::model::tolerance::SECTION);
+    let mut t = d.params.tolerance.clone();
+    match t.set_text(&name, text) {
+        Ok(()) => {
+            d.params.tolerance = t;
+            d.accept(&key);
+        }
+        Err(e) => {
+            d.refuse(key, Refused::new(text, e.to_string()));
+        }
+    }
 }
 
 /// A unit as shown beside a value: "–" for a dimensionless one (as the parameter table writes

@@ -65,6 +65,17 @@ pub fn format_value(v: f64) -> String {
 /// A box showing `shown_text` (the value, or a refused text); while focused it edits a buffer
 /// of its own. Returns the response and, on a commit, what was typed.
 pub fn number_box(ui: &mut Ui, id: Id, shown_text: &str, width: f32) -> (Response, Option<Typed>) {
+    let (r, text) = text_box(ui, id, shown_text, width);
+    let typed = text.map(|text| match parse_number(&text) {
+        Ok(v) => Typed::Value(v),
+        Err(why) => Typed::Refused { text, why },
+    });
+    (r, typed)
+}
+
+/// As [`number_box`], for a text the caller parses: on a commit of an edited text, the text
+/// exactly as typed.
+pub fn text_box(ui: &mut Ui, id: Id, shown_text: &str, width: f32) -> (Response, Option<String>) {
     let buffer_id = id.with("buffer");
     let editing: Option<String> = ui.data(|d| d.get_temp(buffer_id));
     let mut text = editing.clone().unwrap_or_else(|| shown_text.to_string());
@@ -81,10 +92,7 @@ pub fn number_box(ui: &mut Ui, id: Id, shown_text: &str, width: f32) -> (Respons
         ui.data_mut(|d| d.remove::<String>(buffer_id));
         let cancelled = ui.input(|i| i.key_pressed(Key::Escape));
         if !cancelled && editing.is_some() && text != shown_text {
-            typed = Some(match parse_number(&text) {
-                Ok(v) => Typed::Value(v),
-                Err(why) => Typed::Refused { text, why },
-            });
+            typed = Some(text);
         }
     }
     (r, typed)

@@ -1909,3 +1909,73 @@ fn a_failed_save_from_the_close_prompt_keeps_the_last_good_path() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_typed_tolerance_is_applied_whole_or_refused_as_typed() {
+    use peri::app::controls::tolerance_label;
+    use peri::model::params::ParamSpec;
+    use peri::model::tolerance::Tolerance;
+    const K_T: &str = "drive.stiffness_nmm_per_rad";
+    let dir = std::env::temp_dir().join(format!("peri-app-ui-tol-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("design.toml");
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    type_into(&mut h, "path", &path.display().to_string());
+    h.get_by_label("All parameters").click();
+    for _ in 0..20 {
+        h.step();
+    }
+    let label = tolerance_label(K_T);
+    let spec = ParamSpec::find(K_T).unwrap();
+    let tol = |h: &Harness<'_, Studio>| h.state().design().params().tolerance.get(K_T);
+    let shown = |h: &Harness<'_, Studio>| {
+        h.get_by_role_and_label(Role::TextInput, &label)
+            .value()
+            .unwrap_or_default()
+    };
+    assert_eq!(tol(&h), Some(Tolerance::rel(0.1)));
+    assert_eq!(shown(&h), "10%");
+    assert!(!h.state().design().unsaved());
+    // Applied whole, through the parser of parameter files.
+    type_into_scrolled(&mut h, &label, "5% uniform");
+    assert_eq!(tol(&h), Some(Tolerance::rel(0.05).uniform()));
+    assert_eq!(shown(&h), "5% uniform");
+    assert!(h.state().design().unsaved(), "a tolerance is an edit");
+    type_into_scrolled(&mut h, &label, "0.5");
+    assert_eq!(tol(&h), Some(Tolerance::abs(0.5)));
+    assert_eq!(shown(&h), "0.5 N·mm/rad");
+    // Refused as typed, with the parser's message naming the field, the value and what is
+    // allowed; the tolerance is kept.
+    for bad in ["1,5%", "100%", "10% gaussian", "-1"] {
+        type_into_scrolled(&mut h, &label, bad);
+        let expected = Tolerance::parse(spec, bad).unwrap_err().to_string();
+        assert!(expected.contains(&format!("tolerance.{K_T}")), "{expected}");
+        h.get_by_label(&expected);
+        assert_eq!(shown(&h), bad);
+        assert_eq!(tol(&h), Some(Tolerance::abs(0.5)), "{bad}");
+    }
+    // A good value clears the message.
+    type_into_scrolled(&mut h, &label, "5% uniform");
+    assert_eq!(tol(&h), Some(Tolerance::rel(0.05).uniform()));
+    assert!(h.query_by_label_contains("tolerance.drive").is_none());
+    // Saved in the parameter file and in the design link.
+    h.get_by_label("Save").scroll_to_me();
+    for _ in 0..20 {
+        h.step();
+    }
+    h.get_by_label("Save").click();
+    step_until(&mut h, "the save", |s| !s.design().unsaved());
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains("[tolerance]"), "{text}");
+    assert!(
+        text.contains(&format!("\"{K_T}\" = \"5% uniform\"")),
+        "{text}"
+    );
+    let p = Params::load(Some(("design.toml", &text)), &[]).unwrap();
+    assert_eq!(p, *h.state().design().params());
+    let link = h.state().link();
+    assert!(link.contains(&format!("tolerance.{K_T}=")), "{link}");
+    assert_eq!(peri::link::parse(&link).unwrap().params, p);
+    let _ = std::fs::remove_dir_all(&dir);
+}
