@@ -1,13 +1,38 @@
 //! The right panel: the pose the servos give, the turning metrics of the design (the numbers of
 //! `peri sweep`) and the gait's step table; the plots are in the plot panel.
 
-use crate::sim::{SimError, Snapshot};
+use crate::model::robust::{Probability, Robust, Stats};
+use crate::sim::{RobustSnapshot, SimError, Snapshot};
 use egui::Ui;
+use std::sync::Arc;
 
 /// Heading shown for the current pose, degrees (the kittest UI tests read it back).
 pub const HEADING_LABEL: &str = "heading ψ";
 
-pub fn ui(ui: &mut Ui, snap: Option<&Snapshot>, error: Option<&SimError>) {
+/// The switch's label for the design as built (the kittest UI tests click it).
+pub const AS_BUILT_LABEL: &str = "as built";
+/// The switch's label for the design as designed.
+pub const AS_DESIGNED_LABEL: &str = "as designed";
+
+/// What the readouts show of the design as built.
+pub struct AsBuilt {
+    /// The newest distributions published (possibly of another design).
+    pub shown: Option<Arc<RobustSnapshot>>,
+    /// The pass under way: samples evaluated, samples in the pass.
+    pub progress: Option<(usize, usize)>,
+    /// The samples of the passes, coarse first.
+    pub samples: [usize; 2],
+    /// Computed between frames on the page's one thread (fewer samples).
+    pub polled: bool,
+}
+
+pub fn ui(
+    ui: &mut Ui,
+    snap: Option<&Snapshot>,
+    error: Option<&SimError>,
+    as_built: &mut bool,
+    built: &AsBuilt,
+) {
     let Some(s) = snap else {
         ui.label("computing…");
         return;
@@ -85,6 +110,18 @@ pub fn ui(ui: &mut Ui, snap: Option<&Snapshot>, error: Option<&SimError>) {
         ui.label(format!("{:.2} 1/m", m.curvature_per_m));
         ui.end_row();
     });
+    ui.horizontal(|ui| {
+        ui.selectable_value(as_built, false, AS_DESIGNED_LABEL)
+            .on_hover_text("the metrics of the design exactly as designed");
+        ui.selectable_value(as_built, true, AS_BUILT_LABEL)
+            .on_hover_text(
+                "beside them, their distributions over the fabrication tolerances (the \
+                 tolerance under each parameter), as `peri robust` computes them",
+            );
+    });
+    if *as_built {
+        as_built_readouts(ui, s, built);
+    }
     ui.separator();
     ui.heading(format!("{} gait, step by step", s.inputs.gait.name()));
     egui::Grid::new("steps")
@@ -118,4 +155,98 @@ fn row(ui: &mut Ui, name: &str, a: f64, b: f64, digits: usize) {
     ui.label(format!("{a:.digits$}"));
     ui.label(format!("{b:.digits$}"));
     ui.end_row();
+}
+
+/// The metrics as built beside the nominal ones, the probabilities of the events behind
+/// them, how many samples they are from, or that they are being computed.
+fn as_built_readouts(ui: &mut Ui, s: &Snapshot, built: &AsBuilt) {
+    let current = built.shown.as_ref().filter(|r| r.params == s.inputs.params);
+    let [coarse, full] = built.samples;
+    match current.map(|r| (r, &r.robust)) {
+        None => {
+            let text = match built.progress {
+                Some((done, total)) if total > 0 => {
+                    format!("as built: computing… ({done} of {total} samples)")
+                }
+                _ => "as built: computing…".to_string(),
+            };
+            ui.add(egui::Label::new(text).wrap());
+        }
+        Some((_, Err(why))) => {
+            ui.add(
+                egui::Label::new(
+                    egui::RichText::new(format!("as built: {why}"))
+                        .color(ui.visuals().error_fg_color),
+                )
+                .wrap(),
+            );
+        }
+        Some((r, Ok(robust))) => {
+            let m = &s.metrics;
+            for line in [
+                as_built_line("D", m.forward_mm, &robust.forward_mm, "mm", 1),
+                as_built_line("ψ", m.heading_rad.to_degrees(), &robust.heading_deg, "°", 1),
+                as_built_line("κ", m.curvature_per_m, &robust.curvature_per_m, "1/m", 2),
+            ] {
+                ui.add(egui::Label::new(line).wrap());
+            }
+            ui.add(egui::Label::new(egui::RichText::new(events_text(robust)).small()).wrap());
+            let mut note = format!("from {} samples of the tolerances", r.samples);
+            if r.coarse {
+                match built.progress {
+                    Some((done, total)) if total > 0 => {
+                        note += &format!("; computing {total}… ({done} of {total})");
+                    }
+                    _ => note += &format!("; computing {full}…"),
+                }
+            }
+            if built.polled {
+                note += &format!(
+                    " (in the page {coarse} then {full} samples; the desktop app takes {})",
+                    crate::sim::AS_BUILT_SAMPLES[1]
+                );
+            }
+            ui.add(egui::Label::new(egui::RichText::new(note).small().weak()).wrap());
+        }
+    }
+}
+
+/// `D 15.7 mm · as built 23.0 mm, P10–P90 12.3–29.2 mm`.
+pub fn as_built_line(
+    symbol: &str,
+    nominal: f64,
+    stats: &Stats,
+    unit: &str,
+    digits: usize,
+) -> String {
+    let sep = if unit == "°" { "" } else { " " };
+    format!(
+        "{symbol} {nominal:.digits$}{sep}{unit} · as built {:.digits$}{sep}{unit}, P10–P90 \
+         {:.digits$}–{:.digits$}{sep}{unit}",
+        stats.mean, stats.p10, stats.p90
+    )
+}
+
+/// The probabilities of the events behind the distributions, in per cent.
+pub fn events_text(r: &Robust) -> String {
+    let pct = |p: &Probability| {
+        if p.p.is_finite() {
+            format!("{:.0} %", 100.0 * p.p)
+        } else {
+            "–".to_string()
+        }
+    };
+    let snaps: Vec<String> = r.snaps.iter().map(pct).collect();
+    format!(
+        "P(stall) {}, P(loop open) {}, runs failed {}; each cell snaps within its step \
+         (in deployment order): {}",
+        pct(&r.stall),
+        pct(&r.loop_open),
+        pct(&r.failed),
+        if snaps.is_empty() {
+            "–".to_string()
+        } else {
+            snaps.join(", ")
+        }
+    )
 }

@@ -336,9 +336,16 @@ pub struct ViewState {
     /// The widths of the side panels and the height of the plot panel as the user left them
     /// (they open at their defaults).
     pub(crate) panel_sizes: PanelSizes,
+    /// The readouts show the design as built beside the design as designed.
+    pub(crate) as_built: bool,
 }
 
 impl ViewState {
+    /// Whether the readouts show the design as built.
+    pub fn as_built(&self) -> bool {
+        self.as_built
+    }
+
     pub fn options(&self) -> &ViewOptions {
         &self.options
     }
@@ -456,6 +463,7 @@ impl Default for ViewState {
             confirm_close: false,
             close_error: None,
             panel_sizes: PanelSizes::default(),
+            as_built: false,
         }
     }
 }

@@ -82,6 +82,7 @@ pub struct Studio {
     /// What was last asked of the simulation thread.
     sent: Inputs,
     sent_figure: Option<FigureRequest>,
+    sent_as_built: bool,
     /// Newest snapshot seen (to notice new ones).
     shown_version: u64,
     /// Panics of the simulation thread already reported.
@@ -118,6 +119,7 @@ impl Studio {
             scale_label: None,
             sent,
             sent_figure: None,
+            sent_as_built: false,
             shown_version: 0,
             panics_seen: 0,
         }
@@ -389,6 +391,16 @@ impl Studio {
             let w = shown.response.rect.width();
             self.view.panel_sizes.controls.shown(width, w);
         }
+        let as_built = readouts::AsBuilt {
+            shown: self.sim.as_built(),
+            progress: self.sim.as_built_progress(),
+            samples: self.sim.as_built_samples(),
+            polled: self.sim.is_polled(),
+        };
+        if self.view.as_built && as_built.progress.is_some() {
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(100));
+        }
         if self.view.show_readouts {
             let size = self.view.panel_sizes.readouts;
             let shown = size
@@ -401,7 +413,13 @@ impl Studio {
                     egui::ScrollArea::both()
                         .auto_shrink([false, true])
                         .show(ui, |ui| {
-                            readouts::ui(ui, snapshot.as_deref(), context.error.as_ref())
+                            readouts::ui(
+                                ui,
+                                snapshot.as_deref(),
+                                context.error.as_ref(),
+                                &mut self.view.as_built,
+                                &as_built,
+                            )
                         });
                 });
             let w = shown.response.rect.width();
@@ -478,6 +496,10 @@ impl Studio {
             id: self.view.plots.tab,
             settings: self.view.plots.settings(),
         });
+        if self.view.as_built != self.sent_as_built {
+            self.sim.request_as_built(self.view.as_built);
+            self.sent_as_built = self.view.as_built;
+        }
         if figure != self.sent_figure {
             self.sim.request_figure(figure.clone());
             self.sent_figure = figure;

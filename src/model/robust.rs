@@ -411,6 +411,82 @@ pub fn robust(
     Ok((robust, samples))
 }
 
+/// The evaluations of one design's samples made so far, kept across attempts: a
+/// [`robust_resumable`] cancelled part-way (a browser page's frame budget spent) goes on from
+/// them the next time, and computes only the samples still missing. One memo serves one
+/// design, sample count and seed.
+#[derive(Debug, Default)]
+pub struct EvaluationMemo {
+    slots: std::sync::Mutex<Vec<Option<Result<Evaluation, TowerError>>>>,
+    done: std::sync::atomic::AtomicUsize,
+    total: std::sync::atomic::AtomicUsize,
+}
+
+impl EvaluationMemo {
+    fn lock(&self) -> std::sync::MutexGuard<'_, Vec<Option<Result<Evaluation, TowerError>>>> {
+        self.slots
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    /// The evaluation of sample `i`, `p`: kept from an earlier attempt, or made now and kept.
+    fn evaluation(&self, i: usize, p: &Params) -> Result<Evaluation, TowerError> {
+        if let Some(Some(kept)) = self.lock().get(i) {
+            return kept.clone();
+        }
+        let e = Robot::new(p).evaluate();
+        let mut slots = self.lock();
+        if slots.len() <= i {
+            slots.resize(i + 1, None);
+        }
+        if slots[i].replace(e.clone()).is_none() {
+            self.done.fetch_add(1, Ordering::Relaxed);
+        }
+        e
+    }
+
+    /// Samples evaluated so far and samples in all (0 until the first attempt starts).
+    pub fn progress(&self) -> (usize, usize) {
+        (
+            self.done.load(Ordering::Relaxed),
+            self.total.load(Ordering::Relaxed),
+        )
+    }
+}
+
+/// As [`robust`] (without the samples), keeping each sample's evaluation in `memo`: after
+/// [`RobustError::Cancelled`] the same call with the same memo goes on where it stopped.
+pub fn robust_resumable(
+    params: &Params,
+    n: usize,
+    seed: u32,
+    memo: &EvaluationMemo,
+    cancel: &(dyn Fn() -> bool + Sync),
+) -> Result<Robust, RobustError> {
+    check_samples(n)?;
+    let designs = tolerance::samples(params, &params.tolerance, n, seed)?;
+    memo.total.store(n, Ordering::Relaxed);
+    let stop = AtomicBool::new(false);
+    // Index n is the nominal design.
+    let results: Vec<Result<Evaluation, TowerError>> = (0..=n)
+        .into_par_iter()
+        .map(|i| {
+            if stop.load(Ordering::Relaxed) || cancel() {
+                stop.store(true, Ordering::Relaxed);
+                return None;
+            }
+            Some(memo.evaluation(i, designs.get(i).unwrap_or(params)))
+        })
+        .collect::<Option<_>>()
+        .ok_or(RobustError::Cancelled)?;
+    let (samples, nominal) = results.split_at(n);
+    let nominal = nominal
+        .first()
+        .cloned()
+        .unwrap_or_else(|| Robot::new(params).evaluate());
+    Ok(summarise(nominal, samples, seed))
+}
+
 /// Many designs as built, each from `n` samples of its own tolerances with the same Sobol
 /// offsets (common random numbers): the work of a sweep or a map, spread over every core as
 /// one pool of design × sample evaluations. `done` is called once per finished evaluation.

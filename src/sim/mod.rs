@@ -30,6 +30,8 @@ use crate::analysis::{Answer, AnswerError, compute};
 use crate::figures::build::{FigureInputs, build_resumable, coarse, place_current, relevant};
 use crate::figures::{Figure, FigureError, FigureId};
 use crate::model::design::MetricsMemo;
+use crate::model::params::Params;
+use crate::model::robust::{DEFAULT_SEED, EvaluationMemo, Robust, RobustError, robust_resumable};
 use std::collections::VecDeque;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
@@ -94,6 +96,27 @@ pub struct FigureSnapshot {
     pub compute_s: f64,
 }
 
+/// The samples of the design's distributions as built, coarse pass first: natively, and where
+/// there are no threads (a browser page, which computes them between frames).
+pub const AS_BUILT_SAMPLES: [usize; 2] = [32, crate::model::robust::DEFAULT_SAMPLES];
+pub const AS_BUILT_SAMPLES_POLLED: [usize; 2] = [16, 64];
+
+/// The design's distributions as built, as published.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustSnapshot {
+    /// The request it answers.
+    pub version: u64,
+    /// The design it is of (its tolerances included).
+    pub params: Params,
+    pub samples: usize,
+    /// A first pass with fewer samples; the full one follows.
+    pub coarse: bool,
+    /// The distributions, or why there are none.
+    pub robust: Result<Robust, String>,
+    /// How long the pass took, s.
+    pub compute_s: f64,
+}
+
 /// Why a request produced no snapshot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimError {
@@ -119,6 +142,8 @@ impl SimError {
 struct Inbox {
     inputs: Inputs,
     figure: Option<FigureRequest>,
+    /// Whether the design's distributions as built are wanted.
+    as_built: bool,
     version: u64,
     requested_at: Instant,
     shutdown: bool,
@@ -136,6 +161,10 @@ struct Outbox {
     computed: u64,
     /// The figure pass being computed, with the designs it has evaluated so far.
     progress: Option<Progress>,
+    /// The distributions as built, newest pass.
+    robust: Option<Arc<RobustSnapshot>>,
+    /// The pass of the distributions under way, with the samples it has evaluated so far.
+    robust_progress: Option<Arc<EvaluationMemo>>,
 }
 
 /// A figure pass under way.
@@ -257,7 +286,10 @@ impl Sim {
         Sim {
             shared: Self::shared(inputs, notify, model),
             thread: None,
-            polled: Some(Arc::new(Mutex::new(Worker::default()))),
+            polled: Some(Arc::new(Mutex::new(Worker {
+                polled: true,
+                ..Worker::default()
+            }))),
         }
     }
 
@@ -294,6 +326,7 @@ impl Sim {
             inbox: Mutex::new(Inbox {
                 inputs,
                 figure: None,
+                as_built: false,
                 version: 1,
                 requested_at: Instant::now(),
                 shutdown: false,
@@ -313,6 +346,34 @@ impl Sim {
     /// Changes which figure is wanted (or none); returns the request's version.
     pub fn request_figure(&self, figure: Option<FigureRequest>) -> u64 {
         self.ask(|inbox| inbox.figure = figure)
+    }
+
+    /// Asks for the design's distributions as built (or no more); returns the request's
+    /// version.
+    pub fn request_as_built(&self, on: bool) -> u64 {
+        self.ask(|inbox| inbox.as_built = on)
+    }
+
+    /// The samples of the distributions' passes, coarse first, where this handle computes.
+    pub fn as_built_samples(&self) -> [usize; 2] {
+        if self.polled.is_some() {
+            AS_BUILT_SAMPLES_POLLED
+        } else {
+            AS_BUILT_SAMPLES
+        }
+    }
+
+    /// The newest distributions as built published (possibly of another design, or coarse).
+    pub fn as_built(&self) -> Option<Arc<RobustSnapshot>> {
+        lock(&self.shared.outbox).robust.clone()
+    }
+
+    /// The pass of the distributions under way: samples evaluated, samples in the pass.
+    pub fn as_built_progress(&self) -> Option<(usize, usize)> {
+        lock(&self.shared.outbox)
+            .robust_progress
+            .as_ref()
+            .map(|m| m.progress())
     }
 
     fn ask(&self, change: impl FnOnce(&mut Inbox)) -> u64 {
@@ -486,6 +547,11 @@ struct Worker {
     /// Polled: when the caller's time budget ends (a figure pass stops there and goes on at
     /// the next pump). With a thread: none, a pass runs to its end.
     deadline: Option<Instant>,
+    /// Without a thread: the distributions as built take fewer samples.
+    polled: bool,
+    /// The samples of the distributions evaluated so far, for a design and a sample count: a
+    /// pass cut short (by a newer request or the budget) goes on from them.
+    robust_memo: Option<(Params, usize, Arc<EvaluationMemo>)>,
 }
 
 /// The least a sliced figure pass runs per pump, so that it gets on even when the budget was
@@ -496,6 +562,7 @@ const MIN_SLICE: Duration = Duration::from_millis(5);
 struct Job {
     inputs: Inputs,
     figure: Option<FigureRequest>,
+    as_built: bool,
     version: u64,
     requested_at: Instant,
     stage: Stage,
@@ -503,6 +570,8 @@ struct Job {
 
 enum Stage {
     Snapshot,
+    /// The distributions as built: the sample counts of the passes still to run.
+    Robust(VecDeque<usize>),
     Figure(Box<FigurePasses>),
 }
 
@@ -529,6 +598,7 @@ impl Worker {
         self.job = Some(Job {
             inputs: inbox.inputs.clone(),
             figure: inbox.figure.clone(),
+            as_built: inbox.as_built,
             version: inbox.version,
             requested_at: inbox.requested_at,
             stage: Stage::Snapshot,
@@ -621,45 +691,35 @@ impl Worker {
                         return true;
                     }
                 }
-                let Some(req) = job.figure.clone() else {
-                    return true;
-                };
-                let mut settings = req.settings.clone();
-                settings.params = job.inputs.params.clone();
-                settings.phi_l_deg = job.inputs.phi_l_deg;
-                settings.phi_r_deg = job.inputs.phi_r_deg;
-                settings.gait = job.inputs.gait;
-                settings.cycles = job.inputs.cycles;
-                let key = relevant(req.id, &settings);
-                if let Some(fig) = self.cache.get(req.id, &key) {
-                    let mut fig = (*fig).clone();
-                    place_current(&mut fig, &settings);
-                    let snap = FigureSnapshot {
-                        version,
-                        id: req.id,
-                        figure: Ok(Arc::new(fig)),
-                        coarse: false,
-                        requested_at: job.requested_at,
-                        compute_s: 0.0,
+                if job.as_built {
+                    let samples = if self.polled {
+                        AS_BUILT_SAMPLES_POLLED
+                    } else {
+                        AS_BUILT_SAMPLES
                     };
-                    publish(&|out| out.figure = Some(Arc::new(snap.clone())));
+                    self.job = Some(Job {
+                        stage: Stage::Robust(samples.into_iter().collect()),
+                        ..job
+                    });
                     return true;
                 }
-                let passes = coarse(req.id, &settings)
-                    .map(|c| (c, true))
-                    .into_iter()
-                    .chain([(settings, false)])
-                    .collect();
-                self.job = Some(Job {
-                    stage: Stage::Figure(Box::new(FigurePasses {
-                        req,
-                        key,
-                        passes,
-                        memo: Arc::default(),
-                        spent: Duration::ZERO,
-                    })),
-                    ..job
-                });
+                self.start_figure(
+                    shared,
+                    Job {
+                        stage: Stage::Snapshot,
+                        ..job
+                    },
+                );
+            }
+            Stage::Robust(passes) => {
+                self.robust_pass(
+                    shared,
+                    Job {
+                        stage: Stage::Snapshot,
+                        ..job
+                    },
+                    passes,
+                );
             }
             Stage::Figure(mut work) => {
                 let deadline = self.deadline.map(|d| d.max(Instant::now() + MIN_SLICE));
@@ -732,5 +792,136 @@ impl Worker {
             }
         }
         true
+    }
+
+    /// Starts the figure stage of `job` (its snapshot published): served from the cache, or
+    /// its passes queued.
+    fn start_figure(&mut self, shared: &Shared, job: Job) {
+        let version = job.version;
+        let publish = |f: &dyn Fn(&mut Outbox)| {
+            f(&mut lock(&shared.outbox));
+            (shared.notify)();
+        };
+        let Some(req) = job.figure.clone() else {
+            return;
+        };
+        let mut settings = req.settings.clone();
+        settings.params = job.inputs.params.clone();
+        settings.phi_l_deg = job.inputs.phi_l_deg;
+        settings.phi_r_deg = job.inputs.phi_r_deg;
+        settings.gait = job.inputs.gait;
+        settings.cycles = job.inputs.cycles;
+        let key = relevant(req.id, &settings);
+        if let Some(fig) = self.cache.get(req.id, &key) {
+            let mut fig = (*fig).clone();
+            place_current(&mut fig, &settings);
+            let snap = FigureSnapshot {
+                version,
+                id: req.id,
+                figure: Ok(Arc::new(fig)),
+                coarse: false,
+                requested_at: job.requested_at,
+                compute_s: 0.0,
+            };
+            publish(&|out| out.figure = Some(Arc::new(snap.clone())));
+            return;
+        }
+        let passes = coarse(req.id, &settings)
+            .map(|c| (c, true))
+            .into_iter()
+            .chain([(settings, false)])
+            .collect();
+        self.job = Some(Job {
+            stage: Stage::Figure(Box::new(FigurePasses {
+                req,
+                key,
+                passes,
+                memo: Arc::default(),
+                spent: Duration::ZERO,
+            })),
+            ..job
+        });
+    }
+
+    /// Runs the next pass of the distributions as built of `job`'s design (`passes`: their
+    /// sample counts), or starts its figure stage when none is left. A pass cut short by a
+    /// newer request or the budget keeps the samples it evaluated for the next attempt.
+    fn robust_pass(&mut self, shared: &Shared, job: Job, mut passes: VecDeque<usize>) {
+        let params = job.inputs.params.clone();
+        let Some(&n) = passes.front() else {
+            return self.start_figure(shared, job);
+        };
+        let published = lock(&shared.outbox)
+            .robust
+            .as_ref()
+            .is_some_and(|r| r.params == params && (r.samples >= n || r.robust.is_err()));
+        if published {
+            passes.pop_front();
+            self.job = Some(Job {
+                stage: Stage::Robust(passes),
+                ..job
+            });
+            return;
+        }
+        let version = job.version;
+        let superseded = || lock(&shared.inbox).version != version;
+        if superseded() {
+            return;
+        }
+        let memo = match &self.robust_memo {
+            Some((p, k, m)) if *p == params && *k == n => Arc::clone(m),
+            _ => {
+                let m = Arc::new(EvaluationMemo::default());
+                self.robust_memo = Some((params.clone(), n, Arc::clone(&m)));
+                m
+            }
+        };
+        lock(&shared.outbox).robust_progress = Some(Arc::clone(&memo));
+        let deadline = self.deadline.map(|d| d.max(Instant::now() + MIN_SLICE));
+        let out_of_time = || deadline.is_some_and(|d| Instant::now() >= d);
+        let t0 = Instant::now();
+        let result = catch_unwind(AssertUnwindSafe(|| {
+            robust_resumable(&params, n, DEFAULT_SEED, &memo, &|| {
+                superseded() || out_of_time()
+            })
+        }));
+        let result = match result {
+            Ok(Ok(r)) => Ok(r),
+            Ok(Err(RobustError::Cancelled)) => {
+                if !superseded() {
+                    // Out of time: the next pump goes on from the samples kept.
+                    self.job = Some(Job {
+                        stage: Stage::Robust(passes),
+                        ..job
+                    });
+                }
+                return;
+            }
+            Ok(Err(e)) => Err(e.to_string()),
+            Err(p) => Err(format!(
+                "the distributions as built failed ({})",
+                panic_message(p.as_ref())
+            )),
+        };
+        let snap = Arc::new(RobustSnapshot {
+            version,
+            params,
+            samples: n,
+            coarse: passes.len() > 1,
+            robust: result,
+            compute_s: t0.elapsed().as_secs_f64(),
+        });
+        self.robust_memo = None;
+        {
+            let mut out = lock(&shared.outbox);
+            out.robust = Some(snap);
+            out.robust_progress = None;
+        }
+        (shared.notify)();
+        passes.pop_front();
+        self.job = Some(Job {
+            stage: Stage::Robust(passes),
+            ..job
+        });
     }
 }

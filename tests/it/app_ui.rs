@@ -1979,3 +1979,73 @@ fn a_typed_tolerance_is_applied_whole_or_refused_as_typed() {
     assert_eq!(peri::link::parse(&link).unwrap().params, p);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn as_built_shows_the_distributions_beside_the_nominal_metrics_once_computed() {
+    use peri::app::controls::tolerance_label;
+    use peri::app::readouts::{AS_BUILT_LABEL, AS_DESIGNED_LABEL, as_built_line};
+    use peri::model::robust::robust;
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    assert!(h.query_by_label_contains("· as built").is_none());
+    h.get_by_label(AS_BUILT_LABEL).click();
+    h.step();
+    assert!(h.state().view().as_built());
+    if h.state().sim().as_built().is_none() {
+        h.get_by_label_contains("computing…");
+    }
+    let full = |s: &Studio| {
+        s.sim()
+            .as_built()
+            .is_some_and(|r| !r.coarse && r.params == *s.design().params())
+    };
+    step_until(&mut h, "the distributions as built", full);
+    h.step();
+    let r = h.state().sim().as_built().unwrap();
+    assert_eq!(r.samples, peri::model::robust::DEFAULT_SAMPLES);
+    // The numbers of `peri robust`.
+    let (expected, _) =
+        robust(&Params::defaults(), r.samples, 0, false, &|| {}, &|| false).unwrap();
+    assert_eq!(r.robust.as_ref().unwrap(), &expected);
+    let m = h.state().snapshot().unwrap().metrics;
+    let d = as_built_line("D", m.forward_mm, &expected.forward_mm, "mm", 1);
+    assert!(
+        d.starts_with("D 15.7 mm · as built 23.0 mm, P10–P90 12.3–29.2 mm"),
+        "{d}"
+    );
+    let psi = as_built_line(
+        "ψ",
+        m.heading_rad.to_degrees(),
+        &expected.heading_deg,
+        "°",
+        1,
+    );
+    let kappa = as_built_line("κ", m.curvature_per_m, &expected.curvature_per_m, "1/m", 2);
+    for line in [&d, &psi, &kappa] {
+        h.get_by_label(line);
+    }
+    h.get_by_label_contains("P(stall)");
+    h.get_by_label_contains("from 256 samples");
+    // A wider tolerance: computed again, for the new design.
+    type_into(&mut h, &tolerance_label("feet.mu"), "30%");
+    assert_ne!(*h.state().design().params(), Params::defaults());
+    step_until(&mut h, "the distributions with μ ± 30 %", full);
+    h.step();
+    let wider = h.state().sim().as_built().unwrap();
+    let wider = wider.robust.as_ref().unwrap();
+    assert!(wider.forward_mm.sd > expected.forward_mm.sd);
+    assert!(h.query_by_label(&d).is_none());
+    h.get_by_label(&as_built_line(
+        "D",
+        m.forward_mm,
+        &wider.forward_mm,
+        "mm",
+        1,
+    ));
+    // As designed: the nominal metrics alone.
+    h.get_by_label(AS_DESIGNED_LABEL).click();
+    h.step();
+    h.step();
+    assert!(!h.state().view().as_built());
+    assert!(h.query_by_label_contains("· as built").is_none());
+}
