@@ -30,10 +30,11 @@ pub enum FigureId {
     TurningMap,
     DesignMap,
     Sensitivity,
+    Tolerance,
 }
 
 impl FigureId {
-    pub const ALL: [FigureId; 14] = [
+    pub const ALL: [FigureId; 15] = [
         FigureId::FreeTwist,
         FigureId::CellExpansion,
         FigureId::GaitExpansion,
@@ -48,6 +49,7 @@ impl FigureId {
         FigureId::TurningMap,
         FigureId::DesignMap,
         FigureId::Sensitivity,
+        FigureId::Tolerance,
     ];
 
     /// File name stem and `--only` name.
@@ -67,6 +69,7 @@ impl FigureId {
             FigureId::TurningMap => "turning_map",
             FigureId::DesignMap => "design_map",
             FigureId::Sensitivity => "sensitivity",
+            FigureId::Tolerance => "tolerance",
         }
     }
 
@@ -87,6 +90,7 @@ impl FigureId {
             FigureId::TurningMap => "turning map",
             FigureId::DesignMap => "design map",
             FigureId::Sensitivity => "sensitivity",
+            FigureId::Tolerance => "as built",
         }
     }
 

@@ -31,6 +31,8 @@ pub struct MetricsMemo {
     slots: Mutex<Vec<Option<Result<DesignMetrics, TowerError>>>>,
     done: AtomicUsize,
     total: AtomicUsize,
+    /// The evaluations of a design's samples as built (a figure of its distributions).
+    pub evaluations: crate::model::robust::EvaluationMemo,
 }
 
 impl MetricsMemo {

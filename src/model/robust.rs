@@ -439,7 +439,8 @@ impl EvaluationMemo {
         if slots.len() <= i {
             slots.resize(i + 1, None);
         }
-        if slots[i].replace(e.clone()).is_none() {
+        // The nominal design, after the samples, is not one of them.
+        if slots[i].replace(e.clone()).is_none() && i < self.total.load(Ordering::Relaxed) {
             self.done.fetch_add(1, Ordering::Relaxed);
         }
         e
@@ -463,12 +464,24 @@ pub fn robust_resumable(
     memo: &EvaluationMemo,
     cancel: &(dyn Fn() -> bool + Sync),
 ) -> Result<Robust, RobustError> {
+    robust_evaluations(params, n, seed, memo, cancel).map(|(r, _)| r)
+}
+
+/// As [`robust_resumable`], with each sample's evaluation (in sample order) beside the
+/// statistics (for a histogram).
+pub fn robust_evaluations(
+    params: &Params,
+    n: usize,
+    seed: u32,
+    memo: &EvaluationMemo,
+    cancel: &(dyn Fn() -> bool + Sync),
+) -> Result<(Robust, Vec<Result<Evaluation, TowerError>>), RobustError> {
     check_samples(n)?;
     let designs = tolerance::samples(params, &params.tolerance, n, seed)?;
     memo.total.store(n, Ordering::Relaxed);
     let stop = AtomicBool::new(false);
     // Index n is the nominal design.
-    let results: Vec<Result<Evaluation, TowerError>> = (0..=n)
+    let mut results: Vec<Result<Evaluation, TowerError>> = (0..=n)
         .into_par_iter()
         .map(|i| {
             if stop.load(Ordering::Relaxed) || cancel() {
@@ -479,12 +492,11 @@ pub fn robust_resumable(
         })
         .collect::<Option<_>>()
         .ok_or(RobustError::Cancelled)?;
-    let (samples, nominal) = results.split_at(n);
-    let nominal = nominal
-        .first()
-        .cloned()
-        .unwrap_or_else(|| Robot::new(params).evaluate());
-    Ok(summarise(nominal, samples, seed))
+    let nominal = match results.pop() {
+        Some(r) => r,
+        None => Robot::new(params).evaluate(),
+    };
+    Ok((summarise(nominal, &results, seed), results))
 }
 
 /// Many designs as built, each from `n` samples of its own tolerances with the same Sobol

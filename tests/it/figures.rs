@@ -398,7 +398,7 @@ fn peri_figures_writes_every_figure() {
         .assert()
         .success();
     let err = String::from_utf8_lossy(&a.get_output().stderr).to_string();
-    assert!(err.contains("wrote 14 figures (svg)"), "{err}");
+    assert!(err.contains("wrote 15 figures (svg)"), "{err}");
     let mut names: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -830,4 +830,78 @@ fn an_interrupted_figures_or_report_run_writes_everything_or_nothing_and_says_so
         }
         assert!(partials(d.path()).is_empty(), "{:?}", walk(d.path()));
     }
+}
+
+#[test]
+fn the_tolerance_figure_is_a_histogram_of_d_and_kappa_as_built() {
+    use peri::figures::build::tolerance::BINS;
+    use peri::model::robust::{DEFAULT_SAMPLES, robust};
+    let f = fig(FigureId::Tolerance, &small());
+    let (r, _) = robust(
+        &Params::defaults(),
+        DEFAULT_SAMPLES,
+        0,
+        false,
+        &|| {},
+        &|| false,
+    )
+    .unwrap();
+    let nominal = Robot::new(&Params::defaults()).metrics().unwrap();
+    assert_eq!(f.panels.len(), 2);
+    assert!(f.title.contains("P(stall)"), "{}", f.title);
+    assert!(f.caption.contains("snaps within its step"), "{}", f.caption);
+    for (k, stats, at) in [
+        (0, &r.forward_mm, nominal.forward_mm),
+        (1, &r.curvature_per_m, nominal.curvature_per_m),
+    ] {
+        let p = &f.panels[k];
+        let bars = series(&f, k, "samples as built");
+        // A step outline: 0, then two points per bin, then 0; the counts add up to the samples.
+        assert_eq!(bars.len(), 2 * BINS + 2);
+        let total: f64 = bars[1..bars.len() - 1]
+            .iter()
+            .step_by(2)
+            .map(|b| b[1])
+            .sum();
+        assert_eq!(total as usize, stats.n);
+        assert!(
+            (bars[0][0] - stats.min).abs() < 1e-9
+                && (bars[bars.len() - 1][0] - stats.max).abs() < 1e-9
+        );
+        let vline = |label: &str| {
+            p.marks
+                .iter()
+                .find(|m| m.vertical && m.label == label)
+                .unwrap_or_else(|| panic!("no {label} mark in {}", p.title))
+                .at[0]
+        };
+        assert_eq!(vline("as designed"), at);
+        assert_eq!(vline("P10"), stats.p10);
+        assert_eq!(vline("P50"), stats.p50);
+        assert_eq!(vline("P90"), stats.p90);
+    }
+    // In `peri figures` output, as SVG and CSV.
+    let out = std::env::temp_dir().join(format!("peri-fig-tol-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    for format in ["svg", "csv"] {
+        peri()
+            .args([
+                "figures",
+                "--only",
+                "tolerance",
+                "--format",
+                format,
+                "--out",
+            ])
+            .arg(&out)
+            .assert()
+            .success();
+        assert!(
+            out.join(format!("tolerance.{format}")).is_file(),
+            "{format}"
+        );
+    }
+    let csv = std::fs::read_to_string(out.join("tolerance.csv")).unwrap();
+    assert!(csv.contains("samples as built"), "{csv}");
+    let _ = std::fs::remove_dir_all(&out);
 }

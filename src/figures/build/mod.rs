@@ -15,6 +15,7 @@ mod motion;
 mod pareto;
 mod sensitivity;
 mod spec;
+pub mod tolerance;
 mod validation;
 
 pub use error::FigureError;
@@ -30,6 +31,7 @@ use maps::{design, turning};
 use motion::{floor_path, gait_expansion, paths, torque};
 use pareto::pareto;
 use sensitivity::sensitivity;
+use tolerance::tolerance;
 use validation::{fit_residuals, validation};
 
 /// The floor path's crawl cycles unless asked otherwise (the window's and `peri figures`').
@@ -57,6 +59,8 @@ pub struct FigureInputs {
     pub map: MapSpec,
     /// Points per axis of the turning map.
     pub turning_steps: usize,
+    /// Samples of the design's tolerances of the as-built histograms.
+    pub samples: usize,
 }
 
 impl FigureInputs {
@@ -72,6 +76,7 @@ impl FigureInputs {
             friction_sweep: SweepSpec::friction(),
             map: MapSpec::default(),
             turning_steps: 32,
+            samples: crate::model::robust::DEFAULT_SAMPLES,
         }
     }
 }
@@ -90,6 +95,7 @@ pub fn relevant(id: FigureId, inp: &FigureInputs) -> FigureInputs {
         FigureId::ParetoFriction => k.friction_sweep = inp.friction_sweep.clone(),
         FigureId::DesignMap => k.map = inp.map.clone(),
         FigureId::TurningMap => k.turning_steps = inp.turning_steps,
+        FigureId::Tolerance => k.samples = inp.samples,
         FigureId::FreeTwist
         | FigureId::CellExpansion
         | FigureId::CellHeights
@@ -103,6 +109,9 @@ pub const COARSE_MAP: usize = 16;
 
 pub const COARSE_SWEEP: usize = 32;
 
+/// Samples of a coarse first pass of the as-built histograms.
+pub const COARSE_SAMPLES: usize = 32;
+
 /// The inputs of a quick first pass of a figure that sweeps or maps (a coarser grid), if the
 /// full grid is finer than that.
 pub fn coarse(id: FigureId, inp: &FigureInputs) -> Option<FigureInputs> {
@@ -115,6 +124,7 @@ pub fn coarse(id: FigureId, inp: &FigureInputs) -> Option<FigureInputs> {
             );
         }
         FigureId::TurningMap if inp.turning_steps > COARSE_MAP => c.turning_steps = COARSE_MAP,
+        FigureId::Tolerance if inp.samples > COARSE_SAMPLES => c.samples = COARSE_SAMPLES,
         FigureId::ParetoBellows if inp.bellows_sweep.steps > COARSE_SWEEP => {
             c.bellows_sweep.steps = COARSE_SWEEP
         }
@@ -173,6 +183,7 @@ pub fn build_resumable(
         FigureId::TurningMap => turning(&robot, inp, cancel)?,
         FigureId::DesignMap => design(&inp.params, &inp.map, cancel, memo)?,
         FigureId::Sensitivity => sensitivity(&inp.params, cancel, memo)?,
+        FigureId::Tolerance => tolerance(&inp.params, inp.samples, cancel, memo)?,
     };
     Ok(Figure {
         id,
