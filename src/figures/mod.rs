@@ -90,7 +90,7 @@ impl FigureId {
             FigureId::TurningMap => "turning map",
             FigureId::DesignMap => "design map",
             FigureId::Sensitivity => "sensitivity",
-            FigureId::Tolerance => "as built",
+            FigureId::Tolerance => "tolerance",
         }
     }
 
