@@ -259,3 +259,54 @@ fn every_entry_refuses_the_same_cycles_with_the_same_words() {
         assert_eq!(e.fields(), ["cycles"]);
     }
 }
+
+#[test]
+fn the_distributions_as_built_come_coarse_then_full_threaded_or_pumped_in_slices() {
+    use peri::model::robust::robust;
+    use peri::sim::{AS_BUILT_SAMPLES, AS_BUILT_SAMPLES_POLLED};
+    let expect = |n: usize| {
+        robust(&Params::defaults(), n, 0, false, &|| {}, &|| false)
+            .unwrap()
+            .0
+    };
+    // With the thread: nothing until asked, then 32 samples and 256.
+    let (sim, _) = spawn();
+    assert!(sim.wait_for(1, WAIT));
+    assert!(sim.as_built().is_none(), "not asked for");
+    assert_eq!(sim.as_built_samples(), AS_BUILT_SAMPLES);
+    sim.request_as_built(true);
+    let end = std::time::Instant::now() + WAIT;
+    while !sim.as_built().is_some_and(|r| !r.coarse) {
+        assert!(std::time::Instant::now() < end, "no full pass");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let r = sim.as_built().unwrap();
+    assert_eq!(r.samples, AS_BUILT_SAMPLES[1]);
+    assert_eq!(r.robust.as_ref().unwrap(), &expect(AS_BUILT_SAMPLES[1]));
+    // Without a thread: slices of 1 ms go on from the samples kept, to the same numbers.
+    let polled = Sim::polled(Inputs::default(), || {});
+    assert_eq!(polled.as_built_samples(), AS_BUILT_SAMPLES_POLLED);
+    polled.request_as_built(true);
+    let mut coarse_seen = false;
+    let mut pumps = 0;
+    while polled.pump(Duration::from_millis(1)) {
+        pumps += 1;
+        coarse_seen |= polled.as_built().is_some_and(|r| r.coarse);
+    }
+    assert!(coarse_seen, "a coarse pass first");
+    assert!(pumps > 2, "{pumps} pumps");
+    let r = polled.as_built().unwrap();
+    assert!(!r.coarse);
+    assert_eq!(
+        r.robust.as_ref().unwrap(),
+        &expect(AS_BUILT_SAMPLES_POLLED[1])
+    );
+    // A new design starts again; the old distribution is not taken for it.
+    let mut p = Params::defaults();
+    p.feet.mu = 0.4;
+    polled.request(|i| i.params = p.clone());
+    while polled.pump(Duration::from_millis(5)) {}
+    let r = polled.as_built().unwrap();
+    assert_eq!(r.params, p);
+    assert!(!r.coarse);
+}
