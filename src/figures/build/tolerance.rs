@@ -40,7 +40,12 @@ pub(super) fn tolerance(
             axis,
             Axis::new("samples (count)", "samples"),
         )
-        .legend(Corner::UpperRight);
+        // The legend in the upper corner on the side of the fewer samples.
+        .legend(if stats.p50 > 0.5 * (stats.min + stats.max) {
+            Corner::UpperLeft
+        } else {
+            Corner::UpperRight
+        });
         panel.series.push(Series::line(
             "samples as built",
             pal::DYNAMIC,
