@@ -276,7 +276,7 @@ fn the_distributions_as_built_come_coarse_then_full_threaded_or_pumped_in_slices
     assert_eq!(sim.as_built_samples(), AS_BUILT_SAMPLES);
     sim.request_as_built(true);
     let end = std::time::Instant::now() + WAIT;
-    while !sim.as_built().is_some_and(|r| !r.coarse) {
+    while sim.as_built().is_none_or(|r| r.coarse) {
         assert!(std::time::Instant::now() < end, "no full pass");
         std::thread::sleep(Duration::from_millis(5));
     }
