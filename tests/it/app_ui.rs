@@ -1992,7 +1992,7 @@ fn as_built_shows_the_distributions_beside_the_nominal_metrics_once_computed() {
     h.step();
     assert!(h.state().view().as_built());
     if h.state().sim().as_built().is_none() {
-        h.get_by_label_contains("computing…");
+        h.get_by_label_contains("as built: computing…");
     }
     let full = |s: &Studio| {
         s.sim()
