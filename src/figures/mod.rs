@@ -31,10 +31,11 @@ pub enum FigureId {
     DesignMap,
     Sensitivity,
     Events,
+    Tolerance,
 }
 
 impl FigureId {
-    pub const ALL: [FigureId; 15] = [
+    pub const ALL: [FigureId; 16] = [
         FigureId::FreeTwist,
         FigureId::CellExpansion,
         FigureId::GaitExpansion,
@@ -50,6 +51,7 @@ impl FigureId {
         FigureId::DesignMap,
         FigureId::Sensitivity,
         FigureId::Events,
+        FigureId::Tolerance,
     ];
 
     /// File name stem and `--only` name.
@@ -70,6 +72,7 @@ impl FigureId {
             FigureId::DesignMap => "design_map",
             FigureId::Sensitivity => "sensitivity",
             FigureId::Events => "events",
+            FigureId::Tolerance => "tolerance",
         }
     }
 
@@ -91,6 +94,7 @@ impl FigureId {
             FigureId::DesignMap => "design map",
             FigureId::Sensitivity => "sensitivity",
             FigureId::Events => "events",
+            FigureId::Tolerance => "tolerance",
         }
     }
 

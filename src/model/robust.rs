@@ -437,6 +437,94 @@ pub fn robust(
     Ok((robust, samples))
 }
 
+/// The evaluations of one design's samples made so far, kept across attempts: a
+/// [`robust_resumable`] cancelled part-way (a browser page's frame budget spent) goes on from
+/// them the next time, and computes only the samples still missing. One memo serves one
+/// design, sample count and seed.
+#[derive(Debug, Default)]
+pub struct EvaluationMemo {
+    slots: std::sync::Mutex<Vec<Option<Result<Evaluation, TowerError>>>>,
+    done: std::sync::atomic::AtomicUsize,
+    total: std::sync::atomic::AtomicUsize,
+}
+
+impl EvaluationMemo {
+    fn lock(&self) -> std::sync::MutexGuard<'_, Vec<Option<Result<Evaluation, TowerError>>>> {
+        self.slots
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    /// The evaluation of sample `i`, `p`: kept from an earlier attempt, or made now and kept.
+    fn evaluation(&self, i: usize, p: &Params) -> Result<Evaluation, TowerError> {
+        if let Some(Some(kept)) = self.lock().get(i) {
+            return kept.clone();
+        }
+        let e = Robot::new(p).evaluate();
+        let mut slots = self.lock();
+        if slots.len() <= i {
+            slots.resize(i + 1, None);
+        }
+        // The nominal design, after the samples, is not one of them.
+        if slots[i].replace(e.clone()).is_none() && i < self.total.load(Ordering::Relaxed) {
+            self.done.fetch_add(1, Ordering::Relaxed);
+        }
+        e
+    }
+
+    /// Samples evaluated so far and samples in all (0 until the first attempt starts).
+    pub fn progress(&self) -> (usize, usize) {
+        (
+            self.done.load(Ordering::Relaxed),
+            self.total.load(Ordering::Relaxed),
+        )
+    }
+}
+
+/// As [`robust`] (without the samples), keeping each sample's evaluation in `memo`: after
+/// [`RobustError::Cancelled`] the same call with the same memo goes on where it stopped.
+pub fn robust_resumable(
+    params: &Params,
+    n: usize,
+    seed: u32,
+    memo: &EvaluationMemo,
+    cancel: &(dyn Fn() -> bool + Sync),
+) -> Result<Robust, RobustError> {
+    robust_evaluations(params, n, seed, memo, cancel).map(|(r, _)| r)
+}
+
+/// As [`robust_resumable`], with each sample's evaluation (in sample order) beside the
+/// statistics (for a histogram).
+pub fn robust_evaluations(
+    params: &Params,
+    n: usize,
+    seed: u32,
+    memo: &EvaluationMemo,
+    cancel: &(dyn Fn() -> bool + Sync),
+) -> Result<(Robust, Vec<Result<Evaluation, TowerError>>), RobustError> {
+    check_samples(n)?;
+    let designs = tolerance::samples(params, &params.tolerance, n, seed)?;
+    memo.total.store(n, Ordering::Relaxed);
+    let stop = AtomicBool::new(false);
+    // Index n is the nominal design.
+    let mut results: Vec<Result<Evaluation, TowerError>> = (0..=n)
+        .into_par_iter()
+        .map(|i| {
+            if stop.load(Ordering::Relaxed) || cancel() {
+                stop.store(true, Ordering::Relaxed);
+                return None;
+            }
+            Some(memo.evaluation(i, designs.get(i).unwrap_or(params)))
+        })
+        .collect::<Option<_>>()
+        .ok_or(RobustError::Cancelled)?;
+    let nominal = match results.pop() {
+        Some(r) => r,
+        None => Robot::new(params).evaluate(),
+    };
+    Ok((summarise(nominal, &results, seed), results))
+}
+
 /// Many designs as built, each from `n` samples of its own tolerances with the same Sobol
 /// offsets (common random numbers): the work of a sweep or a map, spread over every core as
 /// one pool of design × sample evaluations. `done` is called once per finished evaluation.
