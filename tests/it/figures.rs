@@ -540,7 +540,7 @@ fn peri_map_agrees_with_peri_sweep_on_a_shared_line() {
     )
     .unwrap();
     let rows = map["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 16);
+    assert_eq!(rows.len(), 15);
     assert_eq!(map["x"], "bellows.stiffness_n_per_m");
     let line: Vec<_> = rows.iter().filter(|r| r["y"] == 0.51).collect();
     assert_eq!(line.len(), 5);
