@@ -149,8 +149,12 @@ fn settings(ui: &mut Ui, view: &mut ViewState, design: &Design) {
                 other: None,
             };
             axis_row(ui, &mut axis, &design.params, &mut p.refused);
+            if p.tab != FigureId::Events {
+                stat_row(ui, &mut p.stat);
+            }
         }
         FigureId::DesignMap => {
+            stat_row(ui, &mut p.stat);
             let m = &mut p.map;
             let (y_key, y_range) = (m.y_key.clone(), m.y_range);
             let mut x = AxisEdit {
@@ -173,6 +177,29 @@ fn settings(ui: &mut Ui, view: &mut ViewState, design: &Design) {
         }
         _ => {}
     }
+}
+
+/// The statistic a front or a map shows: as designed, or one as built over each design's
+/// tolerances. In the page, where the designs are computed between frames, only as designed.
+fn stat_row(ui: &mut Ui, stat: &mut crate::model::robust::StatSpec) {
+    use crate::model::robust::Stat;
+    ui.horizontal(|ui| {
+        ui.label("statistic");
+        if cfg!(target_arch = "wasm32") {
+            ui.label("as designed (the desktop window and `peri` show statistics as built)");
+            return;
+        }
+        egui::ComboBox::from_id_salt("figure statistic")
+            .selected_text(stat.stat.label())
+            .show_ui(ui, |ui| {
+                for s in Stat::ALL {
+                    ui.selectable_value(&mut stat.stat, s, s.label());
+                }
+            });
+        if stat.stat.sampled() {
+            ui.label(format!("{} samples per design", stat.samples));
+        }
+    });
 }
 
 /// One sweep or map axis being edited: its name in the panel (`x`, `y`, `sweep`), its

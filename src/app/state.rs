@@ -219,6 +219,9 @@ pub struct Plots {
     pub(crate) events_sweep: SweepSpec,
     pub(crate) map: MapSpec,
     pub(crate) turning_steps: usize,
+    /// Which number of each design the Pareto fronts and the design map show: as designed, or
+    /// a statistic as built (fewer samples than `peri`'s default, to stay live).
+    pub(crate) stat: crate::model::robust::StatSpec,
     /// The folder "save as" writes figures into.
     pub(crate) save_dir: String,
     /// Where each panel of the figure shown was drawn.
@@ -242,6 +245,9 @@ pub struct DrawnPanel {
     pub y: [f64; 2],
 }
 
+/// Samples per design of the window's fronts and maps as built.
+pub const LIVE_STAT_SAMPLES: usize = 16;
+
 impl Default for Plots {
     fn default() -> Self {
         let d = FigureInputs::new(Params::defaults());
@@ -256,6 +262,10 @@ impl Default for Plots {
             },
             map: d.map,
             turning_steps: d.turning_steps,
+            stat: crate::model::robust::StatSpec {
+                samples: LIVE_STAT_SAMPLES,
+                ..d.stat
+            },
             save_dir: ".".into(),
             drawn: Vec::new(),
             measurements: None,
@@ -324,6 +334,7 @@ impl Plots {
         s.events_sweep = self.events_sweep.clone();
         s.map = self.map.clone();
         s.turning_steps = self.turning_steps;
+        s.stat = self.stat;
         s.measurements = self.measurements.clone();
         s.landscape = self.landscape.clone();
         s

@@ -347,3 +347,31 @@ fn the_pareto_figure_as_built_has_bands_and_says_its_statistic() {
     let text = std::fs::read_to_string(plain.join("pareto_friction.csv")).unwrap();
     assert!(!text.contains("as built"));
 }
+
+#[test]
+fn the_design_map_as_built_says_its_statistic() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("f");
+    peri()
+        .args([
+            "figures",
+            "--out",
+            out.to_str().unwrap(),
+            "--only",
+            "design_map",
+            "--stat",
+            "p-stall",
+            "--samples",
+            "2",
+            "--format",
+            "csv",
+        ])
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(out.join("design_map.csv")).unwrap();
+    assert!(
+        text.contains("forward locomotion D, P(stall) (2 samples)"),
+        "{}",
+        &text[..300]
+    );
+}

@@ -5,9 +5,13 @@ use super::common::{d_axis, deg, k_axis, param_axis, servo_axis};
 use super::{Cancel, FigureError, FigureInputs, MapSpec, Parts};
 use crate::figures::palette as pal;
 use crate::figures::{Axis, Heatmap, Item, Mark, MarkKind, Panel, Pick, Scale, Series, Shape};
-use crate::model::design::{MetricsMemo, design_map_resumable, sweep_values, turning_map};
+use crate::model::design::{
+    DesignMap, MetricsMemo, design_map_resumable, pareto_designs, sweep_values, turning_map,
+};
 use crate::model::params::Params;
+use crate::model::robot::DesignMetrics;
 use crate::model::robot::{GAIT_STEPS, Gait, Robot};
+use crate::model::robust::{RobustError, StatSpec, robust_batch};
 
 pub(super) fn turning(
     robot: &Robot,
@@ -102,19 +106,54 @@ pub(super) fn turning(
 pub(super) fn design(
     p: &Params,
     spec: &MapSpec,
+    stat: StatSpec,
     cancel: Cancel,
     memo: &MetricsMemo,
 ) -> Result<Parts, FigureError> {
     spec.check(p)?;
     let (xs, ys) = (spec.xs(), spec.ys());
-    let map = design_map_resumable(
-        p,
-        (&spec.x_key, &xs),
-        (&spec.y_key, &ys),
-        &|| {},
-        cancel,
-        memo,
-    )?;
+    let map = if stat.stat.sampled() {
+        // Each design as built: the statistic of its samples, the front non-dominated in it.
+        let designs: Vec<Params> = ys
+            .iter()
+            .flat_map(|&y| xs.iter().map(move |&x| (x, y)))
+            .map(|(x, y)| p.with_value(&spec.x_key, x)?.with_value(&spec.y_key, y))
+            .collect::<Result<_, _>>()
+            .map_err(|e| FigureError::input(&spec.x_key, e.to_string()))?;
+        let robust = robust_batch(&designs, stat.samples, stat.seed, &|| {}, cancel).map_err(
+            |e| match e {
+                RobustError::Cancelled => FigureError::Cancelled,
+                RobustError::Param(pe) => FigureError::input(&spec.x_key, pe.to_string()),
+            },
+        )?;
+        let metrics: Vec<DesignMetrics> = robust.iter().map(|r| r.metrics(stat.stat)).collect();
+        let front: Vec<DesignMetrics> = robust
+            .iter()
+            .map(|r| r.metrics(stat.stat.front()))
+            .collect();
+        DesignMap {
+            x_key: spec.x_key.clone(),
+            y_key: spec.y_key.clone(),
+            xs: xs.clone(),
+            ys: ys.clone(),
+            pareto: pareto_designs(&front),
+            metrics,
+        }
+    } else {
+        design_map_resumable(
+            p,
+            (&spec.x_key, &xs),
+            (&spec.y_key, &ys),
+            &|| {},
+            cancel,
+            memo,
+        )?
+    };
+    let which = if stat.stat.sampled() {
+        format!(", {} ({} samples)", stat.stat.label(), stat.samples)
+    } else {
+        String::new()
+    };
     let here = [
         p.value_of(&spec.x_key).unwrap_or(f64::NAN),
         p.value_of(&spec.y_key).unwrap_or(f64::NAN),
@@ -154,12 +193,12 @@ pub(super) fn design(
         panel
     };
     let d = panel(
-        "forward locomotion D",
+        &format!("forward locomotion D{which}"),
         map.metrics.iter().map(|m| m.forward_mm).collect(),
         d_axis(),
     );
     let k = panel(
-        "turning curvature κ",
+        &format!("turning curvature κ{which}"),
         map.metrics.iter().map(|m| m.curvature_per_m).collect(),
         k_axis(),
     );

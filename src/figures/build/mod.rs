@@ -108,10 +108,19 @@ pub fn relevant(id: FigureId, inp: &FigureInputs) -> FigureInputs {
             k.measurements = inp.measurements.clone();
             k.landscape = inp.landscape.clone();
         }
-        FigureId::ParetoBellows => k.bellows_sweep = inp.bellows_sweep.clone(),
-        FigureId::ParetoFriction => k.friction_sweep = inp.friction_sweep.clone(),
+        FigureId::ParetoBellows => {
+            k.bellows_sweep = inp.bellows_sweep.clone();
+            k.stat = inp.stat;
+        }
+        FigureId::ParetoFriction => {
+            k.friction_sweep = inp.friction_sweep.clone();
+            k.stat = inp.stat;
+        }
         FigureId::Events => k.events_sweep = inp.events_sweep.clone(),
-        FigureId::DesignMap => k.map = inp.map.clone(),
+        FigureId::DesignMap => {
+            k.map = inp.map.clone();
+            k.stat = inp.stat;
+        }
         FigureId::TurningMap => k.turning_steps = inp.turning_steps,
         FigureId::Tolerance => k.samples = inp.samples,
         FigureId::FreeTwist
@@ -206,7 +215,7 @@ pub fn build_resumable(
         FigureId::Torque => torque(&robot, inp.gait)?,
         FigureId::FloorPath => floor_path(&robot, inp.cycles)?,
         FigureId::TurningMap => turning(&robot, inp, cancel)?,
-        FigureId::DesignMap => design(&inp.params, &inp.map, cancel, memo)?,
+        FigureId::DesignMap => design(&inp.params, &inp.map, inp.stat, cancel, memo)?,
         FigureId::Sensitivity => sensitivity(&inp.params, cancel, memo)?,
         FigureId::Events => events(&inp.params, &inp.events_sweep, cancel, memo)?,
         FigureId::Tolerance => tolerance(&inp.params, inp.samples, cancel, memo)?,
