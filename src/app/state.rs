@@ -291,6 +291,11 @@ impl Plots {
         &self.map
     }
 
+    /// The statistic the fronts and the design map show.
+    pub fn stat(&self) -> crate::model::robust::StatSpec {
+        self.stat
+    }
+
     /// Sets the design map's grid, designs per axis (a coarser map is quicker).
     pub fn set_map_steps(&mut self, steps: (usize, usize)) {
         self.map.steps = steps;

@@ -2049,3 +2049,45 @@ fn as_built_shows_the_distributions_beside_the_nominal_metrics_once_computed() {
     assert!(!h.state().view().as_built());
     assert!(h.query_by_label_contains("· as built").is_none());
 }
+
+#[test]
+fn the_design_map_shows_a_statistic_as_built_when_chosen() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    h.get_by_label(FigureId::DesignMap.short()).click();
+    h.state_mut().view_mut().plots_mut().set_map_steps((3, 3));
+    h.step();
+    h.remove_cursor();
+    h.step();
+    let title = |f: &peri::figures::Figure| f.panels[0].title.clone();
+    assert_eq!(title(&design_map(&mut h).unwrap()), "forward locomotion D");
+    choose(&mut h, "as designed", "P10 as built");
+    assert_eq!(
+        h.state().view().plots().stat().stat,
+        peri::model::robust::Stat::P10
+    );
+    let want = "forward locomotion D, P10 as built (16 samples)";
+    step_until(&mut h, want, |s| {
+        s.sim().figure().is_some_and(|f| {
+            f.id == FigureId::DesignMap
+                && f.figure
+                    .as_ref()
+                    .is_ok_and(|fig| fig.panels[0].title == want)
+        })
+    });
+    // The map's values are the P10 of each design as built.
+    let fig = design_map(&mut h).unwrap();
+    let Item::Heatmap(m) = &fig.panels[0].series[0].item else {
+        panic!("no heat map")
+    };
+    let spec = h.state().view().plots().map().clone();
+    let p = h.state().design().params().clone();
+    let first = p
+        .with_value(&spec.x_key, m.x[0])
+        .and_then(|q| q.with_value(&spec.y_key, m.y[0]))
+        .unwrap();
+    let r = peri::model::robust::robust(&first, 16, 0, false, &|| {}, &|| false)
+        .unwrap()
+        .0;
+    assert_eq!(m.values[0], r.forward_mm.p10);
+}
