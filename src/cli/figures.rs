@@ -154,6 +154,13 @@ pub fn run(a: &Args, p: &Params, format: Format) -> CliResult {
     super::servo_angle("--phi-r", a.phi_r, p)?;
     inputs.gait = a.gait;
     let choice = a.stat.choice()?;
+    if choice.stat.sampled() {
+        let largest = (inputs.map.steps.0 * inputs.map.steps.1)
+            .max(inputs.bellows_sweep.steps + 1)
+            .max(inputs.friction_sweep.steps + 1);
+        crate::model::robust::check_batch(largest, choice.samples)
+            .map_err(|e| CliError::Input(format!("--samples: {e}")))?;
+    }
     inputs.stat = crate::model::robust::StatSpec {
         stat: choice.stat,
         samples: choice.samples,

@@ -228,6 +228,8 @@ fn run_as_built(
         .map(|(x, y)| p.with_value(&spec.x_key, x)?.with_value(&spec.y_key, y))
         .collect::<Result<_, _>>()
         .map_err(|pe| CliError::Input(format!("--x-range / --y-range: {pe}")))?;
+    crate::model::robust::check_batch(designs.len(), choice.samples)
+        .map_err(|e| CliError::Input(format!("--samples: {e}")))?;
     let bar = indicatif::ProgressBar::new((designs.len() * (choice.samples + 1)) as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(

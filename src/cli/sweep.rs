@@ -140,6 +140,8 @@ fn run_as_built(
         .map(|&v| p.with_value(&a.param, v))
         .collect::<Result<_, _>>()
         .map_err(|pe| CliError::Input(format!("--param {}: {pe}", a.param)))?;
+    crate::model::robust::check_batch(designs.len(), choice.samples)
+        .map_err(|e| CliError::Input(format!("--samples: {e}")))?;
     let bar = indicatif::ProgressBar::new((designs.len() * (choice.samples + 1)) as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(

@@ -525,9 +525,34 @@ pub fn robust_evaluations(
     Ok((summarise(nominal, &results, seed), results))
 }
 
+/// Most design evaluations one batch may ask for (designs × (samples + 1)): about an hour on
+/// two cores at the defaults.
+pub const MAX_BATCH_EVALUATIONS: usize = 1 << 24;
+
+/// Checks the work of a batch of `designs` designs of `n` samples each: `n` as
+/// [`check_samples`] allows and at most [`MAX_BATCH_EVALUATIONS`] evaluations in all.
+pub fn check_batch(designs: usize, n: usize) -> Result<(), ParamError> {
+    check_samples(n)?;
+    let total = designs.saturating_mul(n + 1);
+    if total > MAX_BATCH_EVALUATIONS {
+        return Err(ParamError::Range {
+            field: "samples".into(),
+            value: n.to_string(),
+            allowed: format!(
+                "at most {MAX_BATCH_EVALUATIONS} evaluations in all (designs × (samples + 1)); \
+                 {designs} designs × {} is {total}",
+                n + 1
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Many designs as built, each from `n` samples of its own tolerances with the same Sobol
-/// offsets (common random numbers): the work of a sweep or a map, spread over every core as
-/// one pool of design × sample evaluations. `done` is called once per finished evaluation.
+/// offsets (common random numbers): the work of a sweep or a map, spread over every core by
+/// design (each design's samples are made as it is reached, so memory stays that of a few
+/// designs). `done` is called once per finished evaluation. The result is each design's
+/// [`robust`] bit for bit.
 pub fn robust_batch(
     designs: &[Params],
     n: usize,
@@ -535,36 +560,39 @@ pub fn robust_batch(
     done: &(dyn Fn() + Sync),
     cancel: &(dyn Fn() -> bool + Sync),
 ) -> Result<Vec<Robust>, RobustError> {
-    check_samples(n)?;
-    let perturbed: Vec<Vec<Params>> = designs
-        .iter()
-        .map(|p| tolerance::samples(p, &p.tolerance, n, seed))
-        .collect::<Result<_, _>>()?;
+    check_batch(designs.len(), n)?;
+    for p in designs {
+        p.validate()?;
+        p.tolerance.validate()?;
+    }
     let stop = AtomicBool::new(false);
-    // Index n of each design is its nominal evaluation.
-    let results: Vec<Result<Evaluation, TowerError>> = (0..designs.len() * (n + 1))
-        .into_par_iter()
-        .map(|k| {
-            if stop.load(Ordering::Relaxed) || cancel() {
-                stop.store(true, Ordering::Relaxed);
-                return None;
-            }
-            let (i, j) = (k / (n + 1), k % (n + 1));
-            let q = if j == n {
-                &designs[i]
-            } else {
-                &perturbed[i][j]
+    designs
+        .par_iter()
+        .map(|p| {
+            let stopped = || {
+                let s = stop.load(Ordering::Relaxed) || cancel();
+                if s {
+                    stop.store(true, Ordering::Relaxed);
+                }
+                s
             };
-            let r = Robot::new(q).evaluate();
+            let perturbed = tolerance::samples(p, &p.tolerance, n, seed)?;
+            let mut results = Vec::with_capacity(n);
+            for q in &perturbed {
+                if stopped() {
+                    return Err(RobustError::Cancelled);
+                }
+                results.push(Robot::new(q).evaluate());
+                done();
+            }
+            if stopped() {
+                return Err(RobustError::Cancelled);
+            }
+            let nominal = Robot::new(p).evaluate();
             done();
-            Some(r)
+            Ok(summarise(nominal, &results, seed))
         })
-        .collect::<Option<_>>()
-        .ok_or(RobustError::Cancelled)?;
-    Ok(results
-        .chunks(n + 1)
-        .map(|c| summarise(c[n].clone(), &c[..n], seed))
-        .collect())
+        .collect()
 }
 
 #[cfg(test)]

@@ -375,3 +375,19 @@ fn the_design_map_as_built_says_its_statistic() {
         &text[..300]
     );
 }
+
+#[test]
+fn a_batch_too_large_to_finish_is_refused_before_any_work() {
+    rejects(
+        &[
+            "map",
+            "--steps",
+            "256,256",
+            "--stat",
+            "mean",
+            "--samples",
+            "65536",
+        ],
+        &["--samples", "16777216 evaluations", "65536 designs × 65537"],
+    );
+}
