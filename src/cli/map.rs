@@ -2,13 +2,13 @@
 //! Pareto-optimal designs of the grid marked.
 
 use super::output::{r6, rows, shown};
+use super::robust::{At, BuiltRow};
 use super::{CliError, CliResult, Format};
 use crate::figures::FigureError;
 use crate::figures::axes::{axis_range, explored};
 use crate::figures::build::MapSpec;
-use crate::model::design::{MapError, design_map, pareto_designs};
+use crate::model::design::{MapError, design_map};
 use crate::model::params::Params;
-use crate::model::robust::robust_batch;
 use serde::Serialize;
 use std::io::Write;
 
@@ -66,26 +66,6 @@ struct Row {
     radius_mm: Option<f64>,
     curvature_per_m: f64,
     pareto: bool,
-}
-
-/// A row of a map as built: the statistic's values, and the spread of each design.
-#[derive(Debug, Serialize)]
-struct BuiltRow {
-    x: f64,
-    y: f64,
-    forward_mm: f64,
-    heading_deg: f64,
-    radius_mm: Option<f64>,
-    curvature_per_m: f64,
-    pareto: bool,
-    forward_mm_se: f64,
-    forward_mm_p10: f64,
-    forward_mm_p90: f64,
-    curvature_per_m_se: f64,
-    curvature_per_m_p10: f64,
-    curvature_per_m_p90: f64,
-    p_stall: f64,
-    failed: f64,
 }
 
 /// A range `A:B` given to `flag`.
@@ -228,58 +208,22 @@ fn run_as_built(
         .map(|(x, y)| p.with_value(&spec.x_key, x)?.with_value(&spec.y_key, y))
         .collect::<Result<_, _>>()
         .map_err(|pe| CliError::Input(format!("--x-range / --y-range: {pe}")))?;
-    crate::model::robust::check_batch(designs.len(), choice.samples)
-        .map_err(|e| CliError::Input(format!("--samples: {e}")))?;
-    let bar = indicatif::ProgressBar::new((designs.len() * (choice.samples + 1)) as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{prefix} [{bar:40}] {pos}/{len} evaluations, {eta} left",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar.set_prefix(format!("map {} × {} as built", spec.x_key, spec.y_key));
-    let result = robust_batch(
+    let (robust, pareto) = super::robust::batch(
         &designs,
-        choice.samples,
-        choice.seed,
-        &|| bar.inc(1),
-        &|| false,
-    );
-    bar.finish_and_clear();
-    let robust = result.map_err(|e| CliError::Input(format!("--x-range / --y-range: {e}")))?;
-    let front = choice.stat.front();
-    let pareto = pareto_designs(&robust.iter().map(|r| r.metrics(front)).collect::<Vec<_>>());
+        choice,
+        format!("map {} × {} as built", spec.x_key, spec.y_key),
+    )?;
     let table: Vec<BuiltRow> = robust
         .iter()
         .zip(pareto)
         .enumerate()
         .map(|(k, (r, pareto))| {
-            let m = r.metrics(choice.stat);
-            let b = super::robust::AsBuilt::of(r, choice.stat);
-            BuiltRow {
-                x: r6(xs[k % xs.len()]),
-                y: r6(ys[k / xs.len()]),
-                forward_mm: r6(m.forward_mm),
-                heading_deg: r6(m.heading_rad.to_degrees()),
-                radius_mm: m.radius_mm.is_finite().then(|| r6(m.radius_mm)),
-                curvature_per_m: r6(m.curvature_per_m),
-                pareto,
-                forward_mm_se: b.forward_mm_se,
-                forward_mm_p10: b.forward_mm_p10,
-                forward_mm_p90: b.forward_mm_p90,
-                curvature_per_m_se: b.curvature_per_m_se,
-                curvature_per_m_p10: b.curvature_per_m_p10,
-                curvature_per_m_p90: b.curvature_per_m_p90,
-                p_stall: b.p_stall,
-                failed: b.failed,
-            }
+            let at = At::Xy(xs[k % xs.len()], ys[k / xs.len()]);
+            BuiltRow::new(at, r, choice.stat, pareto)
         })
         .collect();
-    let mut extra = serde_json::Map::new();
+    let mut extra = super::robust::extra(choice);
     extra.insert("x".into(), spec.x_key.clone().into());
     extra.insert("y".into(), spec.y_key.clone().into());
-    extra.insert("stat".into(), choice.stat.name().into());
-    extra.insert("samples".into(), choice.samples.into());
-    extra.insert("seed".into(), choice.seed.into());
     rows(format, &table, extra, out)
 }

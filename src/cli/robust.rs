@@ -311,9 +311,23 @@ impl StatArgs {
     }
 }
 
-/// The columns a sweep or a map adds for a design as built.
+/// A row of a sweep or a map as built: where the design lies (the swept value, or x and y of
+/// a map), the statistic's metrics, and the spread of the design. Only the position fields of
+/// its kind are written (the same for every row of one table).
 #[derive(Debug, Clone, Copy, Serialize)]
-pub struct AsBuilt {
+pub struct BuiltRow {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub value: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub x: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub y: Option<f64>,
+    pub forward_mm: f64,
+    pub heading_deg: f64,
+    /// Empty / null under a spread, or when the statistic's κ is 0.
+    pub radius_mm: Option<f64>,
+    pub curvature_per_m: f64,
+    pub pareto: bool,
     pub forward_mm_se: f64,
     pub forward_mm_p10: f64,
     pub forward_mm_p90: f64,
@@ -325,9 +339,28 @@ pub struct AsBuilt {
     pub failed: f64,
 }
 
-impl AsBuilt {
-    pub fn of(r: &Robust, stat: Stat) -> AsBuilt {
-        AsBuilt {
+/// Where a row's design lies: a sweep's value, or a map's (x, y).
+pub enum At {
+    Value(f64),
+    Xy(f64, f64),
+}
+
+impl BuiltRow {
+    pub fn new(at: At, r: &Robust, stat: Stat, pareto: bool) -> BuiltRow {
+        let m = r.metrics(stat);
+        let (value, x, y) = match at {
+            At::Value(v) => (Some(r6(v)), None, None),
+            At::Xy(x, y) => (None, Some(r6(x)), Some(r6(y))),
+        };
+        BuiltRow {
+            value,
+            x,
+            y,
+            forward_mm: r6(m.forward_mm),
+            heading_deg: r6(m.heading_rad.to_degrees()),
+            radius_mm: m.radius_mm.is_finite().then(|| r6(m.radius_mm)),
+            curvature_per_m: r6(m.curvature_per_m),
+            pareto,
             forward_mm_se: r6(r.value(Metric::Forward, stat).1),
             forward_mm_p10: r6(r.forward_mm.p10),
             forward_mm_p90: r6(r.forward_mm.p90),
@@ -338,4 +371,47 @@ impl AsBuilt {
             failed: r6(r.failed.p),
         }
     }
+}
+
+/// A sweep's or a map's designs as built, with a progress bar on stderr: each design's
+/// statistics, and which are on the front in `choice`'s statistic. `prefix` names the work
+/// on the bar.
+pub fn batch(
+    designs: &[Params],
+    choice: StatChoice,
+    prefix: String,
+) -> Result<(Vec<Robust>, Vec<bool>), CliError> {
+    crate::model::robust::check_batch(designs.len(), choice.samples)
+        .map_err(|e| CliError::Input(format!("--samples: {e}")))?;
+    let bar = indicatif::ProgressBar::new((designs.len() * (choice.samples + 1)) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{prefix} [{bar:40}] {pos}/{len} evaluations, {eta} left",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_prefix(prefix);
+    let result = crate::model::robust::robust_batch(
+        designs,
+        choice.samples,
+        choice.seed,
+        &|| bar.inc(1),
+        &|| false,
+    );
+    bar.finish_and_clear();
+    let robust = result.map_err(|e| CliError::Input(e.to_string()))?;
+    let front = choice.stat.front();
+    let pareto = crate::model::design::pareto_designs(
+        &robust.iter().map(|r| r.metrics(front)).collect::<Vec<_>>(),
+    );
+    Ok((robust, pareto))
+}
+
+/// The JSON keys a table as built adds: the statistic, the samples and the seed.
+pub fn extra(choice: StatChoice) -> serde_json::Map<String, serde_json::Value> {
+    let mut extra = serde_json::Map::new();
+    extra.insert("stat".into(), choice.stat.name().into());
+    extra.insert("samples".into(), choice.samples.into());
+    extra.insert("seed".into(), choice.seed.into());
+    extra
 }

@@ -1,10 +1,10 @@
 //! `peri sweep`: one parameter across a range, with the Pareto front of (D, κ).
 
 use super::output::{r6, rows};
+use super::robust::{At, BuiltRow};
 use super::{CliError, CliResult, Format, finite};
-use crate::model::design::{SweepError, pareto_designs, sweep_values, sweep_with_progress};
+use crate::model::design::{SweepError, sweep_values, sweep_with_progress};
 use crate::model::params::{PARAMS, ParamSpec, Params};
-use crate::model::robust::robust_batch;
 use serde::Serialize;
 use std::io::Write;
 
@@ -35,25 +35,6 @@ struct Row {
     radius_mm: Option<f64>,
     curvature_per_m: f64,
     pareto: bool,
-}
-
-/// A row of a sweep as built: the statistic's values, and the spread of each design.
-#[derive(Debug, Serialize)]
-struct BuiltRow {
-    value: f64,
-    forward_mm: f64,
-    heading_deg: f64,
-    radius_mm: Option<f64>,
-    curvature_per_m: f64,
-    pareto: bool,
-    forward_mm_se: f64,
-    forward_mm_p10: f64,
-    forward_mm_p90: f64,
-    curvature_per_m_se: f64,
-    curvature_per_m_p10: f64,
-    curvature_per_m_p90: f64,
-    p_stall: f64,
-    failed: f64,
 }
 
 /// Most points one sweep computes.
@@ -140,55 +121,13 @@ fn run_as_built(
         .map(|&v| p.with_value(&a.param, v))
         .collect::<Result<_, _>>()
         .map_err(|pe| CliError::Input(format!("--param {}: {pe}", a.param)))?;
-    crate::model::robust::check_batch(designs.len(), choice.samples)
-        .map_err(|e| CliError::Input(format!("--samples: {e}")))?;
-    let bar = indicatif::ProgressBar::new((designs.len() * (choice.samples + 1)) as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{prefix} [{bar:40}] {pos}/{len} evaluations, {eta} left",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar.set_prefix(format!("sweep {} as built", a.param));
-    let result = robust_batch(
-        &designs,
-        choice.samples,
-        choice.seed,
-        &|| bar.inc(1),
-        &|| false,
-    );
-    bar.finish_and_clear();
-    let robust = result.map_err(|e| CliError::Input(format!("--param {}: {e}", a.param)))?;
-    let front = choice.stat.front();
-    let pareto = pareto_designs(&robust.iter().map(|r| r.metrics(front)).collect::<Vec<_>>());
+    let (robust, pareto) =
+        super::robust::batch(&designs, choice, format!("sweep {} as built", a.param))?;
     let table: Vec<BuiltRow> = values
         .iter()
         .zip(&robust)
         .zip(pareto)
-        .map(|((&value, r), pareto)| {
-            let m = r.metrics(choice.stat);
-            let b = super::robust::AsBuilt::of(r, choice.stat);
-            BuiltRow {
-                value: r6(value),
-                forward_mm: r6(m.forward_mm),
-                heading_deg: r6(m.heading_rad.to_degrees()),
-                radius_mm: m.radius_mm.is_finite().then(|| r6(m.radius_mm)),
-                curvature_per_m: r6(m.curvature_per_m),
-                pareto,
-                forward_mm_se: b.forward_mm_se,
-                forward_mm_p10: b.forward_mm_p10,
-                forward_mm_p90: b.forward_mm_p90,
-                curvature_per_m_se: b.curvature_per_m_se,
-                curvature_per_m_p10: b.curvature_per_m_p10,
-                curvature_per_m_p90: b.curvature_per_m_p90,
-                p_stall: b.p_stall,
-                failed: b.failed,
-            }
-        })
+        .map(|((&value, r), pareto)| BuiltRow::new(At::Value(value), r, choice.stat, pareto))
         .collect();
-    let mut extra = serde_json::Map::new();
-    extra.insert("stat".into(), choice.stat.name().into());
-    extra.insert("samples".into(), choice.samples.into());
-    extra.insert("seed".into(), choice.seed.into());
-    rows(format, &table, extra, out)
+    rows(format, &table, super::robust::extra(choice), out)
 }
