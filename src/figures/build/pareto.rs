@@ -3,7 +3,7 @@
 
 use super::common::{d_axis, k_axis, param_axis};
 use super::{Cancel, FigureError, Parts, SweepSpec};
-use crate::figures::palette as pal;
+use crate::figures::palette::{self as pal, Rgb};
 use crate::figures::{Mark, MarkKind, Panel, Pick, Series, Shape};
 use crate::model::design::{MetricsMemo, SweepPoint, pareto_designs, sweep_resumable};
 use crate::model::params::{ParamSpec, Params};
@@ -69,6 +69,21 @@ fn as_built(
             curvature_per_m: f64::NAN,
         }),
     ))
+}
+
+/// The P10 and P90 edges of a metric's band over the sweep, as dashed lines.
+fn band_series(points: &[SweepPoint], band: &[[f64; 2]], metric: &str, colour: Rgb) -> [Series; 2] {
+    [(0, "P10"), (1, "P90")].map(|(i, q)| {
+        Series::dashed(
+            format!("{metric} {q} as built"),
+            colour,
+            points
+                .iter()
+                .zip(band)
+                .map(|(pt, b)| [pt.value, b[i]])
+                .collect(),
+        )
+    })
 }
 
 pub(super) fn pareto(
@@ -165,31 +180,13 @@ pub(super) fn pareto(
         current.forward_mm,
     ));
     if let Some(b) = &bands {
-        for (i, name) in [(0, "D P10 as built"), (1, "D P90 as built")] {
-            vs_d.series.push(Series::dashed(
-                name,
-                pal::DYNAMIC,
-                points
-                    .iter()
-                    .zip(&b.d)
-                    .map(|(pt, q)| [pt.value, q[i]])
-                    .collect(),
-            ));
-        }
+        vs_d.series
+            .extend(band_series(&points, &b.d, "D", pal::DYNAMIC));
     }
     let mut vs_k = Panel::new(format!("κ over {sym}"), param_axis(&spec.key), k_axis());
     if let Some(b) = &bands {
-        for (i, name) in [(0, "κ P10 as built"), (1, "κ P90 as built")] {
-            vs_k.series.push(Series::dashed(
-                name,
-                pal::SECOND,
-                points
-                    .iter()
-                    .zip(&b.k)
-                    .map(|(pt, q)| [pt.value, q[i]])
-                    .collect(),
-            ));
-        }
+        vs_k.series
+            .extend(band_series(&points, &b.k, "κ", pal::SECOND));
     }
     vs_k.series.push(Series::line(
         metric("κ"),
