@@ -125,7 +125,8 @@ pub enum EventKind {
     Slips,
     /// The vector loop closes in one, not in the other.
     Loop,
-    /// The loop closes in both, on different roots (its middle links at another heading).
+    /// The loop closes in both on different roots, or closes in neither with its nearest
+    /// admissible pose at another minimum: its middle links at another heading.
     LoopBranch,
 }
 
@@ -462,8 +463,15 @@ impl DesignEvents {
             let (ba, bb) = (beta(self), beta(above));
             // With the same tower events on both sides the links hardly differ, and a closed
             // loop whose middle links swing is on another root.
-            if towers_alike && closed(ra) && closed(rb) && (ba - bb).abs() > BRANCH_RAD {
-                let what = |b: f64| format!("the loop closes with β = {:.2}°", b.to_degrees());
+            // Where it does not close, its nearest admissible pose may move to another minimum.
+            if towers_alike && closed(ra) == closed(rb) && (ba - bb).abs() > BRANCH_RAD {
+                let what = |b: f64| {
+                    if closed(ra) {
+                        format!("the loop closes with β = {:.2}°", b.to_degrees())
+                    } else {
+                        format!("the loop's nearest pose has β = {:.2}°", b.to_degrees())
+                    }
+                };
                 out.push(EventChange {
                     run: None,
                     step: k + 1,
@@ -478,7 +486,7 @@ impl DesignEvents {
                         format!("the loop closes (β = {:.2}°)", b.to_degrees())
                     } else {
                         format!(
-                            "the loop does not close ({r:.3} mm, β = ψ/2 = {:.2}°)",
+                            "the loop does not close ({r:.3} mm, β = {:.2}°)",
                             b.to_degrees()
                         )
                     }

@@ -2,7 +2,7 @@
 //! of both towers → middle-link heading β, front-plate heading ψ and the front-plate pose.
 
 use super::solve1d::{bisect, golden};
-use std::f64::consts::PI;
+use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Solved pose of the front plate, in the back-plate frame (origin at its centre, +Y forward).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,8 +72,9 @@ const SAMPLES: usize = 720;
 /// the middle links pointing forward (cos β > 0) are physical; the one nearest `prev` (else the
 /// one with the smallest joint angles) is taken. When Δ2 = 0 the middle links form a
 /// parallelogram and β is free: ψ minimises |V|, and β = ψ/2 (equal stiffness at the relief
-/// joints). When no ψ closes the loop, β = ψ/2 is kept and ψ minimises the residual, which is
-/// returned with the pose.
+/// joints). When no admissible root closes the loop, the pose is the admissible one nearest to
+/// closing it, with the joint angles as a tie-break of small weight (`nearest_admissible`); its
+/// residual is returned with the pose.
 ///
 /// Mirror symmetry is exact: swapping the towers gives the mirrored pose bit for bit, because
 /// the pair is always solved in one order (the tower with the lexicographically smaller links
@@ -120,6 +121,13 @@ fn solve_in_order(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f6
             min_norm_near(l, d1, d3, guess)
         };
         return pose_from_angles(l, left, right, psi / 2.0, psi);
+    }
+    // Near a mechanism the joints share in deciding the middle links' heading (see
+    // `nearest_admissible`); elsewhere the closure is exact.
+    let w_mechanism = mechanism_weight(d2);
+    if w_mechanism > NEGLIGIBLE_WEIGHT {
+        let (beta, psi) = nearest_admissible(l, d1, d2, d3, w_mechanism);
+        return pose_from_angles(l, left, right, beta, psi);
     }
     let h = |psi: f64| norm2(psi) - d2 * d2;
     let beta_of = |psi: f64| {
@@ -178,32 +186,154 @@ fn solve_in_order(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f6
     if let Some((beta, psi)) = physical.min_by(|a, b| cost(*a).total_cmp(&cost(*b))) {
         return pose_from_angles(l, left, right, beta, psi);
     }
-    // No closure (the middle links are too close in length for the end links to be bridged):
-    // keep the tie-break of the parallelogram, β = ψ/2, and take the ψ that minimises the
-    // residual there. This joins the Δ2 = 0 case continuously; the residual is reported.
-    let res = |psi: f64| residual(l, d, psi / 2.0, psi);
-    // d/dψ of the squared residual |Δ2 u(ψ/2) − V(ψ)|², for a bisection to full precision.
-    let slope = |psi: f64| {
-        let (vv, ub) = (v(l, d1, d3, psi), u(psi / 2.0));
-        let (s, c) = psi.sin_cos();
-        let (sh, ch) = (psi / 2.0).sin_cos();
-        let r = [d2 * ub[0] - vv[0], d2 * ub[1] - vv[1]];
-        let dr = [
-            -d2 * ch / 2.0 - (-l * s + d3 * c),
-            -d2 * sh / 2.0 - (l * c + d3 * s),
-        ];
-        2.0 * (r[0] * dr[0] + r[1] * dr[1])
+    // No admissible closure: no ψ closes the loop (the middle links are too close in length for
+    // the end links to be bridged), or every closing root has the middle links pointing
+    // sideways or back (cos β ≤ 0). Take the nearest admissible pose (see `nearest_admissible`):
+    // the limit of the closing branch where it leaves the admissible set or two of its roots
+    // merge, and of the parallelogram's tie-break as Δ2 → 0.
+    let (beta, psi) = nearest_admissible(l, d1, d2, d3, w_mechanism);
+    pose_from_angles(l, left, right, beta, psi)
+}
+
+/// Weight λ of the joints in [`nearest_admissible`], mm/rad: where they decide, sharing a turn
+/// unequally by 1 rad between the two joints weighs as much as a closure error of 1 mm.
+const JOINT_WEIGHT_MM: f64 = 1.0;
+
+/// Mismatch δ of the middle links below which the loop counts as near a mechanism, mm.
+const MECHANISM_MM: f64 = 0.05;
+
+/// A joint weight below this (mm²) changes no pose by more than rounding: the closure is exact.
+const NEGLIGIBLE_WEIGHT: f64 = 1e-24;
+
+/// The joints' weight from the middle links' mismatch alone: λ² exp(−(Δ2/δ)²), the full λ² at
+/// the parallelogram (Δ2 = 0) and below [`NEGLIGIBLE_WEIGHT`] once |Δ2| > 0.37 mm.
+fn mechanism_weight(d2: f64) -> f64 {
+    JOINT_WEIGHT_MM.powi(2) * (-(d2 / MECHANISM_MM).powi(2)).exp()
+}
+
+/// The admissible pose that comes nearest to closing the loop, with the relief joints deciding
+/// what closure leaves (nearly) free: (β, ψ) minimising
+/// J = |Δ2 u(β) − V(ψ)|² + 2w (β − ψ/2)² over ψ and |β| ≤ π/2.
+///
+/// The first term is the squared closure error. The second is how unequally the two relief
+/// joints, of equal stiffness, share the turn ψ (their angles β and ψ − β): the parallelogram's
+/// tie-break, β = ψ/2 when Δ2 = 0. Its weight is the larger of two:
+/// - `w_mechanism`, λ² exp(−(Δ2/δ)²): where the middle links differ by less than about δ,
+///   closure pins their heading only through a mismatch of micrometres, and it would swing
+///   through 180° for a change in the links of that size;
+/// - λ² min(1, (r0/Δ2)²), with r0 the least closure error any admissible heading reaches: where
+///   the loop cannot close, and the error left is of the size of the mismatch, the heading hardly
+///   changes it. Where the loop is about to close (r0 → 0) this weight vanishes, and the pose is
+///   the limit of the closing branch, whether the branch leaves the admissible set (β → ±90°) or
+///   two of its roots merge.
+fn nearest_admissible(l: f64, d1: f64, d2: f64, d3: f64, w_mechanism: f64) -> (f64, f64) {
+    let grid = |i: usize| -PI + 2.0 * PI * i as f64 / SAMPLES as f64;
+    let step = 2.0 * PI / SAMPLES as f64;
+    // Without the joints, the best β at ψ is V's own heading where admissible (closure error
+    // ||V| − |Δ2||), else the nearer end ±π/2.
+    let closure_at = |vv: [f64; 2]| {
+        let beta_v = (-vv[0] / d2).atan2(vv[1] / d2);
+        let ub = u(beta_v.clamp(-FRAC_PI_2, FRAC_PI_2));
+        (d2 * ub[0] - vv[0]).powi(2) + (d2 * ub[1] - vv[1]).powi(2)
     };
-    let best = (1..SAMPLES)
-        .min_by(|&a, &b| res(grid(a)).total_cmp(&res(grid(b))))
-        .unwrap_or(SAMPLES / 2);
-    let (a, b) = (grid(best - 1), grid(best + 1));
-    let psi = if slope(a) < 0.0 && slope(b) > 0.0 {
-        bisect(a, b, slope)
-    } else {
-        golden(a, b, res)
+    let closure = |psi: f64| closure_at(v(l, d1, d3, psi));
+    let mut vs = [[0.0; 2]; SAMPLES + 1];
+    let mut cv = [0.0; SAMPLES + 1];
+    for i in 0..=SAMPLES {
+        vs[i] = v(l, d1, d3, grid(i));
+        cv[i] = closure_at(vs[i]);
+    }
+    let r0_sq = (1..SAMPLES)
+        .filter(|&i| cv[i] <= cv[i - 1] && cv[i] <= cv[i + 1])
+        .map(|i| closure(golden(grid(i - 1), grid(i + 1), closure)))
+        .fold(f64::INFINITY, f64::min);
+    let w = w_mechanism.max(JOINT_WEIGHT_MM.powi(2) * (r0_sq / (d2 * d2)).min(1.0));
+    // J at ψ is at most its value at either of those headings or at the joints' own choice
+    // β = ψ/2: the local minima of that bound bracket J's.
+    let mut bound = [0.0; SAMPLES + 1];
+    for (i, b) in bound.iter_mut().enumerate() {
+        let psi = grid(i);
+        let ub = u(psi / 2.0);
+        let shared = (d2 * ub[0] - vs[i][0]).powi(2) + (d2 * ub[1] - vs[i][1]).powi(2);
+        let beta_v = (-vs[i][0] / d2)
+            .atan2(vs[i][1] / d2)
+            .clamp(-FRAC_PI_2, FRAC_PI_2);
+        *b = shared.min(cv[i] + 0.5 * w * (2.0 * beta_v - psi).powi(2));
+    }
+    // The local minima of the closure error and of that bound bracket the candidates. A
+    // bracket that holds two closing roots (|V| dips below |Δ2| between samples) is split at
+    // the dip, so that each part holds one minimum of J.
+    let minimum = |c: &[f64; SAMPLES + 1], i: usize| c[i] <= c[i - 1] && c[i] <= c[i + 1];
+    let mut brackets: Vec<(f64, f64)> = Vec::new();
+    for i in (1..SAMPLES).filter(|&i| minimum(&cv, i) || minimum(&bound, i)) {
+        let (a, b) = (grid(i - 1), grid(i + 1));
+        let m = min_norm(l, d1, d3, a, b);
+        let vm = v(l, d1, d3, m);
+        if a < m && m < b && vm[0].hypot(vm[1]) < d2.abs() {
+            brackets.extend([(a, m), (m, b)]);
+        } else {
+            brackets.push((a, b));
+        }
+    }
+    let (mut beta, mut psi, mut best) = (0.0, 0.0, f64::INFINITY);
+    for (mut a, mut b) in brackets {
+        // J's minimum may lie a little outside the bound's bracket: follow it, a sample at a
+        // time, while golden section ends at an edge.
+        let f = |psi: f64| best_beta(l, d1, d2, d3, w, psi).1;
+        let mut p = golden(a, b, f);
+        for _ in 0..8 {
+            let shift = if p - a < 1e-9 * step {
+                -step
+            } else if b - p < 1e-9 * step {
+                step
+            } else {
+                break;
+            };
+            (a, b) = (a + shift, b + shift);
+            p = golden(a, b, f);
+        }
+        let (bb, j) = best_beta(l, d1, d2, d3, w, p);
+        if j < best {
+            (beta, psi, best) = (bb, p, j);
+        }
+    }
+    (beta, psi)
+}
+
+/// The β ∈ [−π/2, π/2] minimising [`nearest_admissible`]'s J at ψ with joint weight `w`, and
+/// that J.
+///
+/// With a = |Δ2| |V(ψ)| and β_V the heading of V/Δ2, J = Δ2² + |V|² − 2a cos(β − β_V) +
+/// 2w (β − ψ/2)². Its minima are the ends and the zeros of ½ J' = a sin(β − β_V) +
+/// w (2β − ψ) where J' turns from − to +, found on 16 intervals and bisected.
+fn best_beta(l: f64, d1: f64, d2: f64, d3: f64, w: f64, psi: f64) -> (f64, f64) {
+    const PIECES: usize = 16;
+    let vv = v(l, d1, d3, psi);
+    let j = |beta: f64| {
+        let ub = u(beta);
+        (d2 * ub[0] - vv[0]).powi(2)
+            + (d2 * ub[1] - vv[1]).powi(2)
+            + 0.5 * w * (2.0 * beta - psi).powi(2)
     };
-    pose_from_angles(l, left, right, psi / 2.0, psi)
+    let a = d2.abs() * vv[0].hypot(vv[1]);
+    let beta_v = (-vv[0] / d2).atan2(vv[1] / d2);
+    let slope = |beta: f64| a * (beta - beta_v).sin() + w * (2.0 * beta - psi);
+    let at = |i: usize| -FRAC_PI_2 + PI * i as f64 / PIECES as f64;
+    let mut best = (-FRAC_PI_2, j(-FRAC_PI_2));
+    let mut consider = |beta: f64| {
+        let jb = j(beta);
+        if jb < best.1 {
+            best = (beta, jb);
+        }
+    };
+    consider(FRAC_PI_2);
+    for i in 0..PIECES {
+        let (lo, hi) = (at(i), at(i + 1));
+        if slope(lo) < 0.0 && slope(hi) >= 0.0 {
+            consider(bisect(lo, hi, slope));
+        }
+    }
+    best
 }
 
 /// d/dψ |V(ψ)|².

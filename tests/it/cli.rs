@@ -548,7 +548,7 @@ fn trace_is_bounded_by_the_simulated_duration_not_the_servo_time() {
 fn an_unclosable_loop_is_an_error_with_its_residual() {
     rejects(
         &["loop", "--left", "1,1,1", "--right", "100,100,100"],
-        &["does not close", "residual of 11.", "mm"],
+        &["does not close", "residual of 4.91", "mm"],
     );
 }
 

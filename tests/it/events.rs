@@ -79,35 +79,25 @@ fn a_fully_deployed_tower_is_reported() {
 }
 
 #[test]
-fn the_kappa_jump_near_kt_13_74_is_the_loop_ceasing_to_close() {
-    let (_, j) = jumps(KT, 13.70, 13.78, 17);
-    let k = discontinuities(&j, Metric::Curvature);
-    assert_eq!(k.len(), 1, "{j:#?}");
-    let jump = k[0];
-    assert!((jump.at() - 13.74036).abs() < 1e-4, "{}", jump.at());
-    assert!(
-        jump.above - jump.below <= 1e-6 * jump.at(),
-        "bracketed to ~1e-7"
-    );
-    assert!(jump.size() > 5.0, "κ rises by about 7 1/m: {}", jump.size());
-    // The towers do the same on both sides: only the loop differs.
-    let lead = jump.leading().unwrap();
-    assert_eq!(lead.kind, EventKind::Loop, "{:?}", jump.changes);
-    assert_eq!((lead.run, lead.step), (None, 4));
-    assert!(jump.label().contains("loop"), "{}", jump.label());
-    let below = design_events(&robot(KT, jump.below)).unwrap();
-    let above = design_events(&robot(KT, jump.above)).unwrap();
-    let changes = below.changes(&above);
-    assert!(changes.iter().all(|c| c.run.is_none()), "{changes:?}");
+fn kappa_does_not_jump_where_the_loops_closing_root_passes_90_degrees() {
+    // Near k_t = 13.74036 and 14.50147 N·mm/rad the left gait's loop at step 4 closes with its
+    // middle links turning through 90° (Δ2 ≈ 0.46 mm). κ jumped there by +7.3 and −7.8 1/m
+    // while refused roots fell back to a far pose; the nearest admissible pose joins the
+    // closing branch, so κ is continuous.
+    for (a, b) in [(13.70, 13.78), (14.46, 14.54)] {
+        let (m, j) = jumps(KT, a, b, 17);
+        assert!(discontinuities(&j, Metric::Curvature).is_empty(), "{j:#?}");
+        assert!(discontinuities(&j, Metric::Forward).is_empty(), "{j:#?}");
+        // κ is steep there (the closing root's middle links stand nearly sideways), but no
+        // neighbour step comes near the former jumps.
+        let k: Vec<f64> = m.iter().map(|m| m.unwrap().curvature_per_m).collect();
+        assert!(k.windows(2).all(|w| (w[1] - w[0]).abs() < 2.0), "{k:?}");
+    }
+    // At 13.74036 itself the closing root sits at β = 90°: just below it the loop closes.
+    let below = design_events(&robot(KT, 13.740355)).unwrap();
     assert!(below.loop_residual_mm[3] <= LOOP_CLOSED_MM);
-    assert!(
-        above.loop_residual_mm[3] > 0.1,
-        "{:?}",
-        above.loop_residual_mm
-    );
-    assert_eq!(below.changes(&above), jump.changes);
-    // D does not jump there.
-    assert!(discontinuities(&j, Metric::Forward).is_empty(), "{j:#?}");
+    let beta = below.loop_beta_rad[3].to_degrees();
+    assert!(beta > 89.9 && beta <= 90.0, "{beta}");
 }
 
 #[test]
@@ -242,9 +232,9 @@ fn peri_figures_writes_the_events_figure_with_its_marks() {
             "--format",
             "csv",
             "--events-key",
-            KT,
+            MU,
             "--events-range",
-            "13.5:14.6",
+            "0.172:0.19",
             "--events-steps",
             "48",
             "--out",
@@ -254,38 +244,29 @@ fn peri_figures_writes_the_events_figure_with_its_marks() {
         .success();
     let text = std::fs::read_to_string(dir.path().join("events.csv")).unwrap();
     let header = text.lines().next().unwrap();
-    assert!(header.contains("drive.stiffness_nmm_per_rad"), "{header}");
+    assert!(header.contains("feet.mu"), "{header}");
     assert!(header.contains("curvature_per_m") && header.contains("forward_mm"));
-    // The κ jumps of this stretch are the loop's, among them those at 13.74036 and 14.50147
-    // N·mm/rad; k_t is explored over decades, so the sweep is log-spaced and drawn over
-    // log₁₀ k_t.
-    assert!(
-        header.contains("log10_drive.stiffness_nmm_per_rad"),
-        "{header}"
-    );
-    let kt: Vec<f64> = text
+    // The κ jump of this stretch is the slow tower's stall at μ = 0.1737051.
+    let mu: Vec<f64> = text
         .lines()
-        .filter(|l| l.starts_with("κ over k_t,mark: jump"))
-        .map(|l| 10f64.powf(l.split(',').nth(2).unwrap().parse().unwrap()))
+        .filter(|l| l.starts_with("κ over μ,mark: jump"))
+        .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
         .collect();
-    for want in [13.74036, 14.50147] {
-        assert!(kt.iter().any(|k| (k - want).abs() < 1e-4), "{want}: {kt:?}");
-    }
+    assert_eq!(mu.len(), 1, "{text}");
+    assert!((mu[0] - 0.1737051).abs() < 1e-6, "{mu:?}");
     let rows: Vec<&str> = text
         .lines()
         .filter(|l| l.starts_with("jumps of κ,"))
         .collect();
-    assert_eq!(rows.len(), kt.len());
+    assert_eq!(rows.len(), 1);
     assert!(
-        rows.iter()
-            .all(|r| r.contains("jump: the loop closes or not")),
+        rows[0].contains("jump: stall at the servo stop"),
         "{rows:?}"
     );
     assert!(
-        !text.contains("D over k_t,mark: jump"),
+        !text.contains("D over μ,mark: jump"),
         "D does not jump here"
     );
-    assert!(text.contains("jump: the loop closes or not"));
     // And the whole default sweep is one of `peri figures`' files (checked with the others in
     // tests/it/figures.rs); refusals name the flag.
     let out = dir.path().join("refused");

@@ -85,9 +85,85 @@ fn continuation_follows_the_previous_pose() {
         let right = [24.0 + 0.1 * i as f64, 24.0 + 0.2 * i as f64, 24.0];
         let s = solve_loop(L, left, right, prev);
         let fresh = solve_loop(L, left, right, None);
-        assert!((s.psi_rad - fresh.psi_rad).abs() < 1e-9 && s.residual_mm < 1e-9);
+        assert!((s.psi_rad - fresh.psi_rad).abs() < 1e-9, "step {i}");
+        // Closure is exact once the middle links differ by more than the near-mechanism band
+        // (Δ2 = 0.2 i mm); within it the joints share in the pose and the error is of order
+        // their weight.
+        let exact = if i >= 2 { 1e-9 } else { 1e-3 };
+        assert!(s.residual_mm < exact, "step {i}: {}", s.residual_mm);
         prev = Some((s.beta_rad, s.psi_rad));
     }
+}
+
+/// A closable loop for (ψ, Δ1, Δ3): Δ2 = |V(ψ)| and β its heading.
+fn closable(psi: f64, d1: f64, d3: f64) -> (f64, f64) {
+    let v = [
+        L * psi.cos() - L + d3 * psi.sin(),
+        L * psi.sin() - d1 - d3 * psi.cos(),
+    ];
+    (v[0].hypot(v[1]), (-v[0]).atan2(v[1]))
+}
+
+#[test]
+fn a_closing_root_leaving_the_admissible_set_turns_into_the_nearest_admissible_pose() {
+    // Middle links 0.5 mm apart (outside the near-mechanism band), Δ3 = 0, and Δ1 swept so that
+    // the closing root's β passes through 90° near Δ1 = 6.61 mm: the pose must not jump there.
+    // Before the crossing the loop closes exactly; after it the closure error grows from zero
+    // with β at first at the admissible limit, then turning back as the joints take over.
+    let base = [24.0, 26.0, 24.0];
+    let mut last: Option<(f64, f64, f64)> = None;
+    let mut first_open = None;
+    let n = 300;
+    for i in 0..=n {
+        let d1 = 6.55 + 0.15 * i as f64 / n as f64;
+        let s = solve_loop(L, base, [base[0] + d1, base[1] + 0.5, base[2]], None);
+        if s.residual_mm > 1e-9 {
+            first_open.get_or_insert((s.residual_mm, s.beta_rad));
+        } else {
+            assert!(first_open.is_none(), "closes again at Δ1 = {d1}");
+        }
+        if let Some((b, p, x)) = last {
+            assert!((s.beta_rad - b).abs() < 0.01, "β jumps at Δ1 = {d1}");
+            assert!((s.psi_rad - p).abs() < 1e-3, "ψ jumps at Δ1 = {d1}");
+            assert!((s.centroid_mm[0] - x).abs() < 0.01, "X jumps at Δ1 = {d1}");
+        }
+        last = Some((s.beta_rad, s.psi_rad, s.centroid_mm[0]));
+    }
+    let (res, beta) = first_open.expect("the sweep must cross β = 90°");
+    assert!(res < 1e-3, "the closure error starts from zero: {res}");
+    assert!(
+        (beta - std::f64::consts::FRAC_PI_2).abs() < 0.01,
+        "at the admissible limit: β = {}°",
+        beta.to_degrees()
+    );
+}
+
+#[test]
+fn near_a_mechanism_the_joints_decide_the_middle_links_heading() {
+    // Middle links micrometres apart: closure alone would fix β by the direction of that
+    // mismatch; the joints keep it near ψ/2, and it turns continuously into the parallelogram's
+    // tie-break (β = ψ/2 exactly, ψ least squares) as Δ2 → 0.
+    let (left, right) = ([24.0, 26.0, 24.0], [29.0, 26.0, 28.99]);
+    let exact = solve_loop(L, left, right, None);
+    assert!((exact.beta_rad - exact.psi_rad / 2.0).abs() < 1e-12);
+    let mut prev_gap = f64::INFINITY;
+    for d2 in [3e-2, 1e-2, 1e-3, 1e-4, 1e-6] {
+        let s = solve_loop(L, left, [right[0], right[1] + d2, right[2]], None);
+        let gap = (s.beta_rad - s.psi_rad / 2.0).abs();
+        assert!(gap < prev_gap, "Δ2 = {d2}: |β − ψ/2| = {gap}");
+        let moved = (s.residual_mm - exact.residual_mm).abs();
+        assert!(moved <= d2, "Δ2 = {d2}: residual {}", s.residual_mm);
+        assert!(
+            (s.psi_rad - exact.psi_rad).abs() < 50.0 * d2 / L,
+            "Δ2 = {d2}"
+        );
+        assert!(
+            (s.centroid_mm[0] - exact.centroid_mm[0]).abs() < 50.0 * d2,
+            "Δ2 = {d2}"
+        );
+        prev_gap = gap;
+    }
+    assert!(prev_gap < 1e-6, "{prev_gap}");
 }
 
 proptest! {
@@ -97,11 +173,10 @@ proptest! {
     fn closure_is_exact_for_closable_links(
         psi in -0.6f64..0.6, d1 in -8.0f64..8.0, d3 in -8.0f64..8.0, base in prop::array::uniform3(20.0f64..40.0)
     ) {
-        // Δ2 u(β) must equal V(ψ): pick Δ2 = |V| and β its direction.
-        let v = [L * psi.cos() - L + d3 * psi.sin(), L * psi.sin() - d1 - d3 * psi.cos()];
-        let d2 = v[0].hypot(v[1]);
-        let beta = (-v[0]).atan2(v[1]);
-        prop_assume!(beta.cos() > 0.2 && d2 > 1e-3);
+        // Δ2 u(β) must equal V(ψ): pick Δ2 = |V| and β its direction. Closure is exact outside
+        // the near-mechanism band (|Δ2| > 0.37 mm).
+        let (d2, beta) = closable(psi, d1, d3);
+        prop_assume!(beta.cos() > 0.2 && d2 > 0.4);
         let right = [base[0] + d1, base[1] + d2, base[2] + d3];
         prop_assert!(residual(L, [d1, d2, d3], beta, psi) < 1e-9);
         let s = solve_loop(L, base, right, None);
@@ -138,13 +213,15 @@ proptest! {
 
 #[test]
 fn unclosable_loops_keep_the_tie_break_and_join_the_degenerate_case() {
-    // Δ2 = 0 with Δ1 ≠ Δ3 cannot close; a tiny Δ2 cannot either. Both keep β = ψ/2, and the
+    // Δ2 = 0 with Δ1 ≠ Δ3 cannot close; a tiny Δ2 cannot either. Both share the turn equally
+    // between the joints (β = ψ/2 up to the mismatch's pull, of order |Δ2| |V| / λ²), and the
     // pose does not jump between them.
     let left = [24.0, 26.0, 24.0];
     let exact = solve_loop(L, left, [30.0, 26.0, 27.0], None);
     let near = solve_loop(L, left, [30.0, 26.0 + 1e-7, 27.0], None);
     assert!(exact.residual_mm > 1e-3, "{}", exact.residual_mm);
+    assert!((exact.beta_rad - exact.psi_rad / 2.0).abs() < 1e-12);
     assert!((near.psi_rad - exact.psi_rad).abs() < 1e-6);
-    assert!((near.beta_rad - near.psi_rad / 2.0).abs() < 1e-12);
-    assert!((near.centroid_mm[0] - exact.centroid_mm[0]).abs() < 1e-5);
+    assert!((near.beta_rad - near.psi_rad / 2.0).abs() < 1e-6);
+    assert!((near.centroid_mm[0] - exact.centroid_mm[0]).abs() < 1e-4);
 }

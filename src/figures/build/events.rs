@@ -40,7 +40,7 @@ fn log_scale(spec: &SweepSpec) -> bool {
 fn look(kind: Option<EventKind>) -> (Rgb, &'static str) {
     match kind {
         Some(EventKind::Loop) => (pal::RIGHT, "jump: the loop closes or not"),
-        Some(EventKind::LoopBranch) => (pal::SECOND, "jump: the loop changes root"),
+        Some(EventKind::LoopBranch) => (pal::SECOND, "jump: the loop changes root or nearest pose"),
         Some(EventKind::Stall) => (pal::LEFT, "jump: stall at the servo stop"),
         Some(EventKind::ActiveSnap) => (pal::SNAP, "jump: a cell snaps within its step"),
         Some(EventKind::Snap) => (pal::SNAP, "jump: snap completed before the hand-over"),
