@@ -2,7 +2,7 @@
 //! a universal testing machine measures (docs/model.md §2).
 
 use super::kresling::{EnergyDerivs, Kresling};
-use super::solve1d::{bisect, descend_to_min, descend_to_min_last_step, golden};
+use super::solve1d::{bisect, descend_to_min, descend_to_min_last_step, find_root, golden};
 
 /// A Newton step of the twist solve shorter than this is taken by extrapolating the state
 /// evaluated before it rather than by evaluating the cell again (see [`Drive::state`]), rad.
@@ -170,10 +170,10 @@ pub fn free_twist_curve(cell: &Kresling, samples: usize) -> Vec<FreeTwistPoint> 
 
 /// The snap height of [`free_twist_summary`] (where the free-twist force first turns from
 /// resisting to pushing: the energy maximum between the stable states), found with a coarse
-/// walk along the curve and bisection instead of the summary's 2000 samples: cheap enough for
-/// every design of a tolerance study. The stroke is walked in 64 steps, continued from the
-/// folded state as the curve is; the first sign change from + to − is bisected. Where the
-/// force never turns, H2.
+/// walk along the curve and regula falsi instead of the summary's 2000 samples: cheap enough
+/// for every design of a tolerance study. The stroke is walked in 64 steps, continued from the
+/// folded state as the curve is; the first sign change from + to − is refined to 1e-11 mm
+/// (Illinois). Where the force never turns, H2.
 pub fn snap_height_mm(cell: &Kresling) -> f64 {
     const WALK: usize = 64;
     let mut theta = cell.theta1_rad;
@@ -186,7 +186,14 @@ pub fn snap_height_mm(cell: &Kresling) -> f64 {
             && a.force_n > 0.0
             && p.force_n <= 0.0
         {
-            return bisect(a.h_mm, p.h_mm, |h| free_point(cell, h, a.theta_rad).force_n);
+            return find_root(
+                |h| free_point(cell, h, a.theta_rad).force_n,
+                a.h_mm,
+                p.h_mm,
+                a.force_n,
+                p.force_n,
+                1e-11,
+            );
         }
         prev = Some(p);
     }

@@ -29,9 +29,25 @@ pub fn u(gamma: f64) -> [f64; 2] {
 
 /// V(ψ) = l(cos ψ, sin ψ) − (l, 0) − Δ1 u(0) − Δ3 u(ψ), which must equal Δ2 u(β).
 fn v(l: f64, d1: f64, d3: f64, psi: f64) -> [f64; 2] {
-    let (s, c) = psi.sin_cos();
+    v_sin_cos(l, d1, d3, psi.sin_cos())
+}
+
+/// V at the ψ whose sine and cosine are given.
+fn v_sin_cos(l: f64, d1: f64, d3: f64, (s, c): (f64, f64)) -> [f64; 2] {
     [l * c - l + d3 * s, l * s - d1 - d3 * c]
 }
+
+/// ψ at point i of the loop's scan of (−π, π].
+fn grid(i: usize) -> f64 {
+    -PI + 2.0 * PI * i as f64 / SAMPLES as f64
+}
+
+/// sin and cos of each scan point ψ_i and of ψ_i/2, evaluated once for every loop solve (the
+/// scans are most of a solve's cost otherwise): the same values as evaluating them in place.
+static GRID_SIN_COS: std::sync::LazyLock<[[(f64, f64); 2]; SAMPLES + 1]> =
+    std::sync::LazyLock::new(|| {
+        std::array::from_fn(|i| [grid(i).sin_cos(), (grid(i) / 2.0).sin_cos()])
+    });
 
 /// Closure residual |(l,0) + Δ1 u(0) + Δ2 u(β) + Δ3 u(ψ) − l(cos ψ, sin ψ)|.
 pub fn residual(l: f64, d: [f64; 3], beta: f64, psi: f64) -> f64 {
@@ -110,7 +126,6 @@ fn solve_in_order(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f6
         let vv = v(l, d1, d3, psi);
         vv[0] * vv[0] + vv[1] * vv[1]
     };
-    let grid = |i: usize| -PI + 2.0 * PI * i as f64 / SAMPLES as f64;
     if d2.abs() <= 1e-12 * scale {
         // Parallelogram: with Δ1 = Δ3 = D the loop closes at tan(ψ/2) = D/l; otherwise take the
         // least-squares ψ. β = ψ/2 either way.
@@ -156,8 +171,9 @@ fn solve_in_order(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f6
         }
     }
     let mut hv = [0.0; SAMPLES + 1];
-    for (i, v) in hv.iter_mut().enumerate() {
-        *v = h(grid(i));
+    for (i, h) in hv.iter_mut().enumerate() {
+        let vv = v_sin_cos(l, d1, d3, GRID_SIN_COS[i][0]);
+        *h = vv[0] * vv[0] + vv[1] * vv[1] - d2 * d2;
     }
     let mut roots = Vec::new();
     for i in 0..SAMPLES {
@@ -227,7 +243,6 @@ fn mechanism_weight(d2: f64) -> f64 {
 ///   the limit of the closing branch, whether the branch leaves the admissible set (β → ±90°) or
 ///   two of its roots merge.
 fn nearest_admissible(l: f64, d1: f64, d2: f64, d3: f64, w_mechanism: f64) -> (f64, f64) {
-    let grid = |i: usize| -PI + 2.0 * PI * i as f64 / SAMPLES as f64;
     let step = 2.0 * PI / SAMPLES as f64;
     // Without the joints, the best β at ψ is V's own heading where admissible (closure error
     // ||V| − |Δ2||), else the nearer end ±π/2.
@@ -240,7 +255,7 @@ fn nearest_admissible(l: f64, d1: f64, d2: f64, d3: f64, w_mechanism: f64) -> (f
     let mut vs = [[0.0; 2]; SAMPLES + 1];
     let mut cv = [0.0; SAMPLES + 1];
     for i in 0..=SAMPLES {
-        vs[i] = v(l, d1, d3, grid(i));
+        vs[i] = v_sin_cos(l, d1, d3, GRID_SIN_COS[i][0]);
         cv[i] = closure_at(vs[i]);
     }
     let r0_sq = (1..SAMPLES)
@@ -253,7 +268,8 @@ fn nearest_admissible(l: f64, d1: f64, d2: f64, d3: f64, w_mechanism: f64) -> (f
     let mut bound = [0.0; SAMPLES + 1];
     for (i, b) in bound.iter_mut().enumerate() {
         let psi = grid(i);
-        let ub = u(psi / 2.0);
+        let (sh, ch) = GRID_SIN_COS[i][1];
+        let ub = [-sh, ch];
         let shared = (d2 * ub[0] - vs[i][0]).powi(2) + (d2 * ub[1] - vs[i][1]).powi(2);
         let beta_v = (-vs[i][0] / d2)
             .atan2(vs[i][1] / d2)
