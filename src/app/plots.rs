@@ -88,15 +88,15 @@ fn contents(
         .map(|p| {
             ui.ctx()
                 .request_repaint_after(std::time::Duration::from_millis(100));
-            (p.done, p.total)
+            (p.done, p.total, p.unit)
         });
     let Some(f) = shown else {
         match designs {
-            Some((done, total)) => {
+            Some((done, total, unit)) => {
                 ui.add(
                     egui::ProgressBar::new(done as f32 / total as f32)
                         .desired_width(240.0)
-                        .text(format!("computing… {done} of {total} designs")),
+                        .text(format!("computing… {done} of {total} {unit}")),
                 );
             }
             None => {
@@ -120,7 +120,7 @@ fn contents(
     };
     let mut caption = fig.caption.clone();
     if f.coarse {
-        let done = designs.map_or(String::new(), |(d, t)| format!(" ({d} of {t} designs)"));
+        let done = designs.map_or(String::new(), |(d, t, u)| format!(" ({d} of {t} {u})"));
         caption = format!(
             "coarse first pass ({COARSE_MAP} per axis or fewer designs), refining{done}… {caption}"
         );
@@ -150,11 +150,12 @@ fn settings(ui: &mut Ui, view: &mut ViewState, design: &Design) {
             };
             axis_row(ui, &mut axis, &design.params, &mut p.refused);
             if p.tab != FigureId::Events {
-                stat_row(ui, &mut p.stat);
+                stat_row(ui, &mut p.stat, "per design");
             }
         }
+        FigureId::TurningMap => stat_row(ui, &mut p.stat, "of the design"),
         FigureId::DesignMap => {
-            stat_row(ui, &mut p.stat);
+            stat_row(ui, &mut p.stat, "per design");
             let m = &mut p.map;
             let (y_key, y_range) = (m.y_key.clone(), m.y_range);
             let mut x = AxisEdit {
@@ -180,11 +181,12 @@ fn settings(ui: &mut Ui, view: &mut ViewState, design: &Design) {
 }
 
 /// The statistic a front or a map shows: as designed, or one as built over each design's
-/// tolerances. In the page, where the designs are computed between frames, only as designed.
-fn stat_row(ui: &mut Ui, stat: &mut crate::model::robust::StatSpec) {
+/// tolerances (`per`: what the samples are of, "per design" or "of the design"). In the page,
+/// where the designs are computed between frames, only as designed.
+fn stat_row(ui: &mut Ui, stat: &mut crate::model::robust::StatSpec, per: &str) {
     use crate::model::robust::Stat;
-    ui.horizontal(|ui| {
-        ui.label("statistic");
+    ui.horizontal_wrapped(|ui| {
+        let label = ui.label("statistic").id;
         if cfg!(target_arch = "wasm32") {
             ui.label("as designed (the desktop window and `peri` show statistics as built)");
             return;
@@ -195,9 +197,11 @@ fn stat_row(ui: &mut Ui, stat: &mut crate::model::robust::StatSpec) {
                 for s in Stat::ALL {
                     ui.selectable_value(&mut stat.stat, s, s.label());
                 }
-            });
+            })
+            .response
+            .labelled_by(label);
         if stat.stat.sampled() {
-            ui.label(format!("{} samples per design", stat.samples));
+            ui.label(format!("as built, {} samples {per}", stat.samples));
         }
     });
 }

@@ -67,8 +67,9 @@ pub struct Args {
     /// Image size in pixels, WIDTHxHEIGHT (default: 620 px per panel by 500 px).
     #[arg(long, value_name = "WxH")]
     pub size: Option<String>,
-    /// The Pareto figures as built: each swept design's statistic over its tolerances, P10–P90
-    /// bands, and the front non-dominated in the statistic.
+    /// The Pareto figures, the design map and the turning map as built: each swept design's
+    /// (each map cell's) statistic over its tolerances, for the fronts with P10–P90 bands and
+    /// the front non-dominated in the statistic.
     #[command(flatten)]
     pub stat: super::robust::StatArgs,
 }
@@ -155,11 +156,26 @@ pub fn run(a: &Args, p: &Params, format: Format) -> CliResult {
     inputs.gait = a.gait;
     let choice = a.stat.choice()?;
     if choice.stat.sampled() {
-        let largest = (inputs.map.steps.0 * inputs.map.steps.1)
-            .max(inputs.bellows_sweep.steps + 1)
-            .max(inputs.friction_sweep.steps + 1);
-        crate::model::robust::check_batch(largest, choice.samples)
-            .map_err(|e| CliError::Input(format!("--samples: {e}")))?;
+        // The work of the figures chosen, each bounded before any is drawn.
+        let largest = ids
+            .iter()
+            .map(|id| match id {
+                FigureId::DesignMap => inputs.map.steps.0 * inputs.map.steps.1,
+                FigureId::ParetoBellows => inputs.bellows_sweep.steps + 1,
+                FigureId::ParetoFriction => inputs.friction_sweep.steps + 1,
+                _ => 1,
+            })
+            .max()
+            .unwrap_or(1);
+        let too_much = |e| CliError::Input(format!("--samples: {e}"));
+        crate::model::robust::check_batch(largest, choice.samples).map_err(too_much)?;
+        if ids.contains(&FigureId::TurningMap) {
+            crate::model::robust::check_turning(
+                inputs.turning_steps * inputs.turning_steps,
+                choice.samples,
+            )
+            .map_err(too_much)?;
+        }
     }
     inputs.stat = crate::model::robust::StatSpec {
         stat: choice.stat,

@@ -33,6 +33,12 @@ pub struct MetricsMemo {
     total: AtomicUsize,
     /// The evaluations of a design's samples as built (a figure of its distributions).
     pub evaluations: crate::model::robust::EvaluationMemo,
+    /// The designs of a batch as built (a sweep or a map of a statistic as built).
+    pub built: crate::model::robust::BatchMemo,
+    /// The samples of a turning map as built.
+    pub turning: crate::model::robust::TurningMemo,
+    /// What [`MetricsMemo::progress`] counts, if not designs.
+    unit: Mutex<Option<&'static str>>,
 }
 
 impl MetricsMemo {
@@ -57,6 +63,26 @@ impl MetricsMemo {
     /// Says how many designs the batch has (for [`MetricsMemo::progress`]).
     pub fn expect(&self, total: usize) {
         self.total.store(total, Ordering::Relaxed);
+    }
+
+    /// Says how many pieces of work of another kind than designs the batch has, and what
+    /// they are (`evaluations`, `samples`), counted by [`MetricsMemo::tick`].
+    pub fn expect_of(&self, total: usize, unit: &'static str) {
+        *self.unit.lock().unwrap_or_else(PoisonError::into_inner) = Some(unit);
+        self.expect(total);
+    }
+
+    /// Counts one piece of the work [`MetricsMemo::expect_of`] announced as done.
+    pub fn tick(&self) {
+        self.done.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// What [`MetricsMemo::progress`] counts: `designs` unless told otherwise.
+    pub fn unit(&self) -> &'static str {
+        self.unit
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .unwrap_or("designs")
     }
 
     /// Designs computed so far and designs expected.

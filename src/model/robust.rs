@@ -560,6 +560,45 @@ pub fn robust_batch(
     done: &(dyn Fn() + Sync),
     cancel: &(dyn Fn() -> bool + Sync),
 ) -> Result<Vec<Robust>, RobustError> {
+    robust_batch_resumable(designs, n, seed, &BatchMemo::default(), done, cancel)
+}
+
+/// What a batch as built has computed so far, by design index: a design's evaluations while
+/// it is under way, its statistics once it is done. A [`robust_batch_resumable`] cut short by
+/// its `cancel` goes on from here the next time, evaluating only what is still missing (a
+/// browser page spreads a batch over many frames so). One memo serves one batch: the same
+/// designs at the same indices, the same sample count and seed.
+#[derive(Debug, Default)]
+pub struct BatchMemo {
+    slots: std::sync::Mutex<std::collections::HashMap<usize, BatchSlot>>,
+}
+
+#[derive(Debug)]
+enum BatchSlot {
+    /// The evaluations of the first samples, in sample order.
+    Partial(Vec<Result<Evaluation, TowerError>>),
+    Done(Box<Robust>),
+}
+
+impl BatchMemo {
+    fn lock(&self) -> std::sync::MutexGuard<'_, std::collections::HashMap<usize, BatchSlot>> {
+        self.slots
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+}
+
+/// As [`robust_batch`], keeping what it computed in `memo`: after [`RobustError::Cancelled`]
+/// the same call with the same memo goes on where it stopped (a design part-way through its
+/// samples goes on from the sample it reached).
+pub fn robust_batch_resumable(
+    designs: &[Params],
+    n: usize,
+    seed: u32,
+    memo: &BatchMemo,
+    done: &(dyn Fn() + Sync),
+    cancel: &(dyn Fn() -> bool + Sync),
+) -> Result<Vec<Robust>, RobustError> {
     check_batch(designs.len(), n)?;
     for p in designs {
         p.validate()?;
@@ -568,7 +607,8 @@ pub fn robust_batch(
     let stop = AtomicBool::new(false);
     designs
         .par_iter()
-        .map(|p| {
+        .enumerate()
+        .map(|(i, p)| {
             let stopped = || {
                 let s = stop.load(Ordering::Relaxed) || cancel();
                 if s {
@@ -576,23 +616,245 @@ pub fn robust_batch(
                 }
                 s
             };
+            let kept = memo.lock().remove(&i);
+            let mut results = match kept {
+                Some(BatchSlot::Done(r)) => {
+                    let r = (*r).clone();
+                    memo.lock().insert(i, BatchSlot::Done(Box::new(r.clone())));
+                    return Ok(r);
+                }
+                Some(BatchSlot::Partial(v)) => v,
+                None => Vec::with_capacity(n),
+            };
+            let keep = |results: Vec<Result<Evaluation, TowerError>>| {
+                memo.lock().insert(i, BatchSlot::Partial(results));
+                Err(RobustError::Cancelled)
+            };
+            if stopped() {
+                return keep(results);
+            }
             let perturbed = tolerance::samples(p, &p.tolerance, n, seed)?;
-            let mut results = Vec::with_capacity(n);
-            for q in &perturbed {
+            for q in &perturbed[results.len()..] {
                 if stopped() {
-                    return Err(RobustError::Cancelled);
+                    return keep(results);
                 }
                 results.push(Robot::new(q).evaluate());
                 done();
             }
             if stopped() {
-                return Err(RobustError::Cancelled);
+                return keep(results);
             }
             let nominal = Robot::new(p).evaluate();
             done();
-            Ok(summarise(nominal, &results, seed))
+            let r = summarise(nominal, &results, seed);
+            memo.lock().insert(i, BatchSlot::Done(Box::new(r.clone())));
+            Ok(r)
         })
         .collect()
+}
+
+/// The heading of one design's turning map as built: for every cell (φL, φR) of the grid, the
+/// distribution of the front plate's heading over the design's tolerance samples (the same
+/// Sobol offsets for every cell: common random numbers), the probability that a driven tower
+/// stalls, and the largest loop residual. Row-major, row = φR index, as
+/// [`TurningMap`](super::design::TurningMap).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TurningBuilt {
+    pub angles_rad: Vec<f64>,
+    pub samples: usize,
+    pub seed: u32,
+    /// Heading ψ, degrees (left turn > 0), over the samples whose towers ran to the cell.
+    pub heading_deg: Vec<Stats>,
+    /// A tower driven to a servo angle above 0 whose plate did not move at all.
+    pub stall: Vec<Probability>,
+    /// The largest loop residual over the samples, mm.
+    pub residual_max_mm: Vec<f64>,
+    /// Samples whose run to the cell failed (the model gave up).
+    pub failed: Vec<Probability>,
+}
+
+impl TurningBuilt {
+    /// The statistic `stat` of cell `k`'s heading (degrees), or its probability of a stall;
+    /// NaN for [`Stat::Nominal`], which is not a statistic of the samples.
+    pub fn value(&self, k: usize, stat: Stat) -> f64 {
+        match stat {
+            Stat::PStall => self.stall[k].p,
+            s => self.heading_deg[k].get(s).0,
+        }
+    }
+}
+
+/// Most loop solves one turning map as built may ask for (cells × (samples + 1)), as
+/// [`MAX_BATCH_EVALUATIONS`] for a batch of designs.
+pub const MAX_TURNING_SOLVES: usize = 1 << 24;
+
+/// Checks the work of a turning map as built of `cells` cells and `n` samples: `n` as
+/// [`check_samples`] allows and at most [`MAX_TURNING_SOLVES`] loop solves in all.
+pub fn check_turning(cells: usize, n: usize) -> Result<(), ParamError> {
+    check_samples(n)?;
+    let total = cells.saturating_mul(n + 1);
+    if total > MAX_TURNING_SOLVES {
+        return Err(ParamError::Range {
+            field: "samples".into(),
+            value: n.to_string(),
+            allowed: format!(
+                "at most {MAX_TURNING_SOLVES} loop solves in all (turning-map cells × (samples \
+                 + 1)); {cells} cells × {} is {total}",
+                n + 1
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// One tower run of a turning map as built: the cells it leaves and whether it stalled.
+type TurningRun = Result<(crate::model::tower::CellSet, bool), TowerError>;
+
+/// What a turning map as built has computed so far: the sample robots, each sample's tower
+/// run to each angle, and each sample's rows of loop solves. A [`turning_as_built`] cut short
+/// by its `cancel` goes on from here. One memo serves one map: the same design, angles,
+/// sample count and seed.
+#[derive(Debug, Default)]
+pub struct TurningMemo {
+    robots: std::sync::Mutex<Option<std::sync::Arc<Vec<Robot>>>>,
+    runs: std::sync::Mutex<std::collections::HashMap<(usize, usize), TurningRun>>,
+    /// (sample, row index) → the row.
+    rows: std::sync::Mutex<std::collections::HashMap<(usize, usize), TurningRow>>,
+}
+
+/// One row of one sample's turning map: per cell, the heading (rad) and the loop residual
+/// (mm), or none where a tower run failed.
+type TurningRow = Vec<Option<(f64, f64)>>;
+
+fn lock<T>(m: &std::sync::Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// The turning map of `params` as built over `angles` (rad, each within the servo range): `n`
+/// samples of its tolerances (the same offsets for every cell), each sample's towers run once
+/// per angle and its loop solved per cell, in parallel. `done` is called once per finished
+/// sample; `cancel` gives up, keeping the work done in `memo` for the next attempt. Refused
+/// before any work where the map is too large ([`check_turning`]).
+pub fn turning_as_built(
+    params: &Params,
+    angles: &[f64],
+    n: usize,
+    seed: u32,
+    memo: &TurningMemo,
+    done: &(dyn Fn() + Sync),
+    cancel: &(dyn Fn() -> bool + Sync),
+) -> Result<TurningBuilt, RobustError> {
+    let m = angles.len();
+    check_turning(m.saturating_mul(m), n)?;
+    params.validate()?;
+    params.tolerance.validate()?;
+    let robots = {
+        let kept = lock(&memo.robots).clone();
+        match kept {
+            Some(r) => r,
+            None => {
+                let designs = tolerance::samples(params, &params.tolerance, n, seed)?;
+                let r = std::sync::Arc::new(designs.par_iter().map(Robot::new).collect());
+                *lock(&memo.robots) = Some(std::sync::Arc::clone(&r));
+                r
+            }
+        }
+    };
+    let stop = AtomicBool::new(false);
+    let stopped = || {
+        let s = stop.load(Ordering::Relaxed) || cancel();
+        if s {
+            stop.store(true, Ordering::Relaxed);
+        }
+        s
+    };
+    // Each sample's towers, once per angle.
+    (0..n * m)
+        .into_par_iter()
+        .map(|k| {
+            let key = (k / m, k % m);
+            if lock(&memo.runs).contains_key(&key) {
+                return Some(());
+            }
+            if stopped() {
+                return None;
+            }
+            let robot = &robots[key.0];
+            let phi = angles[key.1];
+            let run = robot.tower.rest_state().and_then(|rest| {
+                let s = robot.tower_run(&[phi])?;
+                let stalled = phi > 0.0 && s[0].x[0] == rest.x[0];
+                Ok((robot.tower.cells(&s[0]), stalled))
+            });
+            lock(&memo.runs).insert(key, run);
+            Some(())
+        })
+        .collect::<Option<Vec<()>>>()
+        .ok_or(RobustError::Cancelled)?;
+    let runs = lock(&memo.runs).clone();
+    // Each sample's loop, row by row (row = φR index).
+    (0..n * m)
+        .into_par_iter()
+        .map(|k| {
+            let (s, ir) = (k / m, k % m);
+            if lock(&memo.rows).contains_key(&(s, ir)) {
+                return Some(());
+            }
+            if stopped() {
+                return None;
+            }
+            let robot = &robots[s];
+            let row: TurningRow = (0..m)
+                .map(|il| match (&runs[&(s, il)], &runs[&(s, ir)]) {
+                    (Ok((l, _)), Ok((r, _))) => {
+                        let pose = robot.pose(l, r, None);
+                        Some((pose.heading_rad, pose.residual_mm))
+                    }
+                    _ => None,
+                })
+                .collect();
+            let mut rows = lock(&memo.rows);
+            rows.insert((s, ir), row);
+            if (0..m).all(|r| rows.contains_key(&(s, r))) {
+                done();
+            }
+            Some(())
+        })
+        .collect::<Option<Vec<()>>>()
+        .ok_or(RobustError::Cancelled)?;
+    let rows = lock(&memo.rows);
+    let cells = m * m;
+    let mut heading_deg = Vec::with_capacity(cells);
+    let mut stall = Vec::with_capacity(cells);
+    let mut residual_max_mm = Vec::with_capacity(cells);
+    let mut failed = Vec::with_capacity(cells);
+    for k in 0..cells {
+        let (ir, il) = (k / m, k % m);
+        let mut psi = Vec::with_capacity(n);
+        let (mut stalls, mut worst) = (0, 0.0f64);
+        for s in 0..n {
+            if let (Some((h, res)), Ok((_, sl)), Ok((_, sr))) =
+                (rows[&(s, ir)][il], &runs[&(s, il)], &runs[&(s, ir)])
+            {
+                psi.push(h.to_degrees());
+                worst = worst.max(res);
+                stalls += usize::from(*sl || *sr);
+            }
+        }
+        stall.push(Probability::of(stalls, psi.len()));
+        failed.push(Probability::of(n - psi.len(), n));
+        residual_max_mm.push(if psi.is_empty() { f64::NAN } else { worst });
+        heading_deg.push(Stats::of(&psi));
+    }
+    Ok(TurningBuilt {
+        angles_rad: angles.to_vec(),
+        samples: n,
+        seed,
+        heading_deg,
+        stall,
+        residual_max_mm,
+        failed,
+    })
 }
 
 #[cfg(test)]

@@ -182,9 +182,12 @@ pub struct FigureProgress {
     /// The request it computes.
     pub version: u64,
     /// Designs evaluated and designs in the pass (0 of 0 for a figure that evaluates no
-    /// designs).
+    /// designs), or for a figure as built the pieces of work `unit` names.
     pub done: usize,
     pub total: usize,
+    /// What `done` and `total` count: `designs`, `evaluations` (designs × samples as built)
+    /// or `samples` (a turning map as built).
+    pub unit: &'static str,
 }
 
 struct Shared {
@@ -421,6 +424,7 @@ impl Sim {
                 version: p.version,
                 done,
                 total,
+                unit: p.memo.unit(),
             }
         })
     }

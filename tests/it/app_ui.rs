@@ -2091,3 +2091,59 @@ fn the_design_map_shows_a_statistic_as_built_when_chosen() {
         .0;
     assert_eq!(m.values[0], r.forward_mm.p10);
 }
+
+#[test]
+fn the_turning_map_shows_a_statistic_as_built_and_its_cells_still_load() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    let fig = figure(&mut h, FigureId::TurningMap);
+    assert_eq!(fig.panels[0].title, "heading ψ");
+    choose(&mut h, "as designed", "mean as built");
+    let want = "heading ψ, mean as built (16 samples)";
+    step_until(&mut h, want, |s| {
+        s.sim().figure().is_some_and(|f| {
+            f.id == FigureId::TurningMap
+                && !f.coarse
+                && f.figure
+                    .as_ref()
+                    .is_ok_and(|fig| fig.panels[0].title == want)
+        })
+    });
+    h.step();
+    let fig = h.sim_figure(FigureId::TurningMap);
+    assert!(
+        fig.title.contains("mean as built (16 samples)"),
+        "{}",
+        fig.title
+    );
+    // The map's values are each cell's mean heading over the design's 16 samples.
+    let Item::Heatmap(map) = &fig.panels[0].series[0].item else {
+        panic!("no heat map")
+    };
+    let p = h.state().design().params().clone();
+    let angles: Vec<f64> = map.x.iter().map(|d| d.to_radians()).collect();
+    let built = peri::model::robust::turning_as_built(
+        &p,
+        &angles,
+        16,
+        0,
+        &Default::default(),
+        &|| {},
+        &|| false,
+    )
+    .unwrap();
+    let n = map.x.len();
+    let k = 20 * n + 5;
+    assert!((map.values[k] - built.heading_deg[k].mean).abs() < 1e-9);
+    // A cell still loads its servo angles, and undo brings back the ones before.
+    let (x, y) = (map.x[5], map.y[20]);
+    let pos = h.state().view().plots().screen_pos(0, x, y).unwrap();
+    click_at(&mut h, pos);
+    step_until(&mut h, "the servos to move", |s| {
+        s.design().phi_deg() != [0.0, 0.0]
+    });
+    assert_eq!(h.state().design().phi_deg(), [x, y]);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.step();
+    assert_eq!(h.state().design().phi_deg(), [0.0, 0.0]);
+}

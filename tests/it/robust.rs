@@ -3,10 +3,14 @@
 //! `peri sweep` and `peri map`.
 
 use crate::common::{peri, peri_json, rejects};
+use peri::model::design::turning_map;
 use peri::model::drive::{free_twist_summary, snap_height_mm};
 use peri::model::params::Params;
 use peri::model::robot::Robot;
-use peri::model::robust::{Metric, Stat, Stats, robust, robust_batch};
+use peri::model::robust::{
+    BatchMemo, Metric, Stat, Stats, TurningBuilt, TurningMemo, check_turning, robust, robust_batch,
+    robust_batch_resumable, turning_as_built,
+};
 use peri::model::tolerance::{Tolerance, Tolerances, samples};
 
 fn as_built(p: &Params, n: usize) -> peri::model::robust::Robust {
@@ -390,4 +394,247 @@ fn a_batch_too_large_to_finish_is_refused_before_any_work() {
         ],
         &["--samples", "16777216 evaluations", "65536 designs × 65537"],
     );
+}
+
+/// Servo angles of a small turning map: 0 to the full range in `n` steps.
+fn turning_angles(p: &Params, n: usize) -> Vec<f64> {
+    let max = Robot::new(p).tower.max_phi();
+    peri::model::design::sweep_values(0.0, max, n)
+}
+
+fn turning_built(p: &Params, n: usize, samples: usize) -> TurningBuilt {
+    turning_as_built(
+        p,
+        &turning_angles(p, n),
+        samples,
+        0,
+        &TurningMemo::default(),
+        &|| {},
+        &|| false,
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_turning_map_without_tolerances_is_its_nominal_map_in_every_statistic() {
+    let mut p = Params::defaults();
+    p.tolerance = Tolerances::exact();
+    let angles = turning_angles(&p, 6);
+    let nominal = turning_map(&Robot::new(&p), &angles, &|| false)
+        .unwrap()
+        .unwrap();
+    let b = turning_built(&p, 6, 8);
+    assert_eq!(b.heading_deg.len(), 36);
+    for (k, &h) in nominal.heading_rad.iter().enumerate() {
+        let want = h.to_degrees();
+        for stat in [
+            Stat::Mean,
+            Stat::P10,
+            Stat::P50,
+            Stat::P90,
+            Stat::MeanMinusSd,
+        ] {
+            let got = b.value(k, stat);
+            assert!(
+                (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+                "cell {k}, {}: {got} vs {want}",
+                stat.name()
+            );
+        }
+        let sd = b.value(k, Stat::Sd);
+        assert!((0.0..1e-9).contains(&sd), "cell {k}: σ = {sd}");
+        assert_eq!(b.residual_max_mm[k], nominal.residual_mm[k], "cell {k}");
+        assert_eq!(b.failed[k].p, 0.0);
+        // Every robot built is the design: it stalls in all of them or in none.
+        assert!([0.0, 1.0].contains(&b.value(k, Stat::PStall)), "cell {k}");
+    }
+}
+
+#[test]
+fn the_turning_map_as_built_scatters_and_its_mean_is_not_the_nominal_heading() {
+    let p = Params::defaults();
+    let angles = turning_angles(&p, 6);
+    let nominal = turning_map(&Robot::new(&p), &angles, &|| false)
+        .unwrap()
+        .unwrap();
+    let b = turning_built(&p, 6, 16);
+    let mut differs = 0;
+    for k in 0..36 {
+        let s = &b.heading_deg[k];
+        // A sample whose servo range ends short of the cell's angle cannot be driven there.
+        assert_eq!(
+            s.n as f64,
+            16.0 * (1.0 - b.failed[k].p),
+            "cell {k}: the samples that ran"
+        );
+        assert!(s.n >= 8, "cell {k}: {} samples ran", s.n);
+        assert!(s.sd >= 0.0, "cell {k}: σ = {}", s.sd);
+        assert!(s.p10 <= s.p50 && s.p50 <= s.p90, "cell {k}: {s:?}");
+        let stall = b.value(k, Stat::PStall);
+        assert!((0.0..=1.0).contains(&stall), "cell {k}: {stall}");
+        if (s.mean - nominal.heading_rad[k].to_degrees()).abs() > 1e-6 {
+            differs += 1;
+        }
+    }
+    // Off the diagonal the towers differ and so do the robots built.
+    assert!(differs > 10, "{differs} of 36 cells differ from nominal");
+    assert!(b.heading_deg.iter().any(|s| s.sd > 0.01));
+    // The heading of the mirrored cell is the mirrored heading, in every robot built.
+    let m = angles.len();
+    for ir in 0..m {
+        for il in 0..m {
+            let (a, c) = (&b.heading_deg[ir * m + il], &b.heading_deg[il * m + ir]);
+            assert!((a.mean + c.mean).abs() < 1e-6, "({il}, {ir})");
+        }
+    }
+}
+
+#[test]
+fn a_turning_map_as_built_cut_short_goes_on_to_the_same_map() {
+    let p = Params::defaults();
+    let angles = turning_angles(&p, 5);
+    let whole = turning_built(&p, 5, 8);
+    let memo = TurningMemo::default();
+    let asked = std::sync::atomic::AtomicUsize::new(0);
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let mut attempts = 0;
+    let cut = loop {
+        attempts += 1;
+        assert!(attempts < 1000, "no progress");
+        // Each attempt gives up after a few pieces of work.
+        let budget = asked.load(std::sync::atomic::Ordering::Relaxed) + 7;
+        let r = turning_as_built(
+            &p,
+            &angles,
+            8,
+            0,
+            &memo,
+            &|| {
+                done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            },
+            &|| asked.fetch_add(1, std::sync::atomic::Ordering::Relaxed) >= budget,
+        );
+        match r {
+            Ok(b) => break b,
+            Err(e) => assert!(e.to_string().contains("abandoned"), "{e}"),
+        }
+    };
+    assert!(attempts > 2, "it was cut short ({attempts} attempts)");
+    assert_eq!(cut, whole);
+    assert_eq!(
+        done.load(std::sync::atomic::Ordering::Relaxed),
+        8,
+        "once per sample"
+    );
+}
+
+#[test]
+fn a_batch_as_built_cut_short_goes_on_to_the_same_designs() {
+    let p = Params::defaults();
+    let designs: Vec<Params> = [12.0, 16.0]
+        .iter()
+        .map(|&k| p.with_value("drive.stiffness_nmm_per_rad", k).unwrap())
+        .collect();
+    let whole = robust_batch(&designs, 8, 0, &|| {}, &|| false).unwrap();
+    let memo = BatchMemo::default();
+    let asked = std::sync::atomic::AtomicUsize::new(0);
+    let evaluated = std::sync::atomic::AtomicUsize::new(0);
+    let mut attempts = 0;
+    let cut = loop {
+        attempts += 1;
+        assert!(attempts < 1000, "no progress");
+        let budget = asked.load(std::sync::atomic::Ordering::Relaxed) + 3;
+        let r = robust_batch_resumable(
+            &designs,
+            8,
+            0,
+            &memo,
+            &|| {
+                evaluated.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            },
+            &|| asked.fetch_add(1, std::sync::atomic::Ordering::Relaxed) >= budget,
+        );
+        if let Ok(b) = r {
+            break b;
+        }
+    };
+    assert!(attempts > 2, "it was cut short ({attempts} attempts)");
+    assert_eq!(cut, whole);
+    // Nothing was evaluated twice: 2 designs × (8 samples + the nominal).
+    assert_eq!(evaluated.load(std::sync::atomic::Ordering::Relaxed), 18);
+}
+
+#[test]
+fn a_turning_map_too_large_to_finish_is_refused_before_any_work() {
+    let e = check_turning(256 * 256, 256).unwrap_err().to_string();
+    assert!(e.contains("samples") && e.contains("loop solves"), "{e}");
+    assert!(check_turning(32 * 32, 256).is_ok());
+    // The map itself refuses before any work: no sample is asked for.
+    let p = Params::defaults();
+    let angles = turning_angles(&p, 256);
+    let e = turning_as_built(
+        &p,
+        &angles,
+        4096,
+        0,
+        &TurningMemo::default(),
+        &|| panic!("no work"),
+        &|| panic!("no work"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("`samples` = 4096"), "{e}");
+    // On the command line, naming the flag, with exit code 2.
+    rejects(
+        &[
+            "figures",
+            "--out",
+            "never-written",
+            "--only",
+            "turning_map",
+            "--stat",
+            "mean",
+            "--samples",
+            "20000",
+        ],
+        &["--samples", "loop solves", "1024 cells × 20001"],
+    );
+    assert!(!std::path::Path::new("never-written").exists());
+}
+
+#[test]
+fn peri_figures_draws_the_turning_map_as_built_and_says_its_statistic() {
+    let dir = tempfile::tempdir().unwrap();
+    let draw = |stat: &str| {
+        let out = dir.path().join(stat);
+        peri()
+            .args([
+                "figures",
+                "--out",
+                out.to_str().unwrap(),
+                "--only",
+                "turning_map",
+                "--stat",
+                stat,
+                "--samples",
+                "4",
+                "--format",
+                "csv",
+            ])
+            .assert()
+            .success();
+        std::fs::read_to_string(out.join("turning_map.csv")).unwrap()
+    };
+    let text = draw("p10");
+    assert!(
+        text.contains("heading ψ, P10 as built (4 samples)"),
+        "{}",
+        &text[..300]
+    );
+    assert!(text.contains("loop residual, largest of 4 samples"));
+    let text = draw("p-stall");
+    assert!(text.contains("probability of a stall (4 samples)"));
+    assert!(text.contains("p_stall"));
+    let text = draw("sd");
+    assert!(text.contains("heading ψ, σ as built (4 samples)"));
 }

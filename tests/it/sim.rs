@@ -310,3 +310,57 @@ fn the_distributions_as_built_come_coarse_then_full_threaded_or_pumped_in_slices
     assert_eq!(r.params, p);
     assert!(!r.coarse);
 }
+
+/// As built, in a page: the fronts, the design map and the turning map as built are computed
+/// in slices too, each going on from the evaluations it kept, to the figure built whole.
+#[test]
+fn a_polled_sim_slices_the_figures_as_built_over_many_pumps() {
+    use peri::figures::FigureId;
+    use peri::figures::build::{FigureInputs, SweepSpec, build};
+    use peri::model::robust::{Stat, StatSpec};
+    use peri::sim::FigureRequest;
+    let mut settings = FigureInputs::new(Params::defaults());
+    settings.stat = StatSpec {
+        stat: Stat::Mean,
+        samples: 8,
+        seed: 0,
+    };
+    settings.map.steps = (4, 4);
+    settings.friction_sweep = SweepSpec {
+        steps: 12,
+        ..SweepSpec::friction()
+    };
+    for (id, unit) in [
+        (FigureId::TurningMap, "samples"),
+        (FigureId::DesignMap, "evaluations"),
+        (FigureId::ParetoFriction, "evaluations"),
+    ] {
+        let sim = Sim::polled(Inputs::default(), || {});
+        let v = sim.request_figure(Some(FigureRequest {
+            id,
+            settings: settings.clone(),
+        }));
+        assert!(sim.pump(Duration::ZERO), "the snapshot first");
+        let (mut pumps, mut part_way) = (0, false);
+        while sim.pump(Duration::from_millis(1)) {
+            pumps += 1;
+            if let Some(p) = sim.figure_progress() {
+                assert_eq!((p.id, p.version, p.unit), (id, v, unit), "{p:?}");
+                assert!(p.done <= p.total, "{p:?}");
+                part_way |= p.done > 0 && p.done < p.total;
+            }
+            assert!(pumps < 100_000, "{id:?} never finished");
+        }
+        assert!(part_way, "{id:?} was never seen part-way ({pumps} pumps)");
+        let f = sim.figure().unwrap();
+        assert!(!f.coarse && f.version == v);
+        let whole = build(id, &settings, &|| false).unwrap();
+        assert_eq!(*f.figure.clone().unwrap(), whole, "{id:?}: sliced ≠ whole");
+        assert!(
+            whole.title.contains("mean as built (8 samples)")
+                || whole.panels[0].title.contains("mean as built (8 samples)"),
+            "{id:?}: {}",
+            whole.title
+        );
+    }
+}

@@ -11,12 +11,15 @@ use crate::model::design::{
 use crate::model::params::Params;
 use crate::model::robot::DesignMetrics;
 use crate::model::robot::{GAIT_STEPS, Gait, Robot};
-use crate::model::robust::{RobustError, StatSpec, robust_batch};
+use crate::model::robust::{
+    RobustError, Stat, StatSpec, TurningBuilt, robust_batch_resumable, turning_as_built,
+};
 
 pub(super) fn turning(
     robot: &Robot,
     inp: &FigureInputs,
     cancel: Cancel,
+    memo: &MetricsMemo,
 ) -> Result<Parts, FigureError> {
     let n = inp.turning_steps;
     if !(2..=256).contains(&n) {
@@ -27,11 +30,77 @@ pub(super) fn turning(
     }
     let max = robot.tower.max_phi();
     let angles = sweep_values(0.0, max, n);
-    let map = turning_map(robot, &angles, cancel)?.ok_or(FigureError::Cancelled)?;
+    let stat = inp.stat;
+    // The heading panel's values, axis, scale and range, the residual panel's values and
+    // title, and what the caption says of them.
+    let (psi, value, scale, range, residual, residual_title, said) = if stat.stat.sampled() {
+        let built = as_built_turning(inp, &angles, stat, cancel, memo)?;
+        let psi: Vec<f64> = (0..n * n).map(|k| built.value(k, stat.stat)).collect();
+        let top = psi.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-9);
+        let (value, scale, range) = match stat.stat {
+            Stat::PStall => (
+                Axis::new("probability of a stall (0–1)", "p_stall"),
+                Scale::Sequential,
+                (0.0, 1.0),
+            ),
+            Stat::Sd => (
+                Axis::new("σ of heading ψ as built (°)", "heading_sd_deg"),
+                Scale::Sequential,
+                (0.0, top),
+            ),
+            s => (
+                Axis::new(
+                    format!("heading ψ, {} (°), left turn > 0", s.label()),
+                    "heading_deg",
+                ),
+                Scale::Diverging,
+                (-top, top),
+            ),
+        };
+        let said = match stat.stat {
+            Stat::PStall => format!(
+                "the probability that a driven tower stalls (its plate does not move at all) up to {top:.2}"
+            ),
+            Stat::Sd => format!("σ of ψ up to {top:.2}°"),
+            s => format!("|ψ| ({}) up to {top:.1}°", s.label()),
+        };
+        // Samples left out of a cell: a servo range that ends short of its angle (a built
+        // robot whose cells twist less), or a run the model gave up.
+        let short = built.failed.iter().filter(|f| f.p > 0.0).count();
+        let most = built.failed.iter().map(|f| f.p).fold(0.0, f64::max);
+        let said = if short > 0 {
+            format!(
+                "{said}; at {short} cells some samples cannot be driven there (a servo range that ends short, or a run the model gave up) and are left out, at most {:.0} % of them",
+                100.0 * most
+            )
+        } else {
+            said
+        };
+        (
+            psi,
+            value,
+            scale,
+            range,
+            built.residual_max_mm,
+            format!("loop residual, largest of {} samples", stat.samples),
+            said,
+        )
+    } else {
+        let map = turning_map(robot, &angles, cancel)?.ok_or(FigureError::Cancelled)?;
+        let psi: Vec<f64> = map.heading_rad.iter().map(|h| deg(*h)).collect();
+        let top = psi.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-9);
+        (
+            psi,
+            Axis::new("heading ψ (°), left turn > 0", "heading_deg"),
+            Scale::Diverging,
+            (-top, top),
+            map.residual_mm,
+            "loop residual".to_string(),
+            format!("|ψ| up to {top:.1}°"),
+        )
+    };
     let centres: Vec<f64> = angles.iter().map(|a| deg(*a)).collect();
-    let psi: Vec<f64> = map.heading_rad.iter().map(|h| deg(*h)).collect();
-    let top = psi.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-9);
-    let worst = map.residual_mm.iter().fold(0.0f64, |m, v| m.max(*v));
+    let worst = residual.iter().fold(0.0f64, |m, v| m.max(*v));
     let panel = |title: &str, values: Vec<f64>, value: Axis, scale, range| {
         let mut p = Panel::new(
             title,
@@ -80,27 +149,61 @@ pub(super) fn turning(
         p.pick = Some(Pick::Servos);
         p
     };
-    let heading = panel(
-        "heading ψ",
-        psi,
-        Axis::new("heading ψ (°), left turn > 0", "heading_deg"),
-        Scale::Diverging,
-        (-top, top),
-    );
+    let (which, built) = if stat.stat.sampled() {
+        (
+            format!(", {} ({} samples)", stat.stat.label(), stat.samples),
+            format!(
+                " Each cell over the same {} samples of the design's tolerances (seed {}).",
+                stat.samples, stat.seed
+            ),
+        )
+    } else {
+        (String::new(), String::new())
+    };
+    let title = match stat.stat {
+        Stat::PStall => format!("probability of a stall ({} samples)", stat.samples),
+        Stat::Sd => format!("heading ψ, σ as built ({} samples)", stat.samples),
+        _ => format!("heading ψ{which}"),
+    };
+    let heading = panel(&title, psi, value, scale, range);
     let residual = panel(
-        "loop residual",
-        map.residual_mm.clone(),
+        &residual_title,
+        residual,
         Axis::new("loop residual (mm)", "residual_mm"),
         Scale::Sequential,
         (0.0, worst.max(1e-9)),
     );
     Ok((
-        "Turning map: heading over both servo angles".into(),
+        format!("Turning map: heading over both servo angles{which}"),
         format!(
-            "Both servos driven from rest to (φL, φR) on a {n} × {n} grid; |ψ| up to {top:.1}°, loop residual up to {worst:.3} mm (the loop closes where it is 0). Dots: the Table-1 gait steps; cross: the servo angles now."
+            "Both servos driven from rest to (φL, φR) on a {n} × {n} grid; {said}, loop residual up to {worst:.3} mm (the loop closes where it is 0).{built} Dots: the Table-1 gait steps; cross: the servo angles now."
         ),
         vec![heading, residual],
     ))
+}
+
+/// The turning map of the design as built under `stat`, its progress counted in samples.
+fn as_built_turning(
+    inp: &FigureInputs,
+    angles: &[f64],
+    stat: StatSpec,
+    cancel: Cancel,
+    memo: &MetricsMemo,
+) -> Result<TurningBuilt, FigureError> {
+    memo.expect_of(stat.samples, "samples");
+    turning_as_built(
+        &inp.params,
+        angles,
+        stat.samples,
+        stat.seed,
+        &memo.turning,
+        &|| memo.tick(),
+        cancel,
+    )
+    .map_err(|e| match e {
+        RobustError::Cancelled => FigureError::Cancelled,
+        RobustError::Param(pe) => pe.into(),
+    })
 }
 
 pub(super) fn design(
@@ -120,12 +223,19 @@ pub(super) fn design(
             .map(|(x, y)| p.with_value(&spec.x_key, x)?.with_value(&spec.y_key, y))
             .collect::<Result<_, _>>()
             .map_err(|e| FigureError::input(&spec.x_key, e.to_string()))?;
-        let robust = robust_batch(&designs, stat.samples, stat.seed, &|| {}, cancel).map_err(
-            |e| match e {
-                RobustError::Cancelled => FigureError::Cancelled,
-                RobustError::Param(pe) => FigureError::input(&spec.x_key, pe.to_string()),
-            },
-        )?;
+        memo.expect_of(designs.len() * (stat.samples + 1), "evaluations");
+        let robust = robust_batch_resumable(
+            &designs,
+            stat.samples,
+            stat.seed,
+            &memo.built,
+            &|| memo.tick(),
+            cancel,
+        )
+        .map_err(|e| match e {
+            RobustError::Cancelled => FigureError::Cancelled,
+            RobustError::Param(pe) => FigureError::input(&spec.x_key, pe.to_string()),
+        })?;
         let metrics: Vec<DesignMetrics> = robust.iter().map(|r| r.metrics(stat.stat)).collect();
         let front: Vec<DesignMetrics> = robust
             .iter()

@@ -61,8 +61,8 @@ pub struct FigureInputs {
     pub landscape: Option<crate::model::fit::Landscape>,
     pub bellows_sweep: SweepSpec,
     pub friction_sweep: SweepSpec,
-    /// Which number of each swept design the Pareto figures use: as designed, or a statistic
-    /// as built.
+    /// Which number of each swept design the Pareto figures and the design map use, and of
+    /// each cell the turning map: as designed, or a statistic as built.
     pub stat: crate::model::robust::StatSpec,
     /// The sweep of the event audit (`events`).
     pub events_sweep: SweepSpec,
@@ -121,7 +121,10 @@ pub fn relevant(id: FigureId, inp: &FigureInputs) -> FigureInputs {
             k.map = inp.map.clone();
             k.stat = inp.stat;
         }
-        FigureId::TurningMap => k.turning_steps = inp.turning_steps,
+        FigureId::TurningMap => {
+            k.turning_steps = inp.turning_steps;
+            k.stat = inp.stat;
+        }
         FigureId::Tolerance => k.samples = inp.samples,
         FigureId::FreeTwist
         | FigureId::CellExpansion
@@ -214,7 +217,7 @@ pub fn build_resumable(
         }
         FigureId::Torque => torque(&robot, inp.gait)?,
         FigureId::FloorPath => floor_path(&robot, inp.cycles)?,
-        FigureId::TurningMap => turning(&robot, inp, cancel)?,
+        FigureId::TurningMap => turning(&robot, inp, cancel, memo)?,
         FigureId::DesignMap => design(&inp.params, &inp.map, inp.stat, cancel, memo)?,
         FigureId::Sensitivity => sensitivity(&inp.params, cancel, memo)?,
         FigureId::Events => events(&inp.params, &inp.events_sweep, cancel, memo)?,

@@ -9,7 +9,7 @@ use crate::model::design::{MetricsMemo, SweepPoint, pareto_designs, sweep_resuma
 use crate::model::params::{ParamSpec, Params};
 use crate::model::robot::DesignMetrics;
 use crate::model::robot::Robot;
-use crate::model::robust::{RobustError, StatSpec, robust_batch};
+use crate::model::robust::{RobustError, StatSpec, robust_batch_resumable};
 
 /// P10 and P90 of D and of κ of each swept design as built.
 struct Bands {
@@ -25,6 +25,7 @@ fn as_built(
     values: &[f64],
     stat: StatSpec,
     cancel: Cancel,
+    memo: &MetricsMemo,
 ) -> Result<(Vec<SweepPoint>, Bands, DesignMetrics), FigureError> {
     let mut designs: Vec<Params> = values
         .iter()
@@ -32,11 +33,19 @@ fn as_built(
         .collect::<Result<_, _>>()
         .map_err(|e| FigureError::input(&spec.key, e.to_string()))?;
     designs.push(p.clone());
-    let mut robust =
-        robust_batch(&designs, stat.samples, stat.seed, &|| {}, cancel).map_err(|e| match e {
-            RobustError::Cancelled => FigureError::Cancelled,
-            RobustError::Param(pe) => FigureError::input(&spec.key, pe.to_string()),
-        })?;
+    memo.expect_of(designs.len() * (stat.samples + 1), "evaluations");
+    let mut robust = robust_batch_resumable(
+        &designs,
+        stat.samples,
+        stat.seed,
+        &memo.built,
+        &|| memo.tick(),
+        cancel,
+    )
+    .map_err(|e| match e {
+        RobustError::Cancelled => FigureError::Cancelled,
+        RobustError::Param(pe) => FigureError::input(&spec.key, pe.to_string()),
+    })?;
     let current = robust.pop().map(|r| r.metrics(stat.stat));
     let front = pareto_designs(
         &robust
@@ -95,7 +104,7 @@ pub(super) fn pareto(
 ) -> Result<Parts, FigureError> {
     let values = spec.values();
     let (points, bands, current) = if stat.stat.sampled() {
-        let (points, bands, current) = as_built(p, spec, &values, stat, cancel)?;
+        let (points, bands, current) = as_built(p, spec, &values, stat, cancel, memo)?;
         (points, Some(bands), current)
     } else {
         let points = sweep_resumable(p, &spec.key, &values, &|| {}, cancel, memo)?;
