@@ -181,16 +181,12 @@ fn settings(ui: &mut Ui, view: &mut ViewState, design: &Design) {
 }
 
 /// The statistic a front or a map shows: as designed, or one as built over each design's
-/// tolerances (`per`: what the samples are of, "per design" or "of the design"). In the page,
-/// where the designs are computed between frames, only as designed.
+/// tolerances (`per`: what the samples are of, "per design" or "of the design"). A browser
+/// page, which computes the designs between frames, takes fewer samples and says so.
 fn stat_row(ui: &mut Ui, stat: &mut crate::model::robust::StatSpec, per: &str) {
     use crate::model::robust::Stat;
     ui.horizontal_wrapped(|ui| {
         let label = ui.label("statistic").id;
-        if cfg!(target_arch = "wasm32") {
-            ui.label("as designed (the desktop window and `peri` show statistics as built)");
-            return;
-        }
         egui::ComboBox::from_id_salt("figure statistic")
             .selected_text(stat.stat.label())
             .show_ui(ui, |ui| {
@@ -201,7 +197,12 @@ fn stat_row(ui: &mut Ui, stat: &mut crate::model::robust::StatSpec, per: &str) {
             .response
             .labelled_by(label);
         if stat.stat.sampled() {
-            ui.label(format!("as built, {} samples {per}", stat.samples));
+            let page = if cfg!(target_arch = "wasm32") {
+                " in the page"
+            } else {
+                ""
+            };
+            ui.label(format!("as built, {} samples {per}{page}", stat.samples));
         }
     });
 }

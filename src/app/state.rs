@@ -219,8 +219,9 @@ pub struct Plots {
     pub(crate) events_sweep: SweepSpec,
     pub(crate) map: MapSpec,
     pub(crate) turning_steps: usize,
-    /// Which number of each design the Pareto fronts and the design map show: as designed, or
-    /// a statistic as built (fewer samples than `peri`'s default, to stay live).
+    /// Which number of each design the Pareto fronts and the design map show, and of each cell
+    /// the turning map: as designed, or a statistic as built (fewer samples than `peri`'s
+    /// default, to stay live).
     pub(crate) stat: crate::model::robust::StatSpec,
     /// The folder "save as" writes figures into.
     pub(crate) save_dir: String,
@@ -245,8 +246,16 @@ pub struct DrawnPanel {
     pub y: [f64; 2],
 }
 
-/// Samples per design of the window's fronts and maps as built.
-pub const LIVE_STAT_SAMPLES: usize = 16;
+/// Samples per design of the window's fronts and maps as built (in a browser page, which
+/// computes them between frames on its one thread, [`PAGE_STAT_SAMPLES`]).
+pub const LIVE_STAT_SAMPLES: usize = if cfg!(target_arch = "wasm32") {
+    PAGE_STAT_SAMPLES
+} else {
+    16
+};
+
+/// Samples per design of a browser page's fronts and maps as built.
+pub const PAGE_STAT_SAMPLES: usize = 8;
 
 impl Default for Plots {
     fn default() -> Self {
