@@ -64,6 +64,8 @@ pub enum Command {
     Fit {
         measurements: String,
         free: String,
+        /// The measurements' noise as typed, mm; empty: estimated from the measurements.
+        noise: String,
     },
     CancelFit,
     /// Export the current design and servo pose (`peri export`).
@@ -181,7 +183,11 @@ impl Studio {
             }
             Command::SaveFigure { id, format, path } => self.save_figure(id, format, path),
             Command::Refuse(why) => self.say(Status::error(why)),
-            Command::Fit { measurements, free } => self.start_fit(&measurements, &free),
+            Command::Fit {
+                measurements,
+                free,
+                noise,
+            } => self.start_fit(&measurements, &free, &noise),
             Command::CancelFit => self.platform.cancel_fit(),
             Command::Export {
                 format,
@@ -225,12 +231,16 @@ impl Studio {
 
     /// Checks the free parameters, then reads the measurements (the fit starts when they are
     /// read).
-    fn start_fit(&mut self, measurements: &str, free: &str) {
+    fn start_fit(&mut self, measurements: &str, free: &str, noise: &str) {
         let names: Vec<&str> = free.split(',').collect();
         if let Err(e) = crate::model::fit::free_parameters(&names) {
             self.fit_failed(format!("cannot fit: free parameters {free:?}: {e}"));
             return;
         }
+        let noise_mm = match fit_noise(noise) {
+            Ok(n) => n,
+            Err(why) => return self.fit_failed(format!("cannot fit: {why}")),
+        };
         if self.platform.fitting().is_some() || self.jobs.fit_reading.is_some() {
             self.say(Status::error("a fit is in progress"));
             return;
@@ -240,6 +250,7 @@ impl Studio {
         self.jobs.fit_reading = Some(FitReading {
             path: path.clone(),
             free: names,
+            noise_mm,
         });
         self.jobs.file_busy = Some(format!("reading {}…", path.display()));
         self.platform.read(path);
@@ -261,11 +272,11 @@ impl Studio {
                     .is_some_and(|r| r.path == path) =>
             {
                 self.jobs.file_busy = None;
-                let free = self
+                let (free, noise_mm) = self
                     .jobs
                     .fit_reading
                     .take()
-                    .map(|r| r.free)
+                    .map(|r| (r.free, r.noise_mm))
                     .unwrap_or_default();
                 let source = path.display().to_string();
                 let text = match result {
@@ -281,6 +292,7 @@ impl Studio {
                     free,
                     measured,
                     source: source.clone(),
+                    noise_mm,
                 };
                 match self.platform.fit(job) {
                     Ok(()) => self.say(Status::info(format!("fitting to {source}…"))),
@@ -511,4 +523,26 @@ impl Studio {
             }),
         );
     }
+}
+
+/// The fit form's noise as typed: empty for the noise estimated from the measurements, else a
+/// number of millimetres that `peri fit --noise-mm` takes; refused as typed with a message
+/// naming the field, the text and what is allowed.
+pub fn fit_noise(text: &str) -> Result<Option<f64>, String> {
+    let allowed = format!(
+        "allowed: a number of mm above 0 and at most {} mm, or empty for {} % of the largest \
+         measured travel",
+        crate::model::fit::MAX_NOISE_MM,
+        100.0 * crate::model::fit::NOISE_FRACTION
+    );
+    if text.trim().is_empty() {
+        return Ok(None);
+    }
+    let v = crate::model::number::parse(text).map_err(|e| format!("noise: {e}; {allowed}"))?;
+    crate::model::fit::check_noise(Some(v)).map_err(|_| {
+        format!(
+            "noise: {} mm is out of range; {allowed}",
+            crate::escape::shown(text.trim())
+        )
+    })
 }

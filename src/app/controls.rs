@@ -750,6 +750,21 @@ fn fit_form(ui: &mut Ui, forms: &mut Forms, cx: &PanelContext, out: &mut Vec<Com
             .labelled_by(label.id)
             .on_hover_text("parameters to fit, comma-separated section.key (real-valued ones)");
     });
+    ui.horizontal(|ui| {
+        let label = ui.label("noise");
+        ui.add(
+            egui::TextEdit::singleline(&mut f.noise)
+                .desired_width(80.0)
+                .hint_text("1 % of travel"),
+        )
+        .labelled_by(label.id)
+        .on_hover_text(
+            "the measurements' noise: the standard deviation of each measured coordinate, as \
+             `peri fit --noise-mm`; the fit explains the measurements where its RMS residual is \
+             at most 3 times it. Empty: 1 % of the largest measured travel (at least 0.01 mm)",
+        );
+        ui.label("mm");
+    });
     match cx.fitting {
         Some(p) => {
             ui.add(
@@ -769,6 +784,7 @@ fn fit_form(ui: &mut Ui, forms: &mut Forms, cx: &PanelContext, out: &mut Vec<Com
                 out.push(Command::Fit {
                     measurements: f.measurements.clone(),
                     free: f.free.clone(),
+                    noise: f.noise.clone(),
                 });
             }
         }

@@ -122,6 +122,9 @@ pub struct FitJob {
     pub measured: Vec<Measurement>,
     /// Where the measurements came from, for messages.
     pub source: String,
+    /// The measurements' noise, mm, where stated (else estimated from them, as `peri fit`
+    /// without `--noise-mm`).
+    pub noise_mm: Option<f64>,
 }
 
 /// What a fit gave: the fitted design, a one-line summary of it, whether it explained the
@@ -168,10 +171,19 @@ impl FitJob {
             0
         };
         let mut fit_total = 0;
-        let r = crate::model::fit::fit(&self.params, &free, &self.measured, &mut |d, t| {
-            fit_total = t;
-            progress(d, t + cells)
-        })?;
+        let options = crate::model::fit::FitOptions {
+            noise_mm: self.noise_mm,
+        };
+        let r = crate::model::fit::fit_with(
+            &self.params,
+            &free,
+            &self.measured,
+            options,
+            &mut |d, t| {
+                fit_total = t;
+                progress(d, t + cells)
+            },
+        )?;
         let done = r.evaluations;
         let total = fit_total.max(done) + cells;
         let landscape =
@@ -202,7 +214,7 @@ impl FitJob {
             .collect();
         serde_json::json!({
             "params": self.params, "free": self.free, "measured": measured,
-            "source": self.source,
+            "source": self.source, "noise_mm": self.noise_mm,
         })
         .to_string()
     }
@@ -218,6 +230,8 @@ impl FitJob {
             free: Vec<String>,
             measured: Vec<WireMeasurement>,
             source: String,
+            #[serde(default)]
+            noise_mm: Option<f64>,
         }
         #[derive(serde::Deserialize)]
         struct WireMeasurement {
@@ -246,6 +260,7 @@ impl FitJob {
             free: w.free,
             measured,
             source: w.source,
+            noise_mm: w.noise_mm,
         })
     }
 

@@ -542,6 +542,8 @@ pub struct Saving {
 pub struct FitReading {
     pub path: PathBuf,
     pub free: Vec<String>,
+    /// The measurements' noise, mm, where stated.
+    pub noise_mm: Option<f64>,
 }
 
 /// The forms of the controls panel: what the user chose, kept between uses.
@@ -574,6 +576,8 @@ pub struct FitForm {
     pub(crate) measurements: String,
     /// Free parameters, comma-separated `section.key`.
     pub(crate) free: String,
+    /// The measurements' noise as typed, mm (empty: estimated from the measurements).
+    pub(crate) noise: String,
     /// The last fit's outcome: its summary, or why it failed.
     pub(crate) last: Option<Status>,
 }
@@ -591,6 +595,7 @@ impl Default for FitForm {
             open: false,
             measurements: "measurements.csv".into(),
             free: crate::model::fit::DEFAULT_FREE.join(","),
+            noise: String::new(),
             last: None,
         }
     }

@@ -540,6 +540,7 @@ mod window {
         h.state_mut().execute(Command::Fit {
             measurements: m.display().to_string(),
             free: "cell.sides".into(),
+            noise: String::new(),
         });
         let last = h.state().forms().fit().last().unwrap().clone();
         assert!(
@@ -549,6 +550,7 @@ mod window {
         h.state_mut().execute(Command::Fit {
             measurements: "/nonexistent/m.csv".into(),
             free: "feet.mu".into(),
+            noise: String::new(),
         });
         step_until(&mut h, "the refusal", |s| {
             s.forms()
@@ -561,6 +563,72 @@ mod window {
     }
 
     #[test]
+    fn the_fit_forms_noise_is_applied_whole_or_refused_as_typed() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = temp(&dir, "m.csv", &measurements(&truth(), 0.0));
+        let mut h = harness();
+        h.get_by_label("Fit…").click();
+        h.step();
+        let type_into = |h: &mut Harness<'_, Studio>, label: &str, text: &str| {
+            h.get_by_role_and_label(Role::TextInput, label).click();
+            h.step();
+            h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+            h.step();
+            h.get_by_role_and_label(Role::TextInput, label)
+                .type_text(text);
+            h.step();
+            h.key_press(egui::Key::Enter);
+            h.step();
+        };
+        type_into(&mut h, "measured", &m.display().to_string());
+        // Not a number, or out of range: refused as typed, naming the field, the value and
+        // what is allowed, and no fit starts.
+        for (typed, why) in [
+            ("1,5", "not a number"),
+            ("0", "out of range"),
+            ("150", "out of range"),
+        ] {
+            type_into(&mut h, "noise", typed);
+            h.get_by_label("Fit").click();
+            h.step();
+            let last = h.state().forms().fit().last().unwrap().clone();
+            assert!(last.is_error(), "{typed}: {last:?}");
+            for needle in [
+                "noise",
+                typed,
+                why,
+                "at most 100 mm",
+                "1 % of the largest measured travel",
+            ] {
+                assert!(
+                    last.text.contains(needle),
+                    "{typed}: no {needle:?} in {:?}",
+                    last.text
+                );
+            }
+            assert!(
+                h.state().jobs().file_busy().is_none(),
+                "{typed}: the measurements are being read for a fit"
+            );
+            let field = h.get_by_role_and_label(Role::TextInput, "noise");
+            assert_eq!(field.value().as_deref(), Some(typed), "kept as typed");
+            assert_eq!(*h.state().design().params(), Params::defaults());
+        }
+        // A number of mm is applied whole: the verdict is against that noise.
+        type_into(&mut h, "noise", "0.5");
+        h.get_by_label("Fit").click();
+        step_until(&mut h, "the fit", |s| {
+            s.forms().fit().last().is_some_and(|l| !l.is_error())
+        });
+        let summary = h.state().forms().fit().last().unwrap().text.clone();
+        assert!(
+            summary.contains("the fit explains the measurements")
+                && summary.contains("the stated measurement noise 0.500 mm"),
+            "{summary}"
+        );
+    }
+
+    #[test]
     fn a_fit_on_its_thread_reports_progress_and_cancels() {
         let text = measurements(&truth(), 0.0);
         let job = FitJob {
@@ -568,6 +636,7 @@ mod window {
             free: vec![KT.into(), Y0.into()],
             measured: parse_measurements("m.csv", &text).unwrap(),
             source: "m.csv".into(),
+            noise_mm: None,
         };
         let mut p = Native::new(Arc::new(|| {}));
         p.fit(job.clone()).unwrap();
@@ -607,8 +676,13 @@ fn a_fit_job_and_its_outcome_round_trip_as_json() {
         free: vec![KT.into(), Y0.into()],
         measured,
         source: source.into(),
+        noise_mm: Some(0.25),
     };
     assert_eq!(FitJob::from_json(&job.to_json()).unwrap(), job);
+    // A job without a noise (an older page's) has the noise estimated.
+    let without = job.to_json().replace(",\"noise_mm\":0.25", "");
+    assert!(!without.contains("noise_mm"), "{without}");
+    assert_eq!(FitJob::from_json(&without).unwrap().noise_mm, None);
     let ok = Ok(FittedDesign {
         params: truth(),
         summary: "k_t = 11.2".to_string(),

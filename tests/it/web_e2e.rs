@@ -470,6 +470,7 @@ fn a_fit_runs_in_a_web_worker_and_agrees_with_the_desktop() {
         free: vec![KT.into(), Y0.into()],
         measured,
         source: "synthetic.csv".into(),
+        noise_mm: None,
     };
     let desktop = job.run(&mut |_, _| true).unwrap().params;
 
