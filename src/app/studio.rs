@@ -193,6 +193,7 @@ impl Studio {
             "tab": tab.name(),
             "shown": shown.as_ref().is_some_and(|f| f.figure.is_ok()),
             "coarse": shown.as_ref().is_some_and(|f| f.coarse),
+            "title": shown.as_ref().and_then(|f| f.figure.as_ref().ok()).map(|f| f.title.clone()),
             "progress": progress,
         })
     }

@@ -555,6 +555,37 @@ fn a_figure_is_downloaded_as_a_png_drawn_by_the_browser() {
     assert!(white > px.len() / 5, "{white} white pixels: no background");
 }
 
+/// The page's turning map as built: the statistic chosen with the mouse, the map computed
+/// between frames with the page's 8 samples, said in its title.
+#[test]
+fn the_page_draws_the_turning_map_as_built() {
+    let Some(site) = site() else { return };
+    let server = StaticServer::start(&site);
+    let b = Browser::start(1280, 800);
+    b.goto(&server.url(""));
+    let designed = wait_state(&b, "the turning map", 120, |s| {
+        s["figure"]["tab"] == "turning_map"
+            && s["figure"]["shown"] == true
+            && s["figure"]["coarse"] == false
+    });
+    assert_eq!(
+        designed["figure"]["title"], "Turning map: heading over both servo angles",
+        "{designed}"
+    );
+    // The "statistic" combo box of the plot panel (its place in a 1280 × 800 window), then
+    // its second item, "mean as built".
+    b.click(410.0, 354.0);
+    std::thread::sleep(Duration::from_millis(500));
+    b.click(410.0, 404.0);
+    let built = wait_state(&b, "the turning map as built", 120, |s| {
+        s["figure"]["coarse"] == false
+            && s["figure"]["title"]
+                .as_str()
+                .is_some_and(|t| t.ends_with("mean as built (8 samples)"))
+    });
+    assert_eq!(built["figure"]["shown"], true, "{built}");
+}
+
 /// The page follows its address: `location.hash = …` and Back open the design they name, an
 /// empty fragment and a refused link show the same defaults (the left gait), and a refused
 /// link stays in the address bar as written until the design changes.
