@@ -1,7 +1,7 @@
 //! The two-tower vector loop (the paper's eqs. 6–10 as fixed in docs/model.md §6): link lengths
 //! of both towers → middle-link heading β, front-plate heading ψ and the front-plate pose.
 
-use super::solve1d::{bisect, golden};
+use super::solve1d::{bisect, brent, golden};
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Solved pose of the front plate, in the back-plate frame (origin at its centre, +Y forward).
@@ -215,6 +215,9 @@ fn solve_in_order(l: f64, left: [f64; 3], right: [f64; 3], prev: Option<(f64, f6
 /// unequally by 1 rad between the two joints weighs as much as a closure error of 1 mm.
 const JOINT_WEIGHT_MM: f64 = 1.0;
 
+/// How closely J's minimum over ψ is located, rad.
+const PSI_TOL_RAD: f64 = 1e-12;
+
 /// Mismatch δ of the middle links below which the loop counts as near a mechanism, mm.
 const MECHANISM_MM: f64 = 0.05;
 
@@ -246,10 +249,14 @@ fn nearest_admissible(l: f64, d1: f64, d2: f64, d3: f64, w_mechanism: f64) -> (f
     let step = 2.0 * PI / SAMPLES as f64;
     // Without the joints, the best β at ψ is V's own heading where admissible (closure error
     // ||V| − |Δ2||), else the nearer end ±π/2.
+    // (u(β_V) is V/Δ2 made a unit vector, so cos β_V ≥ 0 where V_y Δ2 ≥ 0; the nearer end
+    // leaves (|V_x| − |Δ2|)² + V_y².)
     let closure_at = |vv: [f64; 2]| {
-        let beta_v = (-vv[0] / d2).atan2(vv[1] / d2);
-        let ub = u(beta_v.clamp(-FRAC_PI_2, FRAC_PI_2));
-        (d2 * ub[0] - vv[0]).powi(2) + (d2 * ub[1] - vv[1]).powi(2)
+        if vv[1] * d2 >= 0.0 {
+            (vv[0].hypot(vv[1]) - d2.abs()).powi(2)
+        } else {
+            (vv[0].abs() - d2.abs()).powi(2) + vv[1] * vv[1]
+        }
     };
     let closure = |psi: f64| closure_at(v(l, d1, d3, psi));
     let mut vs = [[0.0; 2]; SAMPLES + 1];
@@ -296,7 +303,7 @@ fn nearest_admissible(l: f64, d1: f64, d2: f64, d3: f64, w_mechanism: f64) -> (f
         // J's minimum may lie a little outside the bound's bracket: follow it, a sample at a
         // time, while golden section ends at an edge.
         let f = |psi: f64| best_beta(l, d1, d2, d3, w, psi).1;
-        let mut p = golden(a, b, f);
+        let mut p = brent(a, b, f, PSI_TOL_RAD);
         for _ in 0..8 {
             let shift = if p - a < 1e-9 * step {
                 -step
@@ -306,7 +313,7 @@ fn nearest_admissible(l: f64, d1: f64, d2: f64, d3: f64, w_mechanism: f64) -> (f
                 break;
             };
             (a, b) = (a + shift, b + shift);
-            p = golden(a, b, f);
+            p = brent(a, b, f, PSI_TOL_RAD);
         }
         let (bb, j) = best_beta(l, d1, d2, d3, w, p);
         if j < best {
@@ -319,34 +326,60 @@ fn nearest_admissible(l: f64, d1: f64, d2: f64, d3: f64, w_mechanism: f64) -> (f
 /// The β ∈ [−π/2, π/2] minimising [`nearest_admissible`]'s J at ψ with joint weight `w`, and
 /// that J.
 ///
-/// With a = |Δ2| |V(ψ)| and β_V the heading of V/Δ2, J = Δ2² + |V|² − 2a cos(β − β_V) +
-/// 2w (β − ψ/2)². Its minima are the ends and the zeros of ½ J' = a sin(β − β_V) +
-/// w (2β − ψ) where J' turns from − to +, found on 16 intervals and bisected.
+/// J(β) = |Δ2 u(β) − V|² + ½w (2β − ψ)². Its minima are the ends and the zeros of
+/// ½ J' = Δ2 (V_x cos β + V_y sin β) + w (2β − ψ) where J' turns from − to +: found on 16
+/// pieces of [−π/2, π/2] and refined by Newton's method kept inside the piece (bisection where
+/// a step would leave it).
 fn best_beta(l: f64, d1: f64, d2: f64, d3: f64, w: f64, psi: f64) -> (f64, f64) {
     const PIECES: usize = 16;
     let vv = v(l, d1, d3, psi);
-    let j = |beta: f64| {
-        let ub = u(beta);
-        (d2 * ub[0] - vv[0]).powi(2)
-            + (d2 * ub[1] - vv[1]).powi(2)
-            + 0.5 * w * (2.0 * beta - psi).powi(2)
+    // J, ½ J' and ½ J'' at β (J from the closure error itself, free of cancellation where
+    // it is small).
+    let at = |beta: f64| {
+        let (sb, cb) = beta.sin_cos();
+        let dot = -sb * vv[0] + cb * vv[1];
+        let joint = 2.0 * beta - psi;
+        (
+            (-d2 * sb - vv[0]).powi(2) + (d2 * cb - vv[1]).powi(2) + 0.5 * w * joint * joint,
+            d2 * (cb * vv[0] + sb * vv[1]) + w * joint,
+            d2 * dot + 2.0 * w,
+        )
     };
-    let a = d2.abs() * vv[0].hypot(vv[1]);
-    let beta_v = (-vv[0] / d2).atan2(vv[1] / d2);
-    let slope = |beta: f64| a * (beta - beta_v).sin() + w * (2.0 * beta - psi);
-    let at = |i: usize| -FRAC_PI_2 + PI * i as f64 / PIECES as f64;
-    let mut best = (-FRAC_PI_2, j(-FRAC_PI_2));
-    let mut consider = |beta: f64| {
-        let jb = j(beta);
-        if jb < best.1 {
-            best = (beta, jb);
-        }
-    };
-    consider(FRAC_PI_2);
+    let piece = |i: usize| -FRAC_PI_2 + PI * i as f64 / PIECES as f64;
+    let mut values = [(0.0, 0.0, 0.0); PIECES + 1];
+    for (i, v) in values.iter_mut().enumerate() {
+        *v = at(piece(i));
+    }
+    let mut best = (-FRAC_PI_2, values[0].0);
+    if values[PIECES].0 < best.1 {
+        best = (FRAC_PI_2, values[PIECES].0);
+    }
     for i in 0..PIECES {
-        let (lo, hi) = (at(i), at(i + 1));
-        if slope(lo) < 0.0 && slope(hi) >= 0.0 {
-            consider(bisect(lo, hi, slope));
+        if !(values[i].1 < 0.0 && values[i + 1].1 >= 0.0) {
+            continue;
+        }
+        let (mut lo, mut hi) = (piece(i), piece(i + 1));
+        let (mut x, (mut j, mut g, mut h)) = (0.5 * (lo + hi), at(0.5 * (lo + hi)));
+        for _ in 0..60 {
+            if g < 0.0 {
+                lo = x;
+            } else {
+                hi = x;
+            }
+            let newton = x - g / h;
+            let next = if h > 0.0 && newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            if (next - x).abs() < 1e-14 || hi - lo < 1e-14 {
+                break;
+            }
+            x = next;
+            (j, g, h) = at(x);
+        }
+        if j < best.1 {
+            best = (x, j);
         }
     }
     best

@@ -92,9 +92,88 @@ fn descend(x0: f64, mut d: impl FnMut(f64) -> (f64, f64), last_step: f64) -> (f6
 }
 
 /// Golden-section minimum of `f` on [a, b].
-pub fn golden(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64) -> f64 {
-    let gr = 0.5 * (5f64.sqrt() - 1.0);
+pub fn golden(a: f64, b: f64, f: impl Fn(f64) -> f64) -> f64 {
+    golden_steps(a, b, f, 100)
+}
+
+/// Minimum of `f` on [a, b] by Brent's method (golden section with parabolic steps, as in
+/// Brent 1973, "Algorithms for Minimization without Derivatives", ch. 5): for a smooth minimum
+/// a few evaluations per digit rather than golden section's fixed count. Written here: the
+/// crates that offer it (argmin) bring a framework for one 40-line routine. Stops when the
+/// bracket is within `tol` (absolute) of the estimate, or after 100 evaluations.
+pub fn brent(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64, tol: f64) -> f64 {
+    const CGOLD: f64 = 0.381_966_011_250_105_1;
+    let mut x = a + CGOLD * (b - a);
+    let (mut w, mut v) = (x, x);
+    let mut fx = f(x);
+    let (mut fw, mut fv) = (fx, fx);
+    let (mut d, mut e) = (0.0f64, 0.0f64);
     for _ in 0..100 {
+        let xm = 0.5 * (a + b);
+        let tol1 = tol + 1e-15 * x.abs();
+        let tol2 = 2.0 * tol1;
+        if (x - xm).abs() <= tol2 - 0.5 * (b - a) {
+            break;
+        }
+        let mut golden_step = true;
+        if e.abs() > tol1 {
+            // A parabola through x, w, v.
+            let r = (x - w) * (fx - fv);
+            let mut q = (x - v) * (fx - fw);
+            let mut p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            }
+            q = q.abs();
+            let e_old = e;
+            if p.abs() < (0.5 * q * e_old).abs() && p > q * (a - x) && p < q * (b - x) {
+                e = d;
+                d = p / q;
+                let u = x + d;
+                if u - a < tol2 || b - u < tol2 {
+                    d = tol1.copysign(xm - x);
+                }
+                golden_step = false;
+            }
+        }
+        if golden_step {
+            e = if x >= xm { a - x } else { b - x };
+            d = CGOLD * e;
+        }
+        let u = if d.abs() >= tol1 {
+            x + d
+        } else {
+            x + tol1.copysign(d)
+        };
+        let fu = f(u);
+        if fu <= fx {
+            if u >= x {
+                a = x;
+            } else {
+                b = x;
+            }
+            (v, fv, w, fw, x, fx) = (w, fw, x, fx, u, fu);
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                b = u;
+            }
+            if fu <= fw || w == x {
+                (v, fv, w, fw) = (w, fw, u, fu);
+            } else if fu <= fv || v == x || v == w {
+                (v, fv) = (u, fu);
+            }
+        }
+    }
+    x
+}
+
+/// [`golden`] in `steps` steps: the bracket shrinks to 0.618^steps of its width.
+pub fn golden_steps(mut a: f64, mut b: f64, f: impl Fn(f64) -> f64, steps: usize) -> f64 {
+    let gr = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..steps {
         let (x1, x2) = (b - gr * (b - a), a + gr * (b - a));
         if f(x1) < f(x2) { b = x2 } else { a = x1 }
     }
