@@ -246,3 +246,30 @@ pub fn find_root(
     }
     b
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn brent_finds_smooth_and_edge_minima_to_its_tolerance() {
+        // A smooth interior minimum, found in far fewer evaluations than golden section's 100.
+        let calls = std::cell::Cell::new(0);
+        let x = brent(
+            0.0,
+            2.0,
+            |x| {
+                calls.set(calls.get() + 1);
+                (x - 0.7f64).powi(2) * (1.0 + x) + 3.0
+            },
+            1e-12,
+        );
+        assert!((x - 0.7).abs() < 1e-7, "{x}");
+        assert!(calls.get() < 40, "{} evaluations", calls.get());
+        // A minimum of cos on [2, 4] is π.
+        assert!((brent(2.0, 4.0, f64::cos, 1e-12) - std::f64::consts::PI).abs() < 1e-7);
+        // A function falling towards the right end: the result comes within tolerance of it.
+        let edge = brent(0.0, 1.0, |x| -x, 1e-12);
+        assert!(edge > 1.0 - 1e-9 && edge <= 1.0, "{edge}");
+    }
+}
