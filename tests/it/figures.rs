@@ -877,9 +877,15 @@ fn the_tolerance_figure_is_a_histogram_of_d_and_kappa_as_built() {
                 .at[0]
         };
         assert_eq!(vline("as designed"), at);
-        assert_eq!(vline("P10"), stats.p10);
-        assert_eq!(vline("P50"), stats.p50);
-        assert_eq!(vline("P90"), stats.p90);
+        // The percentiles' lines say their values, in the panel's unit.
+        let unit = if p.title.starts_with('D') {
+            "mm"
+        } else {
+            "1/m"
+        };
+        for (name, v) in [("P10", stats.p10), ("P50", stats.p50), ("P90", stats.p90)] {
+            assert_eq!(vline(&format!("{name} = {v:.2} {unit}")), v);
+        }
     }
     // In `peri figures` output, as SVG and CSV.
     let out = std::env::temp_dir().join(format!("peri-fig-tol-{}", std::process::id()));

@@ -54,9 +54,12 @@ pub(super) fn tolerance(
         panel
             .marks
             .push(Mark::vline(MarkKind::Current, "as designed", at));
+        // Each percentile's line is labelled with its value: the three lines are drawn alike,
+        // and the values tell them apart in the legend.
         for (name, v) in [("P10", stats.p10), ("P50", stats.p50), ("P90", stats.p90)] {
             if v.is_finite() {
-                panel.marks.push(Mark::vline(MarkKind::Extremum, name, v));
+                let label = format!("{name} = {v:.2} {unit}");
+                panel.marks.push(Mark::vline(MarkKind::Extremum, &label, v));
             }
         }
         panel
