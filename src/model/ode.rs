@@ -164,6 +164,13 @@ impl<const N: usize> Dopri5<N> {
         self.fsal = None;
     }
 
+    /// Forgets the derivative cached from the last step (first same as last) but keeps the
+    /// step size: where the right-hand side changes at a step's end without a discontinuity
+    /// of the state (the servo stopping).
+    pub fn forget_derivative(&mut self) {
+        self.fsal = None;
+    }
+
     fn norm(&self, err: &[f64; N], y0: &[f64; N], y1: &[f64; N]) -> f64 {
         let m = self.tol.controlled.min(N);
         let mut sum = 0.0;

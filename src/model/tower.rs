@@ -580,6 +580,8 @@ impl TowerModel {
         // stage continues from the previous step's last (see `rhs`).
         let warm = std::cell::Cell::new(None);
         let mut steps = 0usize;
+        // Whether the last integration step was taken with the servo turning.
+        let mut servo_turned = false;
         loop {
             if steps > self.budget.max_steps {
                 return Err(TowerError::Budget {
@@ -623,6 +625,15 @@ impl TowerModel {
                     warm.set(None);
                 }
                 Phase::Sliding { t_end } => {
+                    // The right-hand side changes where the servo stops (its rate drops to
+                    // zero): the derivative carried over from the step that ended there is the
+                    // turning servo's, and reusing it would fail every step after it until the
+                    // step size had shrunk to nothing.
+                    let turning = s.t_s < t_stop;
+                    if servo_turned && !turning {
+                        stepper.forget_derivative();
+                    }
+                    servo_turned = turning;
                     if s.t_s >= t_stop {
                         s.phi_rad = servo.target;
                         if s.t_s > t_stop + self.budget.settle_s {
