@@ -352,6 +352,39 @@ mod tests {
     }
 
     #[test]
+    fn a_right_hand_side_that_changes_at_a_step_end_starts_from_its_own_derivative() {
+        // A servo turning at rate 1 up to t = 1, then held: y' = 1, then y' = 0. The segment
+        // after the stop must not reuse the derivative carried over from the step that ended
+        // there (the turning one's), or its first steps fail: with it forgotten, the first
+        // step is taken at once (one fresh derivative and six stages) and y stays put.
+        let mut turning = |_t: f64, _y: &[f64; 2]| [1.0, 0.0];
+        let mut held = |_t: f64, _y: &[f64; 2]| [0.0, 0.0];
+        for forget in [true, false] {
+            let mut st = Dopri5::new(TOL);
+            let (mut t, mut y) = (0.0, [0.0, 0.0]);
+            while t < 1.0 {
+                let s = st.step(&mut turning, t, &y, 1.0).unwrap();
+                (t, y) = (s.t1(), s.y1);
+            }
+            if forget {
+                st.forget_derivative();
+            }
+            let before = st.evaluations;
+            let s = st.step(&mut held, t, &y, 2.0).unwrap();
+            let evaluations = st.evaluations - before;
+            if forget {
+                assert_eq!(evaluations, 7);
+                assert!((s.y1[0] - 1.0).abs() < 1e-12, "{:?}", s.y1);
+            } else {
+                assert!(
+                    evaluations > 7,
+                    "the carried-over derivative fails the step"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn harmonic_oscillator_matches_the_exact_solution_with_dense_output() {
         // y'' = −y, y(0) = 1, y'(0) = 0: y = cos t.
         let mut f = |_t: f64, y: &[f64; 2]| [y[1], -y[0]];
