@@ -1,10 +1,14 @@
 //! What the figure families share: axes, timelines sampled for plotting, and the hand-over
 //! and snap events marked on them.
 
+use super::{Cancel, FigureError};
 use crate::figures::{Axis, Mark, MarkKind};
+use crate::model::design::MetricsMemo;
 use crate::model::drive::free_twist_summary;
 use crate::model::params::ParamSpec;
+use crate::model::params::Params;
 use crate::model::robot::{Robot, RobotPose, TraceSample};
+use crate::model::robust::{Robust, RobustError, StatSpec, robust_batch_resumable};
 use crate::model::timeline::TIMELINE_DT_S;
 use crate::model::tower::TowerError;
 
@@ -85,4 +89,28 @@ pub(super) fn d_axis() -> Axis {
 
 pub(super) fn k_axis() -> Axis {
     Axis::new("turning curvature κ (1/m)", "curvature_per_m")
+}
+
+/// Each of `designs` as built, from the statistic's samples, kept in `memo` and counted in its
+/// progress; a parameter error is reported against `key`, the swept parameter.
+pub(super) fn designs_as_built(
+    designs: &[Params],
+    stat: StatSpec,
+    key: &str,
+    memo: &MetricsMemo,
+    cancel: Cancel,
+) -> Result<Vec<Robust>, FigureError> {
+    memo.expect_of(designs.len() * (stat.samples + 1), "evaluations");
+    robust_batch_resumable(
+        designs,
+        stat.samples,
+        stat.seed,
+        &memo.built,
+        &|| memo.tick(),
+        cancel,
+    )
+    .map_err(|e| match e {
+        RobustError::Cancelled => FigureError::Cancelled,
+        RobustError::Param(pe) => FigureError::input(key, pe.to_string()),
+    })
 }

@@ -1,7 +1,7 @@
 //! The maps over two variables: the heading over both servo angles, and forward locomotion
 //! and turning over two parameters.
 
-use super::common::{d_axis, deg, k_axis, param_axis, servo_axis};
+use super::common::{d_axis, deg, designs_as_built, k_axis, param_axis, servo_axis};
 use super::{Cancel, FigureError, FigureInputs, MapSpec, Parts};
 use crate::figures::palette as pal;
 use crate::figures::{Axis, Heatmap, Item, Mark, MarkKind, Panel, Pick, Scale, Series, Shape};
@@ -11,9 +11,7 @@ use crate::model::design::{
 use crate::model::params::Params;
 use crate::model::robot::DesignMetrics;
 use crate::model::robot::{GAIT_STEPS, Gait, Robot};
-use crate::model::robust::{
-    RobustError, Stat, StatSpec, TurningBuilt, robust_batch_resumable, turning_as_built,
-};
+use crate::model::robust::{RobustError, Stat, StatSpec, TurningBuilt, turning_as_built};
 
 pub(super) fn turning(
     robot: &Robot,
@@ -223,19 +221,7 @@ pub(super) fn design(
             .map(|(x, y)| p.with_value(&spec.x_key, x)?.with_value(&spec.y_key, y))
             .collect::<Result<_, _>>()
             .map_err(|e| FigureError::input(&spec.x_key, e.to_string()))?;
-        memo.expect_of(designs.len() * (stat.samples + 1), "evaluations");
-        let robust = robust_batch_resumable(
-            &designs,
-            stat.samples,
-            stat.seed,
-            &memo.built,
-            &|| memo.tick(),
-            cancel,
-        )
-        .map_err(|e| match e {
-            RobustError::Cancelled => FigureError::Cancelled,
-            RobustError::Param(pe) => FigureError::input(&spec.x_key, pe.to_string()),
-        })?;
+        let robust = designs_as_built(&designs, stat, &spec.x_key, memo, cancel)?;
         let metrics: Vec<DesignMetrics> = robust.iter().map(|r| r.metrics(stat.stat)).collect();
         let front: Vec<DesignMetrics> = robust
             .iter()

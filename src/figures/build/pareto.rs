@@ -1,7 +1,7 @@
 //! The trade-off of forward locomotion and turning over one parameter (the paper's Pareto
 //! fronts).
 
-use super::common::{d_axis, k_axis, param_axis};
+use super::common::{d_axis, designs_as_built, k_axis, param_axis};
 use super::{Cancel, FigureError, Parts, SweepSpec};
 use crate::figures::palette::{self as pal, Rgb};
 use crate::figures::{Mark, MarkKind, Panel, Pick, Series, Shape};
@@ -9,7 +9,7 @@ use crate::model::design::{MetricsMemo, SweepPoint, pareto_designs, sweep_resuma
 use crate::model::params::{ParamSpec, Params};
 use crate::model::robot::DesignMetrics;
 use crate::model::robot::Robot;
-use crate::model::robust::{RobustError, StatSpec, robust_batch_resumable};
+use crate::model::robust::StatSpec;
 
 /// P10 and P90 of D and of κ of each swept design as built.
 struct Bands {
@@ -33,19 +33,7 @@ fn as_built(
         .collect::<Result<_, _>>()
         .map_err(|e| FigureError::input(&spec.key, e.to_string()))?;
     designs.push(p.clone());
-    memo.expect_of(designs.len() * (stat.samples + 1), "evaluations");
-    let mut robust = robust_batch_resumable(
-        &designs,
-        stat.samples,
-        stat.seed,
-        &memo.built,
-        &|| memo.tick(),
-        cancel,
-    )
-    .map_err(|e| match e {
-        RobustError::Cancelled => FigureError::Cancelled,
-        RobustError::Param(pe) => FigureError::input(&spec.key, pe.to_string()),
-    })?;
+    let mut robust = designs_as_built(&designs, stat, &spec.key, memo, cancel)?;
     let current = robust.pop().map(|r| r.metrics(stat.stat));
     let front = pareto_designs(
         &robust
