@@ -489,43 +489,45 @@ fn the_turning_map_as_built_scatters_and_its_mean_is_not_the_nominal_heading() {
     }
 }
 
+/// Runs resumable work again and again, each attempt giving up after `pieces` more pieces of
+/// work, until it finishes: its result, the attempts it took and how often it reported progress.
+fn resume_until_done<T, E: std::fmt::Display>(
+    pieces: usize,
+    run: impl Fn(&(dyn Fn() + Sync), &(dyn Fn() -> bool + Sync)) -> Result<T, E>,
+) -> (T, usize, usize) {
+    use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+    let (asked, done) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    let mut attempts = 0;
+    loop {
+        attempts += 1;
+        assert!(attempts < 1000, "no progress");
+        let budget = asked.load(Relaxed) + pieces;
+        let r = run(
+            &|| {
+                done.fetch_add(1, Relaxed);
+            },
+            &|| asked.fetch_add(1, Relaxed) >= budget,
+        );
+        match r {
+            Ok(v) => return (v, attempts, done.load(Relaxed)),
+            Err(e) => assert!(e.to_string().contains("abandoned"), "{e}"),
+        }
+    }
+}
+
 #[test]
 fn a_turning_map_as_built_cut_short_goes_on_to_the_same_map() {
     let p = Params::defaults();
     let angles = turning_angles(&p, 5);
     let whole = turning_built(&p, 5, 8);
     let memo = TurningMemo::default();
-    let asked = std::sync::atomic::AtomicUsize::new(0);
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let mut attempts = 0;
-    let cut = loop {
-        attempts += 1;
-        assert!(attempts < 1000, "no progress");
-        // Each attempt gives up after a few pieces of work.
-        let budget = asked.load(std::sync::atomic::Ordering::Relaxed) + 7;
-        let r = turning_as_built(
-            &p,
-            &angles,
-            8,
-            0,
-            &memo,
-            &|| {
-                done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            },
-            &|| asked.fetch_add(1, std::sync::atomic::Ordering::Relaxed) >= budget,
-        );
-        match r {
-            Ok(b) => break b,
-            Err(e) => assert!(e.to_string().contains("abandoned"), "{e}"),
-        }
-    };
+    // Each attempt gives up after a few pieces of work.
+    let (cut, attempts, done) = resume_until_done(7, |done, cancel| {
+        turning_as_built(&p, &angles, 8, 0, &memo, done, cancel)
+    });
     assert!(attempts > 2, "it was cut short ({attempts} attempts)");
     assert_eq!(cut, whole);
-    assert_eq!(
-        done.load(std::sync::atomic::Ordering::Relaxed),
-        8,
-        "once per sample"
-    );
+    assert_eq!(done, 8, "once per sample");
 }
 
 #[test]
@@ -537,31 +539,13 @@ fn a_batch_as_built_cut_short_goes_on_to_the_same_designs() {
         .collect();
     let whole = robust_batch(&designs, 8, 0, &|| {}, &|| false).unwrap();
     let memo = BatchMemo::default();
-    let asked = std::sync::atomic::AtomicUsize::new(0);
-    let evaluated = std::sync::atomic::AtomicUsize::new(0);
-    let mut attempts = 0;
-    let cut = loop {
-        attempts += 1;
-        assert!(attempts < 1000, "no progress");
-        let budget = asked.load(std::sync::atomic::Ordering::Relaxed) + 3;
-        let r = robust_batch_resumable(
-            &designs,
-            8,
-            0,
-            &memo,
-            &|| {
-                evaluated.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            },
-            &|| asked.fetch_add(1, std::sync::atomic::Ordering::Relaxed) >= budget,
-        );
-        if let Ok(b) = r {
-            break b;
-        }
-    };
+    let (cut, attempts, evaluated) = resume_until_done(3, |done, cancel| {
+        robust_batch_resumable(&designs, 8, 0, &memo, done, cancel)
+    });
     assert!(attempts > 2, "it was cut short ({attempts} attempts)");
     assert_eq!(cut, whole);
     // Nothing was evaluated twice: 2 designs × (8 samples + the nominal).
-    assert_eq!(evaluated.load(std::sync::atomic::Ordering::Relaxed), 18);
+    assert_eq!(evaluated, 18);
 }
 
 #[test]
