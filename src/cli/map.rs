@@ -56,16 +56,17 @@ fn steps_help() -> String {
     format!("Points along x and y, NX,NY (or one N for both) [default: {nx},{ny}]")
 }
 
+/// One design of a map as designed, as printed (values rounded by [`r6`]).
 #[derive(Debug, Serialize)]
-struct Row {
-    x: f64,
-    y: f64,
-    forward_mm: f64,
-    heading_deg: f64,
+pub struct Row {
+    pub x: f64,
+    pub y: f64,
+    pub forward_mm: f64,
+    pub heading_deg: f64,
     /// Empty / null when the gait does not turn (infinite radius).
-    radius_mm: Option<f64>,
-    curvature_per_m: f64,
-    pareto: bool,
+    pub radius_mm: Option<f64>,
+    pub curvature_per_m: f64,
+    pub pareto: bool,
 }
 
 /// A range `A:B` given to `flag`.
