@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Every test of Peri Studio, with its own set-up: what the tests need and is missing is installed
 # (the system packages when run as root with apt-get, otherwise the one command to run is
-# printed), then the browser build is made and `cargo test --release` runs every test.
+# printed), then the browser build is made, `cargo test --release` runs every test of the
+# crate, and the Python package is built and tested in a virtual environment under target/.
 #
 #   ./test.sh                  # everything
 #   ./test.sh -- window_e2e    # arguments after `--` go to `cargo test --release`
@@ -34,6 +35,12 @@ want xdotool xdotool
 want imagemagick import
 want chromium chromium
 want chromium-driver chromedriver
+# Python 3 with venv (the Python package's tests).
+if ! command -v python3 >/dev/null; then
+  missing+=(python3 python3-venv)
+elif ! python3 -c 'import ensurepip, venv' 2>/dev/null; then
+  missing+=(python3-venv)
+fi
 if ((${#missing[@]})); then
   if command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
     say "installing ${missing[*]}"
@@ -60,6 +67,33 @@ if [ "$(wasm-bindgen --version 2>/dev/null | cut -d' ' -f2)" != "$want_bg" ]; th
 fi
 ./web/build.sh
 
-# --- Every test.
+# --- Every test of the Rust crate.
 [ "${1:-}" = "--" ] && shift
 cargo test --release "$@"
+
+# --- The Python package (python/): its wheel built by maturin into a virtual environment under
+# target/ with what the tests need (python/requirements-test.txt), its tests (among them a real
+# Dask cluster on 127.0.0.1) and the design study of examples/. Not run when arguments choose
+# some Rust tests.
+if (($#)); then
+  say "the Python tests are not run when arguments choose tests (run ./test.sh alone for all)"
+  exit 0
+fi
+if ! command -v python3 >/dev/null || ! python3 -c 'import ensurepip, venv' 2>/dev/null; then
+  if [ -n "${CI:-}" ]; then
+    say "FAILED: python3 with venv is missing (CI requires the Python tests)"
+    exit 1
+  fi
+  say "SKIPPED: the Python tests (python3 with venv is missing; see above)"
+  exit 0
+fi
+venv=target/python-venv
+[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
+say "installing the Python test requirements into $venv"
+"$venv/bin/python" -m pip install -q --disable-pip-version-check -r python/requirements-test.txt
+say "building the peri wheel (maturin, release profile)"
+VIRTUAL_ENV="$PWD/$venv" "$venv/bin/maturin" build --release -q -m python/Cargo.toml -o target/wheels
+"$venv/bin/python" -m pip install -q --disable-pip-version-check --force-reinstall --no-deps \
+  target/wheels/peri-"$(sed -n 's/^version = "\(.*\)"$/\1/p' python/Cargo.toml | head -1)"-*.whl
+PERI_BIN="$PWD/target/release/peri" "$venv/bin/python" -m pytest -q python/tests
+"$venv/bin/python" examples/design_study.py --out target/design-study

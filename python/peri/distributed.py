@@ -102,13 +102,15 @@ def evaluate(
     task_seconds: float = 1.0,
     retries: int = 2,
     progress: Progress | None = None,
+    timings: list[tuple[int, int, float]] | None = None,
 ) -> dict[str, Any]:
     """:func:`peri.evaluate` (``stat='nominal'``) or :func:`peri.evaluate_robust` (a statistic
     and ``samples``) on a Dask cluster; the same columns, in the same order, bit for bit.
 
     ``designs`` as for :func:`peri.evaluate`: a list of Design or a mapping key → array over
     ``base``. ``progress(done, total)`` is called as tasks finish (designs done, designs in
-    all). A task is retried ``retries`` times (as when its worker dies)."""
+    all). A task is retried ``retries`` times (as when its worker dies). ``timings``, a list,
+    receives (first row, end row, seconds on its worker) of every task."""
     if not (isinstance(task_seconds, (int, float)) and math.isfinite(task_seconds) and task_seconds > 0):
         raise ParameterError(f"task_seconds = {task_seconds!r}: allowed a positive number of seconds")
     if not (isinstance(retries, int) and retries >= 0):
@@ -146,6 +148,8 @@ def evaluate(
         first = min(n, 4 if stat == "nominal" else 1)
         part, seconds = result(submit(0, first), 0, first)
         parts: dict[int, dict[str, Any]] = {0: part}
+        if timings is not None:
+            timings.append((0, first, seconds))
         done = first
         if progress is not None:
             progress(done, n)
@@ -157,7 +161,9 @@ def evaluate(
 
         for fut in as_completed(list(futures)):
             lo, hi = futures[fut]
-            parts[lo] = result(fut, lo, hi)[0]
+            parts[lo], seconds = result(fut, lo, hi)
+            if timings is not None:
+                timings.append((lo, hi, seconds))
             done += hi - lo
             if progress is not None:
                 progress(done, n)

@@ -94,3 +94,14 @@ def test_no_cluster_is_a_clear_error():
         pdist.evaluate([peri.Design()])
     with pytest.raises(peri.ParameterError, match="task_seconds"):
         pdist.evaluate([peri.Design()], address="tcp://127.0.0.1:1", task_seconds=0)
+
+
+def test_a_task_that_keeps_failing_names_its_designs(cluster, monkeypatch):
+    def broken(designs, *args):
+        raise RuntimeError("this task cannot run here")
+
+    monkeypatch.setattr(pdist, "_run_shard", broken)
+    with pytest.raises(peri.PeriError) as e:
+        pdist.evaluate({"feet.mu": np.linspace(0.2, 0.8, 10)}, address=cluster.address, retries=1)
+    text = str(e.value)
+    assert "designs 0..3" in text and "after 1 retries" in text and "cannot run here" in text
