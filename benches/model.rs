@@ -110,3 +110,65 @@ fn fit_kt_and_y0(b: divan::Bencher) {
     let start = Params::defaults();
     b.bench(|| fit(&start, &free, divan::black_box(&measured), &mut |_, _| true).unwrap());
 }
+
+/// The primitive table a planner chooses from: 32 × 32 final angles, staged, on every core.
+/// Target: ≤ 300 ms on 2 cores.
+#[divan::bench(sample_count = 5)]
+fn primitive_table_32(b: divan::Bencher) {
+    use peri::model::plan::Schedule;
+    let r = Robot::new(&Params::defaults());
+    b.bench(|| r.primitive_table(32, Schedule::Staged, &|| false).unwrap());
+}
+
+/// A plan to a goal 1 m ahead around 10 obstacles (the primitives computed beforehand).
+/// Target: ≤ 200 ms.
+#[divan::bench(sample_count = 5)]
+fn plan_1m_10_obstacles(b: divan::Bencher) {
+    use peri::model::plan::{Footprint, Goal, Limits, Obstacle, Schedule, actions, plan};
+    use peri::model::robot::FloorPose;
+    let r = Robot::new(&Params::defaults());
+    let table = r
+        .primitive_table(16, Schedule::Staged, &|| false)
+        .unwrap()
+        .unwrap();
+    let prims = actions(&table, 4);
+    let mut obstacles = vec![Obstacle::Rect {
+        x_mm: -60.0,
+        y_mm: 300.0,
+        width_mm: 200.0,
+        height_mm: 20.0,
+        angle_deg: 0.0,
+    }];
+    obstacles.push(Obstacle::Circle {
+        x_mm: 120.0,
+        y_mm: 600.0,
+        radius_mm: 50.0,
+    });
+    for k in 0..8 {
+        obstacles.push(Obstacle::Circle {
+            x_mm: if k % 2 == 0 { -250.0 } else { 250.0 },
+            y_mm: 100.0 + 110.0 * k as f64,
+            radius_mm: 25.0,
+        });
+    }
+    let goal = Goal {
+        x_mm: 0.0,
+        y_mm: 1000.0,
+        heading_rad: 0.0,
+        tol_mm: 15.0,
+        tol_rad: 10f64.to_radians(),
+    };
+    let foot = Footprint::of(&r);
+    b.bench(|| {
+        plan(
+            FloorPose::IDENTITY,
+            &goal,
+            &obstacles,
+            &prims,
+            &foot,
+            &Limits::default(),
+            &|| false,
+        )
+        .unwrap()
+    });
+}

@@ -9,6 +9,7 @@ pub mod input;
 pub mod loop_cmd;
 pub mod map;
 pub mod output;
+pub mod plan;
 pub mod pose;
 pub mod record;
 pub mod render;
@@ -209,6 +210,16 @@ pub enum Command {
     /// Write the reproduction report: each claim of the paper, this model's figure and
     /// numbers, and whether the model reproduces it (Markdown, with its figures as SVG).
     Report(report::Args),
+    /// The crawl cycle that turns with a given radius (or heading per cycle) with the most
+    /// forward travel, from a table of cycles over the servo range (docs/model.md §14).
+    Inverse(plan::InverseArgs),
+    /// Plan a crawl to a goal pose around obstacles: the fewest cycles, each a primitive of
+    /// the design; writes the plan (--out) and the servo schedule a controller plays
+    /// (--schedule-out).
+    Plan(plan::PlanArgs),
+    /// Simulate a servo schedule (as `peri plan --schedule-out` writes it) with the dynamic
+    /// model: the body's pose after each cycle.
+    Crawl(plan::CrawlArgs),
     /// Render one frame of the robot in 3D to a PNG (no window needed).
     Render(render::Args),
     /// Record crawl cycles as an animated GIF, a PNG sequence or an MP4 video.
@@ -343,6 +354,9 @@ fn run_command(cli: &Cli, params: &Params, out: &mut impl std::io::Write) -> Cli
         Command::Validate(a) => validate::run(a, params, format, out),
         Command::Fit(a) => fit::run(a, params, format, out),
         Command::Map(a) => map::run(a, params, format, out),
+        Command::Inverse(a) => plan::run_inverse(a, params, format, out),
+        Command::Plan(a) => plan::run_plan(a, params, format, out),
+        Command::Crawl(a) => plan::run_crawl(a, params, format, out),
         Command::Figures(a) => figures::run(a, params, format),
         Command::Export(_) => Ok(()),
         Command::Report(a) => report::run(a, params),

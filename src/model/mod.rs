@@ -9,6 +9,7 @@ pub mod linkage;
 pub mod number;
 pub mod ode;
 pub mod params;
+pub mod plan;
 pub mod robot;
 pub mod robust;
 pub mod solve1d;

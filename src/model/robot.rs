@@ -443,7 +443,7 @@ impl Robot {
     }
 
     /// The dynamic model's pose at the settled rest (step 0 of every gait).
-    fn rest_pose(&self) -> RobotPose {
+    pub fn rest_pose(&self) -> RobotPose {
         let settled = self
             .tower
             .cells(&self.tower.rest_state().unwrap_or_else(|_| {

@@ -22,6 +22,7 @@ mod input;
 mod link;
 mod linkage;
 mod params;
+mod plan;
 mod record;
 mod render_cli;
 mod report;
