@@ -331,6 +331,8 @@ struct GoalJson {
 #[derive(Debug, Serialize)]
 struct PlannedCycle {
     cycle: usize,
+    /// The cycle's final servo angles at full precision (what `peri crawl --plan` reruns).
+    phi_deg: [f64; 2],
     primitive: PrimitiveRow,
     /// The body's pose after the cycle (back-plate centre, heading).
     x_mm: f64,
@@ -432,6 +434,7 @@ pub fn run_plan(a: &PlanArgs, p: &Params, format: Format, out: &mut impl Write) 
         .enumerate()
         .map(|(i, (prim, pose))| PlannedCycle {
             cycle: i + 1,
+            phi_deg: prim.phi_deg,
             primitive: primitive_row(prim),
             x_mm: pose.x_mm,
             y_mm: pose.y_mm,
@@ -475,11 +478,81 @@ pub fn run_plan(a: &PlanArgs, p: &Params, format: Format, out: &mut impl Write) 
 }
 
 #[derive(Debug, clap::Args)]
+#[group(required = true, multiple = false)]
 pub struct CrawlArgs {
     /// A servo schedule (CSV: t_s, cycle, phase, phi_l_deg, phi_r_deg), as `peri plan
     /// --schedule-out` writes it.
     #[arg(long, value_name = "FILE.csv")]
-    pub schedule: PathBuf,
+    pub schedule: Option<PathBuf>,
+    /// A plan, as `peri plan --out` writes it: its cycles are run again and checked against
+    /// the poses it expects (exit 1 where they differ).
+    #[arg(long, value_name = "FILE.json")]
+    pub plan: Option<PathBuf>,
+}
+
+/// What `peri crawl --plan` reads of a plan file.
+#[derive(Debug, serde::Deserialize)]
+struct PlanIn {
+    schedule: Schedule,
+    cycles: Vec<CycleIn>,
+}
+
+#[derive(Debug, serde::Deserialize)]
+struct CycleIn {
+    phi_deg: [f64; 2],
+    x_mm: f64,
+    y_mm: f64,
+    heading_deg: f64,
+}
+
+/// Most cycles a plan file may hold (as `peri plan --max-cycles` allows).
+const MAX_PLAN_CYCLES: usize = 10_000;
+
+fn crawl_plan(path: &Path, robot: &Robot) -> Result<Vec<FloorPose>, CliError> {
+    let name = crate::escape::path(path);
+    let text = super::input::read_text("--plan", path)?;
+    let plan: PlanIn = serde_json::from_str(&text)
+        .map_err(|e| CliError::Input(format!("--plan = {name}: {e}")))?;
+    if plan.cycles.len() > MAX_PLAN_CYCLES {
+        return Err(CliError::Input(format!(
+            "--plan = {name}: {} cycles; at most {MAX_PLAN_CYCLES}",
+            plan.cycles.len()
+        )));
+    }
+    let max = robot.tower.max_phi().to_degrees();
+    let mut targets = Vec::with_capacity(plan.cycles.len());
+    for (i, c) in plan.cycles.iter().enumerate() {
+        for (k, v) in c.phi_deg.iter().enumerate() {
+            if !(v.is_finite() && (0.0..=max).contains(v)) {
+                return Err(CliError::Input(format!(
+                    "--plan = {name}: cycle {}: phi_deg[{k}] = {v}: allowed 0..={} for this design",
+                    i + 1,
+                    crate::model::params::fmt_num(max)
+                )));
+            }
+        }
+        targets.push(plan.schedule.targets(c.phi_deg));
+    }
+    let poses = robot.crawl_targets(&targets)?;
+    for (i, (c, p)) in plan.cycles.iter().zip(&poses).enumerate() {
+        let off = (p.x_mm - c.x_mm)
+            .hypot(p.y_mm - c.y_mm)
+            .max((p.heading_rad.to_degrees() - c.heading_deg).abs());
+        if off.is_nan() || off > 1e-9 {
+            return Err(CliError::Failure(format!(
+                "--plan = {name}: cycle {} should end at ({}, {}) mm, {}°, but its cycles crawl \
+                 to ({}, {}) mm, {}° with this design (a plan made for another design?)",
+                i + 1,
+                c.x_mm,
+                c.y_mm,
+                c.heading_deg,
+                p.x_mm,
+                p.y_mm,
+                p.heading_rad.to_degrees()
+            )));
+        }
+    }
+    Ok(poses)
 }
 
 #[derive(Debug, Serialize)]
@@ -514,20 +587,27 @@ pub fn read_schedule(path: &Path) -> Result<Vec<ScheduleRow>, CliError> {
 }
 
 pub fn run_crawl(a: &CrawlArgs, p: &Params, format: Format, out: &mut impl Write) -> CliResult {
-    let rows_in = read_schedule(&a.schedule)?;
     let robot = Robot::new(p);
-    let targets = schedule_targets(
-        &rows_in,
-        robot.tower.max_phi().to_degrees(),
-        robot.tower.omega_rad_s.to_degrees(),
-    )
-    .map_err(|e| {
-        CliError::Input(format!(
-            "--schedule = {}: {e}",
-            crate::escape::path(&a.schedule)
-        ))
-    })?;
-    let poses = robot.crawl_targets(&targets)?;
+    let poses = match (&a.schedule, &a.plan) {
+        (Some(path), _) => {
+            let rows_in = read_schedule(path)?;
+            let targets = schedule_targets(
+                &rows_in,
+                robot.tower.max_phi().to_degrees(),
+                robot.tower.omega_rad_s.to_degrees(),
+            )
+            .map_err(|e| {
+                CliError::Input(format!("--schedule = {}: {e}", crate::escape::path(path)))
+            })?;
+            robot.crawl_targets(&targets)?
+        }
+        (None, Some(path)) => crawl_plan(path, &robot)?,
+        (None, None) => {
+            return Err(CliError::Input(
+                "give --schedule FILE.csv or --plan FILE.json".into(),
+            ));
+        }
+    };
     let table: Vec<PoseRow> = poses
         .iter()
         .enumerate()

@@ -14,7 +14,9 @@ use rustc_hash::FxHashMap;
 use std::collections::BinaryHeap;
 
 /// How a cycle's servos reach their final angles.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Schedule {
     /// Table-1 style: four stop-and-stare steps, each a quarter of the final angles.
@@ -969,10 +971,16 @@ pub fn servo_schedule(cycles: &[&Primitive], omega_deg_s: f64, dt_s: f64) -> Vec
         }
         for (a, b, dur, phase) in segs {
             let moving = (b[0] - a[0]).abs().max((b[1] - a[1]).abs()) / omega_deg_s;
+            // A servo that has arrived is at its target exactly (so that a schedule read back
+            // holds the very angles its cycle was computed with).
             let at = |t: f64| {
                 let f = |x: f64, y: f64| {
-                    let d = (t * omega_deg_s).min((y - x).abs());
-                    x + d * (y - x).signum()
+                    let d = t * omega_deg_s;
+                    if d >= (y - x).abs() {
+                        y
+                    } else {
+                        x + d * (y - x).signum()
+                    }
                 };
                 [f(a[0], b[0]), f(a[1], b[1])]
             };

@@ -443,6 +443,27 @@ fn cli_plan_schedule_and_crawl_agree() {
             assert_eq!(a[k], b[k], "{k}: {a} vs {b}");
         }
     }
+    // The plan round-trips through its file: run again from it, its cycles reach its poses.
+    let again = peri_json(&[
+        "crawl",
+        "--plan",
+        plan_json.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(again["rows"], crawled["rows"]);
+    // With another design the same plan goes elsewhere, and says so.
+    peri()
+        .args([
+            "--set",
+            "feet.mu=0.3",
+            "crawl",
+            "--plan",
+            plan_json.to_str().unwrap(),
+        ])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("a plan made for another design?"));
     let file: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(&plan_json).unwrap()).unwrap();
     assert_eq!(file["cycles"].as_array().unwrap().len(), p.len());
