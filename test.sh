@@ -92,8 +92,10 @@ venv=target/python-venv
 say "installing the Python test requirements into $venv"
 "$venv/bin/python" -m pip install -q --disable-pip-version-check -r python/requirements-test.txt
 say "building the peri wheel (maturin, release profile)"
-VIRTUAL_ENV="$PWD/$venv" "$venv/bin/maturin" build --release -q -m python/Cargo.toml -o target/wheels
+# A folder of its own, emptied first: exactly one wheel in it is the one just built.
+rm -rf target/python-wheel
+VIRTUAL_ENV="$PWD/$venv" "$venv/bin/maturin" build --release -q -m python/Cargo.toml -o target/python-wheel
 "$venv/bin/python" -m pip install -q --disable-pip-version-check --force-reinstall --no-deps \
-  target/wheels/peri-"$(sed -n 's/^version = "\(.*\)"$/\1/p' python/Cargo.toml | head -1)"-*.whl
+  target/python-wheel/peri-*.whl
 PERI_BIN="$PWD/target/release/peri" "$venv/bin/python" -m pytest -q python/tests
 "$venv/bin/python" examples/design_study.py --out target/design-study

@@ -117,8 +117,8 @@ def evaluate(
         raise ParameterError(f"retries = {retries!r}: allowed a whole number, 0 or more")
     if stat not in _peri.stats():
         raise ParameterError(f"stat = {stat!r}: allowed {', '.join(_peri.stats())}")
-    if stat != "nominal" and samples < 1:
-        raise ParameterError(f"samples = {samples}: stat = {stat!r} needs 1 or more samples")
+    if stat != "nominal" and samples < 2:
+        raise ParameterError(f"samples = {samples}: stat = {stat!r} needs 2 or more samples")
     base = base if base is not None else Design()
     n, take = _shards(designs)
     if n == 0:
@@ -276,7 +276,13 @@ def _map_command(args: argparse.Namespace) -> int:
     import os
     import tempfile
 
-    design = Design.from_toml(open(args.params, encoding="utf-8").read()) if args.params else Design()
+    design = Design()
+    if args.params:
+        try:
+            with open(args.params, encoding="utf-8") as f:
+                design = Design.from_toml(f.read())
+        except OSError as e:
+            raise ParameterError(f"--params = {args.params!r}: cannot read it: {e.strerror}") from None
     sets = {}
     for kv in args.set:
         k, sep, v = kv.partition("=")

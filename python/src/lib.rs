@@ -901,9 +901,15 @@ fn pareto<'py>(
             curvature_per_m.len()
         )));
     }
+    let finite: Vec<bool> = forward_mm
+        .iter()
+        .zip(&curvature_per_m)
+        .map(|(d, k)| d.is_finite() && k.is_finite())
+        .collect();
     let metrics: Vec<DesignMetrics> = forward_mm
         .iter()
         .zip(&curvature_per_m)
+        .filter(|(d, k)| d.is_finite() && k.is_finite())
         .map(|(&d, &k)| DesignMetrics {
             forward_mm: d,
             heading_rad: 0.0,
@@ -911,7 +917,7 @@ fn pareto<'py>(
             curvature_per_m: k,
         })
         .collect();
-    Ok(pareto_designs(&metrics).into_pyarray(py))
+    Ok(spread(&finite, &pareto_designs(&metrics)).into_pyarray(py))
 }
 
 /// The robot drawn by the headless renderer, as an (H, W, 4) uint8 RGBA array: at rest, after

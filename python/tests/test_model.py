@@ -175,6 +175,11 @@ def test_bad_batches_are_refused_whole():
         peri.evaluate_robust([peri.Design()], stat="median")
 
 
+def test_pareto_never_marks_a_row_without_numbers():
+    front = peri.pareto([10.0, float("nan"), 12.0, 5.0], [3.0, 99.0, 1.0, float("inf")])
+    assert front.tolist() == [True, False, True, False]
+
+
 def test_dataframe_like_input():
     class Frame:  # what pandas offers: columns and column lookup
         columns = ["feet.mu"]

@@ -421,8 +421,18 @@ pub fn run_plan(a: &PlanArgs, p: &Params, format: Format, out: &mut impl Write) 
     })?;
     let used: Vec<&Primitive> = found.cycles.iter().map(|&k| &prims[k]).collect();
     let omega = robot.tower.omega_rad_s.to_degrees();
-    let sched = servo_schedule(&used, omega, 1.0 / rate);
+    let duration_s: f64 = used.iter().map(|p| 2.0 * p.expansion_s()).sum();
     if let Some(path) = &a.schedule_out {
+        let rows = crate::model::plan::schedule_rows(&used, 1.0 / rate);
+        if rows > MAX_SCHEDULE_ROWS as f64 {
+            return Err(CliError::Input(format!(
+                "--rate-hz = {rate}: the schedule of {} cycles ({duration_s:.1} s) would have \
+                 {rows:.0} rows, more than the {MAX_SCHEDULE_ROWS} `peri crawl --schedule` \
+                 reads; lower --rate-hz",
+                used.len()
+            )));
+        }
+        let sched = servo_schedule(&used, omega, 1.0 / rate);
         let bytes = schedule_csv(&sched)
             .map_err(|e| CliError::Failure(format!("cannot write --schedule-out: {e}")))?;
         crate::io::write_atomic(path, &bytes)
@@ -453,7 +463,7 @@ pub fn run_plan(a: &PlanArgs, p: &Params, format: Format, out: &mut impl Write) 
             obstacles: &obstacles,
             schedule: a.schedule,
             omega_deg_s: omega,
-            duration_s: sched.last().map_or(0.0, |r| r.t_s),
+            duration_s,
             cycles,
         };
         let text = serde_json::to_string_pretty(&file)
@@ -506,7 +516,7 @@ struct CycleIn {
 }
 
 /// Most cycles a plan file may hold (as `peri plan --max-cycles` allows).
-const MAX_PLAN_CYCLES: usize = 10_000;
+const MAX_PLAN_CYCLES: usize = crate::model::plan::MAX_CYCLES;
 
 fn crawl_plan(path: &Path, robot: &Robot) -> Result<Vec<FloorPose>, CliError> {
     let name = crate::escape::path(path);

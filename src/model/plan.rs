@@ -974,6 +974,9 @@ pub fn servo_schedule(cycles: &[&Primitive], omega_deg_s: f64, dt_s: f64) -> Vec
             // A servo that has arrived is at its target exactly (so that a schedule read back
             // holds the very angles its cycle was computed with).
             let at = |t: f64| {
+                if t >= moving {
+                    return b;
+                }
                 let f = |x: f64, y: f64| {
                     let d = t * omega_deg_s;
                     if d >= (y - x).abs() {
@@ -1016,6 +1019,20 @@ pub fn servo_schedule(cycles: &[&Primitive], omega_deg_s: f64, dt_s: f64) -> Vec
     rows
 }
 
+/// Most cycles a schedule or a plan may have.
+pub const MAX_CYCLES: usize = 10_000;
+/// Most stop-and-stare steps one cycle of a schedule may have.
+pub const MAX_TARGETS: usize = 64;
+
+/// Rows [`servo_schedule`] writes for `cycles` at one row every `dt_s` (an upper bound).
+pub fn schedule_rows(cycles: &[&Primitive], dt_s: f64) -> f64 {
+    cycles
+        .iter()
+        .map(|p| 2.0 * p.expansion_s() / dt_s + 4.0 * p.targets_deg.len() as f64 + 2.0)
+        .sum::<f64>()
+        + 1.0
+}
+
 /// Why a servo schedule cannot be played.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("schedule row {row}: {why}")]
@@ -1034,6 +1051,14 @@ pub fn schedule_targets(
     omega_deg_s: f64,
 ) -> Result<Vec<Vec<[f64; 2]>>, ScheduleError> {
     let bad = |row: usize, why: String| ScheduleError { row: row + 1, why };
+    // A plan of no cycles (its start already at the goal): one row at rest, cycle 0.
+    if let [only] = rows
+        && only.cycle == 0
+        && only.phi_l_deg == 0.0
+        && only.phi_r_deg == 0.0
+    {
+        return Ok(Vec::new());
+    }
     let mut cycles: Vec<Vec<[f64; 2]>> = Vec::new();
     for (i, r) in rows.iter().enumerate() {
         for (name, v) in [("phi_l_deg", r.phi_l_deg), ("phi_r_deg", r.phi_r_deg)] {
@@ -1083,6 +1108,12 @@ pub fn schedule_targets(
             return Err(bad(i, format!("cycle = {}: the first cycle is 1", r.cycle)));
         }
         if cycles.len() < r.cycle {
+            if r.cycle > MAX_CYCLES {
+                return Err(bad(
+                    i,
+                    format!("cycle = {}: at most {MAX_CYCLES} cycles", r.cycle),
+                ));
+            }
             cycles.push(Vec::new());
         }
         if r.phase != Phase::Expand {
@@ -1094,6 +1125,16 @@ pub fn schedule_targets(
         let here = [r.phi_l_deg.max(0.0), r.phi_r_deg.max(0.0)];
         let list = cycles.last_mut().expect("pushed above");
         if hold && here != [0.0, 0.0] && list.last() != Some(&here) {
+            if list.len() >= MAX_TARGETS {
+                return Err(bad(
+                    i,
+                    format!(
+                        "cycle {} holds its servos still more than {MAX_TARGETS} times in its \
+                         expansion (each hold is a stop-and-stare step)",
+                        r.cycle
+                    ),
+                ));
+            }
             list.push(here);
         }
     }

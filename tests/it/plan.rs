@@ -376,11 +376,14 @@ fn a_plan_reaches_its_goal_and_keeps_clear() {
 
 #[test]
 fn a_schedule_crawls_to_the_poses_of_its_plan() {
+    for schedule in [Schedule::Direct, Schedule::Staged] {
+        schedule_crawls(schedule);
+    }
+}
+
+fn schedule_crawls(schedule: Schedule) {
     let r = robot();
-    let table = r
-        .primitive_table(8, Schedule::Direct, &|| false)
-        .unwrap()
-        .unwrap();
+    let table = r.primitive_table(8, schedule, &|| false).unwrap().unwrap();
     let prims = actions(&table, 3);
     let used: Vec<_> = [0usize, 1, 2, 0]
         .iter()
@@ -468,6 +471,45 @@ fn cli_plan_schedule_and_crawl_agree() {
         serde_json::from_str(&fs::read_to_string(&plan_json).unwrap()).unwrap();
     assert_eq!(file["cycles"].as_array().unwrap().len(), p.len());
     assert!(file["duration_s"].as_f64().unwrap() > 0.0);
+    // A goal where the robot already is: no cycles, and a schedule that crawls nowhere.
+    let here = dir.path().join("here.csv");
+    let none = peri_json(&[
+        "plan",
+        "--goal",
+        "0,5,0",
+        "--schedule-out",
+        here.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(none["rows"].as_array().unwrap().len(), 0);
+    let stay = peri_json(&[
+        "crawl",
+        "--schedule",
+        here.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(stay["rows"].as_array().unwrap().len(), 0);
+    // A schedule too long for `peri crawl` to read back is refused before it is written.
+    let long = dir.path().join("long.csv");
+    peri()
+        .args([
+            "plan",
+            "--goal",
+            "0,8000,0",
+            "--rate-hz",
+            "10000",
+            "--schedule-out",
+            long.to_str().unwrap(),
+        ])
+        .assert()
+        .code(2)
+        .stderr(
+            predicate::str::contains("--rate-hz = 10000")
+                .and(predicate::str::contains("lower --rate-hz")),
+        );
+    assert!(!long.exists());
     let text = fs::read_to_string(&sched).unwrap();
     assert!(
         text.starts_with("t_s,cycle,phase,phi_l_deg,phi_r_deg\n"),
