@@ -724,3 +724,46 @@ fn bad_goals_files_and_schedules_exit_2_naming_the_field() {
             .stderr(predicate::str::contains("--schedule").and(predicate::str::contains(*says)));
     }
 }
+
+#[test]
+fn a_schedule_holds_its_targets_exactly() {
+    use peri::model::plan::Primitive;
+    // Angles whose travel time Δ/ω does not multiply back to Δ exactly, among many others.
+    let omega = 720.0;
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 300.0
+    };
+    let prims: Vec<Primitive> = (0..400)
+        .map(|_| {
+            let targets_deg = vec![[next(), next()], [next() + 300.0, next() + 300.0]];
+            Primitive {
+                phi_deg: targets_deg[1],
+                schedule: Schedule::Staged,
+                targets_deg,
+                // Each step ends the moment its slower servo arrives: no row in between.
+                step_s: vec![0.0, 0.0],
+                front: Vec::new(),
+                motion: FloorPose::IDENTITY,
+            }
+        })
+        .map(|mut p| {
+            let d0 = p.targets_deg[0][0].max(p.targets_deg[0][1]) / omega;
+            let d1 = (p.targets_deg[1][0] - p.targets_deg[0][0])
+                .abs()
+                .max((p.targets_deg[1][1] - p.targets_deg[0][1]).abs())
+                / omega;
+            p.step_s = vec![d0, d1];
+            p
+        })
+        .collect();
+    let used: Vec<&Primitive> = prims.iter().collect();
+    let rows = servo_schedule(&used, omega, 1.0);
+    let targets = schedule_targets(&rows, 601.0, omega).unwrap();
+    for (p, t) in prims.iter().zip(&targets) {
+        assert_eq!(&p.targets_deg, t);
+    }
+}
