@@ -73,16 +73,10 @@ impl Primitive {
         self.motion.x_mm.hypot(self.motion.y_mm)
     }
 
-    /// Turning radius of the cycle (the circle through the start and end of the back plate's
-    /// centre tangent to the start heading... taken as chord / (2 sin(ψ/2))), mm; infinite
-    /// without a turn.
+    /// Turning radius of the cycle (the arc through the back plate's centre before and after
+    /// it, as the design metrics take it), mm; infinite without a turn.
     pub fn radius_mm(&self) -> f64 {
-        let half = (self.heading_rad().abs() / 2.0).sin();
-        if half > 0.0 {
-            self.travel_mm() / (2.0 * half)
-        } else {
-            f64::INFINITY
-        }
+        super::robot::turning_radius_mm(self.travel_mm(), self.heading_rad())
     }
 
     /// Duration of the expansion (the contraction takes as long), s.

@@ -190,6 +190,17 @@ impl FloorPose {
     }
 }
 
+/// The radius of the circular arc that turns by `heading_rad` over a chord of `chord_mm`:
+/// chord / (2 sin(|ψ|/2)), mm; infinite without a turn.
+pub fn turning_radius_mm(chord_mm: f64, heading_rad: f64) -> f64 {
+    let half = (heading_rad.abs() / 2.0).sin();
+    if half > 0.0 {
+        chord_mm / (2.0 * half)
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// Locomotion metrics of one design (docs/model.md §7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DesignMetrics {
@@ -569,13 +580,7 @@ impl Robot {
                 p
             });
         let psi = left.heading_rad;
-        let chord = left.x_mm.hypot(left.y_mm);
-        let half = (psi.abs() / 2.0).sin();
-        let radius = if half > 0.0 {
-            chord / (2.0 * half)
-        } else {
-            f64::INFINITY
-        };
+        let radius = turning_radius_mm(left.x_mm.hypot(left.y_mm), psi);
         Ok(Evaluation {
             metrics: DesignMetrics {
                 forward_mm: forward.y_mm,
