@@ -82,6 +82,17 @@ pub enum Command {
     },
     /// Something asked for that the form refused (the form shows why): said in the status bar.
     Refuse(String),
+    /// Crawl one more cycle of the drive, turning by this much (0 straight, k > 0 the k-th
+    /// turn left, k < 0 right), at once.
+    Drive(i32),
+    /// Take back the last cycle driven.
+    UndoDrive,
+    /// Write the route shown (plan or drive) as a plan file, as `peri plan --out` does.
+    SavePlan(String),
+    /// Read a plan file: its goal, obstacles and cycles.
+    OpenPlan(String),
+    /// Write the route's servo schedule, as `peri plan --schedule-out` does.
+    SaveSchedule(String),
 }
 
 /// Why the bytes of a file to write could not be made.
@@ -97,6 +108,8 @@ pub enum ContentError {
     },
     #[error("cannot encode the screenshot: {0}")]
     Screenshot(std::io::Error),
+    #[error("cannot write the schedule: {0}")]
+    Schedule(String),
     #[error("cannot draw {figure}: {source}")]
     Draw {
         figure: &'static str,
@@ -183,6 +196,16 @@ impl Studio {
             }
             Command::SaveFigure { id, format, path } => self.save_figure(id, format, path),
             Command::Refuse(why) => self.say(Status::error(why)),
+            Command::Drive(turn) => self.drive_cycle(turn),
+            Command::UndoDrive => self.undo_drive(),
+            Command::SavePlan(path) => self.save_plan(path),
+            Command::OpenPlan(path) => {
+                let path = PathBuf::from(path.trim());
+                self.jobs.file_busy = Some(format!("opening {}…", path.display()));
+                self.jobs.plan_reading = Some(path.clone());
+                self.platform.read(path);
+            }
+            Command::SaveSchedule(path) => self.save_schedule(path),
             Command::Fit {
                 measurements,
                 free,
@@ -264,6 +287,17 @@ impl Studio {
     /// Takes what the platform finished.
     pub fn handle(&mut self, event: Event) {
         match event {
+            Event::Read { path, result } if self.jobs.plan_reading.as_ref() == Some(&path) => {
+                self.jobs.file_busy = None;
+                self.jobs.plan_reading = None;
+                match result {
+                    Ok(text) => self.plan_opened(&path, &text),
+                    Err(e) => self.say(Status::error(format!(
+                        "cannot open {}: {e}",
+                        path.display()
+                    ))),
+                }
+            }
             Event::Read { path, result }
                 if self
                     .jobs
@@ -436,6 +470,7 @@ impl Studio {
             slowdown: f.slowdown,
             overlay: f.overlay,
             out: PathBuf::from(f.out.trim()),
+            route: self.recorded_route(),
         };
         let out = spec.out.clone();
         match self.platform.record(spec) {

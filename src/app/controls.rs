@@ -35,6 +35,8 @@ pub struct PanelContext {
     pub dialog_open: bool,
     /// The fit in progress: evaluations done, the most it will make.
     pub fitting: Option<Progress>,
+    /// Cycles of the drive tab's route (recorded while the 3D view shows it).
+    pub route_cycles: usize,
 }
 
 pub fn ui(
@@ -107,7 +109,8 @@ pub fn ui(
     gait(ui, d, v, cx);
     ui.separator();
     ui.heading("Record");
-    record(ui, d, forms, cx, out);
+    let route = (v.playback.showing == super::playback::Showing::Route).then_some(cx.route_cycles);
+    record(ui, d, forms, cx, route, out);
     ui.separator();
     ui.heading("Parameter file");
     file(ui, d, cx, out);
@@ -649,7 +652,16 @@ pub fn cycles_text(n: usize) -> String {
 }
 
 /// The recording form: the current gait and N cycles through `peri record`'s own code.
-fn record(ui: &mut Ui, d: &Design, forms: &mut Forms, cx: &PanelContext, out: &mut Vec<Command>) {
+/// The record form; `route`: the 3D view shows the drive tab's route, of so many cycles (it is
+/// what is recorded).
+fn record(
+    ui: &mut Ui,
+    d: &Design,
+    forms: &mut Forms,
+    cx: &PanelContext,
+    route: Option<usize>,
+    out: &mut Vec<Command>,
+) {
     use crate::record::limits;
     use crate::scene::camera::CameraChoice;
     let f = &mut forms.record;
@@ -719,14 +731,11 @@ fn record(ui: &mut Ui, d: &Design, forms: &mut Forms, cx: &PanelContext, out: &m
             }
         }
         None => {
-            if ui
-                .button(format!(
-                    "Record {} gait, {}",
-                    d.gait.name(),
-                    cycles_text(d.cycles)
-                ))
-                .clicked()
-            {
+            let what = match route {
+                Some(n) => format!("Record the route, {}", cycles_text(n)),
+                None => format!("Record {} gait, {}", d.gait.name(), cycles_text(d.cycles)),
+            };
+            if ui.button(what).clicked() {
                 out.push(Command::StartRecording);
             }
         }

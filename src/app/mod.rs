@@ -6,6 +6,7 @@
 pub mod command;
 pub mod controls;
 pub mod diag;
+pub mod drive;
 pub mod host;
 pub mod numfield;
 pub mod platform;

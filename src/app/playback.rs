@@ -11,6 +11,8 @@ pub enum Showing {
     Pose,
     /// The gait's crawl cycles at the playback time.
     Crawl,
+    /// The drive tab's route (a plan, or cycles driven by hand) at the playback time.
+    Route,
 }
 
 /// The playback clock.
@@ -42,7 +44,7 @@ impl Playback {
     /// Advances the clock by `wall_s` of real time over a crawl lasting `duration_s`; playback
     /// stops at the end. Returns whether the time changed.
     pub fn tick(&mut self, wall_s: f64, duration_s: f64) -> bool {
-        if !self.playing || self.showing != Showing::Crawl {
+        if !self.playing || self.showing == Showing::Pose {
             return false;
         }
         let before = self.t_s;
@@ -55,7 +57,7 @@ impl Playback {
 
     /// Starts or pauses; playing from the end starts again from the beginning.
     pub fn toggle(&mut self, duration_s: f64) {
-        self.showing = Showing::Crawl;
+        self.crawl();
         if !self.playing && self.t_s >= duration_s {
             self.t_s = 0.0;
         }
@@ -64,7 +66,7 @@ impl Playback {
 
     /// One step forward or back (paused).
     pub fn step(&mut self, forward: bool, duration_s: f64) {
-        self.showing = Showing::Crawl;
+        self.crawl();
         self.playing = false;
         let dt = if forward { self.step_s } else { -self.step_s };
         self.t_s = (self.t_s + dt).clamp(0.0, duration_s.max(0.0));
@@ -72,8 +74,15 @@ impl Playback {
 
     /// Back to the start.
     pub fn rewind(&mut self) {
-        self.showing = Showing::Crawl;
+        self.crawl();
         self.t_s = 0.0;
+    }
+
+    /// From the pose to the crawl (a route being shown stays shown).
+    fn crawl(&mut self) {
+        if self.showing == Showing::Pose {
+            self.showing = Showing::Crawl;
+        }
     }
 }
 

@@ -28,6 +28,14 @@ use egui_plot::{
 };
 use std::collections::BTreeMap;
 
+/// What the drive tab shows besides its state: the newest actions and plan, whether a plan is
+/// being computed, and where the front plate is now (floor, mm) on a route.
+pub struct DriveShown<'a> {
+    pub snapshot: Option<&'a crate::sim::drive::DriveSnapshot>,
+    pub planning: bool,
+    pub live: Option<[f64; 2]>,
+}
+
 fn colour(c: Rgb) -> Color32 {
     Color32::from_rgb(c.0, c.1, c.2)
 }
@@ -41,6 +49,7 @@ pub fn ui(
     design: &Design,
     snap: Option<&Snapshot>,
     (figure, progress): (Option<&FigureSnapshot>, Option<FigureProgress>),
+    drive: &DriveShown<'_>,
     out: &mut Vec<Command>,
 ) {
     // What does not fit a small panel scrolls: content taller than a bottom panel would
@@ -50,7 +59,7 @@ pub fn ui(
         .id_salt("plot panel")
         .auto_shrink(false)
         .show(ui, |ui| {
-            contents(ui, view, design, snap, (figure, progress), out);
+            contents(ui, view, design, snap, (figure, progress), drive, out);
             let rest = ui.available_size();
             if rest.y > 0.0 {
                 ui.allocate_space(egui::vec2(0.0, rest.y));
@@ -64,17 +73,46 @@ fn contents(
     design: &Design,
     snap: Option<&Snapshot>,
     (figure, progress): (Option<&FigureSnapshot>, Option<FigureProgress>),
+    drive: &DriveShown<'_>,
     out: &mut Vec<Command>,
 ) {
     ui.horizontal_wrapped(|ui| {
         ui.spacing_mut().item_spacing.x = 2.0;
         // A tab wraps to the next row whole, never inside its name.
         ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Extend);
+        if ui
+            .selectable_label(view.drive.shown, "drive")
+            .on_hover_text("plan a crawl to a goal around obstacles, or drive it cycle by cycle")
+            .clicked()
+        {
+            view.drive.shown = true;
+        }
         for id in FigureId::ALL {
-            ui.selectable_value(&mut view.plots.tab, id, id.short())
-                .on_hover_text(format!("{} (file name {})", id.short(), id.name()));
+            let on = !view.drive.shown && view.plots.tab == id;
+            if ui
+                .selectable_label(on, id.short())
+                .on_hover_text(format!("{} (file name {})", id.short(), id.name()))
+                .clicked()
+            {
+                view.plots.tab = id;
+                view.drive.shown = false;
+            }
         }
     });
+    if view.drive.shown {
+        let mut d = std::mem::take(&mut view.drive);
+        super::drive::ui(
+            ui,
+            &mut d,
+            view,
+            drive.snapshot,
+            drive.planning,
+            drive.live,
+            out,
+        );
+        view.drive = d;
+        return;
+    }
     let tab = view.plots.tab;
     // Wrapped: a row wider than the panel would widen what is laid out under it past the
     // panel's edge, where it is clipped.

@@ -379,6 +379,8 @@ pub struct ViewState {
     pub(crate) panel_sizes: PanelSizes,
     /// The readouts show the design as built beside the design as designed.
     pub(crate) as_built: bool,
+    /// The drive tab: goal, obstacles, plan, cycles driven.
+    pub(crate) drive: super::drive::DriveState,
 }
 
 impl ViewState {
@@ -424,6 +426,14 @@ impl ViewState {
 
     pub fn plots_mut(&mut self) -> &mut Plots {
         &mut self.plots
+    }
+
+    pub fn drive(&self) -> &super::drive::DriveState {
+        &self.drive
+    }
+
+    pub fn drive_mut(&mut self) -> &mut super::drive::DriveState {
+        &mut self.drive
     }
 }
 
@@ -505,6 +515,7 @@ impl Default for ViewState {
             close_error: None,
             panel_sizes: PanelSizes::default(),
             as_built: false,
+            drive: Default::default(),
         }
     }
 }
@@ -520,6 +531,8 @@ pub struct Jobs {
     pub(crate) quit_after_save: bool,
     /// The measurement file being read for a fit.
     pub(crate) fit_reading: Option<FitReading>,
+    /// The plan file being read.
+    pub(crate) plan_reading: Option<PathBuf>,
 }
 
 impl Jobs {

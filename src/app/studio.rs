@@ -21,7 +21,13 @@ use web_time::Instant;
 /// Every shortcut, as listed in the F1 overlay.
 pub const SHORTCUTS: &[(&str, &str)] = &[
     ("Space", "play / pause the crawl"),
-    ("← / →", "step back / forward"),
+    (
+        "← / →",
+        "step back / forward (drive tab: a cycle left / right)",
+    ),
+    ("↑", "drive tab: a straight cycle"),
+    ("Backspace", "drive tab: take back the last cycle driven"),
+    ("Delete", "drive tab: delete the obstacle selected"),
     ("Home", "rewind"),
     ("R", "reset the view"),
     ("F1", "this help"),
@@ -79,10 +85,14 @@ pub struct Studio {
     view_area: Option<ViewArea>,
     /// The scale bar's label and where it goes in the 3D view (points), from the last scene.
     scale_label: Option<(egui::Pos2, String)>,
+    /// On a route, the caption of the frame shown (cycle, primitive, step), from the last
+    /// scene.
+    route_caption: Option<String>,
     /// What was last asked of the simulation thread.
     sent: Inputs,
     sent_figure: Option<FigureRequest>,
     sent_as_built: bool,
+    sent_drive: Option<crate::sim::drive::DriveRequest>,
     /// Newest snapshot seen (to notice new ones).
     shown_version: u64,
     /// Panics of the simulation thread already reported.
@@ -117,9 +127,11 @@ impl Studio {
             shots_writing: Vec::new(),
             view_area: None,
             scale_label: None,
+            route_caption: None,
             sent,
             sent_figure: None,
             sent_as_built: false,
+            sent_drive: None,
             shown_version: 0,
             panics_seen: 0,
         }
@@ -299,7 +311,11 @@ impl Studio {
             return false;
         };
         self.view.camera.aspect = area.px.0 as f32 / area.px.1.max(1) as f32;
-        view::build(&mut self.view, &s, scene);
+        let drive = self.sim.drive();
+        let frame = view::build(&mut self.view, &s, drive.as_deref(), scene);
+        let caption = frame.map(|f| f.caption());
+        let caption_moved = caption != self.route_caption;
+        self.route_caption = caption;
         let scale = area.px.0 as f32 / area.rect.width().max(1.0);
         let label = scene
             .scale_label
@@ -311,7 +327,7 @@ impl Studio {
             });
         let moved = label != self.scale_label;
         self.scale_label = label;
-        moved
+        moved || caption_moved
     }
 
     /// The whole UI, once per frame: what the platform finished, the panels, then the
@@ -344,7 +360,11 @@ impl Studio {
                 "the simulation failed ({last}); it was restarted with the last good parameters"
             )));
         }
-        let duration = snapshot.as_ref().map_or(0.0, |s| s.crawl_duration_s());
+        let drive = self.sim.drive();
+        let duration = match self.view.playback.showing {
+            Showing::Route => self.view.drive.duration_s(drive.as_deref()),
+            _ => snapshot.as_ref().map_or(0.0, |s| s.crawl_duration_s()),
+        };
         let mut commands = Vec::new();
         self.keys(ui, duration, &mut commands);
         if self.view.playback.tick(wall_s, duration) || self.view.playback.playing {
@@ -357,6 +377,10 @@ impl Studio {
             record_note: self.platform.record_note(),
             dialog_open: self.platform.dialog_open(),
             fitting: self.platform.fitting(),
+            route_cycles: drive
+                .as_deref()
+                .and_then(|d| self.view.drive.order(d))
+                .map_or(0, |(_, o)| o.len()),
         };
         if context.recording.is_some() || context.fitting.is_some() {
             ui.ctx()
@@ -426,6 +450,21 @@ impl Studio {
             let w = shown.response.rect.width();
             self.view.panel_sizes.readouts.shown(width, w);
         }
+        let live_front = (self.view.playback.showing == Showing::Route)
+            .then(|| {
+                drive
+                    .as_deref()
+                    .and_then(|d| self.view.drive.order(d))
+                    .and_then(|(a, order)| {
+                        let crawl = super::drive::route_crawl(&a, &order);
+                        crawl.front_mm(crawl.frame_at(self.view.playback.t_s))
+                    })
+            })
+            .flatten();
+        if self.sim.planning() {
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(100));
+        }
         if self.view.plots.shown {
             let height = ui.available_height();
             let least = 160f32.min(height * 0.5);
@@ -435,12 +474,18 @@ impl Studio {
                 .panel(egui::Panel::bottom("plots"), height, range)
                 .resizable(true)
                 .show(ui, |ui| {
+                    let shown = plots::DriveShown {
+                        snapshot: drive.as_deref(),
+                        planning: self.sim.planning(),
+                        live: live_front,
+                    };
                     plots::ui(
                         ui,
                         &mut self.view,
                         &self.design,
                         snapshot.as_deref(),
                         (self.sim.figure().as_deref(), self.sim.figure_progress()),
+                        &shown,
                         &mut commands,
                     )
                 });
@@ -460,6 +505,26 @@ impl Studio {
                         egui::Align2::LEFT_CENTER,
                         text,
                         egui::FontId::proportional(13.0),
+                        egui::Color32::BLACK,
+                    );
+                }
+                if let Some(caption) = &self.route_caption {
+                    // The route's caption: which cycle, which primitive, which step.
+                    let at = area.rect.left_bottom() + egui::vec2(8.0, -8.0);
+                    let galley = ui.painter().layout(
+                        caption.clone(),
+                        egui::FontId::proportional(13.0),
+                        egui::Color32::BLACK,
+                        area.rect.width().max(40.0) - 16.0,
+                    );
+                    let rect = egui::Align2::LEFT_BOTTOM
+                        .anchor_size(at, galley.size())
+                        .expand(3.0);
+                    ui.painter()
+                        .rect_filled(rect, 2.0, egui::Color32::from_white_alpha(200));
+                    ui.painter().galley(
+                        rect.min + egui::vec2(3.0, 3.0),
+                        galley,
                         egui::Color32::BLACK,
                     );
                 }
@@ -493,7 +558,15 @@ impl Studio {
             self.sim.request(|i| *i = inputs.clone());
             self.sent = inputs;
         }
-        let figure = self.view.plots.shown.then(|| FigureRequest {
+        let drive = self
+            .view
+            .drive
+            .request(self.view.playback.showing == Showing::Route);
+        if drive != self.sent_drive {
+            self.sim.request_drive(drive.clone());
+            self.sent_drive = drive;
+        }
+        let figure = (self.view.plots.shown && !self.view.drive.shown).then(|| FigureRequest {
             id: self.view.plots.tab,
             settings: self.view.plots.settings(),
         });
@@ -553,6 +626,23 @@ impl Studio {
                     }
                 }
                 _ if typing || !m.is_none() => {}
+                // The drive tab shown: the arrows drive, Backspace takes a cycle back.
+                Key::ArrowUp if self.view.drive.shown => out.push(Command::Drive(0)),
+                Key::ArrowLeft if self.view.drive.shown => {
+                    out.push(Command::Drive(self.view.drive.turn as i32))
+                }
+                Key::ArrowRight if self.view.drive.shown => {
+                    out.push(Command::Drive(-(self.view.drive.turn as i32)))
+                }
+                Key::Backspace if self.view.drive.shown => out.push(Command::UndoDrive),
+                Key::Delete if self.view.drive.shown => {
+                    let d = &mut self.view.drive;
+                    if let Some(i) = d.selected.take()
+                        && i < d.obstacles.len()
+                    {
+                        d.obstacles.remove(i);
+                    }
+                }
                 Key::Space => self.view.playback.toggle(duration),
                 Key::ArrowRight => self.view.playback.step(true, duration),
                 Key::ArrowLeft => self.view.playback.step(false, duration),
@@ -573,6 +663,12 @@ impl Studio {
                 ),
                 Showing::Crawl => format!(
                     "crawl t = {:.3} s ({}×{})",
+                    p.t_s,
+                    p.speed,
+                    if p.playing { "" } else { ", paused" }
+                ),
+                Showing::Route => format!(
+                    "route t = {:.3} s ({}×{})",
                     p.t_s,
                     p.speed,
                     if p.playing { "" } else { ", paused" }

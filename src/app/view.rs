@@ -3,12 +3,14 @@
 //! draws the scene under the UI, in the area [`ui`] leaves for it.
 
 use super::command::Command;
+use super::drive::route_crawl;
 use super::playback::Showing;
 use super::state::ViewState;
 use super::studio::ViewArea;
-use crate::scene::anim::Crawl;
+use crate::scene::anim::{AnimFrame, Crawl};
 use crate::scene::camera::{Camera, CameraPreset};
 use crate::scene::{RobotShape, SceneData, SceneOptions, SceneState, build_with};
+use crate::sim::drive::DriveSnapshot;
 use crate::sim::{Snapshot, TIMELINE_DT_S};
 use egui::Ui;
 
@@ -42,10 +44,50 @@ impl Default for ViewOptions {
     }
 }
 
-/// The scene of this frame: the robot, its ghost and the paths.
-pub fn scene_state(view: &ViewState, s: &Snapshot) -> SceneState {
+/// The scene of this frame: the robot, its ghost and the paths (and on a route, the caption
+/// of the frame shown).
+pub fn scene_state(
+    view: &ViewState,
+    s: &Snapshot,
+    drive: Option<&DriveSnapshot>,
+) -> (SceneState, Option<AnimFrame>) {
     let opts = &view.options;
-    match view.playback.showing {
+    let rest = || SceneState {
+        robot: RobotShape::from_pose(&s.robot, &s.gait_table[0].dynamic, 0.0, 0.0),
+        ghost: None,
+        trace_mm: Vec::new(),
+    };
+    let state = match view.playback.showing {
+        Showing::Route => {
+            let Some((actions, order)) = drive.and_then(|d| view.drive.order(d)) else {
+                return (rest(), None);
+            };
+            let crawl = route_crawl(&actions, &order);
+            if crawl.is_empty() {
+                return (rest(), None);
+            }
+            let i = crawl.frame_at(view.playback.t_s);
+            let trace = if opts.front_path {
+                (0..=i)
+                    .step_by(4)
+                    .chain([i])
+                    .filter_map(|j| crawl.front_mm(j))
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            let Some(f) = crawl.frame(i) else {
+                return (rest(), None);
+            };
+            return (
+                SceneState {
+                    robot: f.robot.clone(),
+                    ghost: None,
+                    trace_mm: trace,
+                },
+                Some(f),
+            );
+        }
         Showing::Pose => {
             let (l, r) = (
                 s.inputs.phi_l_deg.to_radians(),
@@ -88,23 +130,25 @@ pub fn scene_state(view: &ViewState, s: &Snapshot) -> SceneState {
                     ghost: None,
                     trace_mm: trace,
                 },
-                None => SceneState {
-                    robot: RobotShape::from_pose(&s.robot, &s.gait_table[0].dynamic, 0.0, 0.0),
-                    ghost: None,
-                    trace_mm: Vec::new(),
-                },
+                None => rest(),
             }
         }
-    }
+    };
+    (state, None)
 }
 
 /// Builds the scene of the snapshot into `scene` and moves the camera as the view asks: it
 /// follows the crawling robot, and frames it after a preset change, R or a double-click.
-pub fn build(view: &mut ViewState, s: &Snapshot, scene: &mut SceneData) {
-    let state = scene_state(view, s);
+pub fn build(
+    view: &mut ViewState,
+    s: &Snapshot,
+    drive: Option<&DriveSnapshot>,
+    scene: &mut SceneData,
+) -> Option<AnimFrame> {
+    let (state, frame) = scene_state(view, s, drive);
     build_with(&state, &view.options.scene, scene);
     if view.options.follow
-        && view.playback.showing == Showing::Crawl
+        && view.playback.showing != Showing::Pose
         && let Some(b) = scene.robot_bounds
     {
         // Follow: the camera keeps its angles and distance and aims at the robot.
@@ -117,6 +161,7 @@ pub fn build(view: &mut ViewState, s: &Snapshot, scene: &mut SceneData) {
         view.camera.zoom(FRAME_MARGIN);
         view.reframe = false;
     }
+    frame
 }
 
 /// The toolbar and the room for the 3D view (the window draws it there, under the UI), with

@@ -13,8 +13,8 @@ use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Most obstacles a file may hold.
-pub const MAX_OBSTACLES: usize = 10_000;
+pub use crate::io::plan::MAX_OBSTACLES;
+use crate::io::plan::{GoalJson, PlanFile, PrimitiveRow};
 /// Most rows a schedule file may hold.
 pub const MAX_SCHEDULE_ROWS: usize = 2_000_000;
 
@@ -42,32 +42,8 @@ pub struct InverseArgs {
     pub grid: usize,
 }
 
-#[derive(Debug, Serialize)]
-struct PrimitiveRow {
-    phi_l_deg: f64,
-    phi_r_deg: f64,
-    schedule: Schedule,
-    heading_deg: f64,
-    /// Null / empty for a straight cycle.
-    radius_mm: Option<f64>,
-    travel_mm: f64,
-    x_mm: f64,
-    y_mm: f64,
-    expansion_s: f64,
-}
-
 fn primitive_row(p: &Primitive) -> PrimitiveRow {
-    PrimitiveRow {
-        phi_l_deg: r6(p.phi_deg[0]),
-        phi_r_deg: r6(p.phi_deg[1]),
-        schedule: p.schedule,
-        heading_deg: r6(p.heading_rad().to_degrees()),
-        radius_mm: p.radius_mm().is_finite().then(|| r6(p.radius_mm())),
-        travel_mm: r6(p.travel_mm()),
-        x_mm: r6(p.motion.x_mm),
-        y_mm: r6(p.motion.y_mm),
-        expansion_s: r6(p.expansion_s()),
-    }
+    PrimitiveRow::of(p)
 }
 
 fn check_grid(n: usize) -> Result<usize, CliError> {
@@ -209,53 +185,8 @@ pub fn read_obstacles(path: &Path) -> Result<Vec<Obstacle>, CliError> {
     } else {
         toml::from_str(&text).map_err(|e| CliError::Input(format!("--obstacles = {name}: {e}")))?
     };
-    if file.obstacles.len() > MAX_OBSTACLES {
-        return Err(CliError::Input(format!(
-            "--obstacles = {name}: {} obstacles; at most {MAX_OBSTACLES}",
-            file.obstacles.len()
-        )));
-    }
-    for (i, o) in file.obstacles.iter().enumerate() {
-        let field = |f: &str, v: f64, positive: bool| -> Result<(), CliError> {
-            if !v.is_finite() || (positive && v <= 0.0) || v.abs() > 1e9 {
-                return Err(CliError::Input(format!(
-                    "--obstacles = {name}: obstacle {} ({}): {f} = {v}: expected a finite \
-                     number{} within ±1e9",
-                    i + 1,
-                    match o {
-                        Obstacle::Circle { .. } => "circle",
-                        Obstacle::Rect { .. } => "rect",
-                    },
-                    if positive { " above 0" } else { "" }
-                )));
-            }
-            Ok(())
-        };
-        match *o {
-            Obstacle::Circle {
-                x_mm,
-                y_mm,
-                radius_mm,
-            } => {
-                field("x_mm", x_mm, false)?;
-                field("y_mm", y_mm, false)?;
-                field("radius_mm", radius_mm, true)?;
-            }
-            Obstacle::Rect {
-                x_mm,
-                y_mm,
-                width_mm,
-                height_mm,
-                angle_deg,
-            } => {
-                field("x_mm", x_mm, false)?;
-                field("y_mm", y_mm, false)?;
-                field("width_mm", width_mm, true)?;
-                field("height_mm", height_mm, true)?;
-                field("angle_deg", angle_deg, false)?;
-            }
-        }
-    }
+    crate::io::plan::check_obstacles(&file.obstacles)
+        .map_err(|why| CliError::Input(format!("--obstacles = {name}: {why}")))?;
     Ok(file.obstacles)
 }
 
@@ -304,37 +235,6 @@ struct CycleRow {
     cycle: usize,
     phi_l_deg: f64,
     phi_r_deg: f64,
-    x_mm: f64,
-    y_mm: f64,
-    heading_deg: f64,
-}
-
-#[derive(Debug, Serialize)]
-struct PlanFile<'a> {
-    goal: GoalJson,
-    obstacles: &'a [Obstacle],
-    schedule: Schedule,
-    omega_deg_s: f64,
-    cycles: Vec<PlannedCycle>,
-    duration_s: f64,
-}
-
-#[derive(Debug, Serialize)]
-struct GoalJson {
-    x_mm: f64,
-    y_mm: f64,
-    heading_deg: f64,
-    tol_mm: f64,
-    tol_deg: f64,
-}
-
-#[derive(Debug, Serialize)]
-struct PlannedCycle {
-    cycle: usize,
-    /// The cycle's final servo angles at full precision (what `peri crawl --plan` reruns).
-    phi_deg: [f64; 2],
-    primitive: PrimitiveRow,
-    /// The body's pose after the cycle (back-plate centre, heading).
     x_mm: f64,
     y_mm: f64,
     heading_deg: f64,
@@ -438,37 +338,16 @@ pub fn run_plan(a: &PlanArgs, p: &Params, format: Format, out: &mut impl Write) 
         crate::io::write_atomic(path, &bytes)
             .map_err(|e| super::output::write_error("--schedule-out", path, e))?;
     }
-    let cycles: Vec<PlannedCycle> = used
-        .iter()
-        .zip(&found.poses)
-        .enumerate()
-        .map(|(i, (prim, pose))| PlannedCycle {
-            cycle: i + 1,
-            phi_deg: prim.phi_deg,
-            primitive: primitive_row(prim),
-            x_mm: pose.x_mm,
-            y_mm: pose.y_mm,
-            heading_deg: pose.heading_rad.to_degrees(),
-        })
-        .collect();
     if let Some(path) = &a.out {
-        let file = PlanFile {
-            goal: GoalJson {
-                x_mm: gx,
-                y_mm: gy,
-                heading_deg: gh,
-                tol_mm,
-                tol_deg,
-            },
-            obstacles: &obstacles,
-            schedule: a.schedule,
-            omega_deg_s: omega,
-            duration_s,
-            cycles,
+        let goal = GoalJson {
+            x_mm: gx,
+            y_mm: gy,
+            heading_deg: gh,
+            tol_mm,
+            tol_deg,
         };
-        let text = serde_json::to_string_pretty(&file)
-            .map_err(|e| CliError::Failure(format!("cannot write --out: {e}")))?;
-        crate::io::write_atomic(path, format!("{text}\n").as_bytes())
+        let file = PlanFile::new(goal, &obstacles, a.schedule, omega, &used, &found.poses);
+        crate::io::write_atomic(path, file.to_text().as_bytes())
             .map_err(|e| super::output::write_error("--out", path, e))?;
     }
     let table: Vec<CycleRow> = used
@@ -500,69 +379,22 @@ pub struct CrawlArgs {
     pub plan: Option<PathBuf>,
 }
 
-/// What `peri crawl --plan` reads of a plan file.
-#[derive(Debug, serde::Deserialize)]
-struct PlanIn {
-    schedule: Schedule,
-    cycles: Vec<CycleIn>,
+/// Reads a plan file for `flag` and checks it for `robot` (servo angles within its range).
+pub fn read_plan(flag: &str, path: &Path, robot: &Robot) -> Result<PlanFile, CliError> {
+    let name = crate::escape::path(path);
+    let text = super::input::read_text(flag, path)?;
+    PlanFile::parse(&text, robot.tower.max_phi().to_degrees())
+        .map_err(|why| CliError::Input(format!("{flag} = {name}: {why}")))
 }
-
-#[derive(Debug, serde::Deserialize)]
-struct CycleIn {
-    phi_deg: [f64; 2],
-    x_mm: f64,
-    y_mm: f64,
-    heading_deg: f64,
-}
-
-/// Most cycles a plan file may hold (as `peri plan --max-cycles` allows).
-const MAX_PLAN_CYCLES: usize = crate::model::plan::MAX_CYCLES;
 
 fn crawl_plan(path: &Path, robot: &Robot) -> Result<Vec<FloorPose>, CliError> {
     let name = crate::escape::path(path);
-    let text = super::input::read_text("--plan", path)?;
-    let plan: PlanIn = serde_json::from_str(&text)
-        .map_err(|e| CliError::Input(format!("--plan = {name}: {e}")))?;
-    if plan.cycles.len() > MAX_PLAN_CYCLES {
-        return Err(CliError::Input(format!(
-            "--plan = {name}: {} cycles; at most {MAX_PLAN_CYCLES}",
-            plan.cycles.len()
-        )));
+    let plan = read_plan("--plan", path, robot)?;
+    let poses = robot.crawl_targets(&plan.targets())?;
+    match plan.mismatch(&poses) {
+        Some(why) => Err(CliError::Failure(format!("--plan = {name}: {why}"))),
+        None => Ok(poses),
     }
-    let max = robot.tower.max_phi().to_degrees();
-    let mut targets = Vec::with_capacity(plan.cycles.len());
-    for (i, c) in plan.cycles.iter().enumerate() {
-        for (k, v) in c.phi_deg.iter().enumerate() {
-            if !(v.is_finite() && (0.0..=max).contains(v)) {
-                return Err(CliError::Input(format!(
-                    "--plan = {name}: cycle {}: phi_deg[{k}] = {v}: allowed 0..={} for this design",
-                    i + 1,
-                    crate::model::params::fmt_num(max)
-                )));
-            }
-        }
-        targets.push(plan.schedule.targets(c.phi_deg));
-    }
-    let poses = robot.crawl_targets(&targets)?;
-    for (i, (c, p)) in plan.cycles.iter().zip(&poses).enumerate() {
-        let off = (p.x_mm - c.x_mm)
-            .hypot(p.y_mm - c.y_mm)
-            .max((p.heading_rad.to_degrees() - c.heading_deg).abs());
-        if off.is_nan() || off > 1e-9 {
-            return Err(CliError::Failure(format!(
-                "--plan = {name}: cycle {} should end at ({}, {}) mm, {}°, but its cycles crawl \
-                 to ({}, {}) mm, {}° with this design (a plan made for another design?)",
-                i + 1,
-                c.x_mm,
-                c.y_mm,
-                c.heading_deg,
-                p.x_mm,
-                p.y_mm,
-                p.heading_rad.to_degrees()
-            )));
-        }
-    }
-    Ok(poses)
 }
 
 #[derive(Debug, Serialize)]

@@ -6,7 +6,7 @@ use super::{CliError, CliResult};
 use crate::model::params::Params;
 use crate::model::robot::Gait;
 use crate::model::timeline::Cycles;
-use crate::record::animation::{RecordError, RecordSpec, record};
+use crate::record::animation::{RecordError, RecordSpec, Route, record};
 use crate::render::GpuContext;
 use crate::scene::camera::CameraChoice;
 use std::path::PathBuf;
@@ -15,8 +15,12 @@ use std::sync::atomic::AtomicBool;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Which gait of Table 1 to crawl with.
-    #[arg(long, value_enum)]
-    pub preset: Gait,
+    #[arg(long, value_enum, required_unless_present = "plan")]
+    pub preset: Option<Gait>,
+    /// Crawl a plan instead, as `peri plan --out` writes it (its cycles, each caption naming
+    /// the cycle's primitive).
+    #[arg(long, value_name = "FILE.json", conflicts_with_all = ["preset", "cycles"])]
+    pub plan: Option<PathBuf>,
     /// Number of crawl cycles (expansion + contraction).
     #[arg(long, default_value = "1", value_name = "N", value_parser = super::cycles_arg)]
     pub cycles: Cycles,
@@ -52,7 +56,10 @@ pub use crate::record::animation::{MAX_FRAMES, batch_frames};
 /// The flag of `peri record` that sets a field of `RecordSpec`: each is named after its field
 /// (`fps` is `--fps`; `size` is `--size`, for `width` and `height`).
 fn flag(field: &'static str) -> String {
-    format!("--{field}")
+    match field {
+        "route" => "--plan".into(),
+        _ => format!("--{field}"),
+    }
 }
 
 impl From<RecordError> for CliError {
@@ -70,9 +77,27 @@ impl From<RecordError> for CliError {
 /// `RecordSpec::check`).
 pub fn spec(a: &Args, p: &Params) -> Result<RecordSpec, CliError> {
     let (width, height) = parse_size(&a.size)?;
+    let route = match &a.plan {
+        Some(path) => {
+            let robot = crate::model::robot::Robot::new(p);
+            let plan = super::plan::read_plan("--plan", path, &robot)?;
+            if plan.cycles.is_empty() {
+                return Err(CliError::Input(format!(
+                    "--plan = {}: the plan has no cycles to record",
+                    crate::escape::path(path)
+                )));
+            }
+            Some(Route {
+                schedule: plan.schedule,
+                cycles: plan.cycles.iter().map(|c| c.phi_deg).collect(),
+            })
+        }
+        None => None,
+    };
     Ok(RecordSpec {
         params: p.clone(),
-        gait: a.preset,
+        gait: a.preset.unwrap_or(Gait::Forward),
+        route,
         cycles: a.cycles.get(),
         fps: a.fps,
         width,

@@ -4,6 +4,7 @@
 //! named it: the caller adds that.
 
 pub mod atomic;
+pub mod plan;
 
 use std::io::{ErrorKind, Read};
 use std::path::Path;

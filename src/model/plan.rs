@@ -79,6 +79,31 @@ impl Primitive {
         super::robot::turning_radius_mm(self.travel_mm(), self.heading_rad())
     }
 
+    /// What the cycle does and how, in words: "left 7.5°/cycle (φL 150.0°, φR 200.0°)",
+    /// "straight (φL 200.0°, φR 200.0°)".
+    pub fn label(&self) -> String {
+        let h = self.heading_rad().to_degrees();
+        let turn = if h.abs() < 0.05 {
+            "straight".to_string()
+        } else if h > 0.0 {
+            format!("left {h:.1}°/cycle")
+        } else {
+            format!("right {:.1}°/cycle", -h)
+        };
+        format!(
+            "{turn} (φL {:.1}°, φR {:.1}°)",
+            self.phi_deg[0], self.phi_deg[1]
+        )
+    }
+
+    /// The expansion's stop-and-stare targets, radians, as `Robot::trace` takes them.
+    pub fn schedule_rad(&self) -> Vec<(f64, f64)> {
+        self.targets_deg
+            .iter()
+            .map(|t| (t[0].to_radians(), t[1].to_radians()))
+            .collect()
+    }
+
     /// Duration of the expansion (the contraction takes as long), s.
     pub fn expansion_s(&self) -> f64 {
         self.step_s.iter().sum()
@@ -323,6 +348,65 @@ pub enum Obstacle {
 type P2 = [f64; 2];
 
 impl Obstacle {
+    /// Its centre, mm.
+    pub fn centre(&self) -> P2 {
+        match *self {
+            Obstacle::Circle { x_mm, y_mm, .. } | Obstacle::Rect { x_mm, y_mm, .. } => [x_mm, y_mm],
+        }
+    }
+
+    /// The same obstacle centred at `at`.
+    pub fn moved_to(&self, at: P2) -> Obstacle {
+        let mut o = *self;
+        match &mut o {
+            Obstacle::Circle { x_mm, y_mm, .. } | Obstacle::Rect { x_mm, y_mm, .. } => {
+                (*x_mm, *y_mm) = (at[0], at[1]);
+            }
+        }
+        o
+    }
+
+    /// Its outline for drawing: the rectangle's corners, or the circle as a polygon of
+    /// `segments` corners (anticlockwise).
+    pub fn outline(&self, segments: usize) -> Vec<P2> {
+        match (*self, self.corners()) {
+            (_, Some(c)) => c.to_vec(),
+            (
+                Obstacle::Circle {
+                    x_mm,
+                    y_mm,
+                    radius_mm,
+                },
+                None,
+            ) => (0..segments.max(3))
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / segments.max(3) as f64;
+                    [x_mm + radius_mm * a.cos(), y_mm + radius_mm * a.sin()]
+                })
+                .collect(),
+            (Obstacle::Rect { .. }, None) => Vec::new(),
+        }
+    }
+
+    /// Whether the point `p` is inside it (or on its edge).
+    pub fn contains(&self, p: P2) -> bool {
+        match (*self, self.corners()) {
+            (_, Some(c)) => (0..4).all(|i| {
+                let (a, b) = (c[i], c[(i + 1) % 4]);
+                (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) >= 0.0
+            }),
+            (
+                Obstacle::Circle {
+                    x_mm,
+                    y_mm,
+                    radius_mm,
+                },
+                None,
+            ) => (p[0] - x_mm).hypot(p[1] - y_mm) <= radius_mm,
+            (Obstacle::Rect { .. }, None) => false,
+        }
+    }
+
     /// Its outline as a convex polygon (anticlockwise) for a rectangle.
     fn corners(&self) -> Option<[P2; 4]> {
         match *self {
@@ -569,6 +653,9 @@ pub enum PlanError {
     Cancelled,
     #[error("no primitives to plan with")]
     NoPrimitives,
+    /// The planner itself failed (a bug, caught): the message says how.
+    #[error("{0}")]
+    Failed(String),
 }
 
 /// A plan: which primitive each cycle uses and the pose after it.

@@ -21,8 +21,10 @@ use super::encode::{
 use super::limits;
 use crate::io::atomic::{Target, check_target};
 use crate::model::params::Params;
+use crate::model::plan::{Primitive, Schedule};
 use crate::model::robot::{Gait, Robot};
 use crate::model::timeline::Cycles;
+use crate::model::tower::TowerError;
 use crate::render::{GpuContext, Headless, RenderError};
 use crate::scene::anim::{Crawl, expansion_s, frame_count};
 use crate::scene::camera::{Camera, CameraChoice, Follow};
@@ -63,6 +65,72 @@ pub struct RecordSpec {
     pub overlay: bool,
     /// FILE.gif, FILE.mp4 or DIR/ (with the trailing `/`) for numbered PNG files.
     pub out: PathBuf,
+    /// Crawl this route of cycles (a plan, a drive) instead of `cycles` cycles of `gait`.
+    pub route: Option<Route>,
+}
+
+/// A route: cycles of primitives (docs/model.md §14), each to its final servo angles.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Route {
+    pub schedule: Schedule,
+    /// Each cycle's final servo angles φL, φR, degrees.
+    pub cycles: Vec<[f64; 2]>,
+}
+
+impl Route {
+    /// The route's distinct primitives for `robot`, and which one each cycle crawls.
+    pub fn primitives(&self, robot: &Robot) -> Result<(Vec<Primitive>, Vec<usize>), TowerError> {
+        let mut prims: Vec<Primitive> = Vec::new();
+        let mut order = Vec::with_capacity(self.cycles.len());
+        for phi in &self.cycles {
+            let k = match prims.iter().position(|p| p.phi_deg == *phi) {
+                Some(k) => k,
+                None => {
+                    prims.push(robot.primitive(*phi, self.schedule)?);
+                    prims.len() - 1
+                }
+            };
+            order.push(k);
+        }
+        Ok((prims, order))
+    }
+
+    /// Checks the route for `robot`: 1..=`plan::MAX_CYCLES` cycles, each angle within the
+    /// servo range.
+    fn check(&self, robot: &Robot) -> Result<(), String> {
+        if !(1..=crate::model::plan::MAX_CYCLES).contains(&self.cycles.len()) {
+            return Err(format!(
+                " = {} cycles: allowed 1..={}",
+                self.cycles.len(),
+                crate::model::plan::MAX_CYCLES
+            ));
+        }
+        let max = robot.tower.max_phi().to_degrees();
+        for (i, c) in self.cycles.iter().enumerate() {
+            for (k, v) in c.iter().enumerate() {
+                if !(v.is_finite() && (0.0..=max).contains(v)) {
+                    return Err(format!(
+                        ": cycle {}: phi_deg[{k}] = {v}: allowed 0..={} for this design",
+                        i + 1,
+                        crate::model::params::fmt_num(max)
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The crawl a spec records, sampled every `dt_s`: its route, or `cycles` cycles of its gait.
+fn crawl_of<'a>(robot: &'a Robot, spec: &RecordSpec, dt_s: f64) -> Result<Crawl<'a>, TowerError> {
+    match &spec.route {
+        Some(route) => {
+            let (prims, order) = route.primitives(robot)?;
+            let legs = crate::scene::anim::primitive_legs(robot, &prims, dt_s)?;
+            Ok(Crawl::route(robot, legs, &order))
+        }
+        None => Crawl::new(robot, spec.gait, spec.cycles, dt_s),
+    }
 }
 
 /// What a checked spec will make.
@@ -252,10 +320,18 @@ impl RecordSpec {
         let fps = limits::fps(self.fps)
             .map_err(|e| input("fps", vec![Field("fps"), Text(e.to_string())]))?;
         let cycles = self.cycles;
-        Cycles::new(cycles).map_err(|e| {
-            let why = format!(" = {}: {}", e.value, Cycles::allowed());
-            input("cycles", vec![Field("cycles"), Text(why)])
-        })?;
+        let robot = Robot::new(&self.params);
+        match &self.route {
+            Some(route) => route
+                .check(&robot)
+                .map_err(|why| input("route", vec![Field("route"), Text(why)]))?,
+            None => {
+                Cycles::new(cycles).map_err(|e| {
+                    let why = format!(" = {}: {}", e.value, Cycles::allowed());
+                    input("cycles", vec![Field("cycles"), Text(why)])
+                })?;
+            }
+        }
         let slowdown = limits::slowdown(self.slowdown)
             .map_err(|e| input("slowdown", vec![Field("slowdown"), Text(e.to_string())]))?;
         let out = &self.out;
@@ -272,6 +348,12 @@ impl RecordSpec {
             );
             input("out", vec![Field("out"), Text(why)])
         })?;
+        if !files && self.route.is_some() {
+            let why = ": here a recording is of a gait; a route (a plan, a drive) is recorded by \
+                       the desktop app or `peri record --plan`"
+                .to_string();
+            return Err(input("route", vec![Field("route"), Text(why)]));
+        }
         if !files && kind != OutputKind::Gif {
             let why = format!(
                 " = {shown}: here a recording is a GIF download (FILE.gif); MP4 (ffmpeg) and \
@@ -330,14 +412,30 @@ impl RecordSpec {
             crate::render::context::backends_from_env()?;
         }
         let dt_s = 1.0 / (fps as f64 * slowdown);
-        let robot = Robot::new(&self.params);
-        let frames = frame_count(expansion_s(&robot, self.gait)?, cycles, dt_s);
+        let frames = match &self.route {
+            Some(route) => {
+                let (prims, order) = route.primitives(&robot)?;
+                order.iter().fold(0usize, |n, &k| {
+                    n.saturating_add(frame_count(prims[k].expansion_s(), 1, dt_s))
+                })
+            }
+            None => frame_count(expansion_s(&robot, self.gait)?, cycles, dt_s),
+        };
+        let length = if self.route.is_some() {
+            "route"
+        } else {
+            "cycles"
+        };
+        let count = match &self.route {
+            Some(r) => r.cycles.len(),
+            None => cycles,
+        };
         if frames > MAX_FRAMES {
             return Err(input(
-                "cycles",
+                length,
                 vec![
                     Settings(vec![
-                        ("cycles", cycles.to_string()),
+                        (length, count.to_string()),
                         ("fps", fps.to_string()),
                         ("slowdown", slowdown.to_string()),
                     ]),
@@ -345,7 +443,7 @@ impl RecordSpec {
                         " make {frames} frames, more than the {MAX_FRAMES} one recording may \
                          have: lower "
                     )),
-                    Field("cycles"),
+                    Field(length),
                     Text(", ".into()),
                     Field("fps"),
                     Text(" or ".into()),
@@ -388,7 +486,7 @@ pub fn record(
     let (w, h) = (spec.width, spec.height);
     let cancelled = || cancel.load(Ordering::Relaxed);
     let robot = Robot::new(&spec.params);
-    let crawl = Crawl::new(&robot, spec.gait, spec.cycles, plan.dt_s)?;
+    let crawl = crawl_of(&robot, spec, plan.dt_s)?;
     let frames = crawl.len();
     if frames == 0 || frames > MAX_FRAMES {
         return Err(RecordError::Failure(format!(

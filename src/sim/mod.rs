@@ -40,8 +40,11 @@ use std::time::Duration;
 // `std::time::Instant` itself natively; the browser's clock on wasm32, where std's panics.
 use web_time::Instant;
 
+pub mod drive;
+
 pub use crate::analysis::Inputs;
 pub use crate::model::timeline::TIMELINE_DT_S;
+use drive::{Actions, DriveRequest, DriveSnapshot, PlanOutcome};
 
 /// What the simulation computes for a request: the answer (`None` if `superseded()` became
 /// true on the way), or why there is none.
@@ -144,6 +147,8 @@ struct Inbox {
     figure: Option<FigureRequest>,
     /// Whether the design's distributions as built are wanted.
     as_built: bool,
+    /// What the drive and the planner need, if they are shown.
+    drive: Option<DriveRequest>,
     version: u64,
     requested_at: Instant,
     shutdown: bool,
@@ -165,6 +170,10 @@ struct Outbox {
     robust: Option<Arc<RobustSnapshot>>,
     /// The pass of the distributions under way, with the samples it has evaluated so far.
     robust_progress: Option<Arc<EvaluationMemo>>,
+    /// The drive's actions and plan, newest.
+    drive: Option<Arc<DriveSnapshot>>,
+    /// A plan is being computed (for the version given).
+    planning: Option<u64>,
 }
 
 /// A figure pass under way.
@@ -330,6 +339,7 @@ impl Sim {
                 inputs,
                 figure: None,
                 as_built: false,
+                drive: None,
                 version: 1,
                 requested_at: Instant::now(),
                 shutdown: false,
@@ -349,6 +359,37 @@ impl Sim {
     /// Changes which figure is wanted (or none); returns the request's version.
     pub fn request_figure(&self, figure: Option<FigureRequest>) -> u64 {
         self.ask(|inbox| inbox.figure = figure)
+    }
+
+    /// Asks for the drive's actions and plan (or no more); returns the request's version.
+    pub fn request_drive(&self, drive: Option<DriveRequest>) -> u64 {
+        self.ask(|inbox| inbox.drive = drive)
+    }
+
+    /// The newest actions and plan published for the drive (possibly of another design).
+    pub fn drive(&self) -> Option<Arc<DriveSnapshot>> {
+        lock(&self.shared.outbox).drive.clone()
+    }
+
+    /// Whether a plan is being computed.
+    pub fn planning(&self) -> bool {
+        lock(&self.shared.outbox).planning.is_some()
+    }
+
+    /// Waits until the drive's actions (and the plan asked for, if one was) for `version` or
+    /// newer are published, or `timeout` passes.
+    pub fn wait_for_drive(&self, version: u64, timeout: Duration) -> bool {
+        self.wait_until(timeout, |out| {
+            out.drive.as_ref().is_some_and(|d| {
+                d.version >= version
+                    && (d.actions.is_err()
+                        || d.plan.is_some()
+                        || !lock(&self.shared.inbox)
+                            .drive
+                            .as_ref()
+                            .is_some_and(|r| r.plan.is_some()))
+            }) || out.error.as_ref().is_some_and(|e| e.version >= version)
+        })
     }
 
     /// Asks for the design's distributions as built (or no more); returns the request's
@@ -556,6 +597,11 @@ struct Worker {
     /// The samples of the distributions evaluated so far, for a design and a sample count: a
     /// pass cut short (by a newer request or the budget) goes on from them.
     robust_memo: Option<(Params, usize, Arc<EvaluationMemo>)>,
+    /// The newest actions computed, and the newest plan of them.
+    actions: Option<Arc<Actions>>,
+    plan: Option<Arc<PlanOutcome>>,
+    /// The actions the kept plan was made with.
+    plan_actions: Option<Arc<Actions>>,
 }
 
 /// The least a sliced figure pass runs per pump, so that it gets on even when the budget was
@@ -567,6 +613,7 @@ struct Job {
     inputs: Inputs,
     figure: Option<FigureRequest>,
     as_built: bool,
+    drive: Option<DriveRequest>,
     version: u64,
     requested_at: Instant,
     stage: Stage,
@@ -574,6 +621,8 @@ struct Job {
 
 enum Stage {
     Snapshot,
+    /// The drive's actions and plan.
+    Drive,
     /// The distributions as built: the sample counts of the passes still to run.
     Robust(VecDeque<usize>),
     Figure(Box<FigurePasses>),
@@ -603,6 +652,7 @@ impl Worker {
             inputs: inbox.inputs.clone(),
             figure: inbox.figure.clone(),
             as_built: inbox.as_built,
+            drive: inbox.drive.clone(),
             version: inbox.version,
             requested_at: inbox.requested_at,
             stage: Stage::Snapshot,
@@ -695,25 +745,20 @@ impl Worker {
                         return true;
                     }
                 }
-                if job.as_built {
-                    let samples = if self.polled {
-                        AS_BUILT_SAMPLES_POLLED
-                    } else {
-                        AS_BUILT_SAMPLES
-                    };
+                if job.drive.is_some() {
                     self.job = Some(Job {
-                        stage: Stage::Robust(samples.into_iter().collect()),
+                        stage: Stage::Drive,
                         ..job
                     });
                     return true;
                 }
-                self.start_figure(
-                    shared,
-                    Job {
-                        stage: Stage::Snapshot,
-                        ..job
-                    },
-                );
+                self.after_drive(shared, job);
+            }
+            Stage::Drive => {
+                self.drive_stage(shared, &job);
+                if !superseded() {
+                    self.after_drive(shared, job);
+                }
             }
             Stage::Robust(passes) => {
                 self.robust_pass(
@@ -796,6 +841,123 @@ impl Worker {
             }
         }
         true
+    }
+
+    /// Queues what follows the snapshot and the drive: the distributions as built, or the
+    /// figure.
+    fn after_drive(&mut self, shared: &Shared, job: Job) {
+        if job.as_built {
+            let samples = if self.polled {
+                AS_BUILT_SAMPLES_POLLED
+            } else {
+                AS_BUILT_SAMPLES
+            };
+            self.job = Some(Job {
+                stage: Stage::Robust(samples.into_iter().collect()),
+                ..job
+            });
+            return;
+        }
+        self.start_figure(shared, job);
+    }
+
+    /// The drive's actions for the design (computed unless they are the ones published), then
+    /// the plan asked for (unless it is the one published). Each is published when done; a
+    /// newer request stops them (nothing is published then).
+    fn drive_stage(&mut self, shared: &Shared, job: &Job) {
+        let Some(req) = &job.drive else {
+            return;
+        };
+        let version = job.version;
+        let superseded = || lock(&shared.inbox).version != version;
+        let publish = |snap: DriveSnapshot| {
+            lock(&shared.outbox).drive = Some(Arc::new(snap));
+            (shared.notify)();
+        };
+        let params = &job.inputs.params;
+        let actions = match &self.actions {
+            Some(a) if a.answers(params, req) => Ok(Arc::clone(a)),
+            _ => {
+                let computed = catch_unwind(AssertUnwindSafe(|| {
+                    drive::compute_actions(params, req, &superseded)
+                }))
+                .unwrap_or_else(|p| {
+                    Err(format!(
+                        "the primitives failed ({})",
+                        panic_message(p.as_ref())
+                    ))
+                });
+                match computed {
+                    Ok(None) => return,
+                    Ok(Some(a)) => {
+                        let a = Arc::new(a);
+                        self.actions = Some(Arc::clone(&a));
+                        Ok(a)
+                    }
+                    Err(e) => Err(e),
+                }
+            }
+        };
+        let Ok(acts) = &actions else {
+            publish(DriveSnapshot {
+                version,
+                actions,
+                plan: None,
+            });
+            return;
+        };
+        let plan = match (&req.plan, &self.plan) {
+            (None, _) => None,
+            (Some(q), Some(p)) if p.query == *q && self.actions_of_plan(acts) => {
+                Some(Arc::clone(p))
+            }
+            (Some(_), _) => None,
+        };
+        let wanted = req.plan.clone();
+        let stale = wanted.is_some() && plan.is_none();
+        publish(DriveSnapshot {
+            version,
+            actions: actions.clone(),
+            plan: plan.clone(),
+        });
+        let (Some(q), true) = (wanted, stale) else {
+            return;
+        };
+        lock(&shared.outbox).planning = Some(version);
+        let outcome = catch_unwind(AssertUnwindSafe(|| {
+            drive::compute_plan(acts, &q, &superseded)
+        }));
+        lock(&shared.outbox).planning = None;
+        let outcome = match outcome {
+            Ok(o) if o.plan == Err(crate::model::plan::PlanError::Cancelled) => {
+                (shared.notify)();
+                return;
+            }
+            Ok(o) => o,
+            Err(p) => drive::PlanOutcome {
+                query: q,
+                plan: Err(crate::model::plan::PlanError::Failed(format!(
+                    "the planner failed ({})",
+                    panic_message(p.as_ref())
+                ))),
+                compute_s: 0.0,
+            },
+        };
+        let outcome = Arc::new(outcome);
+        self.plan = Some(Arc::clone(&outcome));
+        self.plan_actions = Some(Arc::clone(acts));
+        publish(DriveSnapshot {
+            version,
+            actions,
+            plan: Some(outcome),
+        });
+    }
+
+    /// Whether the plan kept was made with these actions.
+    fn actions_of_plan(&self, acts: &Arc<Actions>) -> bool {
+        self.plan_actions
+            .as_ref()
+            .is_some_and(|a| Arc::ptr_eq(a, acts))
     }
 
     /// Starts the figure stage of `job` (its snapshot published): served from the cache, or

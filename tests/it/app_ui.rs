@@ -2147,3 +2147,270 @@ fn the_turning_map_shows_a_statistic_as_built_and_its_cells_still_load() {
     h.step();
     assert_eq!(h.state().design().phi_deg(), [0.0, 0.0]);
 }
+
+/// Clicks the button labelled `label`, scrolled into view first.
+fn click_scrolled(h: &mut Harness<'_, Studio>, label: &str) {
+    h.get_by_label(label).scroll_to_me();
+    for _ in 0..20 {
+        h.step();
+    }
+    h.get_by_label(label).click();
+    h.step();
+}
+
+/// Opens the drive tab and waits for the design's primitives.
+fn open_drive(h: &mut Harness<'_, Studio>) -> Arc<peri::sim::drive::Actions> {
+    h.get_by_label("drive").click();
+    h.step();
+    step_until(h, "the drive's primitives", |s| {
+        s.sim().drive().is_some_and(|d| d.actions.is_ok())
+    });
+    h.step();
+    h.state().sim().drive().unwrap().actions.clone().unwrap()
+}
+
+/// The pose the route shown ends at, composed from its primitives.
+fn route_end(h: &Harness<'_, Studio>) -> (usize, peri::model::robot::FloorPose) {
+    let snap = h.state().sim().drive().unwrap();
+    let (a, order) = h.state().view().drive().order(&snap).unwrap();
+    let end = order
+        .iter()
+        .fold(peri::model::robot::FloorPose::IDENTITY, |p, &k| {
+            p.compose(&a.prims[k].motion)
+        });
+    (order.len(), end)
+}
+
+#[test]
+fn clicking_the_top_view_sets_the_goal_and_plan_draws_the_route_peri_plan_finds() {
+    let mut h = harness();
+    open_drive(&mut h);
+    // A click on the floor sets the goal there; a drag from it turns its heading.
+    let f = h.state().view().drive().frame().unwrap();
+    let at = f.to_screen([0.0, 120.0]);
+    click_at(&mut h, at);
+    let g = h.state().view().drive().goal().expect("a goal");
+    let one_point = 1.0 / f.scale;
+    assert!(
+        g.x_mm.abs() <= one_point && (g.y_mm - 120.0).abs() <= one_point,
+        "{g:?}"
+    );
+    let to = at - egui::vec2(60.0, 0.0);
+    h.event(egui::Event::PointerButton {
+        pos: at,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.step();
+    for k in 1..=6 {
+        h.event(egui::Event::PointerMoved(at + (to - at) * (k as f32 / 6.0)));
+        h.step();
+    }
+    h.event(egui::Event::PointerButton {
+        pos: to,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.step();
+    let g = h.state().view().drive().goal().unwrap();
+    assert!((g.heading_deg - 90.0).abs() < 1e-6, "dragged left: {g:?}");
+    // The exact goal typed, then Plan: the route drawn is the one `peri plan` finds.
+    type_into(&mut h, "goal x, mm", "40");
+    type_into(&mut h, "goal y, mm", "250");
+    type_into(&mut h, "goal heading, ° (anticlockwise from +Y)", "-20");
+    h.get_by_label("Plan").click();
+    h.step();
+    step_until(&mut h, "the plan", |s| {
+        s.sim().drive().is_some_and(|d| d.plan.is_some())
+    });
+    let snap = h.state().sim().drive().unwrap();
+    let planned = snap.plan.as_ref().unwrap().plan.clone().expect("a plan");
+    assert_eq!(h.state().view().playback().showing, Showing::Route);
+    let (n, end) = route_end(&h);
+    assert_eq!(n, planned.cycles.len());
+    assert_eq!(end, *planned.poses.last().unwrap());
+    let cli = crate::common::peri_json(&["plan", "--goal", "40,250,-20", "--format", "json"]);
+    let rows = cli["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), n, "{cli}");
+    let last = rows.last().unwrap();
+    let r6 = |x: f64| (x * 1e6).round() / 1e6;
+    assert_eq!(last["x_mm"].as_f64().unwrap(), r6(end.x_mm));
+    assert_eq!(last["y_mm"].as_f64().unwrap(), r6(end.y_mm));
+    assert_eq!(
+        last["heading_deg"].as_f64().unwrap(),
+        r6(end.heading_rad.to_degrees())
+    );
+    // The plan reaches the goal within its tolerances.
+    assert!((end.x_mm - 40.0).hypot(end.y_mm - 250.0) <= 10.0);
+    assert!((end.heading_rad.to_degrees() + 20.0).abs() <= 10.0);
+    h.get_by_label_contains(&format!("planned: {n} cycles"));
+}
+
+#[test]
+fn the_drive_keys_move_the_body_by_exactly_one_primitive_each_within_the_frame() {
+    let mut h = harness();
+    let actions = open_drive(&mut h);
+    let turns = peri::sim::drive::DRIVE_TURNS as i32;
+    let mut pose = peri::model::robot::FloorPose::IDENTITY;
+    let mut driven = 0;
+    for (key, turn) in [
+        (egui::Key::ArrowUp, 0),
+        (egui::Key::ArrowLeft, turns),
+        (egui::Key::ArrowRight, -turns),
+        (egui::Key::ArrowLeft, turns),
+    ] {
+        let before = h
+            .state()
+            .view()
+            .drive()
+            .duration_s(h.state().sim().drive().as_deref());
+        h.key_press(key);
+        h.step();
+        // In the frame of the key press: the cycle is added, and playback plays it from its
+        // first frame.
+        driven += 1;
+        let p = h.state().view().playback();
+        assert_eq!((p.showing, p.playing), (Showing::Route, true), "{key:?}");
+        assert!(
+            p.t_s >= before && p.t_s <= before + 1.0 / 60.0 + 1e-6,
+            "{key:?}: t = {} s, the new cycle starts at {before} s",
+            p.t_s
+        );
+        let k = actions.pick(turn).unwrap();
+        pose = pose.compose(&actions.prims[k].motion);
+        assert_eq!(route_end(&h), (driven, pose), "{key:?}");
+        if turn != 0 {
+            assert_eq!(
+                actions.prims[k].heading_rad().signum(),
+                turn.signum() as f64,
+                "{key:?} turns its way"
+            );
+        }
+    }
+    // Backspace takes the last cycle back.
+    h.key_press(egui::Key::Backspace);
+    h.step();
+    let (n, end) = route_end(&h);
+    assert_eq!(n, 3);
+    let back = [0, turns, -turns]
+        .iter()
+        .fold(peri::model::robot::FloorPose::IDENTITY, |p, &t| {
+            p.compose(&actions.prims[actions.pick(t).unwrap()].motion)
+        });
+    assert_eq!(end, back);
+    // The route plays to its end and stops there.
+    h.key_press(egui::Key::Space);
+    for _ in 0..600 {
+        h.step();
+        if !h.state().view().playback().playing {
+            break;
+        }
+    }
+    let p = h.state().view().playback();
+    let total = h
+        .state()
+        .view()
+        .drive()
+        .duration_s(h.state().sim().drive().as_deref());
+    assert!(
+        !p.playing && (p.t_s - total).abs() < 1e-9,
+        "{p:?} of {total}"
+    );
+}
+
+#[test]
+fn a_plan_saved_from_the_window_crawls_on_the_command_line_opens_again_and_records() {
+    let dir = std::env::temp_dir().join(format!("peri-app-plan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (plan_path, sched_path) = (dir.join("plan.json"), dir.join("schedule.csv"));
+    let mut h = harness();
+    open_drive(&mut h);
+    let f = h.state().view().drive().frame().unwrap();
+    click_at(&mut h, f.to_screen([0.0, 100.0]));
+    type_into(&mut h, "goal x, mm", "0");
+    type_into(&mut h, "goal y, mm", "220");
+    // An obstacle on the way: a circle added with its tool, then typed to size.
+    click_scrolled(&mut h, "circle");
+    let f = h.state().view().drive().frame().unwrap();
+    click_at(&mut h, f.to_screen([0.0, 140.0]));
+    assert_eq!(h.state().view().drive().obstacles().len(), 1);
+    type_into_scrolled(&mut h, "radius, mm", "8");
+    click_scrolled(&mut h, "Plan");
+    step_until(&mut h, "the plan", |s| {
+        s.sim().drive().is_some_and(|d| d.plan.is_some())
+    });
+    let planned = h.state().sim().drive().unwrap().plan.clone().unwrap();
+    let cycles = planned.plan.as_ref().expect("a plan").cycles.clone();
+    type_into_scrolled(&mut h, "plan file", &plan_path.display().to_string());
+    click_scrolled(&mut h, "save plan");
+    step_until(&mut h, "the plan file", |s| {
+        s.status().is_some_and(|m| m.text.contains("plan.json"))
+    });
+    assert!(
+        !h.state().status().unwrap().is_error(),
+        "{:?}",
+        h.state().status()
+    );
+    type_into_scrolled(&mut h, "schedule file", &sched_path.display().to_string());
+    click_scrolled(&mut h, "save schedule");
+    step_until(&mut h, "the schedule file", |s| {
+        s.status().is_some_and(|m| m.text.contains("schedule.csv"))
+    });
+    assert!(
+        !h.state().status().unwrap().is_error(),
+        "{:?}",
+        h.state().status()
+    );
+    // The command line crawls both to the poses the window planned.
+    crate::common::peri()
+        .args(["crawl", "--plan"])
+        .arg(&plan_path)
+        .assert()
+        .success();
+    let crawled = crate::common::peri_json(&[
+        "crawl",
+        "--schedule",
+        sched_path.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(crawled["rows"].as_array().unwrap().len(), cycles.len());
+    // Opened again (after the goal and obstacles were cleared): the same goal, obstacles and
+    // cycles.
+    click_scrolled(&mut h, "clear obstacles");
+    type_into_scrolled(&mut h, "goal y, mm", "300");
+    click_scrolled(&mut h, "open plan");
+    step_until(&mut h, "the plan opened", |s| {
+        s.status().is_some_and(|m| m.text.starts_with("opened"))
+    });
+    let d = h.state().view().drive();
+    assert_eq!(d.obstacles().len(), 1);
+    assert_eq!(d.goal().unwrap().y_mm, 220.0);
+    let snap = h.state().sim().drive().unwrap();
+    assert_eq!(d.order(&snap).unwrap().1, cycles);
+    h.get_by_label("plan file: every cycle ends where the file expects");
+    // Recorded from the window: the route, not the gait.
+    let out = dir.join("route.gif");
+    type_into_scrolled(&mut h, "file", &out.display().to_string());
+    for (from, to) in [(960.0, 96.0), (540.0, 60.0), (25.0, 5.0), (3.0, 1.0)] {
+        set_drag_value(&mut h, from, to);
+    }
+    h.get_by_label(&format!(
+        "Record the route, {}",
+        peri::app::controls::cycles_text(cycles.len())
+    ))
+    .click();
+    h.step();
+    step_until(&mut h, "the recording", |s| {
+        s.platform().recording().is_none()
+    });
+    assert!(
+        !h.state().status().unwrap().is_error(),
+        "{:?}",
+        h.state().status()
+    );
+    assert_eq!(&std::fs::read(&out).unwrap()[..6], b"GIF89a");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -767,3 +767,159 @@ fn a_schedule_holds_its_targets_exactly() {
         assert_eq!(&p.targets_deg, t);
     }
 }
+
+#[test]
+fn a_routes_crawl_ends_each_cycle_at_the_plans_pose_and_names_its_primitive() {
+    use peri::scene::anim::{Crawl, primitive_legs};
+    let r = robot();
+    let table = r
+        .primitive_table(8, Schedule::Staged, &|| false)
+        .unwrap()
+        .unwrap();
+    let prims = actions(&table, 4);
+    let goal = Goal {
+        x_mm: 60.0,
+        y_mm: 200.0,
+        heading_rad: 30f64.to_radians(),
+        tol_mm: 10.0,
+        tol_rad: 10f64.to_radians(),
+    };
+    let found = plan(
+        FloorPose::IDENTITY,
+        &goal,
+        &[],
+        &prims,
+        &Footprint::of(&r),
+        &Limits::default(),
+        &|| false,
+    )
+    .unwrap();
+    assert!(found.cycles.len() >= 3, "{:?}", found.cycles);
+    let kinds: std::collections::BTreeSet<usize> = found.cycles.iter().copied().collect();
+    assert!(
+        kinds.len() >= 2,
+        "a route of one kind of cycle shows nothing"
+    );
+    let legs = primitive_legs(&r, &prims, 0.01).unwrap();
+    let crawl = Crawl::route(&r, legs, &found.cycles);
+    assert_eq!(crawl.cycles(), found.cycles.len());
+    let poses = crawl.poses();
+    for (k, (got, want)) in poses[1..].iter().zip(&found.poses).enumerate() {
+        let off = (got.x_mm - want.x_mm)
+            .hypot(got.y_mm - want.y_mm)
+            .max((got.heading_rad - want.heading_rad).abs());
+        assert!(off < 1e-9, "cycle {}: {got:?} vs {want:?}", k + 1);
+    }
+    // Frames run through every cycle in order, time increasing; each caption names its cycle
+    // of the route and its primitive.
+    let mut last_t = -1.0;
+    for k in 0..crawl.cycles() {
+        let f = crawl.frame(crawl.cycle_start(k)).unwrap();
+        assert_eq!(f.cycle, k + 1);
+        assert!(f.t_s > last_t);
+        last_t = f.t_s;
+        assert_eq!(crawl.cycle_start_s(k), f.t_s);
+        let label = prims[found.cycles[k]].label();
+        let caption = f.caption();
+        assert!(
+            caption.contains(&format!(
+                "cycle {} of {}: {label}",
+                k + 1,
+                found.cycles.len()
+            )),
+            "{caption}"
+        );
+    }
+    // The last frame: the body at rest at the end pose, its front plate where the front plate
+    // is then.
+    let end = crawl.frame(crawl.len() - 1).unwrap();
+    let fin = *found.poses.last().unwrap();
+    let b = end.robot.back;
+    assert!((b.x_mm - fin.x_mm).abs() < 1e-9 && (b.y_mm - fin.y_mm).abs() < 1e-9);
+    assert_eq!(crawl.front_mm(crawl.len() - 1), Some(end.front_mm));
+    assert_eq!(crawl.frame_at(crawl.duration_s()), crawl.len() - 1);
+    assert_eq!(crawl.frame_at(0.0), 0);
+}
+
+#[test]
+fn a_plan_records_as_a_gif_and_as_frames_with_its_cycles() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan_json = dir.path().join("plan.json");
+    let planned = peri_json(&[
+        "plan",
+        "--goal",
+        "30,90,20",
+        "--grid",
+        "8",
+        "--out",
+        plan_json.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    let cycles = planned["rows"].as_array().unwrap().len();
+    assert!(cycles >= 2, "{planned}");
+    let gif = dir.path().join("plan.gif");
+    let a = peri()
+        .args(["record", "--plan", plan_json.to_str().unwrap()])
+        .args(["--fps", "5", "--size", "80x50", "--overlay", "--out"])
+        .arg(&gif)
+        .assert()
+        .success();
+    let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
+    assert!(err.contains("wrote"), "{err}");
+    assert_eq!(&fs::read(&gif).unwrap()[..6], b"GIF89a");
+    // As many frames as the route's cycles make at that rate: each cycle's expansion sampled
+    // every 0.2 s and played back again.
+    let r = robot();
+    let file: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(&plan_json).unwrap()).unwrap();
+    let expected: usize = file["cycles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            let phi = [
+                c["phi_deg"][0].as_f64().unwrap(),
+                c["phi_deg"][1].as_f64().unwrap(),
+            ];
+            let p = r.primitive(phi, Schedule::Staged).unwrap();
+            peri::scene::anim::frame_count(p.expansion_s(), 1, 0.2)
+        })
+        .sum();
+    let frames = dir.path().join("frames/");
+    peri()
+        .args(["record", "--plan", plan_json.to_str().unwrap()])
+        .args(["--fps", "5", "--size", "80x50", "--out"])
+        .arg(&frames)
+        .assert()
+        .success();
+    assert_eq!(fs::read_dir(&frames).unwrap().count(), expected);
+    // A plan and a gait at once, or a plan of another design's angles, are refused.
+    crate::common::rejects(
+        &[
+            "record",
+            "--plan",
+            plan_json.to_str().unwrap(),
+            "--preset",
+            "left",
+            "--out",
+            "x.gif",
+        ],
+        &["--preset"],
+    );
+    let mut bad = file.clone();
+    bad["cycles"][0]["phi_deg"][0] = serde_json::json!(999.0);
+    let bad_json = dir.path().join("bad.json");
+    fs::write(&bad_json, bad.to_string()).unwrap();
+    crate::common::rejects(
+        &[
+            "record",
+            "--plan",
+            bad_json.to_str().unwrap(),
+            "--out",
+            "x.gif",
+        ],
+        &["--plan", "cycle 1: phi_deg[0] = 999: allowed 0..="],
+    );
+    assert!(!std::path::Path::new("x.gif").exists());
+}

@@ -41,6 +41,7 @@ fn spec(out: PathBuf) -> RecordSpec {
         slowdown: 1.0,
         overlay: false,
         out,
+        route: None,
     }
 }
 
