@@ -340,7 +340,34 @@ fn top_view(
         None => vec![FloorPose::IDENTITY],
     };
     // What to frame: the start, the goal, the obstacles and the route.
-    let (centre, scale) = match d.held {
+    // The view holds still while the pointer is over it (a click lands where it was aimed)
+    // and frames everything again when it leaves.
+    let hovered = ui
+        .input(|i| i.pointer.hover_pos())
+        .is_some_and(|p| rect.contains(p));
+    let kept = d
+        .frame
+        .filter(|f| hovered && f.rect == rect)
+        .map(|f| (f.centre, f.scale));
+    // Or while everything still fits in it: the view only moves to show what left it.
+    let fits = |f: &TopFrame| {
+        let inside = |p: [f64; 2], r: f64| {
+            let s = f.to_screen(p);
+            let r = (r * f.scale) as f32;
+            f.rect.shrink(2.0).contains(s - vec2(r, r))
+                && f.rect.shrink(2.0).contains(s + vec2(r, r))
+        };
+        poses.iter().all(|p| inside([p.x_mm, p.y_mm], 60.0))
+            && d.goal.is_none_or(|g| inside([g.x_mm, g.y_mm], 20.0))
+            && d.obstacles
+                .iter()
+                .all(|o| o.outline(16).iter().all(|&p| inside(p, 0.0)))
+    };
+    let still = d
+        .frame
+        .filter(|f| f.rect == rect && fits(f))
+        .map(|f| (f.centre, f.scale));
+    let (centre, scale) = match d.held.or(kept).or(still) {
         Some(h) => h,
         None => {
             let mut lo = [-100.0f64, -60.0];
@@ -353,7 +380,7 @@ fn top_view(
                 add([p.x_mm, p.y_mm], 80.0);
             }
             if let Some(g) = d.goal {
-                add([g.x_mm, g.y_mm], 80.0);
+                add([g.x_mm, g.y_mm], 60.0);
             }
             for o in &d.obstacles {
                 for p in o.outline(16) {
@@ -441,6 +468,13 @@ fn top_view(
                 Stroke::new(1.0, blue),
             ));
         }
+        painter.text(
+            f.to_screen([0.0, 0.0]),
+            egui::Align2::CENTER_CENTER,
+            "start, facing +Y",
+            egui::FontId::proportional(11.0),
+            Color32::from_gray(90),
+        );
         let path: Vec<Pos2> = poses
             .iter()
             .map(|p| f.to_screen([p.x_mm, p.y_mm]))
@@ -611,6 +645,177 @@ fn controls(
         ui.selectable_value(&mut d.tool, Tool::Rect, "rectangle")
             .on_hover_text("click the floor to add a rectangle (right-click one to delete it)");
     });
+    // Plan.
+    ui.horizontal_wrapped(|ui| {
+        let goal = d.planner_goal();
+        let plan = ui
+            .add_enabled(goal.is_some(), egui::Button::new("Plan"))
+            .on_hover_text("the fewest cycles to the goal around the obstacles")
+            .on_disabled_hover_text("click the top view to set a goal first");
+        if plan.clicked()
+            && let Some(goal) = goal
+        {
+            d.query = Some(PlanQuery {
+                goal,
+                obstacles: d.obstacles.clone(),
+                max_cycles: d.max_cycles,
+            });
+            d.route = RouteKind::Planned;
+            view.playback.showing = Showing::Route;
+            view.playback.playing = false;
+            view.playback.t_s = 0.0;
+        }
+        if planning {
+            ui.spinner();
+            ui.label("planning…");
+        }
+    });
+    let outcome = drive.and_then(|s| s.plan.as_ref());
+    if let Some(o) = outcome {
+        let stale = d
+            .query
+            .as_ref()
+            .is_some_and(|q| Some(q.goal) != d.planner_goal() || q.obstacles != d.obstacles);
+        match &o.plan {
+            Ok(p) => {
+                let duration: f64 = drive
+                    .and_then(|s| s.actions.as_ref().ok())
+                    .map_or(0.0, |a| {
+                        p.cycles
+                            .iter()
+                            .map(|&k| 2.0 * a.prims[k].expansion_s())
+                            .sum()
+                    });
+                ui.label(format!(
+                    "planned: {} cycles, {duration:.1} s of crawling ({} expansions, {:.0} ms)",
+                    p.cycles.len(),
+                    p.expansions,
+                    o.compute_s * 1e3
+                ));
+            }
+            Err(e) => {
+                ui.colored_label(ui.visuals().error_fg_color, format!("no plan: {e}"));
+            }
+        }
+        if stale {
+            ui.label("(of the goal and obstacles as they were: Plan again)");
+        }
+    }
+    ui.horizontal_wrapped(|ui| {
+        let has_plan = outcome.is_some_and(|o| o.plan.is_ok());
+        if ui
+            .add_enabled(has_plan, egui::Button::new("play plan"))
+            .clicked()
+        {
+            d.route = RouteKind::Planned;
+            view.playback.showing = Showing::Route;
+            view.playback.t_s = 0.0;
+            view.playback.playing = true;
+        }
+        if ui
+            .add_enabled(!d.driven.is_empty(), egui::Button::new("play drive"))
+            .clicked()
+        {
+            d.route = RouteKind::Driven;
+            view.playback.showing = Showing::Route;
+            view.playback.t_s = 0.0;
+            view.playback.playing = true;
+        }
+    });
+    ui.separator();
+    // Drive.
+    ui.horizontal_wrapped(|ui| {
+        ui.label("drive:");
+        let n = d.turn as i32;
+        if ui
+            .button("left")
+            .on_hover_text("left arrow key: a cycle turning left")
+            .clicked()
+        {
+            out.push(Command::Drive(n));
+        }
+        if ui
+            .button("forward")
+            .on_hover_text("up arrow key: the straightest cycle")
+            .clicked()
+        {
+            out.push(Command::Drive(0));
+        }
+        if ui
+            .button("right")
+            .on_hover_text("right arrow key: a cycle turning right")
+            .clicked()
+        {
+            out.push(Command::Drive(-n));
+        }
+        if ui
+            .add_enabled(!d.driven.is_empty(), egui::Button::new("undo cycle"))
+            .on_hover_text("Backspace: take back the last cycle")
+            .clicked()
+        {
+            out.push(Command::UndoDrive);
+        }
+        if ui
+            .add_enabled(!d.driven.is_empty(), egui::Button::new("clear"))
+            .clicked()
+        {
+            d.driven.clear();
+            view.playback.t_s = 0.0;
+        }
+    });
+    ui.horizontal_wrapped(|ui| {
+        ui.label("turn amount:");
+        for k in 1..=DRIVE_TURNS {
+            ui.selectable_value(&mut d.turn, k, format!("{k}/{DRIVE_TURNS}"));
+        }
+    });
+    if let Some((a, order)) = drive.and_then(|s| d.order(s)) {
+        let end = order
+            .iter()
+            .fold(FloorPose::IDENTITY, |p, &k| p.compose(&a.prims[k].motion));
+        ui.label(format!(
+            "{} cycles {}: body at ({:.1}, {:.1}) mm, heading {:.1}°",
+            order.len(),
+            match d.route {
+                RouteKind::Driven => "driven",
+                RouteKind::Planned => "planned",
+                RouteKind::Loaded => "of the plan file",
+            },
+            end.x_mm,
+            end.y_mm,
+            end.heading_rad.to_degrees()
+        ));
+    }
+    if d.route == RouteKind::Loaded
+        && let (Some(file), Some(Ok(a))) = (&d.loaded, drive.map(|s| &s.actions))
+    {
+        match loaded_order(file, a) {
+            Err(why) => {
+                ui.colored_label(ui.visuals().error_fg_color, format!("plan file: {why}"));
+            }
+            Ok(order) => {
+                let poses: Vec<FloorPose> = order
+                    .iter()
+                    .scan(FloorPose::IDENTITY, |p, &k| {
+                        *p = p.compose(&a.prims[k].motion);
+                        Some(*p)
+                    })
+                    .collect();
+                match file.mismatch(&poses) {
+                    Some(why) => {
+                        ui.colored_label(ui.visuals().error_fg_color, format!("plan file: {why}"));
+                    }
+                    None => {
+                        ui.label("plan file: every cycle ends where the file expects");
+                    }
+                }
+            }
+        }
+    }
+    if let Some(Err(e)) = drive.map(|s| &s.actions) {
+        ui.colored_label(ui.visuals().error_fg_color, format!("no primitives: {e}"));
+    }
+    ui.separator();
     // The goal and the selected obstacle, typed.
     let mut refused = std::mem::take(&mut d.refused);
     if let Some(mut g) = d.goal {
@@ -743,177 +948,6 @@ fn controls(
         }
     });
     ui.separator();
-    // Plan.
-    ui.horizontal_wrapped(|ui| {
-        let goal = d.planner_goal();
-        let plan = ui
-            .add_enabled(goal.is_some(), egui::Button::new("Plan"))
-            .on_hover_text("the fewest cycles to the goal around the obstacles")
-            .on_disabled_hover_text("click the top view to set a goal first");
-        if plan.clicked()
-            && let Some(goal) = goal
-        {
-            d.query = Some(PlanQuery {
-                goal,
-                obstacles: d.obstacles.clone(),
-                max_cycles: d.max_cycles,
-            });
-            d.route = RouteKind::Planned;
-            view.playback.showing = Showing::Route;
-            view.playback.playing = false;
-            view.playback.t_s = 0.0;
-        }
-        if planning {
-            ui.spinner();
-            ui.label("planning…");
-        }
-    });
-    let outcome = drive.and_then(|s| s.plan.as_ref());
-    if let Some(o) = outcome {
-        let stale = d
-            .query
-            .as_ref()
-            .is_some_and(|q| Some(q.goal) != d.planner_goal() || q.obstacles != d.obstacles);
-        match &o.plan {
-            Ok(p) => {
-                let duration: f64 = drive
-                    .and_then(|s| s.actions.as_ref().ok())
-                    .map_or(0.0, |a| {
-                        p.cycles
-                            .iter()
-                            .map(|&k| 2.0 * a.prims[k].expansion_s())
-                            .sum()
-                    });
-                ui.label(format!(
-                    "planned: {} cycles, {duration:.1} s of crawling ({} expansions, {:.0} ms)",
-                    p.cycles.len(),
-                    p.expansions,
-                    o.compute_s * 1e3
-                ));
-            }
-            Err(e) => {
-                ui.colored_label(ui.visuals().error_fg_color, format!("no plan: {e}"));
-            }
-        }
-        if stale {
-            ui.label("(of the goal and obstacles as they were: Plan again)");
-        }
-    }
-    ui.horizontal_wrapped(|ui| {
-        let has_plan = outcome.is_some_and(|o| o.plan.is_ok());
-        if ui
-            .add_enabled(has_plan, egui::Button::new("play plan"))
-            .clicked()
-        {
-            d.route = RouteKind::Planned;
-            view.playback.showing = Showing::Route;
-            view.playback.t_s = 0.0;
-            view.playback.playing = true;
-        }
-        if ui
-            .add_enabled(!d.driven.is_empty(), egui::Button::new("play drive"))
-            .clicked()
-        {
-            d.route = RouteKind::Driven;
-            view.playback.showing = Showing::Route;
-            view.playback.t_s = 0.0;
-            view.playback.playing = true;
-        }
-    });
-    ui.separator();
-    // Drive.
-    ui.horizontal_wrapped(|ui| {
-        ui.label("drive:");
-        let n = d.turn as i32;
-        if ui
-            .button("left")
-            .on_hover_text("←: a cycle turning left")
-            .clicked()
-        {
-            out.push(Command::Drive(n));
-        }
-        if ui
-            .button("forward")
-            .on_hover_text("↑: the straightest cycle")
-            .clicked()
-        {
-            out.push(Command::Drive(0));
-        }
-        if ui
-            .button("right")
-            .on_hover_text("→: a cycle turning right")
-            .clicked()
-        {
-            out.push(Command::Drive(-n));
-        }
-        if ui
-            .add_enabled(!d.driven.is_empty(), egui::Button::new("undo cycle"))
-            .on_hover_text("Backspace: take back the last cycle")
-            .clicked()
-        {
-            out.push(Command::UndoDrive);
-        }
-        if ui
-            .add_enabled(!d.driven.is_empty(), egui::Button::new("clear"))
-            .clicked()
-        {
-            d.driven.clear();
-            view.playback.t_s = 0.0;
-        }
-    });
-    ui.horizontal_wrapped(|ui| {
-        ui.label("turn amount:");
-        for k in 1..=DRIVE_TURNS {
-            ui.selectable_value(&mut d.turn, k, format!("{k}/{DRIVE_TURNS}"));
-        }
-    });
-    if let Some((a, order)) = drive.and_then(|s| d.order(s)) {
-        let end = order
-            .iter()
-            .fold(FloorPose::IDENTITY, |p, &k| p.compose(&a.prims[k].motion));
-        ui.label(format!(
-            "{} cycles {}: body at ({:.1}, {:.1}) mm, heading {:.1}°",
-            order.len(),
-            match d.route {
-                RouteKind::Driven => "driven",
-                RouteKind::Planned => "planned",
-                RouteKind::Loaded => "of the plan file",
-            },
-            end.x_mm,
-            end.y_mm,
-            end.heading_rad.to_degrees()
-        ));
-    }
-    if d.route == RouteKind::Loaded
-        && let (Some(file), Some(Ok(a))) = (&d.loaded, drive.map(|s| &s.actions))
-    {
-        match loaded_order(file, a) {
-            Err(why) => {
-                ui.colored_label(ui.visuals().error_fg_color, format!("plan file: {why}"));
-            }
-            Ok(order) => {
-                let poses: Vec<FloorPose> = order
-                    .iter()
-                    .scan(FloorPose::IDENTITY, |p, &k| {
-                        *p = p.compose(&a.prims[k].motion);
-                        Some(*p)
-                    })
-                    .collect();
-                match file.mismatch(&poses) {
-                    Some(why) => {
-                        ui.colored_label(ui.visuals().error_fg_color, format!("plan file: {why}"));
-                    }
-                    None => {
-                        ui.label("plan file: every cycle ends where the file expects");
-                    }
-                }
-            }
-        }
-    }
-    if let Some(Err(e)) = drive.map(|s| &s.actions) {
-        ui.colored_label(ui.visuals().error_fg_color, format!("no primitives: {e}"));
-    }
-    ui.separator();
     // Files.
     ui.horizontal_wrapped(|ui| {
         let l = ui.label("plan file").id;
@@ -998,15 +1032,18 @@ impl super::Studio {
         }
         let snap = self.sim.drive()?;
         let (a, order) = self.view.drive.order(&snap)?;
+        let d = &self.view.drive;
         (!order.is_empty()).then(|| crate::record::animation::Route {
             schedule: a.schedule,
             cycles: order.iter().map(|&k| a.prims[k].phi_deg).collect(),
+            obstacles: d.obstacles.clone(),
+            goal: d.goal.map(|g| ([g.x_mm, g.y_mm], g.heading_deg, d.tol_mm)),
         })
     }
 
     /// The route shown (the plan, or the drive if no plan is shown), its primitives in order,
     /// and the poses after each cycle; or why there is none.
-    fn route_for_file(&self) -> Result<(Arc<Actions>, Vec<usize>, Vec<FloorPose>), String> {
+    fn route_for_file(&self) -> Result<RouteForFile, String> {
         let snap = self
             .sim
             .drive()
@@ -1089,7 +1126,7 @@ impl super::Studio {
             let used: Vec<&crate::model::plan::Primitive> = owned.iter().collect();
             crate::model::plan::schedule_rows(&used, 1.0 / rate)
         };
-        let most = crate::cli::plan::MAX_SCHEDULE_ROWS;
+        let most = crate::io::plan::MAX_SCHEDULE_ROWS;
         if rows > most as f64 {
             return self.say(super::state::Status::error(format!(
                 "cannot save {}: the schedule would have {rows:.0} rows, more than the {most} a \
@@ -1104,7 +1141,7 @@ impl super::Studio {
             Box::new(move || {
                 let used: Vec<&crate::model::plan::Primitive> = owned.iter().collect();
                 let sched = crate::model::plan::servo_schedule(&used, omega, 1.0 / rate);
-                crate::cli::plan::schedule_csv(&sched)
+                crate::io::plan::schedule_csv(&sched)
                     .map_err(|e| super::command::ContentError::Schedule(e.to_string()))
             }),
         );
@@ -1147,6 +1184,9 @@ impl super::Studio {
         )));
     }
 }
+
+/// A route for a file: its actions, their order, the poses after each cycle.
+type RouteForFile = (Arc<Actions>, Vec<usize>, Vec<FloorPose>);
 
 /// The primitives of a route, owned (for a closure run off the UI thread).
 fn used_owned(a: &Actions, order: &[usize]) -> Vec<crate::model::plan::Primitive> {

@@ -25,7 +25,7 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
         "← / →",
         "step back / forward (drive tab: a cycle left / right)",
     ),
-    ("↑", "drive tab: a straight cycle"),
+    ("Up arrow", "drive tab: a straight cycle"),
     ("Backspace", "drive tab: take back the last cycle driven"),
     ("Delete", "drive tab: delete the obstacle selected"),
     ("Home", "rewind"),

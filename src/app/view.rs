@@ -147,6 +147,13 @@ pub fn build(
 ) -> Option<AnimFrame> {
     let (state, frame) = scene_state(view, s, drive);
     build_with(&state, &view.options.scene, scene);
+    if view.drive.shown() || view.playback.showing == Showing::Route {
+        let d = &view.drive;
+        let goal = d
+            .goal()
+            .map(|g| ([g.x_mm, g.y_mm], g.heading_deg, d.tol_mm));
+        crate::scene::floor_items(d.obstacles(), goal, scene, None);
+    }
     if view.options.follow
         && view.playback.showing != Showing::Pose
         && let Some(b) = scene.robot_bounds

@@ -70,11 +70,7 @@ impl<W: Write> Write for Stdout<W> {
     }
 }
 
-/// Rounds to 1e-6 (nanometres, micro-newtons) for stable, readable output; maps −0 to 0.
-pub fn r6(x: f64) -> f64 {
-    let r = (x * 1e6).round() / 1e6;
-    if r == 0.0 { 0.0 } else { r }
-}
+pub use crate::io::plan::r6;
 
 fn io(e: impl std::fmt::Display) -> CliError {
     CliError::Failure(format!("cannot write output: {e}"))

@@ -15,8 +15,7 @@ use std::path::{Path, PathBuf};
 
 pub use crate::io::plan::MAX_OBSTACLES;
 use crate::io::plan::{GoalJson, PlanFile, PrimitiveRow};
-/// Most rows a schedule file may hold.
-pub const MAX_SCHEDULE_ROWS: usize = 2_000_000;
+pub use crate::io::plan::{MAX_SCHEDULE_ROWS, schedule_csv};
 
 #[derive(Debug, clap::Args)]
 pub struct InverseArgs {
@@ -238,15 +237,6 @@ struct CycleRow {
     x_mm: f64,
     y_mm: f64,
     heading_deg: f64,
-}
-
-/// The servo schedule as CSV text.
-pub fn schedule_csv(rows: &[ScheduleRow]) -> Result<Vec<u8>, csv::Error> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r)?;
-    }
-    w.into_inner().map_err(|e| e.into_error().into())
 }
 
 pub fn run_plan(a: &PlanArgs, p: &Params, format: Format, out: &mut impl Write) -> CliResult {

@@ -90,6 +90,12 @@ pub fn spec(a: &Args, p: &Params) -> Result<RecordSpec, CliError> {
             Some(Route {
                 schedule: plan.schedule,
                 cycles: plan.cycles.iter().map(|c| c.phi_deg).collect(),
+                obstacles: plan.obstacles.clone(),
+                goal: Some((
+                    [plan.goal.x_mm, plan.goal.y_mm],
+                    plan.goal.heading_deg,
+                    plan.goal.tol_mm,
+                )),
             })
         }
         None => None,

@@ -67,8 +67,22 @@ pub struct PrimitiveRow {
     pub expansion_s: f64,
 }
 
-fn r6(x: f64) -> f64 {
-    crate::cli::output::r6(x)
+/// Rounds to 1e-6 (nanometres, micro-newtons) for stable, readable output; maps −0 to 0.
+pub fn r6(x: f64) -> f64 {
+    let r = (x * 1e6).round() / 1e6;
+    if r == 0.0 { 0.0 } else { r }
+}
+
+/// Most rows a schedule file may hold.
+pub const MAX_SCHEDULE_ROWS: usize = 2_000_000;
+
+/// The servo schedule as CSV text.
+pub fn schedule_csv(rows: &[crate::model::plan::ScheduleRow]) -> Result<Vec<u8>, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.into_inner().map_err(|e| e.into_error().into())
 }
 
 impl PrimitiveRow {

@@ -75,6 +75,10 @@ pub struct Route {
     pub schedule: Schedule,
     /// Each cycle's final servo angles φL, φR, degrees.
     pub cycles: Vec<[f64; 2]>,
+    /// Drawn on the floor: the obstacles, and the goal (position mm, heading degrees,
+    /// position tolerance mm).
+    pub obstacles: Vec<crate::model::plan::Obstacle>,
+    pub goal: Option<([f64; 2], f64, f64)>,
 }
 
 impl Route {
@@ -497,9 +501,19 @@ pub fn record(
         return Err(RecordError::Cancelled);
     }
     let aspect = w as f32 / h as f32;
+    let floor = |data: &mut SceneData, bounds: Option<&mut crate::scene::Bounds>| {
+        if let Some(r) = &spec.route {
+            crate::scene::floor_items(&r.obstacles, r.goal, data, bounds);
+        }
+    };
     let cameras = match spec.camera.preset() {
-        // One camera for the whole recording, framing every frame and the path.
-        Some(p) => Cameras::Fixed(Camera::framing(p, &crawl.view_bounds(), aspect)),
+        // One camera for the whole recording, framing every frame, the path and the floor's
+        // obstacles and goal.
+        Some(p) => {
+            let mut bounds = crawl.view_bounds();
+            floor(&mut SceneData::default(), Some(&mut bounds));
+            Cameras::Fixed(Camera::framing(p, &bounds, aspect))
+        }
         None => Cameras::Follow(crawl.follow(aspect)),
     };
     if cancelled() {
@@ -552,6 +566,7 @@ pub fn record(
         s.robot = f.robot;
         s.trace_mm.push(f.front_mm);
         build(s, &mut data);
+        floor(&mut data, None);
         if batch.len() == filled {
             batch.push(vec![0; frame_bytes]);
         }

@@ -647,3 +647,96 @@ pub fn build_with(state: &SceneState, options: &SceneOptions, out: &mut SceneDat
     }
     out.robot_bounds = Some(bounds);
 }
+
+/// Height of an obstacle drawn on the floor, mm (the planner treats obstacles as walls of any
+/// height).
+pub const OBSTACLE_HEIGHT_MM: f32 = 30.0;
+
+/// Adds the drive's floor items to a built scene: each obstacle as a grey prism
+/// `OBSTACLE_HEIGHT_MM` tall, and the goal as a green ring (its position tolerance) with an
+/// arrow along its heading (degrees, anticlockwise from +Y). Not part of the robot's bounds;
+/// `bounds` (if given) takes them, for framing a fixed camera.
+pub fn floor_items(
+    obstacles: &[crate::model::plan::Obstacle],
+    goal: Option<([f64; 2], f64, f64)>,
+    out: &mut SceneData,
+    bounds: Option<&mut Bounds>,
+) {
+    let mut unbounded = Bounds::EMPTY;
+    let mut tri = TriangleSink {
+        out: &mut out.marks,
+        bounds: &mut unbounded,
+    };
+    let grey = [0.62, 0.62, 0.64, 1.0];
+    let side = [0.5, 0.5, 0.53, 1.0];
+    let h = OBSTACLE_HEIGHT_MM;
+    for o in obstacles {
+        let pts: Vec<Vec3> = o
+            .outline(32)
+            .iter()
+            .map(|p| Vec3::new(p[0] as f32, p[1] as f32, 0.0))
+            .collect();
+        let n = pts.len();
+        let up = Vec3::Z * h;
+        for i in 1..n.saturating_sub(1) {
+            tri.triangle(pts[0] + up, pts[i] + up, pts[i + 1] + up, grey);
+        }
+        for i in 0..n {
+            let (a, b) = (pts[i], pts[(i + 1) % n]);
+            tri.quad(a, b, b + up, a + up, side);
+        }
+    }
+    if let Some((at, heading_deg, tol_mm)) = goal {
+        let green = [0.1, 0.55, 0.25, 1.0];
+        let c = Vec3::new(at[0] as f32, at[1] as f32, 0.4);
+        let (r0, r1) = ((tol_mm as f32 - 1.5).max(0.5), tol_mm as f32 + 1.5);
+        let k = 48;
+        for i in 0..k {
+            let a = std::f32::consts::TAU * i as f32 / k as f32;
+            let b = std::f32::consts::TAU * (i + 1) as f32 / k as f32;
+            let (ua, ub) = (
+                Vec3::new(a.cos(), a.sin(), 0.0),
+                Vec3::new(b.cos(), b.sin(), 0.0),
+            );
+            tri.quad(c + ua * r0, c + ub * r0, c + ub * r1, c + ua * r1, green);
+        }
+        let hd = (heading_deg as f32).to_radians();
+        let fwd = Vec3::new(-hd.sin(), hd.cos(), 0.0);
+        let across = Vec3::new(fwd.y, -fwd.x, 0.0);
+        let len = r1 + 25.0;
+        tri.quad(
+            c - across * 1.5,
+            c + across * 1.5,
+            c + across * 1.5 + fwd * (len - 8.0),
+            c - across * 1.5 + fwd * (len - 8.0),
+            green,
+        );
+        let base = c + fwd * (len - 8.0);
+        tri.triangle(
+            base + across * 5.0,
+            base + fwd * 8.0,
+            base - across * 5.0,
+            green,
+        );
+        tri.triangle(
+            base - across * 5.0,
+            base + fwd * 8.0,
+            base + across * 5.0,
+            green,
+        );
+    }
+    if let Some(b) = bounds {
+        if let Some((at, _, tol_mm)) = goal {
+            let r = tol_mm as f32 + 30.0;
+            let c = Vec3::new(at[0] as f32, at[1] as f32, 0.0);
+            b.add(c + Vec3::new(r, r, 0.0));
+            b.add(c - Vec3::new(r, r, 0.0));
+        }
+        for o in obstacles {
+            for p in o.outline(16) {
+                b.add(Vec3::new(p[0] as f32, p[1] as f32, 0.0));
+                b.add(Vec3::new(p[0] as f32, p[1] as f32, h));
+            }
+        }
+    }
+}

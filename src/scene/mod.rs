@@ -8,6 +8,6 @@ pub mod geometry;
 pub mod mesh;
 pub mod state;
 
-pub use build::{SceneOptions, build, build_with};
+pub use build::{SceneOptions, build, build_with, floor_items};
 pub use mesh::{Bounds, LineVertex, MeshVertex, SceneData};
 pub use state::{CellPhase, CellShape, RobotShape, SceneState};

@@ -379,15 +379,13 @@ impl Sim {
     /// Waits until the drive's actions (and the plan asked for, if one was) for `version` or
     /// newer are published, or `timeout` passes.
     pub fn wait_for_drive(&self, version: u64, timeout: Duration) -> bool {
+        let wants_plan = lock(&self.shared.inbox)
+            .drive
+            .as_ref()
+            .is_some_and(|r| r.plan.is_some());
         self.wait_until(timeout, |out| {
             out.drive.as_ref().is_some_and(|d| {
-                d.version >= version
-                    && (d.actions.is_err()
-                        || d.plan.is_some()
-                        || !lock(&self.shared.inbox)
-                            .drive
-                            .as_ref()
-                            .is_some_and(|r| r.plan.is_some()))
+                d.version >= version && (d.actions.is_err() || d.plan.is_some() || !wants_plan)
             }) || out.error.as_ref().is_some_and(|e| e.version >= version)
         })
     }
