@@ -172,3 +172,57 @@ fn plan_1m_10_obstacles(b: divan::Bencher) {
         .unwrap()
     });
 }
+
+/// What the window's drive tab computes when a design parameter changes: the 16 × 16 table,
+/// its actions and each action's expansion traced every 2 ms for playback.
+#[divan::bench(sample_count = 5)]
+fn drive_actions_16(b: divan::Bencher) {
+    use peri::model::plan::Schedule;
+    use peri::sim::drive::{DRIVE_GRID, DRIVE_TURNS, DriveRequest, compute_actions};
+    let p = Params::defaults();
+    let req = DriveRequest {
+        schedule: Schedule::Staged,
+        grid: DRIVE_GRID,
+        turns: DRIVE_TURNS,
+        plan: None,
+    };
+    b.bench(|| compute_actions(&p, &req, &|| false).unwrap().unwrap());
+}
+
+/// One frame of a 40-cycle route in the window (what a drive key press costs before its
+/// cycle is on screen): the route's crawl, the frame at the start of its last cycle, the
+/// front plate's trail up to it, and the scene built. Target: well within one frame (16 ms).
+#[divan::bench(sample_count = 20)]
+fn drive_route_frame_40_cycles(b: divan::Bencher) {
+    use peri::app::drive::route_crawl;
+    use peri::model::plan::Schedule;
+    use peri::scene::{SceneData, SceneState, build};
+    use peri::sim::drive::{DRIVE_GRID, DRIVE_TURNS, DriveRequest, compute_actions};
+    let p = Params::defaults();
+    let req = DriveRequest {
+        schedule: Schedule::Staged,
+        grid: DRIVE_GRID,
+        turns: DRIVE_TURNS,
+        plan: None,
+    };
+    let a = compute_actions(&p, &req, &|| false).unwrap().unwrap();
+    let order: Vec<usize> = (0..40).map(|k| [0, 1, 2][k % 3] % a.prims.len()).collect();
+    let mut data = SceneData::default();
+    b.bench_local(|| {
+        let crawl = route_crawl(&a, &order);
+        let i = crawl.frame_at(crawl.cycle_start_s(39));
+        let trace: Vec<[f64; 2]> = (0..=i)
+            .step_by(4)
+            .chain([i])
+            .filter_map(|j| crawl.front_mm(j))
+            .collect();
+        let f = crawl.frame(i).unwrap();
+        let state = SceneState {
+            robot: f.robot,
+            ghost: None,
+            trace_mm: trace,
+        };
+        build(&state, &mut data);
+        data.opaque.len()
+    });
+}

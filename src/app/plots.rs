@@ -170,6 +170,56 @@ fn contents(
 
 /// The sweep or map axes of the figure shown: each a parameter chosen from the parameter table
 /// and its range, typed.
+/// The turning map's radius contour, typed: empty for none, else a radius in mm (negative for
+/// a right turn), applied whole on Enter or refused as typed.
+fn radius_row(ui: &mut Ui, radius: &mut Option<f64>, refused: &mut BTreeMap<String, Refused>) {
+    const KEY: &str = "turning radius";
+    ui.horizontal_wrapped(|ui| {
+        let l = ui.label("cycles of radius, mm").id;
+        let shown = refused.get(KEY).map_or_else(
+            || radius.map_or_else(String::new, super::numfield::format_value),
+            |r| r.typed.clone(),
+        );
+        let (b, typed) =
+            super::numfield::text_box(ui, ui.scope_id().with(KEY), &shown, 64.0);
+        b.labelled_by(l).on_hover_text(
+            "draws where crawl cycles turn with this radius (negative: to the right) and marks              the one that travels furthest; empty for none",
+        );
+        ui.label("(− for right)");
+        if let Some(text) = typed {
+            if text.trim().is_empty() {
+                *radius = None;
+                refused.remove(KEY);
+            } else {
+                match super::numfield::parse_number(&text) {
+                    Ok(v) if v.is_finite() && v.abs() >= 1.0 && v.abs() <= 1e6 => {
+                        *radius = Some(v);
+                        refused.remove(KEY);
+                    }
+                    Ok(v) => {
+                        refused.insert(
+                            KEY.into(),
+                            Refused::new(
+                                text,
+                                format!(
+                                    "radius = {v}: allowed 1..=1e6 mm either way (negative: a \
+                                     right turn), or empty for none"
+                                ),
+                            ),
+                        );
+                    }
+                    Err(why) => {
+                        refused.insert(KEY.into(), Refused::new(text, format!("radius = {why}")));
+                    }
+                }
+            }
+        }
+    });
+    if let Some(r) = refused.get(KEY) {
+        ui.colored_label(ui.visuals().error_fg_color, &r.why);
+    }
+}
+
 fn settings(ui: &mut Ui, view: &mut ViewState, design: &Design) {
     let p = &mut view.plots;
     match p.tab {
@@ -191,7 +241,10 @@ fn settings(ui: &mut Ui, view: &mut ViewState, design: &Design) {
                 stat_row(ui, &mut p.stat, "per design");
             }
         }
-        FigureId::TurningMap => stat_row(ui, &mut p.stat, "of the design"),
+        FigureId::TurningMap => {
+            stat_row(ui, &mut p.stat, "of the design");
+            radius_row(ui, &mut p.turning_radius_mm, &mut p.refused);
+        }
         FigureId::DesignMap => {
             stat_row(ui, &mut p.stat, "per design");
             let m = &mut p.map;
@@ -1062,7 +1115,17 @@ fn picked(
         Pick::Servos => {
             let h = panel.heatmap()?;
             let (ix, iy) = h.cell_at(pos.x, pos.y)?;
-            let phi = [h.x[ix], h.y[iy]];
+            // Near the radius contour's best cycle (within half a cell): its exact angles.
+            let (w, hh) = h.cell_size();
+            let best = panel.marks.iter().find(|m| {
+                m.kind == crate::figures::MarkKind::Stable
+                    && (m.at[0] - pos.x).abs() <= w / 2.0
+                    && (m.at[1] - pos.y).abs() <= hh / 2.0
+            });
+            let phi = match best {
+                Some(m) => m.at,
+                None => [h.x[ix], h.y[iy]],
+            };
             Some(Command::LoadDesign {
                 params: design.params.clone(),
                 phi_deg: phi,

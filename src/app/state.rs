@@ -219,6 +219,8 @@ pub struct Plots {
     pub(crate) events_sweep: SweepSpec,
     pub(crate) map: MapSpec,
     pub(crate) turning_steps: usize,
+    /// The radius drawn on the turning map, mm (positive left, negative right), if any.
+    pub(crate) turning_radius_mm: Option<f64>,
     /// Which number of each design the Pareto fronts and the design map show, and of each cell
     /// the turning map: as designed, or a statistic as built (fewer samples than `peri`'s
     /// default, to stay live).
@@ -271,6 +273,7 @@ impl Default for Plots {
             },
             map: d.map,
             turning_steps: d.turning_steps,
+            turning_radius_mm: None,
             stat: crate::model::robust::StatSpec {
                 samples: LIVE_STAT_SAMPLES,
                 ..d.stat
@@ -348,6 +351,7 @@ impl Plots {
         s.events_sweep = self.events_sweep.clone();
         s.map = self.map.clone();
         s.turning_steps = self.turning_steps;
+        s.turning_radius_mm = self.turning_radius_mm;
         s.stat = self.stat;
         s.measurements = self.measurements.clone();
         s.landscape = self.landscape.clone();

@@ -899,6 +899,35 @@ fn every_listed_shortcut_does_what_f1_says() {
                     "{what}: {before:?} → {after:?}"
                 );
             }
+            "Up arrow" | "Backspace" => {
+                h.get_by_label("drive").click();
+                h.step();
+                step_until(&mut h, "the drive's primitives", |s| {
+                    s.sim().drive().is_some_and(|d| d.actions.is_ok())
+                });
+                h.key_press(Key::ArrowUp);
+                h.key_press(Key::ArrowUp);
+                h.step();
+                assert_eq!(h.state().view().drive().driven(), [0, 0], "{what}");
+                assert_eq!(playback(&h).0, Showing::Route, "{what}");
+                if *shortcut == "Backspace" {
+                    h.key_press(Key::Backspace);
+                    h.step();
+                    assert_eq!(h.state().view().drive().driven(), [0], "{what}");
+                }
+            }
+            "Delete" => {
+                h.get_by_label("drive").click();
+                h.step();
+                h.get_by_label("circle").click();
+                h.step();
+                let f = h.state().view().drive().frame().expect("the top view");
+                click_at(&mut h, f.to_screen([0.0, 150.0]));
+                assert_eq!(h.state().view().drive().obstacles().len(), 1);
+                h.key_press(Key::Delete);
+                h.step();
+                assert!(h.state().view().drive().obstacles().is_empty(), "{what}");
+            }
             other => panic!("the shortcut {other:?} ({what}) has no check of what it does"),
         }
         assert_eq!(
@@ -2413,4 +2442,81 @@ fn a_plan_saved_from_the_window_crawls_on_the_command_line_opens_again_and_recor
     );
     assert_eq!(&std::fs::read(&out).unwrap()[..6], b"GIF89a");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_radius_typed_on_the_turning_map_draws_its_cycles_and_a_click_loads_the_best() {
+    let mut h = harness();
+    step_until(&mut h, "the first snapshot", |s| s.snapshot().is_some());
+    figure(&mut h, FigureId::TurningMap);
+    type_into(&mut h, "cycles of radius, mm", "-150");
+    let has_contour = |s: &Studio| {
+        s.sim().figure().is_some_and(|f| {
+            f.id == FigureId::TurningMap
+                && !f.coarse
+                && f.figure.as_ref().is_ok_and(|fig| {
+                    fig.panels[0]
+                        .series
+                        .iter()
+                        .any(|x| x.name == "cycles of radius 150 mm (right)")
+                })
+        })
+    };
+    step_until(&mut h, "the radius contour", has_contour);
+    h.step();
+    let fig = h.sim_figure(FigureId::TurningMap);
+    let dots = fig.panels[0]
+        .series
+        .iter()
+        .find_map(|x| match &x.item {
+            Item::Points { points, .. } if x.name.starts_with("cycles of radius") => {
+                Some(points.clone())
+            }
+            _ => None,
+        })
+        .unwrap();
+    assert!(dots.len() > 10, "{} dots", dots.len());
+    // A right turn: φL above φR along the contour (but for small loops where the heading is
+    // not monotone, near the cells' snaps).
+    let right = dots.iter().filter(|p| p[0] > p[1]).count();
+    assert!(
+        right * 5 >= dots.len() * 4,
+        "{right} of {} dots",
+        dots.len()
+    );
+    let best = fig.panels[0]
+        .marks
+        .iter()
+        .find(|m| m.kind == MarkKind::Stable)
+        .expect("the best cycle marked");
+    // The one `peri inverse` gives on the same table.
+    let cli = crate::common::peri_json(&[
+        "inverse",
+        "--radius-mm",
+        "150",
+        "--right",
+        "--grid",
+        "24",
+        "--format",
+        "json",
+    ]);
+    let row = &cli["rows"][0];
+    let r6 = |x: f64| (x * 1e6).round() / 1e6;
+    assert_eq!(row["phi_l_deg"].as_f64().unwrap(), r6(best.at[0]));
+    assert_eq!(row["phi_r_deg"].as_f64().unwrap(), r6(best.at[1]));
+    // A click on it loads its exact angles.
+    let pos = h
+        .state()
+        .view()
+        .plots()
+        .screen_pos(0, best.at[0], best.at[1])
+        .unwrap();
+    click_at(&mut h, pos);
+    step_until(&mut h, "the servos to move", |s| {
+        s.design().phi_deg() != [0.0, 0.0]
+    });
+    assert_eq!(h.state().design().phi_deg(), best.at);
+    // What is not a radius is refused as typed, with why.
+    type_into(&mut h, "cycles of radius, mm", "0.5");
+    h.get_by_label_contains("radius = 0.5: allowed 1..=1e6 mm");
 }

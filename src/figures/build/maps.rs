@@ -163,7 +163,11 @@ pub(super) fn turning(
         Stat::Sd => format!("heading ψ, σ as built ({} samples)", stat.samples),
         _ => format!("heading ψ{which}"),
     };
-    let heading = panel(&title, psi, value, scale, range);
+    let mut heading = panel(&title, psi, value, scale, range);
+    let contour = match inp.turning_radius_mm {
+        Some(r) => radius_contour(robot, r, &mut heading, cancel)?,
+        None => String::new(),
+    };
     let residual = panel(
         &residual_title,
         residual,
@@ -174,10 +178,131 @@ pub(super) fn turning(
     Ok((
         format!("Turning map: heading over both servo angles{which}"),
         format!(
-            "Both servos driven from rest to (φL, φR) on a {n} × {n} grid; {said}, loop residual up to {worst:.3} mm (the loop closes where it is 0).{built} Dots: the Table-1 gait steps; cross: the servo angles now."
+            "Both servos driven from rest to (φL, φR) on a {n} × {n} grid; {said}, loop residual up to {worst:.3} mm (the loop closes where it is 0).{built} Dots: the Table-1 gait steps; cross: the servo angles now.{contour}"
         ),
         vec![heading, residual],
     ))
+}
+
+/// Final angles per servo of the crawl-cycle table the radius contour is drawn from.
+pub const CONTOUR_GRID: usize = 24;
+
+/// Draws on `panel` where crawl cycles (staged primitives, docs/model.md §14, on a
+/// `CONTOUR_GRID`² table of final angles) turn with radius `r_mm` (positive left, negative
+/// right), as small dots along the level line of the signed curvature, and marks the cycle
+/// `peri inverse --radius-mm` gives (the most travel). Returns what the caption says of it.
+fn radius_contour(
+    robot: &Robot,
+    r_mm: f64,
+    panel: &mut Panel,
+    cancel: Cancel,
+) -> Result<String, FigureError> {
+    use crate::model::plan::{Schedule, Want, inverse};
+    if !(r_mm.is_finite() && r_mm.abs() >= 1.0 && r_mm.abs() <= 1e6) {
+        return Err(FigureError::input(
+            "turning_radius_mm",
+            format!("{r_mm}: allowed 1..=1e6 mm either way (negative: a right turn)"),
+        ));
+    }
+    let n = CONTOUR_GRID;
+    let table = robot
+        .primitive_table(n, Schedule::Staged, &|| cancel())
+        .map_err(|e| FigureError::input("turning_radius_mm", e.to_string()))?
+        .ok_or(FigureError::Cancelled)?;
+    let max = deg(robot.tower.max_phi());
+    let at = |i: usize| max * (i + 1) as f64 / n as f64;
+    // Signed curvature minus the one wanted: zero on the contour.
+    let want = 1.0 / r_mm;
+    let g: Vec<f64> = table
+        .iter()
+        .map(|p| {
+            let r = p.radius_mm();
+            let k = if r.is_finite() && r > 0.0 {
+                p.heading_rad().signum() / r
+            } else {
+                0.0
+            };
+            k - want
+        })
+        .collect();
+    // Marching squares: each cell edge whose ends differ in sign is crossed once (linearly);
+    // a cell crossed twice gets its segment, dotted.
+    let mut dots = Vec::new();
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            let corner = |di: usize, dj: usize| {
+                let k = (j + dj) * n + i + di;
+                ([at(i + di), at(j + dj)], g[k])
+            };
+            let c = [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)];
+            let mut hits = Vec::new();
+            for e in 0..4 {
+                let ((pa, ga), (pb, gb)) = (c[e], c[(e + 1) % 4]);
+                if ga.is_finite() && gb.is_finite() && (ga < 0.0) != (gb < 0.0) {
+                    let t = ga / (ga - gb);
+                    hits.push([pa[0] + t * (pb[0] - pa[0]), pa[1] + t * (pb[1] - pa[1])]);
+                }
+            }
+            for pair in hits.chunks_exact(2) {
+                for s in 0..=4 {
+                    let t = s as f64 / 4.0;
+                    dots.push([
+                        pair[0][0] + t * (pair[1][0] - pair[0][0]),
+                        pair[0][1] + t * (pair[1][1] - pair[0][1]),
+                    ]);
+                }
+            }
+        }
+    }
+    let side = if r_mm > 0.0 { "left" } else { "right" };
+    let name = format!("cycles of radius {:.0} mm ({side})", r_mm.abs());
+    panel.series.push(Series {
+        name: name.clone(),
+        colour: pal::CURRENT,
+        item: Item::Points {
+            points: dots,
+            shape: Shape::Circle,
+            radius: 1.2,
+            filled: true,
+        },
+    });
+    let best = inverse(
+        robot,
+        &table,
+        n,
+        Want::Radius {
+            mm: r_mm.abs(),
+            left: r_mm > 0.0,
+        },
+    )
+    .map_err(|e| FigureError::input("turning_radius_mm", e.to_string()))?;
+    Ok(match best {
+        Some(p) => {
+            panel.marks.push(Mark::point(
+                MarkKind::Stable,
+                format!(
+                    "radius {:.0} mm, most travel: φL {:.1}°, φR {:.1}° ({:.1} mm per cycle)",
+                    r_mm.abs(),
+                    p.phi_deg[0],
+                    p.phi_deg[1],
+                    p.travel_mm()
+                ),
+                p.phi_deg[0],
+                p.phi_deg[1],
+            ));
+            format!(
+                " Small dots: the final angles of crawl cycles (staged, {n} × {n} table) that turn {side} with radius {:.0} mm; filled circle: the one that travels furthest, φL {:.1}°, φR {:.1}°, {:.2} mm per cycle (peri inverse --radius-mm); click near it to load those angles.",
+                r_mm.abs(),
+                p.phi_deg[0],
+                p.phi_deg[1],
+                p.travel_mm()
+            )
+        }
+        None => format!(
+            " No crawl cycle of this design turns {side} with radius {:.0} mm.",
+            r_mm.abs()
+        ),
+    })
 }
 
 /// The turning map of the design as built under `stat`, its progress counted in samples.

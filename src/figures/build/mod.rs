@@ -69,6 +69,9 @@ pub struct FigureInputs {
     pub map: MapSpec,
     /// Points per axis of the turning map.
     pub turning_steps: usize,
+    /// A turning radius to draw on the turning map, mm (positive: a left turn, negative: a
+    /// right one): where crawl cycles turn with it, and the one that travels furthest.
+    pub turning_radius_mm: Option<f64>,
     /// Samples of the design's tolerances of the as-built histograms.
     pub samples: usize,
 }
@@ -89,6 +92,7 @@ impl FigureInputs {
             events_sweep: SweepSpec::events(),
             map: MapSpec::default(),
             turning_steps: 32,
+            turning_radius_mm: None,
             samples: crate::model::robust::DEFAULT_SAMPLES,
         }
     }
@@ -124,6 +128,7 @@ pub fn relevant(id: FigureId, inp: &FigureInputs) -> FigureInputs {
         FigureId::TurningMap => {
             k.turning_steps = inp.turning_steps;
             k.stat = inp.stat;
+            k.turning_radius_mm = inp.turning_radius_mm;
         }
         FigureId::Tolerance => k.samples = inp.samples,
         FigureId::FreeTwist
