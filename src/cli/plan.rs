@@ -39,6 +39,34 @@ pub struct InverseArgs {
     /// Final angles per servo in the table searched (its grid over the servo range).
     #[arg(long, value_name = "N", default_value_t = 16)]
     pub grid: usize,
+    /// Also the cycle's scatter as built: its heading change and travel over N samples of the
+    /// design's tolerances (mean, σ, P10, P90), and how many samples cannot make it.
+    #[arg(long, value_name = "N")]
+    pub as_built: Option<usize>,
+    /// Seed of the samples as built.
+    #[arg(long, value_name = "S", default_value_t = crate::model::robust::DEFAULT_SEED)]
+    pub seed: u32,
+}
+
+/// A primitive and its scatter as built.
+#[derive(Debug, Serialize)]
+struct AsBuiltRow {
+    phi_l_deg: f64,
+    phi_r_deg: f64,
+    schedule: Schedule,
+    heading_deg: f64,
+    radius_mm: Option<f64>,
+    travel_mm: f64,
+    samples: usize,
+    failed: usize,
+    heading_deg_mean: f64,
+    heading_deg_sd: f64,
+    heading_deg_p10: f64,
+    heading_deg_p90: f64,
+    travel_mm_mean: f64,
+    travel_mm_sd: f64,
+    travel_mm_p10: f64,
+    travel_mm_p90: f64,
 }
 
 fn primitive_row(p: &Primitive) -> PrimitiveRow {
@@ -120,7 +148,38 @@ pub fn run_inverse(a: &InverseArgs, p: &Params, format: Format, out: &mut impl W
             ),
         }));
     };
-    rows(format, &[primitive_row(&best)], Default::default(), out)
+    let Some(n) = a.as_built else {
+        return rows(format, &[primitive_row(&best)], Default::default(), out);
+    };
+    crate::model::robust::check_samples(n).map_err(|_| {
+        CliError::Input(format!(
+            "--as-built = {n}: allowed 2..={} samples",
+            crate::model::tolerance::MAX_SAMPLES
+        ))
+    })?;
+    let built = crate::model::plan::primitive_as_built(p, best.phi_deg, a.schedule, n, a.seed)
+        .map_err(|e| CliError::Input(format!("--as-built: {e}")))?;
+    let b = primitive_row(&best);
+    let (h, t) = (&built.heading_deg, &built.travel_mm);
+    let row = AsBuiltRow {
+        phi_l_deg: b.phi_l_deg,
+        phi_r_deg: b.phi_r_deg,
+        schedule: b.schedule,
+        heading_deg: b.heading_deg,
+        radius_mm: b.radius_mm,
+        travel_mm: b.travel_mm,
+        samples: built.samples,
+        failed: built.failed,
+        heading_deg_mean: r6(h.mean),
+        heading_deg_sd: r6(h.sd),
+        heading_deg_p10: r6(h.p10),
+        heading_deg_p90: r6(h.p90),
+        travel_mm_mean: r6(t.mean),
+        travel_mm_sd: r6(t.sd),
+        travel_mm_p10: r6(t.p10),
+        travel_mm_p90: r6(t.p90),
+    };
+    rows(format, &[row], Default::default(), out)
 }
 
 #[derive(Debug, clap::Args)]

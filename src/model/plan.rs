@@ -1252,3 +1252,51 @@ impl Robot {
         Ok(out)
     }
 }
+
+/// A primitive as built: what its cycle does over samples of the design's own tolerances
+/// (docs/model.md §13), the same samples for every primitive (common random numbers).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrimitiveAsBuilt {
+    pub samples: usize,
+    /// Samples that cannot make the cycle: a servo range that ends short of its angles, or a
+    /// run the model gave up.
+    pub failed: usize,
+    /// Heading change per cycle, degrees, and travel per cycle, mm, of the others.
+    pub heading_deg: super::robust::Stats,
+    pub travel_mm: super::robust::Stats,
+}
+
+/// The primitive to `phi_deg` under `schedule` of `n` samples of `params` as built (seed
+/// `seed`), in parallel.
+pub fn primitive_as_built(
+    params: &super::params::Params,
+    phi_deg: [f64; 2],
+    schedule: Schedule,
+    n: usize,
+    seed: u32,
+) -> Result<PrimitiveAsBuilt, super::params::ParamError> {
+    use rayon::prelude::*;
+    super::robust::check_samples(n)?;
+    let designs = super::tolerance::samples(params, &params.tolerance, n, seed)?;
+    let done: Vec<Option<(f64, f64)>> = designs
+        .par_iter()
+        .map(|q| {
+            let r = Robot::new(q);
+            let max = r.tower.max_phi().to_degrees();
+            if phi_deg.iter().any(|&a| a > max) {
+                return None;
+            }
+            r.primitive(phi_deg, schedule)
+                .ok()
+                .map(|p| (p.heading_rad().to_degrees(), p.travel_mm()))
+        })
+        .collect();
+    let ok: Vec<(f64, f64)> = done.iter().flatten().copied().collect();
+    let (h, t): (Vec<f64>, Vec<f64>) = ok.iter().copied().unzip();
+    Ok(PrimitiveAsBuilt {
+        samples: n,
+        failed: n - ok.len(),
+        heading_deg: super::robust::Stats::of(&h),
+        travel_mm: super::robust::Stats::of(&t),
+    })
+}

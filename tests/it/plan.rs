@@ -923,3 +923,60 @@ fn a_plan_records_as_a_gif_and_as_frames_with_its_cycles() {
     );
     assert!(!std::path::Path::new("x.gif").exists());
 }
+
+#[test]
+fn a_primitive_as_built_scatters_over_the_designs_tolerances() {
+    let p = Params::defaults();
+    let phi = [150.0, 200.0];
+    let built = peri::model::plan::primitive_as_built(&p, phi, Schedule::Staged, 8, 0).unwrap();
+    // The same numbers as each sample's own primitive, gathered by hand.
+    let designs = peri::model::tolerance::samples(&p, &p.tolerance, 8, 0).unwrap();
+    let headings: Vec<f64> = designs
+        .iter()
+        .filter_map(|q| Robot::new(q).primitive(phi, Schedule::Staged).ok())
+        .map(|q| q.heading_rad().to_degrees())
+        .collect();
+    assert_eq!(built.samples, 8);
+    assert_eq!(built.failed, 8 - headings.len());
+    assert_eq!(built.heading_deg, peri::model::robust::Stats::of(&headings));
+    // Tolerances scatter the cycle, around what it does as designed.
+    let nominal = robot().primitive(phi, Schedule::Staged).unwrap();
+    let (h, t) = (&built.heading_deg, &built.travel_mm);
+    assert!(h.sd > 0.0 && t.sd > 0.0, "{h:?} {t:?}");
+    assert!(h.p10 <= h.mean && h.mean <= h.p90);
+    assert!(
+        (h.mean - nominal.heading_rad().to_degrees()).abs() < 3.0 * h.sd.max(0.5),
+        "{h:?} vs {}",
+        nominal.heading_rad().to_degrees()
+    );
+    // The command line gives the same, beside the cycle `peri inverse` finds.
+    let v = peri_json(&[
+        "inverse",
+        "--radius-mm",
+        "150",
+        "--as-built",
+        "8",
+        "--format",
+        "json",
+    ]);
+    let row = &v["rows"][0];
+    let phi = [
+        row["phi_l_deg"].as_f64().unwrap(),
+        row["phi_r_deg"].as_f64().unwrap(),
+    ];
+    let built = peri::model::plan::primitive_as_built(&p, phi, Schedule::Staged, 8, 0).unwrap();
+    let r6 = |x: f64| (x * 1e6).round() / 1e6;
+    assert_eq!(row["samples"], 8);
+    assert_eq!(
+        row["heading_deg_p90"].as_f64().unwrap(),
+        r6(built.heading_deg.p90)
+    );
+    assert_eq!(
+        row["travel_mm_mean"].as_f64().unwrap(),
+        r6(built.travel_mm.mean)
+    );
+    crate::common::rejects(
+        &["inverse", "--radius-mm", "150", "--as-built", "1"],
+        &["--as-built = 1: allowed 2..=65536 samples"],
+    );
+}
