@@ -114,6 +114,10 @@ pub struct DriveState {
     pub(crate) refused: BTreeMap<String, Refused>,
     /// The top view as last drawn.
     pub(crate) frame: Option<TopFrame>,
+    /// Where the drive tab's button and the Plan button were last drawn (for tests driving
+    /// the page by its pixels).
+    pub(crate) tab_rect: Option<Rect>,
+    pub(crate) plan_rect: Option<Rect>,
     /// Where the top view looks while something is dragged (the view holds still).
     held: Option<([f64; 2], f64)>,
     drag: Option<Drag>,
@@ -141,6 +145,8 @@ impl Default for DriveState {
             rate_hz: 100.0,
             refused: BTreeMap::new(),
             frame: None,
+            tab_rect: None,
+            plan_rect: None,
             held: None,
             drag: None,
         }
@@ -652,6 +658,7 @@ fn controls(
             .add_enabled(goal.is_some(), egui::Button::new("Plan"))
             .on_hover_text("the fewest cycles to the goal around the obstacles")
             .on_disabled_hover_text("click the top view to set a goal first");
+        d.plan_rect = Some(plan.rect);
         if plan.clicked()
             && let Some(goal) = goal
         {
@@ -991,6 +998,44 @@ fn controls(
 }
 
 impl super::Studio {
+    /// The drive tab as data (the page's `peri_state()` and tests): whether it is shown,
+    /// where its tab, its Plan button and its top view are, the primitives, the cycles driven,
+    /// the route shown and where it ends, the goal and the plan's outcome.
+    pub fn drive_state(&self) -> serde_json::Value {
+        let d = &self.view.drive;
+        let snap = self.sim.drive();
+        let rect = |r: Option<Rect>| r.map(|r| [r.min.x, r.min.y, r.max.x, r.max.y]);
+        let route = snap.as_deref().and_then(|s| d.order(s));
+        let end = route.as_ref().map(|(a, order)| {
+            let p = order
+                .iter()
+                .fold(FloorPose::IDENTITY, |p, &k| p.compose(&a.prims[k].motion));
+            [p.x_mm, p.y_mm, p.heading_rad.to_degrees()]
+        });
+        serde_json::json!({
+            "shown": d.shown,
+            "tab": rect(d.tab_rect),
+            "plan_button": rect(d.plan_rect),
+            "top": d.frame.map(|f| serde_json::json!({
+                "rect": rect(Some(f.rect)),
+                "centre_mm": f.centre,
+                "points_per_mm": f.scale,
+            })),
+            "actions": snap.as_deref().map(|s| match &s.actions {
+                Ok(a) => serde_json::json!(a.prims.len()),
+                Err(e) => serde_json::json!(e),
+            }),
+            "driven": d.driven.len(),
+            "route_cycles": route.as_ref().map(|(_, o)| o.len()),
+            "route_end": end,
+            "goal": d.goal.map(|g| [g.x_mm, g.y_mm, g.heading_deg]),
+            "plan": snap.as_deref().and_then(|s| s.plan.as_ref()).map(|o| match &o.plan {
+                Ok(p) => serde_json::json!({"cycles": p.cycles.len()}),
+                Err(e) => serde_json::json!({"error": e.to_string()}),
+            }),
+        })
+    }
+
     /// One more cycle driven: it starts at once, playback at its first frame.
     pub(crate) fn drive_cycle(&mut self, turn: i32) {
         let snap = self.sim.drive();

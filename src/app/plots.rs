@@ -80,11 +80,11 @@ fn contents(
         ui.spacing_mut().item_spacing.x = 2.0;
         // A tab wraps to the next row whole, never inside its name.
         ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Extend);
-        if ui
+        let tab = ui
             .selectable_label(view.drive.shown, "drive")
-            .on_hover_text("plan a crawl to a goal around obstacles, or drive it cycle by cycle")
-            .clicked()
-        {
+            .on_hover_text("plan a crawl to a goal around obstacles, or drive it cycle by cycle");
+        view.drive.tab_rect = Some(tab.rect);
+        if tab.clicked() {
             view.drive.shown = true;
         }
         for id in FigureId::ALL {

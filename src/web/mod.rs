@@ -367,6 +367,7 @@ impl WebApp {
             "longest_frame_ms": self.longest_frame.as_secs_f64() * 1e3,
             "slow_frames": self.slow_frames,
             "figure": self.studio.figure_state(),
+            "drive": self.studio.drive_state(),
         });
         if let Some(w) = web_sys::window() {
             let _ = js_sys::Reflect::set(&w, &"peri_state_json".into(), &state.to_string().into());

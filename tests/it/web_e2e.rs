@@ -629,3 +629,74 @@ fn the_page_follows_its_address_and_keeps_a_refused_link() {
         "the user's text is kept"
     );
 }
+
+/// The page plans and drives: the drive tab opened with a click, two cycles driven with the
+/// up arrow, a goal set with a click on its top view, and a plan to it made by the page's
+/// own simulation (between frames, no thread).
+#[test]
+fn the_page_drives_and_plans_a_crawl() {
+    let Some(site) = site() else { return };
+    let server = StaticServer::start(&site);
+    let b = Browser::start(1280, 800);
+    b.goto(&server.url(""));
+    let s = wait_state(&b, "the drive tab's button", 120, |s| {
+        s["drive"]["tab"].is_array()
+    });
+    let centre = |r: &Value| {
+        let v = nums(r);
+        ((v[0] + v[2]) / 2.0, (v[1] + v[3]) / 2.0)
+    };
+    let (x, y) = centre(&s["drive"]["tab"]);
+    b.click(x, y);
+    let s = wait_state(&b, "the drive's primitives", 120, |s| {
+        s["drive"]["shown"] == true && s["drive"]["actions"].is_u64()
+    });
+    assert!(
+        s["drive"]["actions"].as_u64().unwrap() >= 3,
+        "{}",
+        s["drive"]
+    );
+    for _ in 0..2 {
+        b.key("\u{e013}");
+    }
+    let s = wait_state(&b, "two cycles driven", 30, |s| {
+        s["drive"]["route_cycles"] == 2
+    });
+    let end = nums(&s["drive"]["route_end"]);
+    assert!(
+        end[1] > 40.0 && end[0].abs() < 1.0,
+        "two straight cycles: {end:?}"
+    );
+    // A click on the floor 130 mm ahead sets the goal there; Plan plans to it.
+    let top = &s["drive"]["top"];
+    let r = nums(&top["rect"]);
+    let c = nums(&top["centre_mm"]);
+    let k = top["points_per_mm"].as_f64().unwrap();
+    let at = (
+        (r[0] + r[2]) / 2.0 + (0.0 - c[0]) * k,
+        (r[1] + r[3]) / 2.0 - (130.0 - c[1]) * k,
+    );
+    assert!(
+        at.1 > r[1] && at.1 < r[3],
+        "130 mm ahead is in the top view: {top}"
+    );
+    b.click(at.0, at.1);
+    let s = wait_state(&b, "the goal", 30, |s| s["drive"]["goal"].is_array());
+    let g = nums(&s["drive"]["goal"]);
+    assert!(
+        g[0].abs() < 2.0 / k && (g[1] - 130.0).abs() < 2.0 / k,
+        "{g:?}"
+    );
+    let (x, y) = centre(&s["drive"]["plan_button"]);
+    b.click(x, y);
+    let s = wait_state(&b, "the plan", 60, |s| s["drive"]["plan"].is_object());
+    let cycles = s["drive"]["plan"]["cycles"]
+        .as_u64()
+        .unwrap_or_else(|| panic!("{}", s["drive"]));
+    assert!(cycles >= 3, "{}", s["drive"]);
+    let end = nums(&s["drive"]["route_end"]);
+    assert!(
+        (end[0] - g[0]).hypot(end[1] - g[1]) <= 10.0,
+        "{end:?} vs {g:?}"
+    );
+}

@@ -193,6 +193,20 @@ impl Browser {
         );
     }
 
+    /// Presses and releases `key` (a character, or a WebDriver key code such as `\u{e013}`
+    /// for the up arrow).
+    pub fn key(&self, key: &str) {
+        self.call(
+            "POST",
+            "/actions",
+            Some(
+                json!({"actions": [{"type": "key", "id": "keyboard", "actions": [
+                    {"type": "keyDown", "value": key}, {"type": "keyUp", "value": key},
+                ]}]}),
+            ),
+        );
+    }
+
     /// A real left-button click at (`x`, `y`) (CSS pixels of the viewport).
     pub fn click(&self, x: f64, y: f64) {
         self.call(
