@@ -2520,3 +2520,23 @@ fn a_radius_typed_on_the_turning_map_draws_its_cycles_and_a_click_loads_the_best
     type_into(&mut h, "cycles of radius, mm", "0.5");
     h.get_by_label_contains("radius = 0.5: allowed 1..=1e6 mm");
 }
+
+#[test]
+fn recording_a_route_without_cycles_is_refused_and_records_nothing() {
+    let mut h = harness();
+    open_drive(&mut h);
+    // The drive tab's route shown, with no cycle yet: "Record" names the route, and refuses.
+    h.key_press(egui::Key::ArrowUp);
+    h.step();
+    h.key_press(egui::Key::Backspace);
+    h.step();
+    assert_eq!(h.state().view().playback().showing, Showing::Route);
+    h.get_by_label("Record the route, 0 cycles").click();
+    h.step();
+    assert!(h.state().platform().recording().is_none());
+    let m = h.state().status().unwrap().clone();
+    assert!(
+        m.is_error() && m.text.contains("the route has no cycles yet"),
+        "{m:?}"
+    );
+}
