@@ -26,7 +26,8 @@ use crate::model::robot::{Gait, Robot};
 use crate::model::timeline::Cycles;
 use crate::model::tower::TowerError;
 use crate::render::{GpuContext, Headless, RenderError};
-use crate::scene::anim::{Crawl, expansion_s, frame_count};
+use crate::scene::Bounds;
+use crate::scene::anim::{Crawl, Scratch, expansion_s, frame_count};
 use crate::scene::camera::{Camera, CameraChoice, Follow};
 use crate::scene::{SceneData, SceneState, build};
 use rayon::prelude::*;
@@ -126,14 +127,27 @@ impl Route {
 }
 
 /// The crawl a spec records, sampled every `dt_s`: its route, or `cycles` cycles of its gait.
-fn crawl_of<'a>(robot: &'a Robot, spec: &RecordSpec, dt_s: f64) -> Result<Crawl<'a>, TowerError> {
+/// With the frames recorded, in order: every frame of a gait's crawl; on a route, the frames
+/// of a uniform clock every `dt_s` over expansions sampled four times as often, so that the
+/// recording plays in real time (times its slowdown) whatever its cycles' durations.
+fn crawl_of<'a>(
+    robot: &'a Robot,
+    spec: &RecordSpec,
+    dt_s: f64,
+) -> Result<(Crawl<'a>, Vec<usize>), TowerError> {
     match &spec.route {
         Some(route) => {
             let (prims, order) = route.primitives(robot)?;
-            let legs = crate::scene::anim::primitive_legs(robot, &prims, dt_s)?;
-            Ok(Crawl::route(robot, legs, &order))
+            let legs = crate::scene::anim::primitive_legs(robot, &prims, dt_s / 4.0)?;
+            let crawl = Crawl::route(robot, legs, &order);
+            let frames = crawl.clock(dt_s);
+            Ok((crawl, frames))
         }
-        None => Crawl::new(robot, spec.gait, spec.cycles, dt_s),
+        None => {
+            let crawl = Crawl::new(robot, spec.gait, spec.cycles, dt_s)?;
+            let frames = (0..crawl.len()).collect();
+            Ok((crawl, frames))
+        }
     }
 }
 
@@ -418,10 +432,10 @@ impl RecordSpec {
         let dt_s = 1.0 / (fps as f64 * slowdown);
         let frames = match &self.route {
             Some(route) => {
+                // A uniform clock over the route (see `crawl_of`).
                 let (prims, order) = route.primitives(&robot)?;
-                order.iter().fold(0usize, |n, &k| {
-                    n.saturating_add(frame_count(prims[k].expansion_s(), 1, dt_s))
-                })
+                let total: f64 = order.iter().map(|&k| 2.0 * prims[k].expansion_s()).sum();
+                crate::model::robot::sample_count(total, dt_s)
             }
             None => frame_count(expansion_s(&robot, self.gait)?, cycles, dt_s),
         };
@@ -490,8 +504,8 @@ pub fn record(
     let (w, h) = (spec.width, spec.height);
     let cancelled = || cancel.load(Ordering::Relaxed);
     let robot = Robot::new(&spec.params);
-    let crawl = crawl_of(&robot, spec, plan.dt_s)?;
-    let frames = crawl.len();
+    let (crawl, picked) = crawl_of(&robot, spec, plan.dt_s)?;
+    let frames = picked.len();
     if frames == 0 || frames > MAX_FRAMES {
         return Err(RecordError::Failure(format!(
             "the crawl has {frames} frames (expected 1..={MAX_FRAMES})"
@@ -510,11 +524,23 @@ pub fn record(
         // One camera for the whole recording, framing every frame, the path and the floor's
         // obstacles and goal.
         Some(p) => {
-            let mut bounds = crawl.view_bounds();
+            let mut bounds = Bounds::EMPTY;
+            let mut scratch = Scratch::default();
+            for (j, &i) in picked.iter().enumerate() {
+                // Every fourth frame's robot and the last (as `Crawl::view_bounds`).
+                crawl.add_to_bounds(i, &mut bounds, &mut scratch, j % 4 == 0 || j + 1 == frames);
+            }
             floor(&mut SceneData::default(), Some(&mut bounds));
             Cameras::Fixed(Camera::framing(p, &bounds, aspect))
         }
-        None => Cameras::Follow(crawl.follow(aspect)),
+        None => {
+            let mut builder = Follow::builder(aspect);
+            let mut scratch = Scratch::default();
+            for &i in &picked {
+                crawl.add_to_follow(i, &mut builder, &mut scratch);
+            }
+            Cameras::Follow(builder.finish())
+        }
     };
     if cancelled() {
         return Err(RecordError::Cancelled);
@@ -549,7 +575,7 @@ pub fn record(
     let mut batch: Vec<Vec<u8>> = Vec::with_capacity(per_batch);
     let mut captions: Vec<String> = vec![String::new(); per_batch];
     let mut filled = 0;
-    for (i, f) in crawl.frames().enumerate() {
+    for (i, f) in picked.iter().filter_map(|&k| crawl.frame(k)).enumerate() {
         if cancelled() {
             // Dropping the sink removes its temporary (and stops ffmpeg).
             drop(sink);

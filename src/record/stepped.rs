@@ -165,7 +165,8 @@ impl SteppedGif {
                 }
                 Stage::Bounds(next, bounds) => {
                     while *next < crawl.len() && Instant::now() < end {
-                        crawl.add_to_bounds(*next, bounds, &mut self.scratch);
+                        let robot = next.is_multiple_of(4) || *next + 1 == crawl.len();
+                        crawl.add_to_bounds(*next, bounds, &mut self.scratch, robot);
                         *next += 1;
                     }
                     if *next < crawl.len() {

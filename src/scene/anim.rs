@@ -423,6 +423,17 @@ impl<'a> Crawl<'a> {
     pub fn expansion_s(&self) -> f64 {
         self.legs.first().map_or(0.0, Traced::expansion_s)
     }
+    /// The frames nearest to 0, `dt_s`, 2 `dt_s`, … up to the end (and the last frame): a
+    /// uniform clock over a route, whose cycles' samples do not line up with it (each
+    /// expansion's last instant is a sample of its own).
+    pub fn clock(&self, dt_s: f64) -> Vec<usize> {
+        let total = self.duration_s();
+        let n = crate::model::robot::sample_count(total, dt_s).min(self.len.max(1) * 4);
+        (0..n)
+            .map(|k| self.frame_at((k as f64 * dt_s).min(total)))
+            .collect()
+    }
+
     /// Every frame in order.
     pub fn frames(&self) -> impl Iterator<Item = AnimFrame> + '_ {
         (0..self.len()).map_while(|i| self.frame(i))
@@ -466,18 +477,20 @@ impl<'a> Crawl<'a> {
         let mut bounds = Bounds::EMPTY;
         let mut scratch = Scratch::default();
         for i in 0..self.len() {
-            self.add_to_bounds(i, &mut bounds, &mut scratch);
+            let robot = i.is_multiple_of(4) || i + 1 == self.len();
+            self.add_to_bounds(i, &mut bounds, &mut scratch, robot);
         }
         bounds
     }
 
-    /// Adds what frame `i` contributes to `view_bounds`.
-    pub fn add_to_bounds(&self, i: usize, bounds: &mut Bounds, scratch: &mut Scratch) {
+    /// Adds what frame `i` contributes to `view_bounds`: the front plate's position, and the
+    /// robot where `robot` (`view_bounds` asks for it in every fourth frame and the last).
+    pub fn add_to_bounds(&self, i: usize, bounds: &mut Bounds, scratch: &mut Scratch, robot: bool) {
         let Some(f) = self.frame(i) else {
             return;
         };
         bounds.add(Vec3::new(f.front_mm[0] as f32, f.front_mm[1] as f32, 0.0));
-        if i.is_multiple_of(4) || i + 1 == self.len() {
+        if robot {
             let data = scratch.build(f.robot);
             *bounds = bounds.union(&data.robot_bounds.unwrap_or(Bounds::EMPTY));
         }

@@ -868,12 +868,12 @@ fn a_plan_records_as_a_gif_and_as_frames_with_its_cycles() {
     let err = String::from_utf8(a.get_output().stderr.clone()).unwrap();
     assert!(err.contains("wrote"), "{err}");
     assert_eq!(&fs::read(&gif).unwrap()[..6], b"GIF89a");
-    // As many frames as the route's cycles make at that rate: each cycle's expansion sampled
-    // every 0.2 s and played back again.
+    // A route plays in real time: one frame every 0.2 s of the whole route's crawl (each
+    // cycle's expansion and its reversal), whatever its cycles' durations.
     let r = robot();
     let file: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(&plan_json).unwrap()).unwrap();
-    let expected: usize = file["cycles"]
+    let total: f64 = file["cycles"]
         .as_array()
         .unwrap()
         .iter()
@@ -882,10 +882,15 @@ fn a_plan_records_as_a_gif_and_as_frames_with_its_cycles() {
                 c["phi_deg"][0].as_f64().unwrap(),
                 c["phi_deg"][1].as_f64().unwrap(),
             ];
-            let p = r.primitive(phi, Schedule::Staged).unwrap();
-            peri::scene::anim::frame_count(p.expansion_s(), 1, 0.2)
+            2.0 * r.primitive(phi, Schedule::Staged).unwrap().expansion_s()
         })
         .sum();
+    assert!((total - file["duration_s"].as_f64().unwrap()).abs() < 1e-9);
+    let expected = peri::model::robot::sample_count(total, 0.2);
+    assert!(
+        ((expected - 1) as f64 * 0.2 - total).abs() <= 0.2,
+        "{expected} frames for {total} s"
+    );
     let frames = dir.path().join("frames/");
     peri()
         .args(["record", "--plan", plan_json.to_str().unwrap()])
