@@ -770,6 +770,158 @@ impl Ord for Priority {
     }
 }
 
+/// Distances on the floor from the goal around the obstacles, on a grid: a lower bound of the
+/// way the back plate's centre still has to go (it cannot pass through an obstacle), for the
+/// planner's heuristic. Cells wholly inside an obstacle are walls; distances run between
+/// cell centres with 16 neighbours (at most 2.7 % longer than straight lines), and are shrunk
+/// by that and by a cell's diagonal so that they never exceed the true way around. Written
+/// here: a grid Dijkstra of a few dozen lines, where a path-finding crate would need the
+/// grid built for it anyway.
+struct Geodesic {
+    origin: P2,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    dist: Vec<f64>,
+}
+
+/// Most cells of the heuristic's grid (its cells grow to keep within it).
+const GEODESIC_CELLS: usize = 250_000;
+
+impl Geodesic {
+    fn new(goal: P2, start: P2, obstacles: &[Obstacle], margin: f64, cell: f64) -> Option<Self> {
+        if obstacles.is_empty() {
+            return None;
+        }
+        let (mut lo, mut hi) = (
+            [goal[0].min(start[0]), goal[1].min(start[1])],
+            [goal[0].max(start[0]), goal[1].max(start[1])],
+        );
+        for o in obstacles {
+            let (c, r) = o.bound();
+            lo = [lo[0].min(c[0] - r), lo[1].min(c[1] - r)];
+            hi = [hi[0].max(c[0] + r), hi[1].max(c[1] + r)];
+        }
+        lo = [lo[0] - margin, lo[1] - margin];
+        hi = [hi[0] + margin, hi[1] + margin];
+        let area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
+        let cell = cell.max((area / GEODESIC_CELLS as f64).sqrt());
+        if !cell.is_finite() {
+            return None;
+        }
+        let nx = ((hi[0] - lo[0]) / cell).ceil() as usize + 1;
+        let ny = ((hi[1] - lo[1]) / cell).ceil() as usize + 1;
+        if nx * ny > 4 * GEODESIC_CELLS {
+            return None;
+        }
+        let mut wall = vec![false; nx * ny];
+        let h = cell / 2.0;
+        for o in obstacles {
+            let (c, r) = o.bound();
+            let i0 = (((c[0] - r - lo[0]) / cell).floor().max(0.0)) as usize;
+            let i1 = ((((c[0] + r - lo[0]) / cell).ceil()) as usize).min(nx - 1);
+            let j0 = (((c[1] - r - lo[1]) / cell).floor().max(0.0)) as usize;
+            let j1 = ((((c[1] + r - lo[1]) / cell).ceil()) as usize).min(ny - 1);
+            for j in j0..=j1 {
+                for i in i0..=i1 {
+                    let p = [lo[0] + i as f64 * cell, lo[1] + j as f64 * cell];
+                    let inside = [[-h, -h], [h, -h], [h, h], [-h, h]]
+                        .iter()
+                        .all(|d| o.contains([p[0] + d[0], p[1] + d[1]]));
+                    if inside {
+                        wall[j * nx + i] = true;
+                    }
+                }
+            }
+        }
+        let mut dist = vec![f64::INFINITY; nx * ny];
+        let at = |p: P2| -> Option<usize> {
+            let i = ((p[0] - lo[0]) / cell).round();
+            let j = ((p[1] - lo[1]) / cell).round();
+            (i >= 0.0 && j >= 0.0 && (i as usize) < nx && (j as usize) < ny)
+                .then(|| j as usize * nx + i as usize)
+        };
+        let g = at(goal)?;
+        dist[g] = 0.0;
+        let mut open = BinaryHeap::new();
+        open.push((Priority { f: 0.0, h: 0.0 }, g));
+        const STEPS: [(i64, i64); 16] = [
+            (1, 0),
+            (-1, 0),
+            (0, 1),
+            (0, -1),
+            (1, 1),
+            (1, -1),
+            (-1, 1),
+            (-1, -1),
+            (2, 1),
+            (2, -1),
+            (-2, 1),
+            (-2, -1),
+            (1, 2),
+            (1, -2),
+            (-1, 2),
+            (-1, -2),
+        ];
+        while let Some((Priority { f, .. }, k)) = open.pop() {
+            if f > dist[k] {
+                continue;
+            }
+            let (i, j) = ((k % nx) as i64, (k / nx) as i64);
+            for (di, dj) in STEPS {
+                let (a, b) = (i + di, j + dj);
+                if a < 0 || b < 0 || a >= nx as i64 || b >= ny as i64 {
+                    continue;
+                }
+                let n = b as usize * nx + a as usize;
+                if wall[n] {
+                    continue;
+                }
+                // A knight's move passes two cells besides its ends: both must be open.
+                if di.abs() + dj.abs() == 3 {
+                    let (mi, mj) = (i + di / 2, j + dj / 2);
+                    let (ei, ej) = (i + (di - di / 2), j + (dj - dj / 2));
+                    if wall[mj as usize * nx + mi as usize] || wall[ej as usize * nx + ei as usize]
+                    {
+                        continue;
+                    }
+                } else if di != 0
+                    && dj != 0
+                    && (wall[j as usize * nx + a as usize] || wall[b as usize * nx + i as usize])
+                {
+                    continue;
+                }
+                let d = f + cell * ((di * di + dj * dj) as f64).sqrt();
+                if d < dist[n] {
+                    dist[n] = d;
+                    open.push((Priority { f: d, h: 0.0 }, n));
+                }
+            }
+        }
+        Some(Geodesic {
+            origin: lo,
+            cell,
+            nx,
+            ny,
+            dist,
+        })
+    }
+
+    /// A lower bound of the way from `p` to the goal around the obstacles, mm (0 off the grid;
+    /// infinite where the grid finds no way).
+    fn at(&self, p: P2) -> f64 {
+        let i = ((p[0] - self.origin[0]) / self.cell).round();
+        let j = ((p[1] - self.origin[1]) / self.cell).round();
+        if i < 0.0 || j < 0.0 || i as usize >= self.nx || j as usize >= self.ny {
+            return 0.0;
+        }
+        let d = self.dist[j as usize * self.nx + i as usize];
+        // 16 neighbours: at most 2.7 % longer than the straight line; the cell's centre is at
+        // most half a diagonal from p, and the goal's from the goal.
+        (d / 1.0274 - self.cell * std::f64::consts::SQRT_2).max(0.0)
+    }
+}
+
 /// A* over sequences of `primitives` from `start` to `goal` on a lattice of poses (cells of
 /// `limits.cell_mm`, headings in bins of `limits.bin_rad`), fewest cycles first; the pose of
 /// each node is the exact composition of its cycles, so the plan's poses are what its cycles
@@ -837,9 +989,21 @@ pub fn plan(
             travel_mm: travel,
         });
     }
-    // Fewest cycles: a lower bound from the distance and the turn still to make.
+    // Fewest cycles: a lower bound from the way still to go (around the obstacles) and the
+    // turn still to make.
+    let around = Geodesic::new(
+        [goal.x_mm, goal.y_mm],
+        [start.x_mm, start.y_mm],
+        obstacles,
+        4.0 * reach,
+        limits.cell_mm,
+    );
     let h = |p: &FloorPose| -> f64 {
-        let d = ((goal.x_mm - p.x_mm).hypot(goal.y_mm - p.y_mm) - goal.tol_mm).max(0.0);
+        let straight = (goal.x_mm - p.x_mm).hypot(goal.y_mm - p.y_mm);
+        let way = around
+            .as_ref()
+            .map_or(straight, |g| straight.max(g.at([p.x_mm, p.y_mm])));
+        let d = (way - goal.tol_mm).max(0.0);
         let a = (wrap(goal.heading_rad - p.heading_rad).abs() - goal.tol_rad).max(0.0);
         let by_a = if turn > 0.0 {
             a / turn
