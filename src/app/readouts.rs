@@ -26,13 +26,57 @@ pub struct AsBuilt {
     pub polled: bool,
 }
 
+/// Where the crawl of the drive tab's route is in the frame shown.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RouteNow {
+    /// Cycle (1-based) of how many, and its primitive.
+    pub cycle: usize,
+    pub cycles: usize,
+    pub primitive: String,
+    /// The body (back plate centre) and its heading, and the front plate's centre, on the
+    /// floor: mm, degrees.
+    pub back: [f64; 3],
+    pub front_mm: [f64; 2],
+    pub expanding: bool,
+}
+
 pub fn ui(
     ui: &mut Ui,
     snap: Option<&Snapshot>,
     error: Option<&SimError>,
     as_built: &mut bool,
     built: &AsBuilt,
+    route: Option<&RouteNow>,
 ) {
+    if let Some(r) = route {
+        ui.heading("Route");
+        ui.small(format!(
+            "cycle {} of {}: {} ({})",
+            r.cycle,
+            r.cycles,
+            r.primitive,
+            if r.expanding {
+                "expanding"
+            } else {
+                "contracting"
+            }
+        ));
+        egui::Grid::new("route now")
+            .num_columns(2)
+            .striped(true)
+            .show(ui, |ui| {
+                ui.label("body x, y (mm)");
+                ui.label(format!("{:.1}, {:.1}", r.back[0], r.back[1]));
+                ui.end_row();
+                ui.label("body heading (°)");
+                ui.label(format!("{:.1}", r.back[2]));
+                ui.end_row();
+                ui.label("front plate x, y (mm)");
+                ui.label(format!("{:.1}, {:.1}", r.front_mm[0], r.front_mm[1]));
+                ui.end_row();
+            });
+        ui.separator();
+    }
     let Some(s) = snap else {
         ui.label("computing…");
         return;

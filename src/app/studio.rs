@@ -367,7 +367,10 @@ impl Studio {
         };
         let mut commands = Vec::new();
         self.keys(ui, duration, &mut commands);
-        if self.view.playback.tick(wall_s, duration) || self.view.playback.playing {
+        // The clock advances once per frame: a pass egui discards and runs again (a layout
+        // that changed) sees the same frame interval again.
+        let first_pass = ui.ctx().current_pass_index() == 0;
+        if (first_pass && self.view.playback.tick(wall_s, duration)) || self.view.playback.playing {
             ui.ctx().request_repaint();
         }
         let context = PanelContext {
@@ -416,6 +419,22 @@ impl Studio {
             let w = shown.response.rect.width();
             self.view.panel_sizes.controls.shown(width, w);
         }
+        let route_now = (self.view.playback.showing == Showing::Route)
+            .then(|| {
+                let (a, order) = drive.as_deref().and_then(|d| self.view.drive.order(d))?;
+                let crawl = super::drive::route_crawl(&a, &order);
+                let f = crawl.frame(crawl.frame_at(self.view.playback.t_s))?;
+                let b = f.robot.back;
+                Some(readouts::RouteNow {
+                    cycle: f.cycle,
+                    cycles: order.len(),
+                    primitive: a.prims[order[f.cycle - 1]].label(),
+                    back: [b.x_mm, b.y_mm, b.heading_rad.to_degrees()],
+                    front_mm: f.front_mm,
+                    expanding: f.robot.expanding,
+                })
+            })
+            .flatten();
         let as_built = readouts::AsBuilt {
             shown: self.sim.as_built(),
             progress: self.sim.as_built_progress(),
@@ -444,23 +463,14 @@ impl Studio {
                                 context.error.as_ref(),
                                 &mut self.view.as_built,
                                 &as_built,
+                                route_now.as_ref(),
                             )
                         });
                 });
             let w = shown.response.rect.width();
             self.view.panel_sizes.readouts.shown(width, w);
         }
-        let live_front = (self.view.playback.showing == Showing::Route)
-            .then(|| {
-                drive
-                    .as_deref()
-                    .and_then(|d| self.view.drive.order(d))
-                    .and_then(|(a, order)| {
-                        let crawl = super::drive::route_crawl(&a, &order);
-                        crawl.front_mm(crawl.frame_at(self.view.playback.t_s))
-                    })
-            })
-            .flatten();
+        let live_front = route_now.as_ref().map(|r| r.front_mm);
         if self.sim.planning() {
             ui.ctx()
                 .request_repaint_after(std::time::Duration::from_millis(100));

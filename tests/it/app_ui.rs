@@ -2347,6 +2347,11 @@ fn the_drive_keys_move_the_body_by_exactly_one_primitive_each_within_the_frame()
         !p.playing && (p.t_s - total).abs() < 1e-9,
         "{p:?} of {total}"
     );
+    // The readouts give where the body is: at the end, the pose after the last cycle.
+    h.step();
+    h.get_by_label_contains("cycle 3 of 3: ");
+    h.get_by_label(&format!("{:.1}, {:.1}", back.x_mm, back.y_mm));
+    h.get_by_label(&format!("{:.1}", back.heading_rad.to_degrees()));
 }
 
 #[test]
