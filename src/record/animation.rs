@@ -366,12 +366,6 @@ impl RecordSpec {
             );
             input("out", vec![Field("out"), Text(why)])
         })?;
-        if !files && self.route.is_some() {
-            let why = ": here a recording is of a gait; a route (a plan, a drive) is recorded by \
-                       the desktop app or `peri record --plan`"
-                .to_string();
-            return Err(input("route", vec![Field("route"), Text(why)]));
-        }
         if !files && kind != OutputKind::Gif {
             let why = format!(
                 " = {shown}: here a recording is a GIF download (FILE.gif); MP4 (ffmpeg) and \

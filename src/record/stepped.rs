@@ -72,12 +72,38 @@ impl Palette {
     }
 }
 
+/// A leg of the crawl with its samples owned.
+struct OwnedLeg {
+    rows: Vec<TraceSample>,
+    steps: usize,
+    label: Option<std::sync::Arc<str>>,
+    exact: Option<crate::scene::anim::Exact>,
+}
+
+/// The crawl of `legs` in `order`.
+fn crawl_of<'a>(robot: &'a Robot, legs: &'a [OwnedLeg], order: &[usize]) -> Crawl<'a> {
+    let legs = legs
+        .iter()
+        .map(|l| crate::scene::anim::Leg {
+            rows: l.rows.as_slice().into(),
+            steps: l.steps,
+            label: l.label.clone(),
+            exact: l.exact,
+        })
+        .collect();
+    Crawl::route(robot, legs, order)
+}
+
 /// A GIF of `spec` made step by step (see the module's notes).
 pub struct SteppedGif {
     spec: RecordSpec,
     plan: RecordPlan,
     robot: Box<Robot>,
-    rows: Vec<TraceSample>,
+    /// The kinds of cycle traced (one for a gait), which one each cycle crawls, and the
+    /// crawl's frames recorded, in order (see `animation::crawl_of`).
+    legs: Vec<OwnedLeg>,
+    order: Vec<usize>,
+    picked: Vec<usize>,
     stage: Stage,
     target: Headless,
     scratch: Scratch,
@@ -101,7 +127,37 @@ impl SteppedGif {
         let plan = spec.check_download()?;
         debug_assert_eq!(plan.kind, OutputKind::Gif);
         let robot = Box::new(Robot::new(&spec.params));
-        let rows = robot.trace(&spec.gait.schedule_rad(), plan.dt_s)?;
+        let (legs, order) = match &spec.route {
+            Some(route) => {
+                let (prims, order) = route.primitives(&robot)?;
+                let legs = crate::scene::anim::primitive_legs(&robot, &prims, plan.dt_s / 4.0)?
+                    .into_iter()
+                    .map(|l| OwnedLeg {
+                        rows: l.rows.into_owned(),
+                        steps: l.steps,
+                        label: l.label,
+                        exact: l.exact,
+                    })
+                    .collect();
+                (legs, order)
+            }
+            None => (
+                vec![OwnedLeg {
+                    rows: robot.trace(&spec.gait.schedule_rad(), plan.dt_s)?,
+                    steps: crate::model::robot::GAIT_STEPS,
+                    label: None,
+                    exact: None,
+                }],
+                vec![0; spec.cycles],
+            ),
+        };
+        let picked = {
+            let crawl = crawl_of(&robot, &legs, &order);
+            match spec.route {
+                Some(_) => crawl.clock(plan.dt_s),
+                None => (0..crawl.len()).collect(),
+            }
+        };
         let (w, h) = (spec.width, spec.height);
         let target = target(w, h)?;
         let (gw, gh) = (w as u16, h as u16);
@@ -117,7 +173,9 @@ impl SteppedGif {
             spec,
             plan,
             robot,
-            rows,
+            legs,
+            order,
+            picked,
             stage,
             target,
             scratch: Scratch::default(),
@@ -143,17 +201,18 @@ impl SteppedGif {
         budget: Duration,
     ) -> Result<Option<(Vec<u8>, RecordSummary)>, RecordError> {
         let end = Instant::now() + budget;
-        let crawl = Crawl::from_rows(&self.robot, &self.rows, self.spec.cycles);
-        let frames = crawl.len().min(self.plan.frames);
+        let crawl = crawl_of(&self.robot, &self.legs, &self.order);
+        let picked = &self.picked;
+        let frames = picked.len().min(self.plan.frames);
         let aspect = self.spec.width as f32 / self.spec.height as f32;
         loop {
             match &mut self.stage {
                 Stage::Follow(next, builder) => {
-                    while *next < crawl.len() && Instant::now() < end {
-                        crawl.add_to_follow(*next, builder, &mut self.scratch);
+                    while *next < frames && Instant::now() < end {
+                        crawl.add_to_follow(picked[*next], builder, &mut self.scratch);
                         *next += 1;
                     }
-                    if *next < crawl.len() {
+                    if *next < frames {
                         return Ok(None);
                     }
                     let builder = std::mem::replace(builder, Box::new(Follow::builder(aspect)));
@@ -164,13 +223,21 @@ impl SteppedGif {
                     };
                 }
                 Stage::Bounds(next, bounds) => {
-                    while *next < crawl.len() && Instant::now() < end {
-                        let robot = next.is_multiple_of(4) || *next + 1 == crawl.len();
-                        crawl.add_to_bounds(*next, bounds, &mut self.scratch, robot);
+                    while *next < frames && Instant::now() < end {
+                        let robot = next.is_multiple_of(4) || *next + 1 == frames;
+                        crawl.add_to_bounds(picked[*next], bounds, &mut self.scratch, robot);
                         *next += 1;
                     }
-                    if *next < crawl.len() {
+                    if *next < frames {
                         return Ok(None);
+                    }
+                    if let Some(r) = &self.spec.route {
+                        crate::scene::floor_items(
+                            &r.obstacles,
+                            r.goal,
+                            &mut SceneData::default(),
+                            Some(bounds),
+                        );
                     }
                     // (A preset camera: the follow camera plans in `Stage::Follow`.)
                     let preset = self.spec.camera.preset().unwrap_or(CameraPreset::Iso);
@@ -193,7 +260,7 @@ impl SteppedGif {
                         read?;
                         *pending = None;
                         let i = *next - 1;
-                        let caption = self.spec.overlay.then(|| crawl.frame(i)).flatten();
+                        let caption = self.spec.overlay.then(|| crawl.frame(picked[i])).flatten();
                         let labels = Labels {
                             scene: &self.data,
                             camera: cameras.at(i),
@@ -215,7 +282,7 @@ impl SteppedGif {
                         return Ok(None);
                     }
                     // The next frame: its scene, drawn and sent back.
-                    let Some(f) = crawl.frame(*next) else {
+                    let Some(f) = picked.get(*next).and_then(|&k| crawl.frame(k)) else {
                         return self.finish().map(Some);
                     };
                     let s = self.state.get_or_insert_with(|| SceneState {
@@ -226,6 +293,9 @@ impl SteppedGif {
                     s.robot = f.robot;
                     s.trace_mm.push(f.front_mm);
                     build(s, &mut self.data);
+                    if let Some(r) = &self.spec.route {
+                        crate::scene::floor_items(&r.obstacles, r.goal, &mut self.data, None);
+                    }
                     *pending = Some(self.target.start_read(&self.data, &cameras.at(*next)));
                     *next += 1;
                 }

@@ -630,17 +630,38 @@ fn a_stepped_gif_has_the_frames_record_makes() {
     use peri::record::stepped::SteppedGif;
     use std::time::Duration;
     let d = tmpdir("stepped");
-    for camera in [CameraChoice::Iso, CameraChoice::Follow] {
+    // A route too (a plan, a drive): its cycles of two kinds on the uniform clock, its
+    // obstacle and goal on the floor.
+    let route = peri::record::animation::Route {
+        schedule: peri::model::plan::Schedule::Staged,
+        cycles: vec![[200.0, 200.0], [100.0, 200.0], [200.0, 200.0]],
+        obstacles: vec![peri::model::plan::Obstacle::Circle {
+            x_mm: 40.0,
+            y_mm: 60.0,
+            radius_mm: 10.0,
+        }],
+        goal: Some(([0.0, 120.0], 20.0, 10.0)),
+    };
+    for (camera, route) in [
+        (CameraChoice::Iso, None),
+        (CameraChoice::Follow, None),
+        (CameraChoice::Top, Some(route)),
+    ] {
         let mut s = spec(d.join("whole.gif"));
         (s.width, s.height, s.camera, s.overlay) = (160, 100, camera, true);
+        s.route = route;
         let whole = record(&s, None, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+        let n = whole.frames;
+        if s.route.is_none() {
+            assert_eq!(n, 9);
+        }
         let (w0, h0, reference) = gif_frames(&std::fs::read(&whole.out).unwrap());
         std::fs::remove_file(&whole.out).unwrap();
 
         let view =
             peri::render::Headless::with_context(GpuContext::headless().unwrap(), 64, 64).unwrap();
         let mut stepped = SteppedGif::new(s.clone(), |w, h| view.sibling(w, h)).unwrap();
-        assert_eq!(stepped.progress(), (0, 9));
+        assert_eq!(stepped.progress(), (0, n));
         let mut steps = 0;
         let (bytes, summary) = loop {
             steps += 1;
@@ -651,11 +672,11 @@ fn a_stepped_gif_has_the_frames_record_makes() {
             // A page's next frame comes a few ms later.
             std::thread::sleep(Duration::from_millis(1));
         };
-        assert!(steps > 9, "{camera:?}: {steps} steps for 9 frames");
-        assert_eq!(stepped.progress(), (9, 9));
+        assert!(steps > n, "{camera:?}: {steps} steps for {n} frames");
+        assert_eq!(stepped.progress(), (n, n));
         assert_eq!(
             (summary.frames, summary.width, summary.height),
-            (9, 160, 100)
+            (n, 160, 100)
         );
         assert_eq!(summary.kind, OutputKind::Gif);
         let (w, h, frames) = gif_frames(&bytes);
