@@ -177,16 +177,22 @@ fn plan_1m_10_obstacles(b: divan::Bencher) {
 /// its actions and each action's expansion traced every 2 ms for playback.
 #[divan::bench(sample_count = 5)]
 fn drive_actions_16(b: divan::Bencher) {
+    b.bench(drive_actions);
+}
+
+/// The drive tab's actions of the default design.
+fn drive_actions() -> peri::sim::drive::Actions {
     use peri::model::plan::Schedule;
     use peri::sim::drive::{DRIVE_GRID, DRIVE_TURNS, DriveRequest, compute_actions};
-    let p = Params::defaults();
     let req = DriveRequest {
         schedule: Schedule::Staged,
         grid: DRIVE_GRID,
         turns: DRIVE_TURNS,
         plan: None,
     };
-    b.bench(|| compute_actions(&p, &req, &|| false).unwrap().unwrap());
+    compute_actions(&Params::defaults(), &req, &|| false)
+        .unwrap()
+        .unwrap()
 }
 
 /// One frame of a 40-cycle route in the window (what a drive key press costs before its
@@ -195,17 +201,8 @@ fn drive_actions_16(b: divan::Bencher) {
 #[divan::bench(sample_count = 20)]
 fn drive_route_frame_40_cycles(b: divan::Bencher) {
     use peri::app::drive::route_crawl;
-    use peri::model::plan::Schedule;
     use peri::scene::{SceneData, SceneState, build};
-    use peri::sim::drive::{DRIVE_GRID, DRIVE_TURNS, DriveRequest, compute_actions};
-    let p = Params::defaults();
-    let req = DriveRequest {
-        schedule: Schedule::Staged,
-        grid: DRIVE_GRID,
-        turns: DRIVE_TURNS,
-        plan: None,
-    };
-    let a = compute_actions(&p, &req, &|| false).unwrap().unwrap();
+    let a = drive_actions();
     let order: Vec<usize> = (0..40).map(|k| [0, 1, 2][k % 3] % a.prims.len()).collect();
     let mut data = SceneData::default();
     b.bench_local(|| {

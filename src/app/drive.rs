@@ -306,7 +306,7 @@ pub fn ui(
     let controls_w = (full.width() * 0.45).clamp(120.0, 380.0);
     let top = Rect::from_min_max(full.min, pos2(full.max.x - controls_w - 8.0, full.max.y));
     let side = Rect::from_min_max(pos2(top.max.x + 8.0, full.min.y), full.max);
-    top_view(ui, d, view, drive, live, top);
+    top_view(ui, d, drive, live, top);
     let mut child = ui.new_child(egui::UiBuilder::new().max_rect(side));
     egui::ScrollArea::vertical()
         .id_salt("drive controls")
@@ -328,7 +328,6 @@ fn rest_outline(actions: &Actions, back: &FloorPose) -> Vec<[f64; 2]> {
 fn top_view(
     ui: &mut Ui,
     d: &mut DriveState,
-    view: &mut ViewState,
     drive: Option<&DriveSnapshot>,
     live: Option<[f64; 2]>,
     rect: Rect,
@@ -493,7 +492,6 @@ fn top_view(
     if let Some(p) = live {
         painter.circle_filled(f.to_screen(p), 4.0, Color32::from_rgb(200, 40, 40));
     }
-    let _ = view;
 }
 
 /// Press, drag and right-click in the top view.

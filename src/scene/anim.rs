@@ -353,9 +353,9 @@ impl<'a> Crawl<'a> {
         (c.first_frame + j).min(self.len.saturating_sub(1))
     }
 
-    /// Where the front-plate centroid is on the floor in frame `i` (what `frame(i)` gives as
-    /// `front_mm`, without building the robot's shape).
-    pub fn front_mm(&self, i: usize) -> Option<[f64; 2]> {
+    /// Frame `i`'s cycle (0-based), where that cycle is, its leg, the trace sample shown and
+    /// whether it is in the expansion.
+    fn locate(&self, i: usize) -> Option<(usize, CycleAt, &Traced<'a>, &TraceSample, bool)> {
         if i >= self.len {
             return None;
         }
@@ -366,6 +366,13 @@ impl<'a> Crawl<'a> {
         let c = self.cycles[k];
         let leg = &self.legs[c.leg];
         let (s, expanding) = leg.sample(i - c.first_frame);
+        Some((k, c, leg, s, expanding))
+    }
+
+    /// Where the front-plate centroid is on the floor in frame `i` (what `frame(i)` gives as
+    /// `front_mm`, without building the robot's shape).
+    pub fn front_mm(&self, i: usize) -> Option<[f64; 2]> {
+        let (_, c, leg, s, expanding) = self.locate(i)?;
         Some(if expanding {
             world_point(&c.back, s.pose.solved.centroid_mm)
         } else {
@@ -376,16 +383,7 @@ impl<'a> Crawl<'a> {
 
     /// Frame `i` (0-based) of the whole crawl, if there is one.
     pub fn frame(&self, i: usize) -> Option<AnimFrame> {
-        if i >= self.len {
-            return None;
-        }
-        let k = self
-            .cycles
-            .partition_point(|c| c.first_frame <= i)
-            .checked_sub(1)?;
-        let c = self.cycles[k];
-        let leg = &self.legs[c.leg];
-        let (s, expanding) = leg.sample(i - c.first_frame);
+        let (k, c, leg, s, expanding) = self.locate(i)?;
         let shape = RobotShape::from_pose(self.robot, &s.pose, s.left.phi_rad, s.right.phi_rad)
             .with_sliding(!s.left.stuck, !s.right.stuck);
         let expansion_s = leg.expansion_s();
