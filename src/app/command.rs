@@ -458,12 +458,15 @@ impl Studio {
 
     /// Starts a recording of the current gait and cycles with the form's settings.
     fn start_recording(&mut self) {
-        if self.view.playback.showing == super::playback::Showing::Route
-            && self.recorded_route().is_none()
-        {
-            return self.say(Status::error(
-                "cannot record: the route has no cycles yet (plan one, or drive some cycles)",
-            ));
+        if self.view.playback.showing == super::playback::Showing::Route {
+            if let Err(why) = self.current_drive() {
+                return self.say(Status::error(format!("cannot record the route: {why}")));
+            }
+            if self.recorded_route().is_none() {
+                return self.say(Status::error(
+                    "cannot record: the route has no cycles yet (plan one, or drive some cycles)",
+                ));
+            }
         }
         let f = &self.forms.record;
         let spec = crate::record::animation::RecordSpec {

@@ -262,7 +262,7 @@ pub fn loaded_order(
                 .position(|p| p.phi_deg == c.phi_deg)
                 .ok_or_else(|| {
                     format!(
-                        "cycle {} (φL {}°, φR {}°) is not one of this design's primitives                          ({} × {} table, {} turns each way, as `peri plan` makes them by                          default): the plan was made with another design, grid or turns",
+                        "cycle {} (φL {}°, φR {}°) is not one of this design's primitives ({} × {} table, {} turns each way, as `peri plan` makes them by default): the plan was made with another design, grid or turns",
                         i + 1,
                         c.phi_deg[0],
                         c.phi_deg[1],
@@ -405,6 +405,9 @@ fn top_view(
         scale,
     };
     d.frame = Some(f);
+    if !(rect.width() > 1.0 && rect.height() > 1.0) {
+        return;
+    }
     let response = ui.interact(
         rect,
         egui::Id::unique("drive top view"),
@@ -415,7 +418,8 @@ fn top_view(
     painter.rect_filled(rect, 2.0, Color32::from_gray(250));
     // A 100 mm grid.
     let (a, b) = (f.to_floor(rect.left_bottom()), f.to_floor(rect.right_top()));
-    let grid = if scale * 100.0 >= 12.0 { 100.0 } else { 1000.0 };
+    // Lines at least 12 points apart: 100 mm, or the power of ten that keeps them apart.
+    let grid = 10f64.powf((12.0 / scale).log10().ceil()).max(100.0);
     let mut x = (a[0] / grid).floor() * grid;
     while x <= b[0] {
         let (p, q) = (f.to_screen([x, a[1]]), f.to_screen([x, b[1]]));
@@ -467,7 +471,13 @@ fn top_view(
     if let Some(a) = &actions {
         // A ghost of the body at rest after each cycle, and the path of its back plate.
         let blue = Color32::from_rgba_unmultiplied(40, 90, 200, 110);
-        for p in &poses {
+        // At most about 400 ghosts, however long the route (the last always).
+        let every = (poses.len() / 400).max(1);
+        let ghosts = poses
+            .iter()
+            .step_by(every)
+            .chain(poses.last().filter(|_| every > 1));
+        for p in ghosts {
             painter.add(egui::Shape::closed_line(
                 poly(&rest_outline(a, p)),
                 Stroke::new(1.0, blue),
@@ -494,6 +504,14 @@ fn top_view(
     }
 }
 
+/// Forgets what was typed and refused into the selected obstacle's boxes (another one is
+/// selected, or none).
+fn clear_obstacle_refusals(d: &mut DriveState) {
+    for k in ["radius", "width", "height", "angle"] {
+        d.refused.remove(k);
+    }
+}
+
 /// Press, drag and right-click in the top view.
 fn interact(ui: &Ui, d: &mut DriveState, r: &egui::Response, f: &TopFrame) {
     let pointer = r.interact_pointer_pos().or(r.hover_pos());
@@ -512,6 +530,8 @@ fn interact(ui: &Ui, d: &mut DriveState, r: &egui::Response, f: &TopFrame) {
     {
         d.obstacles.remove(i);
         d.selected = None;
+        d.drag = None;
+        clear_obstacle_refusals(d);
         return;
     }
     let pressed = r.drag_started_by(egui::PointerButton::Primary)
@@ -521,6 +541,9 @@ fn interact(ui: &Ui, d: &mut DriveState, r: &egui::Response, f: &TopFrame) {
         d.held = Some((f.centre, f.scale));
         if let Some(i) = hit(d, p) {
             let c = d.obstacles[i].centre();
+            if d.selected != Some(i) {
+                clear_obstacle_refusals(d);
+            }
             d.selected = Some(i);
             d.drag = Some(Drag::Obstacle {
                 index: i,
@@ -529,6 +552,9 @@ fn interact(ui: &Ui, d: &mut DriveState, r: &egui::Response, f: &TopFrame) {
         } else {
             match d.tool {
                 Tool::Goal => {
+                    for k in ["goal x", "goal y", "goal heading"] {
+                        d.refused.remove(k);
+                    }
                     let heading_deg = d.goal.map_or(0.0, |g| g.heading_deg);
                     d.goal = Some(GoalForm {
                         x_mm: p[0],
@@ -545,6 +571,7 @@ fn interact(ui: &Ui, d: &mut DriveState, r: &egui::Response, f: &TopFrame) {
                     });
                     d.selected = Some(d.obstacles.len() - 1);
                     d.drag = None;
+                    clear_obstacle_refusals(d);
                 }
                 Tool::Rect => {
                     d.obstacles.push(Obstacle::Rect {
@@ -556,6 +583,7 @@ fn interact(ui: &Ui, d: &mut DriveState, r: &egui::Response, f: &TopFrame) {
                     });
                     d.selected = Some(d.obstacles.len() - 1);
                     d.drag = None;
+                    clear_obstacle_refusals(d);
                 }
             }
         }
@@ -616,12 +644,12 @@ fn number(
                 Err(why) => {
                     d_refused.insert(
                         key.into(),
-                        Refused::new(super::numfield::format_value(v), why),
+                        Refused::new(super::numfield::format_value(v), format!("{label} = {why}")),
                     );
                 }
             },
             Some(Typed::Refused { text, why }) => {
-                d_refused.insert(key.into(), Refused::new(text, why.to_string()));
+                d_refused.insert(key.into(), Refused::new(text, format!("{label} = {why}")));
             }
             None => {}
         }
@@ -934,6 +962,7 @@ fn controls(
             if ui.button("delete obstacle").clicked() {
                 d.obstacles.remove(i);
                 d.selected = None;
+                d.drag = None;
             }
         });
     }
@@ -942,6 +971,7 @@ fn controls(
         if !d.obstacles.is_empty() && ui.button("clear obstacles").clicked() {
             d.obstacles.clear();
             d.selected = None;
+            d.drag = None;
         }
         ui.label("cycles:");
         for s in [Schedule::Staged, Schedule::Direct] {
@@ -1068,12 +1098,31 @@ impl super::Studio {
         p.t_s = end;
     }
 
+    /// The drive's newest actions if they are of the design as it is now (a design just
+    /// changed has its primitives recomputed first), else why not.
+    pub(crate) fn current_drive(&self) -> Result<Arc<DriveSnapshot>, &'static str> {
+        let snap = self
+            .sim
+            .drive()
+            .ok_or("the primitives are still being computed")?;
+        let req = self
+            .view
+            .drive
+            .request(true)
+            .ok_or("the drive tab is not in use")?;
+        match &snap.actions {
+            Ok(a) if a.answers(&self.design.params, &req) => Ok(snap),
+            Ok(_) => Err("the primitives of the design as it is now are still being computed"),
+            Err(_) => Err("this design has no primitives (see the drive tab)"),
+        }
+    }
+
     /// The route shown as `record` takes it, if the 3D view shows one.
     pub(crate) fn recorded_route(&self) -> Option<crate::record::animation::Route> {
         if self.view.playback.showing != Showing::Route {
             return None;
         }
-        let snap = self.sim.drive()?;
+        let snap = self.current_drive().ok()?;
         let (a, order) = self.view.drive.order(&snap)?;
         let d = &self.view.drive;
         (!order.is_empty()).then(|| crate::record::animation::Route {
@@ -1087,10 +1136,7 @@ impl super::Studio {
     /// The route shown (the plan, or the drive if no plan is shown), its primitives in order,
     /// and the poses after each cycle; or why there is none.
     fn route_for_file(&self) -> Result<RouteForFile, String> {
-        let snap = self
-            .sim
-            .drive()
-            .ok_or("the primitives are still being computed")?;
+        let snap = self.current_drive()?;
         let (a, order) = self
             .view
             .drive

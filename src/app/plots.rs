@@ -183,7 +183,7 @@ fn radius_row(ui: &mut Ui, radius: &mut Option<f64>, refused: &mut BTreeMap<Stri
         let (b, typed) =
             super::numfield::text_box(ui, ui.scope_id().with(KEY), &shown, 64.0);
         b.labelled_by(l).on_hover_text(
-            "draws where crawl cycles turn with this radius (negative: to the right) and marks              the one that travels furthest; empty for none",
+            "draws where crawl cycles turn with this radius (negative: to the right) and marks the one that travels furthest; empty for none",
         );
         ui.label("(− for right)");
         if let Some(text) = typed {

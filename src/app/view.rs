@@ -67,9 +67,11 @@ pub fn scene_state(
                 return (rest(), None);
             }
             let i = crawl.frame_at(view.playback.t_s);
+            // At most about 4000 points of trail, however long the route.
+            let every = (i / 4000).max(4);
             let trace = if opts.front_path {
                 (0..=i)
-                    .step_by(4)
+                    .step_by(every)
                     .chain([i])
                     .filter_map(|j| crawl.front_mm(j))
                     .collect()

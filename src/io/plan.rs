@@ -155,19 +155,22 @@ impl PlanFile {
             ("goal.heading_deg", g.heading_deg),
         ] {
             if !v.is_finite() || v.abs() > 1e7 {
-                return Err(format!("{f} = {v}: expected a finite number within ±1e7"));
+                return Err(format!(
+                    "{f} = {}: expected a finite number within ±1e7",
+                    fmt(v)
+                ));
             }
         }
-        if !(g.tol_mm.is_finite() && g.tol_mm > 0.0) {
+        if !(g.tol_mm > 0.0 && g.tol_mm <= 1e6) {
             return Err(format!(
-                "goal.tol_mm = {}: expected a number above 0",
-                g.tol_mm
+                "goal.tol_mm = {}: allowed above 0 up to 1e6",
+                fmt(g.tol_mm)
             ));
         }
         if !(g.tol_deg > 0.0 && g.tol_deg <= 180.0) {
             return Err(format!(
                 "goal.tol_deg = {}: allowed above 0 up to 180",
-                g.tol_deg
+                fmt(g.tol_deg)
             ));
         }
         check_obstacles(&plan.obstacles)?;
@@ -181,9 +184,10 @@ impl PlanFile {
             for (k, v) in c.phi_deg.iter().enumerate() {
                 if !(v.is_finite() && (0.0..=max_phi_deg).contains(v)) {
                     return Err(format!(
-                        "cycle {}: phi_deg[{k}] = {v}: allowed 0..={} for this design",
+                        "cycle {}: phi_deg[{k}] = {}: allowed 0..={} for this design",
                         i + 1,
-                        crate::model::params::fmt_num(max_phi_deg)
+                        fmt(*v),
+                        fmt(max_phi_deg)
                     ));
                 }
             }
@@ -194,8 +198,9 @@ impl PlanFile {
             ] {
                 if !v.is_finite() {
                     return Err(format!(
-                        "cycle {}: {f} = {v}: expected a finite number",
-                        i + 1
+                        "cycle {}: {f} = {}: expected a finite number",
+                        i + 1,
+                        fmt(v)
                     ));
                 }
             }
@@ -248,6 +253,11 @@ impl PlanFile {
     }
 }
 
+/// A number in a message: its shortest form, in exponent form where long.
+fn fmt(v: f64) -> String {
+    crate::model::params::fmt_num(v)
+}
+
 /// Checks obstacles: every number finite and within ±1e9, sizes above 0, at most
 /// `MAX_OBSTACLES`. The message names the obstacle (1-based), its shape and the field.
 pub fn check_obstacles(obstacles: &[Obstacle]) -> Result<(), String> {
@@ -261,12 +271,13 @@ pub fn check_obstacles(obstacles: &[Obstacle]) -> Result<(), String> {
         let field = |f: &str, v: f64, positive: bool| -> Result<(), String> {
             if !v.is_finite() || (positive && v <= 0.0) || v.abs() > 1e9 {
                 return Err(format!(
-                    "obstacle {} ({}): {f} = {v}: expected a finite number{} within ±1e9",
+                    "obstacle {} ({}): {f} = {}: expected a finite number{} within ±1e9",
                     i + 1,
                     match o {
                         Obstacle::Circle { .. } => "circle",
                         Obstacle::Rect { .. } => "rect",
                     },
+                    fmt(v),
                     if positive { " above 0" } else { "" }
                 ));
             }

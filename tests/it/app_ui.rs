@@ -2545,3 +2545,45 @@ fn recording_a_route_without_cycles_is_refused_and_records_nothing() {
         "{m:?}"
     );
 }
+
+#[test]
+fn a_route_of_the_design_before_a_change_is_not_saved_or_recorded() {
+    let mut h = harness();
+    open_drive(&mut h);
+    h.key_press(egui::Key::ArrowUp);
+    h.step();
+    // μ changed and "save plan" pressed in the same frame: the primitives of the new design
+    // are not computed yet, so the route (the old design's) is refused, not written.
+    h.get_by_role_and_label(Role::Slider, MU)
+        .set_value_accesskit(0.3);
+    h.get_by_label("save plan").click();
+    h.step();
+    let m = h.state().status().unwrap().clone();
+    assert!(
+        m.is_error()
+            && m.text
+                .contains("the design as it is now are still being computed"),
+        "{m:?}"
+    );
+    // Once they are, the same route (re-simulated for the new design) is saved.
+    step_until(&mut h, "the new design's primitives", |s| {
+        s.sim()
+            .drive()
+            .is_some_and(|d| d.actions.as_ref().is_ok_and(|a| a.params.feet.mu == 0.3))
+    });
+    let dir = std::env::temp_dir().join(format!("peri-app-stale-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("plan.json");
+    type_into_scrolled(&mut h, "plan file", &path.display().to_string());
+    click_scrolled(&mut h, "save plan");
+    step_until(&mut h, "the plan file", |s| {
+        s.status().is_some_and(|m| m.text.starts_with("saved"))
+    });
+    assert!(!h.state().status().unwrap().is_error());
+    crate::common::peri()
+        .args(["--set", "feet.mu=0.3", "crawl", "--plan"])
+        .arg(&path)
+        .assert()
+        .success();
+    std::fs::remove_dir_all(&dir).ok();
+}

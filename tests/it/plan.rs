@@ -927,6 +927,19 @@ fn a_plan_records_as_a_gif_and_as_frames_with_its_cycles() {
         &["--plan", "cycle 1: phi_deg[0] = 999: allowed 0..="],
     );
     assert!(!std::path::Path::new("x.gif").exists());
+    let mut bad = file.clone();
+    bad["goal"]["tol_mm"] = serde_json::json!(1e300);
+    fs::write(&bad_json, bad.to_string()).unwrap();
+    crate::common::rejects(
+        &[
+            "record",
+            "--plan",
+            bad_json.to_str().unwrap(),
+            "--out",
+            "x.gif",
+        ],
+        &["--plan", "goal.tol_mm = 1e300: allowed above 0 up to 1e6"],
+    );
 }
 
 #[test]

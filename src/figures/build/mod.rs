@@ -158,7 +158,11 @@ pub fn coarse(id: FigureId, inp: &FigureInputs) -> Option<FigureInputs> {
                 inp.map.steps.1.min(COARSE_MAP),
             );
         }
-        FigureId::TurningMap if inp.turning_steps > COARSE_MAP => c.turning_steps = COARSE_MAP,
+        FigureId::TurningMap if inp.turning_steps > COARSE_MAP => {
+            // The coarse pass without the radius contour (its table is the slow part).
+            c.turning_steps = COARSE_MAP;
+            c.turning_radius_mm = None;
+        }
         FigureId::Tolerance if inp.samples > COARSE_SAMPLES => c.samples = COARSE_SAMPLES,
         FigureId::ParetoBellows if inp.bellows_sweep.steps > COARSE_SWEEP => {
             c.bellows_sweep.steps = COARSE_SWEEP
