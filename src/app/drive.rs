@@ -617,6 +617,28 @@ fn interact(ui: &Ui, d: &mut DriveState, r: &egui::Response, f: &TopFrame) {
     }
 }
 
+/// A check of a typed value: finite and within ±`limit` (`shown` as the message writes it).
+fn within(limit: f64, shown: &'static str) -> impl Fn(f64) -> Result<(), String> + Copy {
+    move |v| {
+        if v.is_finite() && v.abs() <= limit {
+            Ok(())
+        } else {
+            Err(format!("{v}: allowed within ±{shown}"))
+        }
+    }
+}
+
+/// A check of a typed value: above 0 and at most `most` (`shown` as the message writes it).
+fn above_zero_up_to(most: f64, shown: &'static str) -> impl Fn(f64) -> Result<(), String> + Copy {
+    move |v| {
+        if v > 0.0 && v <= most {
+            Ok(())
+        } else {
+            Err(format!("{v}: allowed above 0 up to {shown}"))
+        }
+    }
+}
+
 /// A number typed into the tab's box `key`: applied whole if it parses and `ok` takes it, else
 /// refused as typed with why (shown under the box).
 fn number(
@@ -852,13 +874,7 @@ fn controls(
     // The goal and the selected obstacle, typed.
     let mut refused = std::mem::take(&mut d.refused);
     if let Some(mut g) = d.goal {
-        let finite = |v: f64| {
-            if v.is_finite() && v.abs() <= 1e7 {
-                Ok(())
-            } else {
-                Err(format!("{v}: allowed within ±1e7"))
-            }
-        };
+        let finite = within(1e7, "1e7");
         number(
             ui,
             &mut refused,
@@ -891,13 +907,7 @@ fn controls(
         "tol mm",
         "within, mm",
         &mut d.tol_mm,
-        |v| {
-            if v > 0.0 && v <= 1e6 {
-                Ok(())
-            } else {
-                Err(format!("{v}: allowed above 0 up to 1e6"))
-            }
-        },
+        above_zero_up_to(1e6, "1e6"),
     );
     number(
         ui,
@@ -905,22 +915,10 @@ fn controls(
         "tol deg",
         "within, °",
         &mut d.tol_deg,
-        |v| {
-            if v > 0.0 && v <= 180.0 {
-                Ok(())
-            } else {
-                Err(format!("{v}: allowed above 0 up to 180"))
-            }
-        },
+        above_zero_up_to(180.0, "180"),
     );
     if let Some(i) = d.selected.filter(|&i| i < d.obstacles.len()) {
-        let positive = |v: f64| {
-            if v > 0.0 && v <= 1e6 {
-                Ok(())
-            } else {
-                Err(format!("{v}: allowed above 0 up to 1e6"))
-            }
-        };
+        let positive = above_zero_up_to(1e6, "1e6");
         let mut o = d.obstacles[i];
         match &mut o {
             Obstacle::Circle { radius_mm, .. } => {
@@ -948,13 +946,14 @@ fn controls(
                     height_mm,
                     positive,
                 );
-                number(ui, &mut refused, "angle", "angle, °", angle_deg, |v| {
-                    if v.is_finite() && v.abs() <= 1e6 {
-                        Ok(())
-                    } else {
-                        Err(format!("{v}: allowed within ±1e6"))
-                    }
-                });
+                number(
+                    ui,
+                    &mut refused,
+                    "angle",
+                    "angle, °",
+                    angle_deg,
+                    within(1e6, "1e6"),
+                );
             }
         }
         d.obstacles[i] = o;

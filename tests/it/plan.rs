@@ -17,6 +17,24 @@ fn robot() -> Robot {
     Robot::new(&Params::defaults())
 }
 
+/// A plan from the origin with the default bounds, never cancelled.
+fn plan_from_origin(
+    r: &Robot,
+    goal: &Goal,
+    obstacles: &[Obstacle],
+    prims: &[peri::model::plan::Primitive],
+) -> Result<peri::model::plan::Plan, PlanError> {
+    plan(
+        FloorPose::IDENTITY,
+        goal,
+        obstacles,
+        prims,
+        &Footprint::of(r),
+        &Limits::default(),
+        &|| false,
+    )
+}
+
 #[test]
 fn staged_primitives_are_the_table_1_gaits() {
     let r = robot();
@@ -326,16 +344,7 @@ fn a_plan_reaches_its_goal_and_keeps_clear() {
         tol_mm: 15.0,
         tol_rad: 10f64.to_radians(),
     };
-    let p = plan(
-        FloorPose::IDENTITY,
-        &goal,
-        &obstacles,
-        &prims,
-        &Footprint::of(&r),
-        &Limits::default(),
-        &|| false,
-    )
-    .unwrap();
+    let p = plan_from_origin(&r, &goal, &obstacles, &prims).unwrap();
     let end = p.poses.last().unwrap();
     assert!((end.x_mm - goal.x_mm).hypot(end.y_mm - goal.y_mm) <= goal.tol_mm);
     assert!(end.heading_rad.abs() <= goal.tol_rad);
@@ -348,16 +357,7 @@ fn a_plan_reaches_its_goal_and_keeps_clear() {
     let angles: Vec<[f64; 2]> = p.cycles.iter().map(|&c| prims[c].phi_deg).collect();
     assert!(!touches_on_the_way(&r, &angles, true, &obstacles));
     // The course is in the way: without the obstacles a shorter plan exists.
-    let free = plan(
-        FloorPose::IDENTITY,
-        &goal,
-        &[],
-        &prims,
-        &Footprint::of(&r),
-        &Limits::default(),
-        &|| false,
-    )
-    .unwrap();
+    let free = plan_from_origin(&r, &goal, &[], &prims).unwrap();
     assert!(free.cycles.len() <= p.cycles.len());
     assert!(
         touches_on_the_way(
@@ -784,16 +784,7 @@ fn a_routes_crawl_ends_each_cycle_at_the_plans_pose_and_names_its_primitive() {
         tol_mm: 10.0,
         tol_rad: 10f64.to_radians(),
     };
-    let found = plan(
-        FloorPose::IDENTITY,
-        &goal,
-        &[],
-        &prims,
-        &Footprint::of(&r),
-        &Limits::default(),
-        &|| false,
-    )
-    .unwrap();
+    let found = plan_from_origin(&r, &goal, &[], &prims).unwrap();
     assert!(found.cycles.len() >= 3, "{:?}", found.cycles);
     let kinds: std::collections::BTreeSet<usize> = found.cycles.iter().copied().collect();
     assert!(
